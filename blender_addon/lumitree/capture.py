@@ -1,0 +1,387 @@
+"""Rendering a ring dataset with Cycles (the bpy side of DESIGN section 1).
+
+`capture_steps` is a generator so the same code drives the headless entry point (which just runs
+it) and the modal operator (which advances it one view per timer tick and shows progress).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from typing import Dict, Iterator, List, Optional, Sequence, Tuple
+
+import bpy
+from mathutils import Matrix, Vector
+
+from .core import effects as fx
+from .core import metadata
+from .core.intrinsics import check_pixel_aspect, intrinsics_from_blender
+from .core.rings import RingSettings, framing_radius, ring_poses, subject_bounds, held_out_poses
+
+
+class CaptureError(Exception):
+    """An expected failure with a one-line message for the user."""
+
+
+@dataclass
+class CaptureSettings:
+    ring: RingSettings = field(default_factory=RingSettings)
+    resolution: int = 256          # square images, pixels
+    samples: int = 64              # Cycles samples per pixel
+    lens_mm: float = 50.0          # capture camera focal length
+    sensor_mm: float = 36.0        # capture camera sensor width (fit: AUTO)
+    radius_m: Optional[float] = None                       # None: from the scene bounds
+    target: Optional[Tuple[float, float, float]] = None   # None: from the scene bounds
+    effects: Optional[Sequence[str]] = None                # None: the scene's declared effects
+    overwrite: bool = False
+
+    def check(self) -> List[str]:
+        errors = self.ring.check()
+        if self.resolution <= 0:
+            errors.append(f"resolution must be a positive number of pixels (got {self.resolution})")
+        if self.samples <= 0:
+            errors.append(f"samples must be positive (got {self.samples})")
+        if self.radius_m is not None and not (math.isfinite(self.radius_m) and self.radius_m > 0):
+            errors.append(f"radius must be a positive distance in metres (got {self.radius_m})")
+        return errors
+
+
+# Channel suffixes of the multilayer EXR, as the native loader looks them up.
+CHANNELS = {
+    "color": "Combined.R/G/B",
+    "alpha": "Combined.A",
+    "depth": "Depth.Z",
+    "position": "Position.X/Y/Z",
+    "normal": "Normal.X/Y/Z",
+    "glossy_direct": "GlossDir.R/G/B",
+    "glossy_indirect": "GlossInd.R/G/B",
+}
+
+CAMERA_NAME = "lumitree_capture_camera"
+
+
+def scene_effects(scene) -> List[str]:
+    """The effects a scene declares: its custom property `lumitree_effects` (a comma-separated
+    string or a list), or DEFAULT_EFFECTS."""
+    declared = scene.get("lumitree_effects")
+    if declared is None:
+        return list(fx.DEFAULT_EFFECTS)
+    if isinstance(declared, str):
+        return [e for e in declared.split(",")]
+    return [str(e) for e in declared]
+
+
+def _world_box(obj) -> Tuple[Tuple[float, ...], Tuple[float, ...]]:
+    corners = [obj.matrix_world @ Vector(c) for c in obj.bound_box]
+    return (tuple(min(c[i] for c in corners) for i in range(3)),
+            tuple(max(c[i] for c in corners) for i in range(3)))
+
+
+def _renderable_meshes(scene):
+    return [o for o in scene.objects
+            if o.type in {"MESH", "CURVE", "SURFACE", "META", "FONT"} and not o.hide_render]
+
+
+def _principled(material):
+    if material is None or not material.use_nodes or material.node_tree is None:
+        return None
+    for node in material.node_tree.nodes:
+        if node.type == "BSDF_PRINCIPLED":
+            return node
+    return None
+
+
+def _input(node, *names):
+    for name in names:  # Blender 4.0 renamed "Specular" to "Specular IOR Level"
+        if name in node.inputs:
+            return node.inputs[name].default_value
+    return None
+
+
+def scene_truth(scene) -> Dict[str, object]:
+    """Lights and Principled materials as authored: used by evaluation and tests, never fitting."""
+    lights = []
+    for obj in scene.objects:
+        if obj.type != "LIGHT" or obj.hide_render:
+            continue
+        light = obj.data
+        entry = {
+            "name": obj.name,
+            "type": light.type,
+            "position": list(obj.matrix_world.translation),
+            "energy_w": float(light.energy),
+            "color": list(light.color),
+        }
+        if light.type in {"POINT", "SPOT"}:
+            entry["radius_m"] = float(light.shadow_soft_size)
+        if light.type in {"SUN", "SPOT", "AREA"}:
+            # Lights shine down their local -Z axis.
+            d = obj.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0))
+            entry["direction"] = list(d.normalized())
+        lights.append(entry)
+    materials = {}
+    objects = {}
+    for obj in _renderable_meshes(scene):
+        names = []
+        for slot in obj.material_slots:
+            mat = slot.material
+            if mat is None:
+                continue
+            names.append(mat.name)
+            node = _principled(mat)
+            if node is None or mat.name in materials:
+                continue
+            roughness = float(_input(node, "Roughness"))
+            # GGX with alpha = roughness^2; the Phong lobe of the same half-maximum width has
+            # n ~ 0.84 / alpha^2 (DESIGN section 4). Roughness 0 would be a mirror: capped.
+            alpha = max(roughness * roughness, 1e-3)
+            materials[mat.name] = {
+                "base_color": list(_input(node, "Base Color"))[:3],
+                "roughness": roughness,
+                "specular": float(_input(node, "Specular", "Specular IOR Level")),
+                "metallic": float(_input(node, "Metallic")),
+                "phong_exponent_equivalent": 0.84 / (alpha * alpha),
+            }
+        objects[obj.name] = {"materials": names}
+    return {"lights": lights, "materials": materials, "objects": objects}
+
+
+class _Restore:
+    """Remembers attributes before we change them, so the user's scene is left as it was."""
+
+    def __init__(self):
+        self._saved = []
+
+    def set(self, owner, attr, value):
+        self._saved.append((owner, attr, getattr(owner, attr)))
+        setattr(owner, attr, value)
+
+    def restore(self):
+        for owner, attr, value in reversed(self._saved):
+            try:
+                setattr(owner, attr, value)
+            except (AttributeError, TypeError, ReferenceError):
+                pass
+        self._saved.clear()
+
+
+def _configure_render(scene, settings: CaptureSettings, paths: fx.LightPaths, r: _Restore):
+    render = scene.render
+    r.set(render, "engine", "CYCLES")
+    cy = scene.cycles
+    r.set(cy, "device", "CPU")
+    r.set(cy, "samples", settings.samples)
+    r.set(cy, "use_adaptive_sampling", False)  # exactly `samples` per pixel, as recorded
+    r.set(cy, "use_denoising", False)          # Debian's Blender has no OpenImageDenoise
+    r.set(cy, "blur_glossy", 0.0)
+    r.set(cy, "sample_clamp_direct", 0.0)
+    r.set(cy, "sample_clamp_indirect", 0.0)
+    # The smallest pixel filter: every sample, and so the colour, sits at the pixel centre, where
+    # the (first-sample, not anti-aliased) depth was taken. Colour and depth then describe the
+    # same surface point, and unprojection needs no sub-pixel guess.
+    r.set(cy, "filter_width", 0.01)
+    for name in ("max_bounces", "diffuse_bounces", "glossy_bounces", "transmission_bounces",
+                 "volume_bounces", "transparent_max_bounces", "caustics_reflective",
+                 "caustics_refractive"):
+        r.set(cy, name, getattr(paths, name))
+    r.set(render, "film_transparent", True)
+    r.set(render, "resolution_x", settings.resolution)
+    r.set(render, "resolution_y", settings.resolution)
+    r.set(render, "resolution_percentage", 100)
+    r.set(render, "use_persistent_data", True)  # keep the BVH between views
+    r.set(render, "use_compositing", False)
+    r.set(render, "use_sequencer", False)
+    img = render.image_settings
+    r.set(img, "file_format", "OPEN_EXR_MULTILAYER")
+    r.set(img, "color_depth", "32")
+    r.set(img, "exr_codec", "ZIP")
+    vs = scene.view_settings
+    r.set(vs, "view_transform", "Standard")
+    r.set(vs, "look", "None")
+    r.set(vs, "exposure", 0.0)
+    r.set(vs, "gamma", 1.0)
+    for obj in scene.objects:
+        if obj.type == "LIGHT":
+            light = obj.data
+            if hasattr(light, "use_shadow"):
+                r.set(light, "use_shadow", paths.cast_shadows)
+            if hasattr(light, "cycles") and hasattr(light.cycles, "cast_shadow"):
+                r.set(light.cycles, "cast_shadow", paths.cast_shadows)
+    view_layer = scene.view_layers[0]
+    for attr in ("use_pass_combined", "use_pass_z", "use_pass_position", "use_pass_normal"):
+        r.set(view_layer, attr, True)
+    return view_layer
+
+
+def _make_camera(scene, settings: CaptureSettings, r: _Restore):
+    data = bpy.data.cameras.new(CAMERA_NAME)
+    data.lens = settings.lens_mm
+    data.sensor_width = settings.sensor_mm
+    data.sensor_fit = "AUTO"
+    data.shift_x = data.shift_y = 0.0
+    data.clip_start = 1e-3
+    data.clip_end = 1e6
+    cam = bpy.data.objects.new(CAMERA_NAME, data)
+    scene.collection.objects.link(cam)
+    r.set(scene, "camera", cam)
+    return cam
+
+
+def _prepare_output(out_dir: str, overwrite: bool) -> str:
+    """Checks the destination and makes a hidden temporary folder beside it; the dataset appears
+    under its name only once complete (rename), so a failed capture never looks finished."""
+    out_dir = os.path.abspath(out_dir)
+    if os.path.exists(out_dir):
+        if not os.path.isdir(out_dir):
+            raise CaptureError(f"{out_dir}: exists and is not a folder")
+        if os.listdir(out_dir) and not overwrite:
+            raise CaptureError(f"{out_dir}: folder exists and is not empty (use --overwrite)")
+    parent = os.path.dirname(out_dir)
+    try:
+        os.makedirs(parent, exist_ok=True)
+        return tempfile.mkdtemp(prefix="." + os.path.basename(out_dir) + ".partial-", dir=parent)
+    except OSError as e:
+        raise CaptureError(f"{out_dir}: cannot write the dataset here ({e.strerror})") from None
+
+
+def _publish(tmp_dir: str, out_dir: str):
+    out_dir = os.path.abspath(out_dir)
+    old = None
+    if os.path.exists(out_dir):
+        old = out_dir + f".old-{os.getpid()}"
+        os.rename(out_dir, old)
+    os.rename(tmp_dir, out_dir)
+    if old:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tuple[int, int, str]]:
+    """Renders the dataset; yields (views done, views total, message) after each view.
+
+    Raises CaptureError with a one-line message for every expected failure. On failure nothing is
+    left under `out_dir`'s name, and the scene's settings are restored either way."""
+    problems = settings.check()
+    if problems:
+        raise CaptureError("; ".join(problems))
+    check_pixel_aspect(scene.render.pixel_aspect_x, scene.render.pixel_aspect_y)
+    boxes = [_world_box(o) for o in _renderable_meshes(scene)]
+    if not boxes:
+        raise CaptureError(f"scene {scene.name!r} is empty: it has no renderable object")
+    try:
+        effects = fx.normalise_effects(settings.effects if settings.effects is not None
+                                       else scene_effects(scene))
+    except ValueError as e:
+        raise CaptureError(str(e)) from None
+    paths = fx.light_paths_for(effects)
+
+    intr = intrinsics_from_blender(settings.lens_mm, settings.sensor_mm, settings.sensor_mm,
+                                   "AUTO", settings.resolution, settings.resolution)
+    lo, hi = subject_bounds(boxes)
+    target, radius = framing_radius(lo, hi, min(intr.camera_angle_x, intr.camera_angle_y))
+    if settings.target is not None:
+        target = tuple(settings.target)
+    if settings.radius_m is not None:
+        radius = settings.radius_m
+    poses = ring_poses(settings.ring, target, radius) + held_out_poses(settings.ring, target, radius)
+
+    tmp_dir = _prepare_output(out_dir, settings.overwrite)
+    restore = _Restore()
+    cam = None
+    t_start = time.perf_counter()
+    try:
+        view_layer = _configure_render(scene, settings, paths, restore)
+        cam = _make_camera(scene, settings, restore)
+        frames = []
+        counters = {"train": 0, "test": 0}
+        render_seconds = 0.0
+        cycles_seconds = 0.0
+        for n, pose in enumerate(poses):
+            index = counters[pose.split]
+            counters[pose.split] += 1
+            rel = f"{pose.split}/{index:03d}.exr"
+            cam.matrix_world = Matrix(pose.cam_to_world)
+            glossy = pose.split == "test"  # the highlight mask of DESIGN section 4
+            view_layer.use_pass_glossy_direct = glossy
+            view_layer.use_pass_glossy_indirect = glossy
+            scene.cycles.seed = n  # decorrelate the noise between views
+            scene.render.filepath = os.path.join(tmp_dir, rel)
+            t0 = time.perf_counter()
+            result = bpy.ops.render.render(write_still=True)
+            dt = time.perf_counter() - t0
+            if "FINISHED" not in result or not os.path.isfile(scene.render.filepath):
+                raise CaptureError(f"{rel}: Cycles did not write the view")
+            render_seconds += dt
+            cycles_seconds += _cycles_time(scene.render.filepath)
+            entry = metadata.frame_entry(n, pose, rel)
+            entry["render_seconds"] = dt
+            frames.append(entry)
+            yield n + 1, len(poses), f"rendered {rel} in {dt:.2f} s"
+
+        truth = scene_truth(scene)
+        ring_info = {
+            "rings": settings.ring.rings,
+            "per_ring": settings.ring.per_ring,
+            "elevation_min_deg": settings.ring.elevation_min_deg,
+            "elevation_max_deg": settings.ring.elevation_max_deg,
+            "stagger_deg": settings.ring.stagger,
+            "test_views": settings.ring.test_views,
+            "target": list(target),
+            "radius": radius,
+            "subject_bounds": {"min": list(lo), "max": list(hi)},
+        }
+        bias = {"glossy_blur": 0.0, "clamp_direct": 0.0, "clamp_indirect": 0.0,
+                "denoising": False, "adaptive_sampling": False,
+                "pixel_filter_width_px": 0.01, "view_transform": "Standard"}
+        doc = metadata.build_transforms(
+            intr, frames, blender_version=bpy.app.version_string, engine="CYCLES",
+            samples=settings.samples, effects=effects, light_paths=paths.as_dict(),
+            render_bias=bias, truth=truth, ring=ring_info, channels=CHANNELS)
+        doc["lumitree"]["timing"] = {
+            "render_seconds": render_seconds,           # wall time inside bpy.ops.render.render
+            "cycles_seconds": cycles_seconds,           # Cycles' own total_time, summed
+            "capture_seconds": time.perf_counter() - t_start,
+        }
+        errors = metadata.validate_transforms(doc)
+        if errors:  # a bug on our side: the writer and the schema disagree
+            raise CaptureError("transforms.json: " + "; ".join(errors))
+        with open(os.path.join(tmp_dir, "transforms.json"), "w") as f:
+            json.dump(doc, f, indent=1)
+        _publish(tmp_dir, out_dir)
+        tmp_dir = None
+    finally:
+        restore.restore()
+        if cam is not None:
+            data = cam.data
+            bpy.data.objects.remove(cam)
+            bpy.data.cameras.remove(data)
+        if tmp_dir is not None:
+            shutil.rmtree(tmp_dir, ignore_errors=True)
+
+
+def _cycles_time(exr_path: str) -> float:
+    """Cycles' own time for a view, from the `cycles.<layer>.total_time` header Blender writes
+    ("MM:SS.ss"); 0 when absent. Read from the EXR header without an image library."""
+    try:
+        with open(exr_path, "rb") as f:
+            head = f.read(65536)
+    except OSError:
+        return 0.0
+    key = b"total_time\x00string\x00"
+    at = head.find(key)
+    if at < 0:
+        return 0.0
+    at += len(key)
+    size = int.from_bytes(head[at:at + 4], "little")
+    text = head[at + 4:at + 4 + size].decode("ascii", "replace")
+    seconds = 0.0
+    for part in text.split(":"):
+        try:
+            seconds = seconds * 60.0 + float(part)
+        except ValueError:
+            return 0.0
+    return seconds

@@ -1,0 +1,75 @@
+"""Which light paths a capture traces, decided by the effects a scene declares (DESIGN section 6).
+
+A scene declares the effects it is about; everything else is switched off so the render spends
+no time on light nobody models. Direct lighting (the diffuse colour and direct highlights) is
+always traced: it is what every lumitree model represents.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, asdict
+from typing import Dict, Iterable, List
+
+# Effect name -> what it means, as written into the dataset's `lumitree.effects` block.
+KNOWN_EFFECTS: Dict[str, str] = {
+    "direct_highlights": "specular reflection of the lights (always traced)",
+    "shadows": "lights are occluded by geometry",
+    "diffuse_interreflection": "light bounced diffusely between surfaces",
+    "glossy_interreflection": "surfaces mirrored in glossy surfaces",
+    "transmission": "light refracted through transmissive materials",
+    "caustics": "light focused by glossy or refractive paths onto diffuse surfaces",
+}
+
+DEFAULT_EFFECTS = ("direct_highlights", "shadows")
+
+
+@dataclass(frozen=True)
+class LightPaths:
+    """The Cycles settings that follow from the effects (names as in `scene.cycles`)."""
+    max_bounces: int
+    diffuse_bounces: int
+    glossy_bounces: int
+    transmission_bounces: int
+    volume_bounces: int
+    transparent_max_bounces: int
+    caustics_reflective: bool
+    caustics_refractive: bool
+    cast_shadows: bool  # per light: `light.cycles.cast_shadow` (3.x) / `light.use_shadow`
+
+    def as_dict(self) -> Dict[str, object]:
+        return asdict(self)
+
+
+def normalise_effects(effects: Iterable[str]) -> List[str]:
+    """Validated, de-duplicated, sorted effect names, always including direct_highlights."""
+    chosen = {"direct_highlights"}
+    for name in effects:
+        name = name.strip()
+        if not name:
+            continue
+        if name not in KNOWN_EFFECTS:
+            raise ValueError(f"unknown effect {name!r}; known: {', '.join(sorted(KNOWN_EFFECTS))}")
+        chosen.add(name)
+    return sorted(chosen)
+
+
+def light_paths_for(effects: Iterable[str]) -> LightPaths:
+    e = set(normalise_effects(effects))
+    diffuse = 2 if "diffuse_interreflection" in e else 0
+    glossy = 2 if "glossy_interreflection" in e else 0
+    transmission = 8 if "transmission" in e else 0
+    # Transparent bounces only matter for alpha-blended materials; none of ours use them, but a
+    # transmission scene may (glass with alpha), so give it the same budget.
+    transparent = 8 if "transmission" in e else 0
+    return LightPaths(
+        max_bounces=max(diffuse, glossy, transmission),
+        diffuse_bounces=diffuse,
+        glossy_bounces=glossy,
+        transmission_bounces=transmission,
+        volume_bounces=0,
+        transparent_max_bounces=transparent,
+        caustics_reflective="caustics" in e,
+        caustics_refractive="caustics" in e,
+        cast_shadows="shadows" in e,
+    )
+

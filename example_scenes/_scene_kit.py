@@ -1,0 +1,68 @@
+"""Small builders shared by the example scene scripts (bpy; Blender 3.4 and 4.x).
+
+A scene script builds its objects into the current scene and declares EFFECTS, the light paths
+the capture must simulate (see blender_addon/lumitree/core/effects.py)."""
+
+import math
+
+import bpy
+
+
+def principled(name, base_color, roughness, specular=0.5):
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    node = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    node.inputs["Base Color"].default_value = (*base_color, 1.0)
+    node.inputs["Roughness"].default_value = roughness
+    # Blender 4.0 renamed "Specular" to "Specular IOR Level" (same 0.5 = 4% reflectance default).
+    key = "Specular" if "Specular" in node.inputs else "Specular IOR Level"
+    node.inputs[key].default_value = specular
+    return mat
+
+
+def sphere(name, location, radius, material):
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=64, ring_count=32, radius=radius,
+                                         location=location)
+    obj = bpy.context.active_object
+    obj.name = name
+    bpy.ops.object.shade_smooth()
+    obj.data.materials.append(material)
+    return obj
+
+
+def floor(size=8.0, z=0.0):
+    bpy.ops.mesh.primitive_plane_add(size=size, location=(0.0, 0.0, z))
+    obj = bpy.context.active_object
+    obj.name = "floor"
+    # Matte: full roughness and no specular, so the floor has no view dependence.
+    obj.data.materials.append(principled("floor_matte", (0.5, 0.5, 0.5), 1.0, specular=0.0))
+    return obj
+
+
+def point_light(name, location, energy_w, radius_m=0.1, color=(1.0, 1.0, 1.0)):
+    data = bpy.data.lights.new(name, type="POINT")
+    data.energy = energy_w
+    data.shadow_soft_size = radius_m
+    data.color = color
+    obj = bpy.data.objects.new(name, data)
+    obj.location = location
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def black_world():
+    """No environment light: every highlight comes from a declared light."""
+    world = bpy.data.worlds.new("lumitree_black") if bpy.context.scene.world is None \
+        else bpy.context.scene.world
+    bpy.context.scene.world = world
+    world.use_nodes = True
+    bg = world.node_tree.nodes.get("Background")
+    if bg is not None:
+        bg.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        bg.inputs["Strength"].default_value = 0.0
+
+
+def roughness_for_exponent(n):
+    """Principled roughness whose GGX lobe has the half-maximum width of a Phong cos^n lobe:
+    n ~ 0.84 / alpha^2 with alpha = roughness^2 (DESIGN section 4)."""
+    return math.sqrt(math.sqrt(0.84 / n))

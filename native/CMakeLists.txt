@@ -1,0 +1,37 @@
+# Libraries, each linked only to those above it in this list:
+#   util -> geometry -> io -> lightfield -> appearance -> render, metrics -> app -> lumitree
+# Only io touches OpenEXR/OpenImageIO for files; metrics uses OpenImageIO's Yee metric only.
+lumitree_library(util
+  SOURCES util/atomic_file.cc util/checksum.cc util/progress.cc
+  DEPS Eigen3::Eigen Threads::Threads)
+lumitree_library(geometry
+  SOURCES geometry/camera.cc geometry/direction_map.cc
+  DEPS lumitree_util)
+lumitree_library(io
+  SOURCES io/dataset.cc io/exr_view.cc io/image_write.cc io/ply_writer.cc
+  DEPS lumitree_geometry nlohmann_json::nlohmann_json
+  PRIVATE_DEPS PkgConfig::OIIO)
+lumitree_library(lightfield
+  SOURCES lightfield/octree.cc lightfield/direction_quadtree.cc lightfield/light_field.cc
+  DEPS lumitree_io)
+lumitree_library(appearance
+  SOURCES appearance/background.cc appearance/raw_appearance.cc
+          appearance/diffuse_appearance.cc appearance/model.cc appearance/model_file.cc
+  DEPS lumitree_lightfield)
+lumitree_library(render
+  SOURCES render/splat_renderer.cc
+  DEPS lumitree_appearance)
+lumitree_library(metrics
+  SOURCES metrics/image_metrics.cc metrics/yee.cc
+  DEPS lumitree_util
+  PRIVATE_DEPS PkgConfig::OIIO)
+lumitree_library(app
+  SOURCES app/reconstruct_command.cc app/render_command.cc app/compare_command.cc
+          app/export_command.cc app/info_command.cc
+  DEPS lumitree_render lumitree_metrics)
+
+add_executable(lumitree app/main.cc)
+target_link_libraries(lumitree PRIVATE lumitree_app CLI11::CLI11)
+
+add_executable(lumitree_bench bench/kernels_bench.cc)
+target_link_libraries(lumitree_bench PRIVATE lumitree_render benchmark::benchmark)

@@ -1,0 +1,59 @@
+// The subcommands of `lumitree` (DESIGN section 3). main.cc only parses options into these structs
+// and calls Run*; each returns Ok or the one-line error main prints.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "appearance/model.h"
+#include "lightfield/light_field.h"
+#include "render/splat_renderer.h"
+#include "util/status.h"
+
+namespace lumitree {
+
+struct ReconstructOptions {
+  std::filesystem::path dataset;
+  std::filesystem::path output;        // the model file
+  std::filesystem::path timings_json;  // optional: stage timings as JSON
+  LightFieldOptions light_field;
+  FitOptions fit;
+};
+Status RunReconstruct(const ReconstructOptions& options);
+
+struct RenderCommandOptions {
+  std::filesystem::path model;
+  std::filesystem::path dataset;
+  std::string split = "test";     // "train", "test" or "all"
+  std::vector<int> frames;        // frame indices in transforms.json; overrides split
+  std::filesystem::path output;   // OUTDIR; views go to OUTDIR/<file_path> (+ .png)
+  bool png = true;
+  RenderOptions render;
+};
+Status RunRender(const RenderCommandOptions& options);
+
+struct CompareOptions {
+  std::filesystem::path renders;  // OUTDIR of `lumitree render`
+  std::filesystem::path dataset;
+  std::string split = "test";
+  std::filesystem::path json;     // optional
+};
+Status RunCompare(const CompareOptions& options);
+
+struct ExportOptions {
+  std::filesystem::path model;
+  std::filesystem::path output;  // .ply
+};
+Status RunExport(const ExportOptions& options);
+
+struct InfoOptions {
+  std::filesystem::path model;
+};
+Status RunInfo(const InfoOptions& options);
+
+// Frames of `split` ("all" for every frame), or exactly `indices` when given.
+Result<std::vector<const DatasetFrame*>> SelectFrames(const Dataset& ds, const std::string& split,
+                                                      const std::vector<int>& indices);
+
+}  // namespace lumitree

@@ -1,0 +1,33 @@
+#include "app/commands.h"
+#include "appearance/model_file.h"
+#include "io/ply_writer.h"
+
+namespace lumitree {
+
+Status RunExport(const ExportOptions& o) {
+  auto model = ReadModel(o.model);
+  if (!model.ok()) return model.status();
+  const Model& m = model.value();
+  PlyPoints ply;
+  ply.position = m.position_m;
+  ply.background_rgb = m.background_rgb;
+  ply.float_names = {"bg_r", "bg_g", "bg_b"};  // linear background colour
+  const auto extra = m.appearance->PlyFloatNames();
+  ply.float_names.insert(ply.float_names.end(), extra.begin(), extra.end());
+  const size_t nf = ply.float_names.size();
+  ply.float_values.resize(m.leaf_count() * nf);
+  for (size_t i = 0; i < m.leaf_count(); ++i) {
+    float* row = ply.float_values.data() + i * nf;
+    row[0] = m.background_rgb[i].x();
+    row[1] = m.background_rgb[i].y();
+    row[2] = m.background_rgb[i].z();
+    m.appearance->PlyFloats(i, row + 3);
+  }
+  ply.comments = {"lumitree model export",
+                  "lumitree method " + std::string(MethodName(m.method)),
+                  "lumitree voxel_m " + std::to_string(m.voxel_m),
+                  "lumitree units: positions in metres (world, Z up); colours linear Rec.709"};
+  return WritePly(o.output, ply);
+}
+
+}  // namespace lumitree

@@ -1,0 +1,110 @@
+// lumitree: rendered views -> a compact view-dependent point model -> new views and metrics.
+// Parses options into the structs of app/commands.h and calls Run*; nothing else lives here.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "app/commands.h"
+#include "util/progress.h"
+
+int main(int argc, char** argv) {
+  using namespace lumitree;
+  CLI::App app{
+      "lumitree: reconstruct a view-dependent point model from rendered ring views, render new "
+      "views from it, and compare them with the ground truth.\n"
+      "Typical use:\n"
+      "  lumitree reconstruct DATASET -o scene.lumitree --method diffuse\n"
+      "  lumitree render scene.lumitree --dataset DATASET -o renders\n"
+      "  lumitree compare renders --dataset DATASET --json metrics.json"};
+  app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "no progress output on stderr");
+
+  ReconstructOptions rec;
+  std::string method = "diffuse", background = "median-mad";
+  auto* c_rec = app.add_subcommand("reconstruct", "build a model from a dataset's train views");
+  c_rec->add_option("dataset", rec.dataset, "dataset folder (with transforms.json)")->required();
+  c_rec->add_option("-o,--output", rec.output, "model file to write")->required();
+  c_rec->add_option("--method", method,
+                    "appearance model: raw (keep the direction quadtrees) or diffuse (background "
+                    "colour only); intuitive, phong, sh2, sh3, global and auto are planned")
+      ->capture_default_str();
+  c_rec->add_option("--voxel", rec.light_field.voxel_m,
+                    "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
+      ->capture_default_str();
+  c_rec->add_option("--voxel-scale", rec.light_field.voxel_scale,
+                    "multiplies the automatic voxel size")->capture_default_str();
+  c_rec->add_option("--quadtree-edge", rec.fit.quadtree_edge,
+                    "direction quadtree edge lq in elements (power of two)")->capture_default_str();
+  c_rec->add_option("--background", background,
+                    "background colour estimator: median-mad (robust) or seed-stddev (seed 3.2.1)")
+      ->capture_default_str();
+  c_rec->add_option("--timings", rec.timings_json, "write stage timings to this JSON file");
+
+  RenderCommandOptions ren;
+  auto* c_ren = app.add_subcommand("render", "render dataset cameras from a model");
+  c_ren->add_option("model", ren.model, "model file")->required();
+  c_ren->add_option("--dataset", ren.dataset, "dataset whose cameras to render")->required();
+  c_ren->add_option("--split", ren.split, "train, test or all")->capture_default_str();
+  c_ren->add_option("--frame", ren.frames, "frame index in transforms.json (repeatable; overrides --split)");
+  c_ren->add_option("-o,--output", ren.output, "OUTDIR: writes OUTDIR/<split>/NNN.exr (linear) and .png (sRGB)")->required();
+  c_ren->add_option("--splat-scale", ren.render.splat_scale, "splat size relative to the voxel footprint")->capture_default_str();
+  bool no_fill = false, no_png = false;
+  c_ren->add_flag("--no-fill", no_fill, "do not fill pinholes");
+  c_ren->add_flag("--no-png", no_png, "write only the EXR");
+
+  CompareOptions cmp;
+  auto* c_cmp = app.add_subcommand("compare", "metrics of rendered views against the ground truth");
+  c_cmp->add_option("renders", cmp.renders, "OUTDIR of lumitree render")->required();
+  c_cmp->add_option("--dataset", cmp.dataset, "dataset with the ground-truth views")->required();
+  c_cmp->add_option("--split", cmp.split, "train, test or all")->capture_default_str();
+  c_cmp->add_option("--json", cmp.json, "write per-view and mean metrics as JSON");
+
+  ExportOptions exp;
+  auto* c_exp = app.add_subcommand("export", "write the model's points and parameters as PLY");
+  c_exp->add_option("model", exp.model, "model file")->required();
+  c_exp->add_option("-o,--output", exp.output, "PLY file (binary little-endian)")->required();
+
+  InfoOptions info;
+  auto* c_info = app.add_subcommand("info", "print a JSON summary of a model");
+  c_info->add_option("model", info.model, "model file")->required();
+
+  int threads = 0;
+  for (auto* c : {c_rec, c_ren}) {
+    c->add_option("--threads", threads, "worker threads; 0 = every core")->capture_default_str();
+  }
+
+  CLI11_PARSE(app, argc, argv);
+  Progress::SetEnabled(!quiet);
+  Status status = Status::Ok();
+  if (*c_rec) {
+    auto m = ParseMethod(method);
+    auto b = ParseBackgroundEstimator(background);
+    if (!m) {
+      status = Status::Error("--method: unknown method " + method);
+    } else if (!b) {
+      status = Status::Error("--background: unknown estimator " + background);
+    } else {
+      rec.fit.method = *m;
+      rec.fit.background = *b;
+      rec.fit.threads = rec.light_field.threads = threads;
+      rec.fit.progress = rec.light_field.progress = !quiet;
+      status = RunReconstruct(rec);
+    }
+  } else if (*c_ren) {
+    ren.render.threads = threads;
+    ren.render.fill_pinholes = !no_fill;
+    ren.png = !no_png;
+    status = RunRender(ren);
+  } else if (*c_cmp) {
+    status = RunCompare(cmp);
+  } else if (*c_exp) {
+    status = RunExport(exp);
+  } else if (*c_info) {
+    status = RunInfo(info);
+  }
+  if (!status.ok()) {
+    std::fprintf(stderr, "lumitree: error: %s\n", status.message().c_str());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,47 @@
+#include <chrono>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "app/commands.h"
+#include "appearance/model_file.h"
+#include "io/dataset.h"
+#include "util/atomic_file.h"
+
+namespace lumitree {
+
+Status RunReconstruct(const ReconstructOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  if (Status s = o.fit.Check(); !s.ok()) return s;
+  if (Status s = o.light_field.Check(); !s.ok()) return s;
+  const auto t0 = Clock::now();
+  auto ds = LoadDataset(o.dataset);
+  if (!ds.ok()) return ds.status();
+  LightFieldTimings lt;
+  auto lf = BuildLightField(ds.value(), o.light_field, &lt);
+  if (!lf.ok()) return lf.status();
+  const auto t_fit = Clock::now();
+  auto model = FitModel(lf.value(), o.fit);
+  if (!model.ok()) return model.status();
+  const double fit_s = std::chrono::duration<double>(Clock::now() - t_fit).count();
+  const auto t_write = Clock::now();
+  if (Status s = WriteModel(o.output, model.value()); !s.ok()) return s;
+  const double write_s = std::chrono::duration<double>(Clock::now() - t_write).count();
+  const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::fprintf(stderr,
+               "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
+               "load %.2f s, octree %.2f s, fit %.2f s, write %.2f s\n",
+               model->leaf_count(), lf->samples.size(), lf->views, lf->voxel_m,
+               std::string(MethodName(o.fit.method)).c_str(), lt.load_s, lt.octree_s, fit_s,
+               write_s);
+  if (!o.timings_json.empty()) {
+    nlohmann::json j = {{"load_s", lt.load_s},   {"octree_s", lt.octree_s}, {"fit_s", fit_s},
+                        {"write_s", write_s},    {"total_s", total_s},
+                        {"leaves", model->leaf_count()}, {"samples", lf->samples.size()},
+                        {"voxel_m", lf->voxel_m}, {"method", MethodName(o.fit.method)}};
+    if (Status s = WriteFileAtomically(o.timings_json, j.dump(1) + "\n"); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+}  // namespace lumitree

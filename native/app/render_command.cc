@@ -1,0 +1,62 @@
+#include <cstdio>
+
+#include "app/commands.h"
+#include "appearance/model_file.h"
+#include "io/dataset.h"
+#include "io/image_write.h"
+#include "util/progress.h"
+
+namespace lumitree {
+
+Result<std::vector<const DatasetFrame*>> SelectFrames(const Dataset& ds, const std::string& split,
+                                                      const std::vector<int>& indices) {
+  std::vector<const DatasetFrame*> out;
+  if (!indices.empty()) {
+    for (int i : indices) {
+      if (i < 0 || i >= static_cast<int>(ds.frames.size())) {
+        return Status::Error("--frame " + std::to_string(i) + ": transforms.json has " +
+                             std::to_string(ds.frames.size()) + " frames");
+      }
+      out.push_back(&ds.frames[i]);
+    }
+    return out;
+  }
+  if (split == "all") {
+    for (const auto& f : ds.frames) out.push_back(&f);
+  } else if (split == "train" || split == "test") {
+    out = ds.Split(split);
+  } else {
+    return Status::Error("--split: expected train, test or all (got " + split + ")");
+  }
+  if (out.empty()) return Status::Error(ds.root.string() + ": no frames in split " + split);
+  return out;
+}
+
+Status RunRender(const RenderCommandOptions& o) {
+  if (Status s = o.render.Check(); !s.ok()) return s;
+  auto model = ReadModel(o.model);
+  if (!model.ok()) return model.status();
+  auto ds = LoadDataset(o.dataset);
+  if (!ds.ok()) return ds.status();
+  auto frames = SelectFrames(ds.value(), o.split, o.frames);
+  if (!frames.ok()) return frames.status();
+  Progress progress("render: views", frames->size(), true);
+  for (const DatasetFrame* f : frames.value()) {
+    const RenderedView view = RenderView(model.value(), f->camera, o.render);
+    std::filesystem::path exr = o.output / f->file_path;
+    exr.replace_extension(".exr");
+    std::error_code ec;
+    std::filesystem::create_directories(exr.parent_path(), ec);
+    if (ec) return Status::Error(exr.parent_path().string() + ": cannot create folder: " + ec.message());
+    if (Status s = WriteExr(exr, view.image); !s.ok()) return s;
+    if (o.png) {
+      std::filesystem::path png = exr;
+      png.replace_extension(".png");
+      if (Status s = WritePng(png, view.image); !s.ok()) return s;
+    }
+    progress.Advance();
+  }
+  return Status::Ok();
+}
+
+}  // namespace lumitree

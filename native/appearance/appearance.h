@@ -1,0 +1,44 @@
+// The appearance-model interface: what a leaf looks like from a direction, beyond its background
+// colour. Each --method is one implementation in its own file pair; fitting, storage, rendering
+// and export all go through this interface, so a new method touches nothing else.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "appearance/method.h"
+#include "util/bytes.h"
+#include "util/status.h"
+
+namespace lumitree {
+
+class Appearance {
+ public:
+  virtual ~Appearance() = default;
+  virtual Method method() const = 0;
+
+  // Linear radiance leaving `leaf` towards a camera in unit direction `dir_to_camera_in_world`,
+  // given the leaf's background colour. Finite for every unit direction.
+  virtual Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
+                                   const Eigen::Vector3d& dir_to_camera_in_world) const = 0;
+
+  // Highlights (lobes) stored for the leaf; 0 for models without lobes.
+  virtual size_t LobeCount(size_t /*leaf*/) const { return 0; }
+
+  // Bytes this model adds to the file beyond the per-leaf position and background.
+  virtual size_t PayloadBytes() const = 0;
+  virtual void Serialize(ByteWriter& out) const = 0;
+
+  // PLY export: names of the extra float columns, and one leaf's values for them.
+  virtual std::vector<std::string> PlyFloatNames() const { return {}; }
+  virtual void PlyFloats(size_t /*leaf*/, float* /*out*/) const {}
+};
+
+// Reads the payload written by Serialize for `method`; fails on truncation or bad values.
+Result<std::unique_ptr<Appearance>> DeserializeAppearance(Method method, ByteReader& in,
+                                                          size_t leaf_count);
+
+}  // namespace lumitree

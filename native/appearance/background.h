@@ -1,0 +1,34 @@
+// The background (diffuse) colour of a leaf (seed 3.2.1): the colour its samples show where no
+// highlight is. Two estimators, selectable with --background:
+//
+// * kSeedStdDev, the seed's equations 3.1-3.4: channel-wise mean and standard deviation, drop the
+//   outliers, average the rest. Its formulas have two slips (DESIGN section 7) that we fix: the
+//   means divide by n (the seed writes n - 1), and f in (3.3) keeps the inliers
+//   (|avg - col| <= dev) where the seed's f keeps the outliers; the second mean divides by the
+//   number of inliers.
+// * kMedianMad, robust: the channel-wise median, then the mean of the samples within 3 scaled
+//   MADs of it. A highlight or anti-aliasing outliers covering less than half of the samples do
+//   not move it, where they pull the seed's mean (seed chapter 5: "the detected color is always
+//   much more intense"). tests/native/appearance/background_test.cc measures the two.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string_view>
+
+#include <Eigen/Core>
+
+namespace lumitree {
+
+enum class BackgroundEstimator : uint32_t { kSeedStdDev = 0, kMedianMad = 1 };
+
+std::string_view BackgroundEstimatorName(BackgroundEstimator e);
+std::optional<BackgroundEstimator> ParseBackgroundEstimator(std::string_view name);
+
+// Both return zero for no colours.
+Eigen::Vector3f BackgroundSeedStdDev(std::span<const Eigen::Vector3f> colours);
+Eigen::Vector3f BackgroundMedianMad(std::span<const Eigen::Vector3f> colours);
+Eigen::Vector3f EstimateBackground(std::span<const Eigen::Vector3f> colours,
+                                   BackgroundEstimator estimator);
+
+}  // namespace lumitree

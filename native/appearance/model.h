@@ -1,0 +1,55 @@
+// A reconstructed model: per leaf a position and a background colour, plus the method's
+// appearance parameters. The direction quadtrees are gone once a model is fitted (seed 4.1.3),
+// except for --method raw, which keeps them as the reference.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "appearance/appearance.h"
+#include "appearance/background.h"
+#include "lightfield/light_field.h"
+
+namespace lumitree {
+
+struct Model {
+  Method method = Method::kDiffuse;
+  BackgroundEstimator background_estimator = BackgroundEstimator::kMedianMad;
+  double voxel_m = 0.0;
+  int quadtree_edge = 0;
+  uint64_t sample_count = 0;     // light-field samples the model was fitted from
+  uint64_t raw_bytes = 0;        // file size of the raw model of the same light field
+  std::vector<Eigen::Vector3f> position_m;
+  std::vector<Eigen::Vector3f> background_rgb;
+  std::unique_ptr<Appearance> appearance;
+
+  size_t leaf_count() const { return position_m.size(); }
+  Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3d& dir_to_camera_in_world) const {
+    return appearance->Radiance(leaf, background_rgb[leaf], dir_to_camera_in_world);
+  }
+};
+
+struct FitOptions {
+  Method method = Method::kDiffuse;
+  BackgroundEstimator background = BackgroundEstimator::kMedianMad;
+  int quadtree_edge = 64;  // direction quadtree edge lq, in elements (a power of two)
+  int threads = 0;
+  bool progress = true;
+
+  Status Check() const;
+};
+
+// Fits the model of `options.method` to every leaf of the light field, in parallel over leaves
+// (output identical for any thread count).
+Result<Model> FitModel(const LightField& light_field, const FitOptions& options);
+
+// Bytes of the per-leaf data every model stores: position and background (6 x float32).
+inline constexpr size_t kCommonBytesPerLeaf = 6 * sizeof(float);
+// Bytes of a model file before the per-leaf data: the 32-byte header and the fixed fields of the
+// payload (appearance/model_file.h).
+inline constexpr size_t kModelFixedBytes = 32 + 2 * sizeof(uint32_t) + sizeof(double) + 3 * sizeof(uint64_t);
+
+}  // namespace lumitree

@@ -1,0 +1,113 @@
+#include "appearance/model_file.h"
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "util/atomic_file.h"
+#include "util/checksum.h"
+
+namespace lumitree {
+namespace {
+
+constexpr char kMagic[8] = {'L', 'U', 'M', 'I', 'T', 'R', 'E', 'E'};
+
+std::string Payload(const Model& m) {
+  ByteWriter w;
+  w.Put<uint32_t>(static_cast<uint32_t>(m.background_estimator));
+  w.Put<uint32_t>(static_cast<uint32_t>(m.quadtree_edge));
+  w.Put<double>(m.voxel_m);
+  w.Put<uint64_t>(m.sample_count);
+  w.Put<uint64_t>(m.raw_bytes);
+  w.Put<uint64_t>(m.leaf_count());
+  for (size_t i = 0; i < m.leaf_count(); ++i) {
+    w.PutBytes(m.position_m[i].data(), 3 * sizeof(float));
+    w.PutBytes(m.background_rgb[i].data(), 3 * sizeof(float));
+  }
+  m.appearance->Serialize(w);
+  return std::move(w.bytes());
+}
+
+}  // namespace
+
+size_t ModelFileBytes(const Model& m) {
+  static_assert(kModelFixedBytes == kModelHeaderBytes + 2 * sizeof(uint32_t) + sizeof(double) +
+                                        3 * sizeof(uint64_t));
+  return kModelFixedBytes + m.leaf_count() * kCommonBytesPerLeaf + m.appearance->PayloadBytes();
+}
+
+Status WriteModel(const std::filesystem::path& path, const Model& model) {
+  const std::string payload = Payload(model);
+  ByteWriter w;
+  w.PutBytes(kMagic, sizeof(kMagic));
+  w.Put<uint32_t>(kModelFormatVersion);
+  w.Put<uint32_t>(static_cast<uint32_t>(model.method));
+  w.Put<uint64_t>(payload.size());
+  w.Put<uint64_t>(Fnv1a64(payload));
+  w.bytes() += payload;
+  return WriteFileAtomically(path, w.bytes());
+}
+
+Result<Model> ReadModel(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::Error(name + ": cannot open model (missing file?)");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string bytes = buffer.str();
+  ByteReader r(bytes);
+  char magic[8];
+  uint32_t version = 0, method = 0;
+  uint64_t size = 0, checksum = 0;
+  if (!r.GetBytes(magic, 8) || std::memcmp(magic, kMagic, 8) != 0) {
+    return Status::Error(name + ": not a lumitree model (bad magic)");
+  }
+  if (!r.Get(&version) || version != kModelFormatVersion) {
+    return Status::Error(name + ": model format version " + std::to_string(version) +
+                         " is not supported (this build reads " +
+                         std::to_string(kModelFormatVersion) + ")");
+  }
+  if (!r.Get(&method) || !r.Get(&size) || !r.Get(&checksum)) {
+    return Status::Error(name + ": truncated header");
+  }
+  if (size != r.remaining()) {
+    return Status::Error(name + ": payload is " + std::to_string(r.remaining()) +
+                         " bytes, header says " + std::to_string(size) + " (truncated?)");
+  }
+  const std::string_view payload(bytes.data() + kModelHeaderBytes, size);
+  if (Fnv1a64(payload) != checksum) return Status::Error(name + ": checksum mismatch (corrupt)");
+  if (method > static_cast<uint32_t>(Method::kAuto)) {
+    return Status::Error(name + ": method: unknown value " + std::to_string(method));
+  }
+  ByteReader p(payload);
+  Model m;
+  m.method = static_cast<Method>(method);
+  uint32_t estimator = 0, edge = 0;
+  uint64_t leaves = 0;
+  if (!p.Get(&estimator) || !p.Get(&edge) || !p.Get(&m.voxel_m) || !p.Get(&m.sample_count) ||
+      !p.Get(&m.raw_bytes) || !p.Get(&leaves)) {
+    return Status::Error(name + ": truncated payload");
+  }
+  m.background_estimator = static_cast<BackgroundEstimator>(estimator);
+  m.quadtree_edge = static_cast<int>(edge);
+  if (leaves * kCommonBytesPerLeaf > p.remaining()) return Status::Error(name + ": truncated leaves");
+  m.position_m.resize(leaves);
+  m.background_rgb.resize(leaves);
+  for (uint64_t i = 0; i < leaves; ++i) {
+    if (!p.GetBytes(m.position_m[i].data(), 3 * sizeof(float)) ||
+        !p.GetBytes(m.background_rgb[i].data(), 3 * sizeof(float))) {
+      return Status::Error(name + ": truncated leaves");
+    }
+    if (!m.position_m[i].allFinite() || !m.background_rgb[i].allFinite()) {
+      return Status::Error(name + ": leaf " + std::to_string(i) + ": non-finite value");
+    }
+  }
+  auto appearance = DeserializeAppearance(m.method, p, leaves);
+  if (!appearance.ok()) return Status::Error(name + ": " + appearance.message());
+  if (p.remaining() != 0) return Status::Error(name + ": trailing bytes after the payload");
+  m.appearance = std::move(appearance.value());
+  return m;
+}
+
+}  // namespace lumitree

@@ -1,0 +1,35 @@
+// The model file (DESIGN section 2.6). Little-endian, written atomically (temp file + rename).
+//
+//   offset  size  field
+//   0       8     magic "LUMITREE"
+//   8       4     u32 format version (kModelFormatVersion)
+//   12      4     u32 method (appearance/method.h)
+//   16      8     u64 payload size in bytes
+//   24      8     u64 FNV-1a 64 checksum of the payload
+//   32      ...   payload:
+//                   u32 background estimator, u32 quadtree edge,
+//                   f64 voxel edge (m), u64 sample count, u64 raw-model bytes, u64 leaf count,
+//                   leaf count x (f32 x, y, z position (m, world); f32 r, g, b background, linear)
+//                   then the method's own payload (Appearance::Serialize), e.g. for raw:
+//                   i32 quadtree edge, leaf count x u32 element count,
+//                   elements x (u16 x, u16 y, f32 r, g, b)
+#pragma once
+
+#include <filesystem>
+
+#include "appearance/model.h"
+
+namespace lumitree {
+
+inline constexpr uint32_t kModelFormatVersion = 1;
+inline constexpr size_t kModelHeaderBytes = 32;
+
+// The file's size for this model, without writing it.
+size_t ModelFileBytes(const Model& model);
+
+Status WriteModel(const std::filesystem::path& path, const Model& model);
+// Fails on a missing file, a wrong magic or version, truncation, a checksum mismatch or
+// non-finite values, naming the file.
+Result<Model> ReadModel(const std::filesystem::path& path);
+
+}  // namespace lumitree

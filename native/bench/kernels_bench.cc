@@ -1,0 +1,67 @@
+// Google Benchmark for the per-sample and per-leaf kernels. The end-to-end goals (load vs decode,
+// render vs Cycles, memory per sample) are measured by tools/bench-core on a real dataset.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "appearance/background.h"
+#include "geometry/direction_map.h"
+#include "lightfield/direction_quadtree.h"
+#include "lightfield/octree.h"
+
+namespace lumitree {
+namespace {
+
+std::vector<LightFieldSample> RandomSamples(size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> g;
+  std::vector<LightFieldSample> s(n);
+  for (auto& x : s) {
+    x.dir_to_camera = Eigen::Vector3f(g(rng), g(rng), std::abs(g(rng))).normalized();
+    x.rgb = Eigen::Vector3f(0.5f, 0.4f, 0.3f) + 0.01f * Eigen::Vector3f(g(rng), g(rng), g(rng));
+  }
+  return s;
+}
+
+void BM_DirectionToDisk(benchmark::State& state) {
+  const auto samples = RandomSamples(1024, 1);
+  const DirectionFrame frame;
+  for (auto _ : state) {
+    for (const auto& s : samples) benchmark::DoNotOptimize(frame.ToDisk(s.dir_to_camera.cast<double>()));
+  }
+  state.SetItemsProcessed(state.iterations() * samples.size());
+}
+BENCHMARK(BM_DirectionToDisk);
+
+void BM_MortonKey(benchmark::State& state) {
+  const OctreeGrid grid(Eigen::Vector3d::Zero(), 0.01, 12);
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u(0.0, 40.0);
+  std::vector<Eigen::Vector3d> pts(1024);
+  for (auto& p : pts) p = {u(rng), u(rng), u(rng)};
+  for (auto _ : state) {
+    for (const auto& p : pts) benchmark::DoNotOptimize(grid.KeyOf(p));
+  }
+  state.SetItemsProcessed(state.iterations() * pts.size());
+}
+BENCHMARK(BM_MortonKey);
+
+// One leaf of ~50 samples: its quadtree and background colour (the diffuse fit per leaf).
+void BM_DiffuseLeafFit(benchmark::State& state) {
+  const auto samples = RandomSamples(static_cast<size_t>(state.range(0)), 3);
+  const DirectionFrame frame;
+  const auto estimator = static_cast<BackgroundEstimator>(state.range(1));
+  std::vector<Eigen::Vector3f> colours;
+  for (auto _ : state) {
+    const auto q = DirectionQuadtree::Build(samples, frame, 64);
+    colours.clear();
+    for (const auto& e : q.elements()) colours.push_back(e.rgb);
+    benchmark::DoNotOptimize(EstimateBackground(colours, estimator));
+  }
+}
+BENCHMARK(BM_DiffuseLeafFit)->Args({50, 0})->Args({50, 1})->Args({500, 1});
+
+}  // namespace
+}  // namespace lumitree
+
+BENCHMARK_MAIN();

@@ -1,0 +1,39 @@
+// The dataset of DESIGN section 1: transforms.json plus one multilayer EXR per view.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "geometry/camera.h"
+#include "util/status.h"
+
+namespace lumitree {
+
+inline constexpr int kDatasetFormatVersion = 1;
+
+struct DatasetFrame {
+  int index = 0;               // position in transforms.json's frames
+  std::string file_path;       // as written, relative to the dataset folder
+  std::string split;           // "train" or "test"
+  std::string kind;            // "ring", "interpolation", "extrapolation" (may be empty)
+  PinholeCamera camera;
+};
+
+struct Dataset {
+  std::filesystem::path root;
+  std::vector<DatasetFrame> frames;
+  double depth_background_sentinel = 1e10;  // depth at or above this is background
+  double alpha_threshold = 0.5;             // alpha below this is background
+  nlohmann::json lumitree;                  // the whole `lumitree` block, for reports
+
+  std::vector<const DatasetFrame*> Split(const std::string& split) const;
+  std::filesystem::path PathOf(const DatasetFrame& frame) const { return root / frame.file_path; }
+};
+
+// Reads and validates DATASET/transforms.json. Fails with "file: field: problem".
+Result<Dataset> LoadDataset(const std::filesystem::path& root);
+
+}  // namespace lumitree

@@ -1,0 +1,143 @@
+#include "io/exr_view.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <optional>
+#include <string>
+
+namespace lumitree {
+namespace {
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// Index of the channel named `suffix` after a layer prefix (or exactly `flat`), if any.
+std::optional<int> FindChannel(const OIIO::ImageSpec& spec, const std::string& suffix,
+                               const std::string& flat) {
+  for (int c = 0; c < spec.nchannels; ++c) {
+    const std::string& name = spec.channelnames[c];
+    if (EndsWith(name, "." + suffix) || name == suffix || name == flat) return c;
+  }
+  return std::nullopt;
+}
+
+std::string Where(const std::filesystem::path& path, const std::string& channel) {
+  return path.string() + ": channel " + channel + ": ";
+}
+
+struct Decoded {
+  OIIO::ImageSpec spec;
+  std::vector<float> pixels;
+};
+
+Result<Decoded> Decode(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) return Status::Error(path.string() + ": missing file");
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) {
+    return Status::Error(path.string() + ": cannot read image (" + OIIO::geterror() + ")");
+  }
+  Decoded d;
+  d.spec = in->spec();
+  d.pixels.resize(static_cast<size_t>(d.spec.width) * d.spec.height * d.spec.nchannels);
+  const bool ok = in->read_image(0, 0, 0, d.spec.nchannels, OIIO::TypeDesc::FLOAT,
+                                 d.pixels.data());
+  std::string err = in->geterror();
+  in->close();
+  if (!ok) {
+    return Status::Error(path.string() + ": corrupt or truncated image (" +
+                         (err.empty() ? "read failed" : err) + ")");
+  }
+  return d;
+}
+
+}  // namespace
+
+Result<size_t> DecodeExrOnly(const std::filesystem::path& path) {
+  auto d = Decode(path);
+  if (!d.ok()) return d.status();
+  return d->pixels.size();
+}
+
+Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadOptions& options,
+                              int expected_w, int expected_h) {
+  auto decoded = Decode(path);
+  if (!decoded.ok()) return decoded.status();
+  const OIIO::ImageSpec& spec = decoded->spec;
+  const std::vector<float>& px = decoded->pixels;
+  if (expected_w > 0 && (spec.width != expected_w || spec.height != expected_h)) {
+    return Status::Error(path.string() + ": size " + std::to_string(spec.width) + "x" +
+                         std::to_string(spec.height) + " disagrees with transforms.json (w, h = " +
+                         std::to_string(expected_w) + "x" + std::to_string(expected_h) + ")");
+  }
+  ViewImage view;
+  view.width = spec.width;
+  view.height = spec.height;
+  const size_t n = view.pixels();
+  const int nch = spec.nchannels;
+
+  auto need = [&](const std::string& suffix, const std::string& flat) -> Result<int> {
+    auto c = FindChannel(spec, suffix, flat);
+    if (!c) return Status::Error(Where(path, suffix) + "missing");
+    return *c;
+  };
+  // Copies one channel into dst[k * stride + offset], checking values.
+  auto copy = [&](int channel, const std::string& label, std::vector<float>& dst, int stride,
+                  int offset, bool allow_pos_inf) -> Status {
+    for (size_t p = 0; p < n; ++p) {
+      const float v = px[p * nch + channel];
+      if (std::isnan(v) || (std::isinf(v) && !(allow_pos_inf && v > 0))) {
+        return Status::Error(Where(path, label) + (std::isnan(v) ? "NaN" : "Inf") +
+                             " at pixel (" + std::to_string(p % view.width) + ", " +
+                             std::to_string(p / view.width) + ")");
+      }
+      dst[p * stride + offset] = v;
+    }
+    return Status::Ok();
+  };
+
+  view.rgb.resize(3 * n);
+  const char* rgb_names[3] = {"R", "G", "B"};
+  for (int k = 0; k < 3; ++k) {
+    auto c = need(std::string("Combined.") + rgb_names[k], rgb_names[k]);
+    if (!c.ok()) return c.status();
+    if (Status s = copy(c.value(), std::string("Combined.") + rgb_names[k], view.rgb, 3, k, false);
+        !s.ok()) {
+      return s;
+    }
+  }
+  if (options.need_alpha) {
+    auto c = need("Combined.A", "A");
+    if (!c.ok()) return c.status();
+    view.alpha.resize(n);
+    if (Status s = copy(c.value(), "Combined.A", view.alpha, 1, 0, false); !s.ok()) return s;
+  }
+  if (options.need_depth) {
+    auto c = need("Depth.Z", "Z");
+    if (!c.ok()) return c.status();
+    view.depth_m.resize(n);
+    if (Status s = copy(c.value(), "Depth.Z", view.depth_m, 1, 0, true); !s.ok()) return s;
+  }
+  if (options.want_glossy) {
+    std::vector<float> glossy(3 * n, 0.0f), part(3 * n);
+    bool any = false;
+    for (const char* pass : {"GlossDir", "GlossInd"}) {
+      for (int k = 0; k < 3; ++k) {
+        auto c = FindChannel(spec, std::string(pass) + "." + rgb_names[k], "");
+        if (!c) continue;
+        any = true;
+        if (Status s = copy(*c, std::string(pass) + "." + rgb_names[k], part, 3, k, false);
+            !s.ok()) {
+          return s;
+        }
+      }
+      for (size_t i = 0; i < 3 * n && any; ++i) glossy[i] += part[i];
+      std::fill(part.begin(), part.end(), 0.0f);
+    }
+    if (any) view.glossy = std::move(glossy);
+  }
+  return view;
+}
+
+}  // namespace lumitree

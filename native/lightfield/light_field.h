@@ -1,0 +1,58 @@
+// Stage 2-3 of reconstruction (seed 2.3; DESIGN section 2): every surface pixel of every train
+// view unprojected by planar depth into a world point, binned into the leaves of a sparse octree.
+// Each leaf keeps the mean of its points and all of its samples (colour + direction to camera).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "io/dataset.h"
+#include "lightfield/octree.h"
+#include "lightfield/sample.h"
+#include "util/status.h"
+
+namespace lumitree {
+
+struct LightFieldOptions {
+  // Leaf edge in metres; 0 = automatic: the median pixel footprint (depth / focal length) over
+  // the train views' surface pixels, times `voxel_scale`.
+  double voxel_m = 0.0;
+  double voxel_scale = 1.0;
+  int threads = 0;  // 0 = every core
+  bool progress = true;
+
+  Status Check() const;
+};
+
+struct LightFieldTimings {
+  double load_s = 0.0;       // decode and validate the EXRs, unproject
+  double octree_s = 0.0;     // voxel size, keys, sort, leaves
+};
+
+struct LightField {
+  Octree octree{OctreeGrid(Eigen::Vector3d::Zero(), 1.0, 0), {}};
+  std::vector<Eigen::Vector3f> leaf_position_m;  // mean of the unprojected points in each leaf
+  std::vector<uint64_t> leaf_offset;             // leaf i owns samples [offset[i], offset[i + 1])
+  std::vector<LightFieldSample> samples;
+  double voxel_m = 0.0;
+  size_t views = 0;
+
+  size_t leaf_count() const { return leaf_position_m.size(); }
+  std::span<const LightFieldSample> SamplesOf(size_t leaf) const {
+    return {samples.data() + leaf_offset[leaf], samples.data() + leaf_offset[leaf + 1]};
+  }
+};
+
+// The surface-sample mask (DESIGN section 1): alpha at or above the threshold, depth positive,
+// finite and below the background sentinel.
+inline bool IsSurfacePixel(float alpha, float depth_m, const Dataset& ds) {
+  return alpha >= ds.alpha_threshold && depth_m > 0.0f && std::isfinite(depth_m) &&
+         depth_m < ds.depth_background_sentinel;
+}
+
+Result<LightField> BuildLightField(const Dataset& dataset, const LightFieldOptions& options,
+                                   LightFieldTimings* timings = nullptr);
+
+}  // namespace lumitree

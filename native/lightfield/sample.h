@@ -1,0 +1,17 @@
+#pragma once
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+namespace lumitree {
+
+// One light-field sample (seed 2.3): the colour a train view saw at a surface point and the unit
+// direction from that point towards the camera, in the world frame.
+struct LightFieldSample {
+  Eigen::Vector3f rgb;            // linear radiance
+  Eigen::Vector3f dir_to_camera;  // unit, world frame
+  uint32_t view;                  // index into the dataset's frames
+};
+
+}  // namespace lumitree

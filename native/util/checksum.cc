@@ -1,0 +1,14 @@
+#include "util/checksum.h"
+
+namespace lumitree {
+
+uint64_t Fnv1a64(std::string_view bytes) {
+  uint64_t hash = 0xcbf29ce484222325ull;  // FNV offset basis
+  for (unsigned char c : bytes) {
+    hash ^= c;
+    hash *= 0x100000001b3ull;  // FNV prime
+  }
+  return hash;
+}
+
+}  // namespace lumitree

@@ -1,0 +1,50 @@
+// Static-chunked parallel loops: each worker gets a fixed contiguous range, so results written to
+// per-index slots are identical for any thread count, and per-worker results merged in worker
+// order are identical for a given thread count.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <thread>
+#include <vector>
+
+namespace lumitree {
+
+// 0 means every core.
+inline int ResolveThreads(int requested) {
+  if (requested > 0) return requested;
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+// Calls fn(begin, end, worker) on [0, n) split into `threads` contiguous ranges.
+template <typename Fn>
+void ParallelRanges(size_t n, int threads, Fn&& fn) {
+  const size_t workers = std::max<size_t>(1, std::min<size_t>(ResolveThreads(threads), n));
+  if (workers == 1) {
+    fn(size_t{0}, n, 0);
+    return;
+  }
+  std::vector<std::thread> pool;
+  pool.reserve(workers);
+  for (size_t w = 0; w < workers; ++w) {
+    const size_t begin = n * w / workers;
+    const size_t end = n * (w + 1) / workers;
+    pool.emplace_back([&fn, begin, end, w] { fn(begin, end, static_cast<int>(w)); });
+  }
+  for (auto& t : pool) t.join();
+}
+
+// Calls fn(i) for every i in [0, n).
+template <typename Fn>
+void ParallelFor(size_t n, int threads, Fn&& fn) {
+  ParallelRanges(n, threads, [&fn](size_t begin, size_t end, int) {
+    for (size_t i = begin; i < end; ++i) fn(i);
+  });
+}
+
+// Number of workers ParallelRanges will use for n items.
+inline int WorkerCount(size_t n, int threads) {
+  return static_cast<int>(std::max<size_t>(1, std::min<size_t>(ResolveThreads(threads), n)));
+}
+
+}  // namespace lumitree

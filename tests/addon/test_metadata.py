@@ -1,0 +1,64 @@
+import copy
+import json
+
+import pytest
+
+from lumitree.core import effects, metadata
+from lumitree.core.intrinsics import intrinsics_from_blender
+from lumitree.core.rings import RingSettings, ring_poses, held_out_poses
+
+
+def make_doc():
+    s = RingSettings(rings=2, per_ring=3, test_views=2)
+    poses = ring_poses(s, (0, 0, 0), 5.0) + held_out_poses(s, (0, 0, 0), 5.0)
+    frames = [metadata.frame_entry(i, p, f"{p.split}/{i:03d}.exr") for i, p in enumerate(poses)]
+    intr = intrinsics_from_blender(50, 36, 36, "AUTO", 32, 32)
+    return metadata.build_transforms(
+        intr, frames, blender_version="3.4.1", engine="CYCLES", samples=8,
+        effects=effects.normalise_effects(["shadows"]),
+        light_paths=effects.light_paths_for(["shadows"]).as_dict(), render_bias={},
+        truth={"lights": [], "materials": {}}, ring={}, channels={"depth": "Depth.Z"})
+
+
+def test_built_document_is_valid_and_json_serialisable():
+    doc = make_doc()
+    assert metadata.validate_transforms(doc) == []
+    again = json.loads(json.dumps(doc))
+    assert metadata.validate_transforms(again) == []
+    # nerfstudio's keys are present with their meaning
+    for key in ("w", "h", "fl_x", "fl_y", "cx", "cy", "camera_angle_x"):
+        assert key in doc
+    assert all("file_path" in f and "transform_matrix" in f for f in doc["frames"])
+    assert doc["lumitree"]["depth"]["semantics"] == "planar"
+
+
+@pytest.mark.parametrize("mutate, field", [
+    (lambda d: d.pop("fl_x"), "fl_x"),
+    (lambda d: d.__setitem__("w", 0), "w"),
+    (lambda d: d["frames"][0]["transform_matrix"][1].__setitem__(2, float("nan")),
+     "frames[0].transform_matrix"),
+    (lambda d: d["lumitree"].__setitem__("format_version", 99), "lumitree.format_version"),
+    (lambda d: d["frames"][1].__setitem__("split", "val"), "frames[1].split"),
+    (lambda d: d.__setitem__("frames", [f for f in d["frames"] if f["split"] == "test"]),
+     "frames"),
+])
+def test_each_schema_problem_names_its_field(mutate, field):
+    doc = copy.deepcopy(make_doc())
+    mutate(doc)
+    errors = metadata.validate_transforms(doc)
+    assert errors and any(e.startswith(field) for e in errors), errors
+
+
+def test_effects_decide_light_paths():
+    direct = effects.light_paths_for([])
+    assert direct.max_bounces == 0 and not direct.cast_shadows
+    assert not direct.caustics_reflective
+    shadows = effects.light_paths_for(["shadows"])
+    assert shadows.cast_shadows and shadows.glossy_bounces == 0
+    glossy = effects.light_paths_for(["glossy_interreflection", "caustics"])
+    assert glossy.glossy_bounces > 0 and glossy.max_bounces >= glossy.glossy_bounces
+    assert glossy.caustics_reflective and glossy.diffuse_bounces == 0
+    assert effects.normalise_effects(["shadows", "shadows", " "]) == \
+        ["direct_highlights", "shadows"]
+    with pytest.raises(ValueError, match="unknown effect"):
+        effects.normalise_effects(["lens_flare"])

@@ -1,0 +1,22 @@
+# Tests mirror native/: one binary per library.
+add_library(lumitree_test_main STATIC test_main.cc)
+target_link_libraries(lumitree_test_main PUBLIC GTest::gtest)
+
+lumitree_test(geometry_test
+  SOURCES geometry/camera_test.cc geometry/direction_map_test.cc
+  DEPS lumitree_geometry)
+lumitree_test(io_test
+  SOURCES io/dataset_test.cc io/exr_view_test.cc
+  DEPS lumitree_io PkgConfig::OIIO)
+lumitree_test(lightfield_test
+  SOURCES lightfield/octree_test.cc lightfield/direction_quadtree_test.cc
+  DEPS lumitree_lightfield)
+lumitree_test(appearance_test
+  SOURCES appearance/background_test.cc appearance/model_file_test.cc
+  DEPS lumitree_appearance)
+lumitree_test(render_test
+  SOURCES render/splat_renderer_test.cc
+  DEPS lumitree_render)
+lumitree_test(metrics_test
+  SOURCES metrics/image_metrics_test.cc
+  DEPS lumitree_metrics)

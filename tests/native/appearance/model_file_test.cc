@@ -1,0 +1,114 @@
+#include "appearance/model_file.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <random>
+
+#include "appearance/diffuse_appearance.h"
+#include "appearance/raw_appearance.h"
+
+namespace lumitree {
+namespace {
+
+std::filesystem::path TempPath(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("lumitree_model_test_" + std::to_string(::getpid()) + "_" + name);
+}
+
+Model MakeRawModel() {
+  std::mt19937 rng(5);
+  std::normal_distribution<float> g;
+  Model m;
+  m.method = Method::kRaw;
+  m.voxel_m = 0.02;
+  m.quadtree_edge = 16;
+  auto raw = std::make_unique<RawAppearance>(16, DirectionFrame());
+  for (int leaf = 0; leaf < 5; ++leaf) {
+    m.position_m.emplace_back(g(rng), g(rng), g(rng));
+    m.background_rgb.emplace_back(0.1f * leaf, 0.2f, 0.3f);
+    std::vector<LightFieldSample> s;
+    for (int k = 0; k < leaf * 3; ++k) {
+      s.push_back({Eigen::Vector3f(0.5f, 0.5f, float(k)),
+                   Eigen::Vector3f(g(rng), g(rng), std::abs(g(rng))).normalized(), 0});
+    }
+    raw->AddLeaf(DirectionQuadtree::Build(s, DirectionFrame(), 16));
+  }
+  m.sample_count = 30;
+  m.appearance = std::move(raw);
+  m.raw_bytes = ModelFileBytes(m);
+  return m;
+}
+
+std::string ReadAll(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+void WriteAll(const std::filesystem::path& p, const std::string& bytes) {
+  std::ofstream(p, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+TEST(ModelFile, RawRoundTripRendersIdentically) {
+  const Model m = MakeRawModel();
+  const auto path = TempPath("raw.lumitree");
+  ASSERT_TRUE(WriteModel(path, m).ok());
+  EXPECT_EQ(std::filesystem::file_size(path), ModelFileBytes(m));
+  auto back = ReadModel(path);
+  ASSERT_TRUE(back.ok()) << back.message();
+  ASSERT_EQ(back->leaf_count(), m.leaf_count());
+  EXPECT_EQ(back->method, Method::kRaw);
+  EXPECT_EQ(back->voxel_m, m.voxel_m);
+  const Eigen::Vector3d dirs[] = {{0, 0, 1}, {1, 0, 0.2}, {-0.3, 0.5, 0.8}};
+  for (size_t i = 0; i < m.leaf_count(); ++i) {
+    EXPECT_EQ(back->position_m[i], m.position_m[i]);
+    for (const auto& d : dirs) EXPECT_EQ(back->Radiance(i, d.normalized()), m.Radiance(i, d.normalized()));
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(ModelFile, DiffuseRoundTrip) {
+  Model m = MakeRawModel();
+  m.method = Method::kDiffuse;
+  m.appearance = std::make_unique<DiffuseAppearance>();
+  const auto path = TempPath("diffuse.lumitree");
+  ASSERT_TRUE(WriteModel(path, m).ok());
+  auto back = ReadModel(path);
+  ASSERT_TRUE(back.ok()) << back.message();
+  EXPECT_EQ(back->Radiance(3, Eigen::Vector3d::UnitZ()), m.background_rgb[3]);
+  EXPECT_EQ(std::filesystem::file_size(path), kModelFixedBytes + 5 * kCommonBytesPerLeaf);
+  std::filesystem::remove(path);
+}
+
+TEST(ModelFile, TruncationCorruptionAndForeignFilesAreErrorsNamingTheFile) {
+  const auto path = TempPath("bad.lumitree");
+  ASSERT_TRUE(WriteModel(path, MakeRawModel()).ok());
+  const std::string good = ReadAll(path);
+  for (size_t cut : {size_t{0}, size_t{7}, size_t{31}, good.size() / 2, good.size() - 1}) {
+    WriteAll(path, good.substr(0, cut));
+    auto r = ReadModel(path);
+    ASSERT_FALSE(r.ok()) << cut;
+    EXPECT_NE(r.message().find(path.string()), std::string::npos) << r.message();
+  }
+  std::string flipped = good;
+  flipped[good.size() - 3] ^= 0x40;
+  WriteAll(path, flipped);
+  EXPECT_NE(ReadModel(path).message().find("checksum"), std::string::npos);
+  std::string version = good;
+  version[8] = 99;
+  WriteAll(path, version);
+  EXPECT_NE(ReadModel(path).message().find("version"), std::string::npos);
+  WriteAll(path, "ply\nformat binary_little_endian 1.0\n");
+  EXPECT_NE(ReadModel(path).message().find("magic"), std::string::npos);
+  std::filesystem::remove(path);
+  EXPECT_FALSE(ReadModel(path).ok());
+}
+
+TEST(ModelFile, FailedWriteLeavesNothing) {
+  const auto dir = TempPath("no_such_dir");
+  EXPECT_FALSE(WriteModel(dir / "m.lumitree", MakeRawModel()).ok());
+  EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
+}  // namespace
+}  // namespace lumitree

@@ -1,0 +1,66 @@
+#include "lightfield/octree.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace lumitree {
+namespace {
+
+TEST(Morton, RoundTripsAndInterleaves) {
+  EXPECT_EQ(MortonEncode(1, 0, 0), 1u);
+  EXPECT_EQ(MortonEncode(0, 1, 0), 2u);
+  EXPECT_EQ(MortonEncode(0, 0, 1), 4u);
+  EXPECT_EQ(MortonEncode(1, 1, 1) << 3, MortonEncode(2, 2, 2));  // a child is its parent << 3
+  std::mt19937 rng(1);
+  std::uniform_int_distribution<uint32_t> u(0, (1u << 21) - 1);
+  for (int i = 0; i < 1000; ++i) {
+    const uint32_t x = u(rng), y = u(rng), z = u(rng);
+    EXPECT_EQ(MortonDecode(MortonEncode(x, y, z)), Eigen::Vector3i(x, y, z));
+  }
+}
+
+TEST(OctreeGrid, PointsOnCellFacesGoToTheUpperCell) {
+  const OctreeGrid grid(Eigen::Vector3d(0, 0, 0), 0.5, 2);  // 4 cells per axis: [0, 2)
+  // x = 1 is the face between cells 1 and 2 along x; the largest double below it is in cell 1.
+  EXPECT_EQ(grid.CellOf(*grid.KeyOf({1.0, 0.0, 0.0})), Eigen::Vector3i(2, 0, 0));
+  EXPECT_EQ(grid.CellOf(*grid.KeyOf({std::nextafter(1.0, 0.0), 0.0, 0.0})), Eigen::Vector3i(1, 0, 0));
+  EXPECT_EQ(grid.CellOf(*grid.KeyOf({0.5, 1.5, std::nextafter(1.5, 0.0)})), Eigen::Vector3i(1, 3, 2));
+  // The lower corner is inside, the upper faces are outside, NaN is outside.
+  EXPECT_TRUE(grid.KeyOf({0.0, 0.0, 0.0}).has_value());
+  EXPECT_FALSE(grid.KeyOf({2.0, 0.5, 0.5}).has_value());
+  EXPECT_FALSE(grid.KeyOf({0.5, std::nextafter(0.0, -1.0), 0.5}).has_value());
+  EXPECT_FALSE(grid.KeyOf({std::nan(""), 0.0, 0.0}).has_value());
+  // Cell boxes contain their centre and tile the grid.
+  const uint64_t key = *grid.KeyOf({0.3, 1.2, 1.9});
+  EXPECT_TRUE(grid.CellBox(key).contains(grid.CellCentre(key)));
+  EXPECT_TRUE(grid.CellBox(key).contains(Eigen::Vector3d(0.3, 1.2, 1.9)));
+}
+
+TEST(OctreeGrid, CoveringIncludesTheUpperBound) {
+  Eigen::AlignedBox3d box(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1.0, 0.5, 0.25));
+  auto grid = OctreeGrid::Covering(box, 0.25);
+  ASSERT_TRUE(grid.ok());
+  EXPECT_EQ(grid->levels(), 3);  // 1.0 / 0.25 = 4 cells + the face at 1.0 -> 8 = 2^3
+  EXPECT_TRUE(grid->KeyOf(box.max()).has_value());
+  EXPECT_FALSE(OctreeGrid::Covering(box, 1e-9).ok());  // > 2^21 cells per axis
+  EXPECT_FALSE(OctreeGrid::Covering(box, 0.0).ok());
+}
+
+TEST(Octree, FindsExactlyTheInsertedLeaves) {
+  const OctreeGrid grid(Eigen::Vector3d::Zero(), 1.0, 3);
+  std::vector<uint64_t> keys = {*grid.KeyOf({0.5, 0.5, 0.5}), *grid.KeyOf({7.0, 7.0, 7.0}),
+                                *grid.KeyOf({1.0, 0.0, 0.0})};
+  std::sort(keys.begin(), keys.end());
+  const Octree tree(grid, keys);
+  EXPECT_EQ(tree.leaf_count(), 3u);
+  EXPECT_TRUE(tree.FindLeaf({0.99, 0.0, 0.0}).has_value());
+  EXPECT_TRUE(tree.FindLeaf({1.0, 0.0, 0.0}).has_value());  // boundary: the upper cell (1,0,0)
+  EXPECT_FALSE(tree.FindLeaf({2.0, 0.0, 0.0}).has_value());
+  EXPECT_FALSE(tree.FindLeaf({8.0, 0.0, 0.0}).has_value());
+  // Nodes: 3 leaves; level 1 parents: (0,0,0) shared by two, (3,3,3) -> 2; level 2: 2; root: 1.
+  EXPECT_EQ(tree.NodeCount(), 3u + 2u + 2u + 1u);
+}
+
+}  // namespace
+}  // namespace lumitree
