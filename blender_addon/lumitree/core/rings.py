@@ -25,6 +25,9 @@ class RingSettings:
     elevation_max_deg: float = 70.0  # highest ring
     stagger_deg: float | None = None  # azimuth offset added per ring; None = half a camera step
     test_views: int = 8              # held-out views, half interpolation, half extrapolation
+    # Test views below the rings stay at or above this elevation: a scene standing on a ground
+    # plane is not judged from underneath the plane, where no train view looked.
+    extrapolation_floor_deg: float = 0.0
 
     def check(self) -> List[str]:
         """Returns one message per invalid field; empty when the settings are usable."""
@@ -152,14 +155,16 @@ def ring_poses(settings: RingSettings, target: Sequence[float], radius: float) -
 def held_out_poses(settings: RingSettings, target: Sequence[float], radius: float) -> List[CameraPose]:
     """Held-out cameras. The first half lie between the rings (midway in elevation and in azimuth
     between neighbouring train cameras): interpolation. The rest lie outside the rings' elevation
-    range, alternately above and below, by one ring step (at least 10 deg) and clamped to the
-    poles: extrapolation, where the seed (chapter 5) reports bright patches."""
+    range, alternately above and below, by one ring step (at least 10 deg), clamped to the pole
+    above and to `extrapolation_floor_deg` below (halving the step while it would cross it):
+    extrapolation, where the seed (chapter 5) reports bright patches."""
     count = settings.test_views
     n_interp = (count + 1) // 2
     poses = []
     gap = settings.elevation_step_deg
     for t in range(n_interp):
-        k = t % (settings.rings - 1) if settings.rings > 1 else 0
+        # Spread over the gaps between rings: view t sits in gap k, evenly from bottom to top.
+        k = math.floor((t + 0.5) * (settings.rings - 1) / n_interp) if settings.rings > 1 else 0
         elevation = settings.elevation_min_deg + (k + 0.5 if settings.rings > 1 else 0.0) * gap
         # Golden-ratio slots spread the views around without repeating one. Within a slot, the
         # azimuth is midway between the cameras of ring k and those of ring k + 1, which the
@@ -176,7 +181,11 @@ def held_out_poses(settings: RingSettings, target: Sequence[float], radius: floa
         if above:
             elevation = min(90.0, settings.elevation_max_deg + level * out_step)
         else:
-            elevation = max(-90.0, settings.elevation_min_deg - level * out_step)
+            floor = min(settings.extrapolation_floor_deg, settings.elevation_min_deg)
+            room = settings.elevation_min_deg - floor
+            # Below the rings, levels approach the floor: step, then half the remaining room...
+            elevation = settings.elevation_min_deg - min(level * out_step, room * (1 - 0.5 ** level))
+            elevation = max(-90.0, elevation)
         azimuth = (t * 137.50776405003785 + 0.25 * settings.azimuth_step_deg) % 360.0
         poses.append(orbit_pose(target, radius, elevation, azimuth, "test", "extrapolation", -1))
     return poses

@@ -1,0 +1,32 @@
+"""End-to-end fixtures: tiny datasets rendered by the add-on once per session."""
+import os
+import subprocess
+
+import pytest
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+LUMITREE = os.path.join(ROOT, "build", "bin", "lumitree")
+RENDER_DATASET = os.path.join(ROOT, "tools", "render-dataset")
+
+# 64 px, 8 samples: the full 8 x 8 ring plus 8 test views renders in a few seconds.
+TINY = ["--resolution", "64", "--samples", "8"]
+
+
+def lumitree(*args, check=True):
+    proc = subprocess.run([LUMITREE, "-q", *map(str, args)], capture_output=True, text=True,
+                          timeout=600)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"lumitree {' '.join(map(str, args))} failed: {proc.stderr}")
+    return proc
+
+
+@pytest.fixture(scope="session")
+def datasets(tmp_path_factory):
+    root = tmp_path_factory.mktemp("datasets")
+    out = {}
+    for scene in ("glossy_spheres", "diffuse_only"):
+        path = root / scene
+        subprocess.run([RENDER_DATASET, os.path.join(ROOT, "example_scenes", f"{scene}.py"),
+                        "-o", str(path), *TINY], check=True, capture_output=True, timeout=900)
+        out[scene] = path
+    return out

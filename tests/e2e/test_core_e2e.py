@@ -1,0 +1,231 @@
+"""Dataset -> lumitree reconstruct/render/compare/export/info, on datasets made by the add-on."""
+import json
+import os
+import shutil
+import struct
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+
+from conftest import lumitree
+
+
+def metrics(tmp_path, dataset, method, split, name):
+    model = tmp_path / f"{name}.lumitree"
+    lumitree("reconstruct", dataset, "-o", model, "--method", method)
+    lumitree("render", model, "--dataset", dataset, "--split", split, "-o", tmp_path / name)
+    lumitree("compare", tmp_path / name, "--dataset", dataset, "--split", split,
+             "--json", tmp_path / f"{name}.json")
+    return json.loads((tmp_path / f"{name}.json").read_text()), model
+
+
+def test_raw_model_rerenders_the_train_views(datasets, tmp_path):
+    doc, model = metrics(tmp_path, datasets["glossy_spheres"], "raw", "train", "raw_train")
+    assert len(doc["views"]) == 64
+    # Measured at 64 px / 8 spp: mean PSNR 20.7 dB, SSIM 0.88, Yee 2.1%. At this size most of the
+    # error sits on silhouettes and shadow edges one voxel (one pixel) wide; see the issue note for
+    # 256 px. Bounds leave ~1 dB margin.
+    assert doc["mean"]["psnr"] > 19.5
+    assert doc["mean"]["ssim"] > 0.85
+    assert doc["mean"]["yee_fail_fraction"] < 0.04
+    for v in doc["views"]:
+        assert all(np.isfinite(v[k]) for k in ("psnr", "ssim", "yee_fail_fraction"))
+    # Rendered views exist as linear EXR and sRGB PNG.
+    assert (tmp_path / "raw_train" / "train" / "000.exr").is_file()
+    assert (tmp_path / "raw_train" / "train" / "000.png").is_file()
+
+
+def test_diffuse_model_reproduces_a_diffuse_scene(datasets, tmp_path):
+    doc, model = metrics(tmp_path, datasets["diffuse_only"], "diffuse", "test", "diffuse_test")
+    # Measured: test-view PSNR 21.0 dB, SSIM 0.85 (raw: 20.7 / 0.84), i.e. the 24-byte diffuse
+    # leaf loses nothing against the full quadtree on a scene without view dependence.
+    assert doc["mean"]["psnr"] > 20.0
+    assert doc["mean"]["ssim"] > 0.82
+    raw, _ = metrics(tmp_path, datasets["diffuse_only"], "raw", "test", "raw_test")
+    assert doc["mean"]["psnr"] > raw["mean"]["psnr"] - 0.5
+    kinds = {v["kind"] for v in doc["views"]}
+    assert kinds == {"interpolation", "extrapolation"}
+    assert set(doc["mean_by_kind"]) == kinds
+
+
+def test_info_and_export(datasets, tmp_path):
+    ds = datasets["glossy_spheres"]
+    lumitree("reconstruct", ds, "-o", tmp_path / "raw.lt", "--method", "raw")
+    lumitree("reconstruct", ds, "-o", tmp_path / "diffuse.lt", "--method", "diffuse")
+    raw = json.loads(lumitree("info", tmp_path / "raw.lt").stdout)
+    diffuse = json.loads(lumitree("info", tmp_path / "diffuse.lt").stdout)
+    for key in ("leaves", "samples", "method", "lobes_per_leaf_mean", "bytes_per_leaf",
+                "compression_vs_raw"):
+        assert key in raw and key in diffuse
+    assert raw["leaves"] == diffuse["leaves"] and raw["samples"] == diffuse["samples"]
+    assert raw["compression_vs_raw"] == pytest.approx(1.0)
+    assert diffuse["bytes_per_leaf"] < 25  # 24 bytes per leaf plus the fixed header
+    assert diffuse["compression_vs_raw"] > 5
+    assert os.path.getsize(tmp_path / "diffuse.lt") == diffuse["bytes_total"]
+
+    lumitree("export", tmp_path / "diffuse.lt", "-o", tmp_path / "points.ply")
+    data = (tmp_path / "points.ply").read_bytes()
+    header, body = data.split(b"end_header\n", 1)
+    lines = header.decode().splitlines()
+    assert lines[:2] == ["ply", "format binary_little_endian 1.0"]
+    assert f"element vertex {diffuse['leaves']}" in lines
+    props = [l.split()[-1] for l in lines if l.startswith("property")]
+    assert props == ["x", "y", "z", "red", "green", "blue", "bg_r", "bg_g", "bg_b"]
+    row = 3 * 4 + 3 + 3 * 4
+    assert len(body) == row * diffuse["leaves"]
+    x, y, z = struct.unpack_from("<3f", body, 0)
+    assert all(np.isfinite((x, y, z)))
+
+
+def test_output_does_not_depend_on_thread_count(datasets, tmp_path):
+    ds = datasets["glossy_spheres"]
+    lumitree("reconstruct", ds, "-o", tmp_path / "t1.lt", "--method", "raw", "--threads", "1")
+    lumitree("reconstruct", ds, "-o", tmp_path / "t3.lt", "--method", "raw", "--threads", "3")
+    assert (tmp_path / "t1.lt").read_bytes() == (tmp_path / "t3.lt").read_bytes()
+    lumitree("render", tmp_path / "t1.lt", "--dataset", ds, "--frame", "70", "-o", tmp_path / "a",
+             "--threads", "1")
+    lumitree("render", tmp_path / "t1.lt", "--dataset", ds, "--frame", "70", "-o", tmp_path / "b",
+             "--threads", "3")
+    # Pixels, not bytes: the EXR header carries a DateTime.
+    _, a = read_exr(tmp_path / "a" / "test" / "006.exr")
+    _, b = read_exr(tmp_path / "b" / "test" / "006.exr")
+    assert a.shape == (64, 64, 4) and np.array_equal(a, b)
+
+
+# --- bad input: one line naming the file and the field, non-zero exit, no model left ----------
+
+def write_exr(path, channels, pixels):
+    spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], len(channels), "float")
+    spec.channelnames = channels
+    out = oiio.ImageOutput.create(str(path))
+    out.open(str(path), spec)
+    out.write_image(np.ascontiguousarray(pixels, dtype=np.float32))
+    out.close()
+
+
+def read_exr(path):
+    inp = oiio.ImageInput.open(str(path))
+    spec = inp.spec()
+    px = inp.read_image("float")
+    inp.close()
+    return list(spec.channelnames), px
+
+
+def corrupt_truncate(ds):
+    f = ds / "train" / "003.exr"
+    f.write_bytes(f.read_bytes()[:2000])
+    return "train/003.exr"
+
+
+def corrupt_garbage(ds):
+    (ds / "train" / "004.exr").write_bytes(b"not an exr at all" * 10)
+    return "train/004.exr"
+
+
+def corrupt_missing_file(ds):
+    (ds / "train" / "005.exr").unlink()
+    return "train/005.exr"
+
+
+def drop_channel(suffix):
+    def corrupt(ds):
+        f = ds / "train" / "006.exr"
+        names, px = read_exr(f)
+        keep = [i for i, n in enumerate(names) if not n.endswith(suffix)]
+        write_exr(f, [names[i] for i in keep], px[:, :, keep])
+        return suffix
+    return corrupt
+
+
+def corrupt_size(ds):
+    doc = json.loads((ds / "transforms.json").read_text())
+    doc["w"] = doc["w"] + 1
+    (ds / "transforms.json").write_text(json.dumps(doc))
+    return "disagrees with transforms.json"
+
+
+def corrupt_nan_matrix(ds):
+    doc = json.loads((ds / "transforms.json").read_text())
+    doc["frames"][2]["transform_matrix"][1][3] = float("nan")  # json writes NaN
+    (ds / "transforms.json").write_text(json.dumps(doc))
+    return "transforms.json"
+
+
+def corrupt_null_matrix(ds):
+    doc = json.loads((ds / "transforms.json").read_text())
+    doc["frames"][2]["transform_matrix"][1][3] = None
+    (ds / "transforms.json").write_text(json.dumps(doc))
+    return "frames[2].transform_matrix[1][3]"
+
+
+def corrupt_nan_pixel(ds):
+    f = ds / "train" / "007.exr"
+    names, px = read_exr(f)
+    px[10, 20, names.index("ViewLayer.Combined.G")] = np.nan
+    write_exr(f, names, px)
+    return "NaN at pixel (20, 10)"
+
+
+def corrupt_version(ds):
+    doc = json.loads((ds / "transforms.json").read_text())
+    doc["lumitree"]["format_version"] = 42
+    (ds / "transforms.json").write_text(json.dumps(doc))
+    return "lumitree.format_version"
+
+
+def corrupt_no_train(ds):
+    doc = json.loads((ds / "transforms.json").read_text())
+    doc["frames"] = [f for f in doc["frames"] if f["split"] == "test"]
+    (ds / "transforms.json").write_text(json.dumps(doc))
+    return "no train views"
+
+
+def corrupt_no_transforms(ds):
+    (ds / "transforms.json").unlink()
+    return "transforms.json"
+
+
+BAD = {
+    "truncated_exr": corrupt_truncate,
+    "corrupt_exr": corrupt_garbage,
+    "missing_exr": corrupt_missing_file,
+    "missing_depth": drop_channel("Depth.Z"),
+    "missing_alpha": drop_channel("Combined.A"),
+    "size_mismatch": corrupt_size,
+    "nan_in_matrix": corrupt_nan_matrix,
+    "null_in_matrix": corrupt_null_matrix,
+    "nan_in_pixel": corrupt_nan_pixel,
+    "unknown_version": corrupt_version,
+    "no_train_views": corrupt_no_train,
+    "missing_transforms": corrupt_no_transforms,
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_fails_with_one_line_and_no_model(datasets, tmp_path, case):
+    ds = tmp_path / "ds"
+    shutil.copytree(datasets["glossy_spheres"], ds)
+    needle = BAD[case](ds)
+    out = tmp_path / "out"
+    out.mkdir()
+    proc = lumitree("reconstruct", ds, "-o", out / "model.lumitree", check=False)
+    assert proc.returncode != 0
+    lines = [l for l in proc.stderr.splitlines() if l.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("lumitree: error: ")
+    assert needle in lines[0], lines[0]
+    assert os.listdir(out) == []  # no model, no temporary file
+
+
+def test_bad_model_files_are_refused(tmp_path):
+    (tmp_path / "x.lumitree").write_bytes(b"LUMITREE" + b"\0" * 10)
+    for cmd in (["info"], ["export"]):
+        args = cmd + [tmp_path / "x.lumitree"]
+        if cmd == ["export"]:
+            args += ["-o", tmp_path / "x.ply"]
+        proc = lumitree(*args, check=False)
+        assert proc.returncode != 0 and "x.lumitree" in proc.stderr
+    assert not (tmp_path / "x.ply").exists()
+    proc = lumitree("info", tmp_path / "absent.lumitree", check=False)
+    assert proc.returncode != 0 and "absent.lumitree" in proc.stderr
