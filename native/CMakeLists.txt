@@ -2,7 +2,7 @@
 #   util -> geometry -> io -> lightfield -> appearance -> render, metrics -> app -> lumitree
 # Only io touches OpenEXR/OpenImageIO for files; metrics uses OpenImageIO's Yee metric only.
 lumitree_library(util
-  SOURCES util/atomic_file.cc util/checksum.cc util/progress.cc
+  SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/progress.cc
   DEPS Eigen3::Eigen Threads::Threads)
 lumitree_library(geometry
   SOURCES geometry/camera.cc geometry/direction_map.cc

@@ -4,10 +4,12 @@
 #include <cstdio>
 
 #include "app/commands.h"
+#include "util/allocator.h"
 #include "util/progress.h"
 
 int main(int argc, char** argv) {
   using namespace lumitree;
+  TuneAllocatorForLargeBuffers();
   CLI::App app{
       "lumitree: reconstruct a view-dependent point model from rendered ring views, render new "
       "views from it, and compare them with the ground truth.\n"

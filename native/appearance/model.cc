@@ -67,25 +67,33 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options) {
   model.background_rgb.resize(leaves);
 
   // Per leaf: its quadtree, then the background over the quadtree elements (one colour per
-  // observed direction, as in the seed), in parallel with per-leaf output slots.
-  std::vector<DirectionQuadtree> quadtrees(leaves);
+  // observed direction, as in the seed), in parallel with per-leaf output slots. Only the raw
+  // model keeps the quadtrees; for the others they live one leaf at a time.
+  const bool keep_quadtrees = options.method == Method::kRaw;
+  std::vector<DirectionQuadtree> quadtrees(keep_quadtrees ? leaves : 0);
+  std::vector<uint32_t> element_count(leaves);
   {
     Progress progress("reconstruct: fitting leaves", leaves, options.progress);
     ParallelRanges(leaves, options.threads, [&](size_t begin, size_t end, int) {
       std::vector<Eigen::Vector3f> colours;
       for (size_t i = begin; i < end; ++i) {
-        quadtrees[i] = DirectionQuadtree::Build(lf.SamplesOf(i), frame, options.quadtree_edge);
+        DirectionQuadtree q = DirectionQuadtree::Build(lf.SamplesOf(i), frame, options.quadtree_edge);
         colours.clear();
-        for (const auto& e : quadtrees[i].elements()) colours.push_back(e.rgb);
+        for (const auto& e : q.elements()) colours.push_back(e.rgb);
         model.background_rgb[i] = EstimateBackground(colours, options.background);
+        element_count[i] = static_cast<uint32_t>(q.elements().size());
+        if (keep_quadtrees) quadtrees[i] = std::move(q);
         if ((i - begin) % 4096 == 0) progress.Advance(std::min<size_t>(4096, end - i));
       }
     });
   }
-  auto raw = std::make_unique<RawAppearance>(options.quadtree_edge, frame);
-  for (const auto& q : quadtrees) raw->AddLeaf(q);
-  model.raw_bytes = kModelFixedBytes + leaves * kCommonBytesPerLeaf + raw->PayloadBytes();
-  if (options.method == Method::kRaw) {
+  uint64_t elements = 0;
+  for (uint32_t c : element_count) elements += c;
+  model.raw_bytes = kModelFixedBytes + leaves * kCommonBytesPerLeaf +
+                    RawAppearance::PayloadBytesFor(leaves, elements);
+  if (keep_quadtrees) {
+    auto raw = std::make_unique<RawAppearance>(options.quadtree_edge, frame);
+    for (const auto& q : quadtrees) raw->AddLeaf(q);
     model.appearance = std::move(raw);
   } else {
     model.appearance = std::make_unique<DiffuseAppearance>();

@@ -5,28 +5,36 @@
 namespace lumitree {
 
 void RawAppearance::AddLeaf(const DirectionQuadtree& quadtree) {
-  elements_.insert(elements_.end(), quadtree.elements().begin(), quadtree.elements().end());
+  for (const auto& e : quadtree.elements()) {
+    elements_.push_back(e);
+    centre_.push_back(DirectionQuadtree::ElementCentre(e.x, e.y, edge_).cast<float>());
+  }
   offset_.push_back(elements_.size());
 }
 
 Eigen::Vector3f RawAppearance::Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                                         const Eigen::Vector3d& dir_to_camera_in_world) const {
-  const Eigen::Vector2d disk = frame_.ToDisk(dir_to_camera_in_world);
-  const QuadtreeElement* best = nullptr;
-  double best_d2 = 0.0;
-  for (const auto& e : ElementsOf(leaf)) {
-    const double d2 = (DirectionQuadtree::ElementCentre(e.x, e.y, edge_) - disk).squaredNorm();
-    if (!best || d2 < best_d2) {
-      best = &e;
+  const Eigen::Vector2f disk = frame_.ToDisk(dir_to_camera_in_world).cast<float>();
+  const uint64_t begin = offset_[leaf], end = offset_[leaf + 1];
+  if (begin == end) return background_rgb;
+  uint64_t best = begin;
+  float best_d2 = (centre_[begin] - disk).squaredNorm();
+  for (uint64_t i = begin + 1; i < end; ++i) {
+    const float d2 = (centre_[i] - disk).squaredNorm();
+    if (d2 < best_d2) {
+      best = i;
       best_d2 = d2;
     }
   }
-  return best ? best->rgb : background_rgb;
+  return elements_[best].rgb;
+}
+
+size_t RawAppearance::PayloadBytesFor(size_t leaves, size_t elements) {
+  return sizeof(int32_t) + leaves * sizeof(uint32_t) + elements * kBytesPerElement;
 }
 
 size_t RawAppearance::PayloadBytes() const {
-  return sizeof(int32_t) + (offset_.size() - 1) * sizeof(uint32_t) +
-         elements_.size() * kBytesPerElement;
+  return PayloadBytesFor(offset_.size() - 1, elements_.size());
 }
 
 void RawAppearance::Serialize(ByteWriter& out) const {
@@ -56,6 +64,7 @@ Result<std::unique_ptr<Appearance>> RawAppearance::Deserialize(ByteReader& in, s
   }
   if (total * kBytesPerElement > in.remaining()) return Status::Error("raw payload: truncated");
   raw->elements_.resize(total);
+  raw->centre_.reserve(total);
   for (auto& e : raw->elements_) {
     if (!in.Get(&e.x) || !in.Get(&e.y) || !in.GetBytes(e.rgb.data(), 3 * sizeof(float))) {
       return Status::Error("raw payload: truncated");
@@ -64,6 +73,7 @@ Result<std::unique_ptr<Appearance>> RawAppearance::Deserialize(ByteReader& in, s
       return Status::Error("raw payload: element out of range or not finite");
     }
     e.count = 1;
+    raw->centre_.push_back(DirectionQuadtree::ElementCentre(e.x, e.y, edge).cast<float>());
   }
   return std::unique_ptr<Appearance>(std::move(raw));
 }

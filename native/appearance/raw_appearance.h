@@ -23,6 +23,7 @@ class RawAppearance final : public Appearance {
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
   size_t PayloadBytes() const override;
+  static size_t PayloadBytesFor(size_t leaves, size_t elements);
   void Serialize(ByteWriter& out) const override;
   static Result<std::unique_ptr<Appearance>> Deserialize(ByteReader& in, size_t leaf_count);
 
@@ -39,6 +40,8 @@ class RawAppearance final : public Appearance {
   DirectionFrame frame_;
   std::vector<uint64_t> offset_{0};
   std::vector<QuadtreeElement> elements_;
+  // Disk coordinates of each element's centre, derived from (x, y): the lookup's hot loop.
+  std::vector<Eigen::Vector2f> centre_;
 };
 
 }  // namespace lumitree

@@ -15,6 +15,7 @@
 #include "io/exr_view.h"
 #include "lightfield/light_field.h"
 #include "render/splat_renderer.h"
+#include "util/allocator.h"
 #include "util/parallel.h"
 #include "util/progress.h"
 
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: lumitree_bench_core DATASET [REPEATS]\n");
     return 2;
   }
+  TuneAllocatorForLargeBuffers();  // as lumitree itself does
   const int repeats = argc > 2 ? std::stoi(argv[2]) : 5;
   Progress::SetEnabled(false);
   auto ds = LoadDataset(argv[1]);
@@ -48,12 +50,15 @@ int main(int argc, char** argv) {
   const auto train = ds->Split("train");
   LightFieldOptions lo;
   lo.progress = false;
-  std::vector<double> decode_s, build_s, load_s, octree_s;
+  std::vector<double> decode_s, decode_needed_s, build_s, load_s, octree_s;
   size_t samples = 0;
   for (int r = 0; r < repeats; ++r) {
     auto t0 = std::chrono::steady_clock::now();
     ParallelFor(train.size(), 0, [&](size_t v) { (void)DecodeExrOnly(ds->PathOf(*train[v])); });
     decode_s.push_back(Seconds(t0));
+    t0 = std::chrono::steady_clock::now();
+    ParallelFor(train.size(), 0, [&](size_t v) { (void)DecodeExrOnly(ds->PathOf(*train[v]), true); });
+    decode_needed_s.push_back(Seconds(t0));
     t0 = std::chrono::steady_clock::now();
     LightFieldTimings timings;
     auto lf = BuildLightField(ds.value(), lo, &timings);
@@ -73,10 +78,12 @@ int main(int argc, char** argv) {
       {"samples", samples},
       {"threads", ResolveThreads(0)},
       {"decode_only_s", Median(decode_s)},
+      {"decode_needed_channels_only_s", Median(decode_needed_s)},
       {"load_unproject_octree_s", Median(build_s)},
       {"load_unproject_s", Median(load_s)},
       {"octree_s", Median(octree_s)},
       {"ratio_to_decode_floor", Median(build_s) / Median(decode_s)},
+      {"ratio_to_needed_channel_decode", Median(build_s) / Median(decode_needed_s)},
   };
   const auto test = ds->Split("test");
   for (Method method : {Method::kDiffuse, Method::kRaw}) {

@@ -29,10 +29,43 @@ std::string Where(const std::filesystem::path& path, const std::string& channel)
 
 struct Decoded {
   OIIO::ImageSpec spec;
+  int chbegin = 0;    // first channel decoded
+  int nchannels = 0;  // channels decoded, interleaved per pixel
   std::vector<float> pixels;
 };
 
-Result<Decoded> Decode(const std::filesystem::path& path) {
+bool Wanted(const std::string& name, const ViewReadOptions& o) {
+  for (const char* c : {"Combined.R", "Combined.G", "Combined.B"}) {
+    if (EndsWith(name, c) || name == std::string(1, c[9])) return true;
+  }
+  if (o.need_alpha && (EndsWith(name, "Combined.A") || name == "A")) return true;
+  if (o.need_depth && (EndsWith(name, "Depth.Z") || name == "Z")) return true;
+  if (o.want_glossy && (name.find("GlossDir.") != std::string::npos ||
+                        name.find("GlossInd.") != std::string::npos)) {
+    return true;
+  }
+  return false;
+}
+
+// The smallest contiguous channel range holding every channel the view needs (in Blender's
+// files, Combined and Depth come first, so Normal and Position are never decoded).
+std::pair<int, int> NeededRange(const OIIO::ImageSpec& spec, const ViewReadOptions& o) {
+  int lo = spec.nchannels, hi = 0;
+  for (int c = 0; c < spec.nchannels; ++c) {
+    if (Wanted(spec.channelnames[c], o)) {
+      lo = std::min(lo, c);
+      hi = std::max(hi, c + 1);
+    }
+  }
+  return lo < hi ? std::pair{lo, hi} : std::pair{0, spec.nchannels};
+}
+
+// Decodes channels [chbegin, chend) of the file, or all of them when chend < 0. `select`, if
+// given, picks the range from the header before any pixel is read.
+using ChannelSelect = std::pair<int, int> (*)(const OIIO::ImageSpec&, const ViewReadOptions&);
+
+Result<Decoded> Decode(const std::filesystem::path& path, const ViewReadOptions* options = nullptr,
+                       ChannelSelect select = nullptr) {
   if (!std::filesystem::exists(path)) return Status::Error(path.string() + ": missing file");
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) {
@@ -40,9 +73,11 @@ Result<Decoded> Decode(const std::filesystem::path& path) {
   }
   Decoded d;
   d.spec = in->spec();
-  d.pixels.resize(static_cast<size_t>(d.spec.width) * d.spec.height * d.spec.nchannels);
-  const bool ok = in->read_image(0, 0, 0, d.spec.nchannels, OIIO::TypeDesc::FLOAT,
-                                 d.pixels.data());
+  auto [chbegin, chend] = select ? select(d.spec, *options) : std::pair{0, d.spec.nchannels};
+  d.chbegin = chbegin;
+  d.nchannels = chend - chbegin;
+  d.pixels.resize(static_cast<size_t>(d.spec.width) * d.spec.height * d.nchannels);
+  const bool ok = in->read_image(0, 0, chbegin, chend, OIIO::TypeDesc::FLOAT, d.pixels.data());
   std::string err = in->geterror();
   in->close();
   if (!ok) {
@@ -54,18 +89,20 @@ Result<Decoded> Decode(const std::filesystem::path& path) {
 
 }  // namespace
 
-Result<size_t> DecodeExrOnly(const std::filesystem::path& path) {
-  auto d = Decode(path);
+Result<size_t> DecodeExrOnly(const std::filesystem::path& path, bool needed_only) {
+  const ViewReadOptions train_view;
+  auto d = needed_only ? Decode(path, &train_view, &NeededRange) : Decode(path);
   if (!d.ok()) return d.status();
   return d->pixels.size();
 }
 
 Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadOptions& options,
                               int expected_w, int expected_h) {
-  auto decoded = Decode(path);
+  auto decoded = Decode(path, &options, &NeededRange);
   if (!decoded.ok()) return decoded.status();
   const OIIO::ImageSpec& spec = decoded->spec;
   const std::vector<float>& px = decoded->pixels;
+  const int first = decoded->chbegin;
   if (expected_w > 0 && (spec.width != expected_w || spec.height != expected_h)) {
     return Status::Error(path.string() + ": size " + std::to_string(spec.width) + "x" +
                          std::to_string(spec.height) + " disagrees with transforms.json (w, h = " +
@@ -75,7 +112,7 @@ Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadO
   view.width = spec.width;
   view.height = spec.height;
   const size_t n = view.pixels();
-  const int nch = spec.nchannels;
+  const int nch = decoded->nchannels;
 
   auto need = [&](const std::string& suffix, const std::string& flat) -> Result<int> {
     auto c = FindChannel(spec, suffix, flat);
@@ -86,7 +123,7 @@ Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadO
   auto copy = [&](int channel, const std::string& label, std::vector<float>& dst, int stride,
                   int offset, bool allow_pos_inf) -> Status {
     for (size_t p = 0; p < n; ++p) {
-      const float v = px[p * nch + channel];
+      const float v = px[p * nch + (channel - first)];
       if (std::isnan(v) || (std::isinf(v) && !(allow_pos_inf && v > 0))) {
         return Status::Error(Where(path, label) + (std::isnan(v) ? "NaN" : "Inf") +
                              " at pixel (" + std::to_string(p % view.width) + ", " +

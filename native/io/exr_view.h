@@ -35,7 +35,8 @@ struct ViewReadOptions {
 Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadOptions& options,
                               int expected_w = 0, int expected_h = 0);
 
-// Decodes every channel of an EXR and nothing more: the floor that loading is measured against.
-Result<size_t> DecodeExrOnly(const std::filesystem::path& path);
+// Decodes an EXR and nothing more: the floor that loading is measured against. Every channel, or
+// with `needed_only` just the channel range ReadViewExr decodes for a train view.
+Result<size_t> DecodeExrOnly(const std::filesystem::path& path, bool needed_only = false);
 
 }  // namespace lumitree

@@ -34,6 +34,9 @@ ViewPoints UnprojectView(const Dataset& ds, const DatasetFrame& frame) {
   const PinholeCamera& cam = frame.camera;
   const Eigen::Vector3d eye = cam.CentreInWorld();
   const double focal_px = std::sqrt(cam.fl_x_px * cam.fl_y_px);
+  out.point_m.reserve(view->pixels());
+  out.sample.reserve(view->pixels());
+  out.footprint_m.reserve(view->pixels());
   for (int j = 0; j < view->height; ++j) {
     for (int i = 0; i < view->width; ++i) {
       const size_t p = static_cast<size_t>(j) * view->width + i;
@@ -117,49 +120,66 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   auto grid = OctreeGrid::Covering(bounds, lf.voxel_m);
   if (!grid.ok()) return grid.status();
 
-  // Key every sample, then sort by (leaf key, input order): deterministic leaves and sample order.
+  // Key every sample, then order by (leaf key, view, pixel): deterministic leaves and sample
+  // order. Each view is keyed and sorted on its own (in parallel), then the sorted views are
+  // merged pairwise, lower views first; std::merge is stable, so ties keep view order.
   struct Keyed {
     uint64_t key;
-    uint64_t index;
+    uint32_t view;
+    uint32_t k;
   };
-  std::vector<Keyed> keyed;
-  keyed.reserve(total);
-  std::vector<const ViewPoints*> owner;
-  std::vector<uint64_t> view_start;
-  uint64_t running = 0;
-  for (const auto& v : views) {
-    view_start.push_back(running);
-    for (size_t k = 0; k < v.point_m.size(); ++k) {
+  const auto by_key = [](const Keyed& a, const Keyed& b) { return a.key < b.key; };
+  // Runs live side by side in one buffer and merge into a second one, round by round: two
+  // allocations in all, which matters at millions of samples (page faults dominated otherwise).
+  std::vector<uint64_t> run_start(views.size() + 1, 0);
+  for (size_t v = 0; v < views.size(); ++v) run_start[v + 1] = run_start[v] + views[v].point_m.size();
+  std::vector<Keyed> keyed(total), scratch(total);
+  ParallelFor(views.size(), options.threads, [&](size_t v) {
+    Keyed* run = keyed.data() + run_start[v];
+    for (size_t k = 0; k < views[v].point_m.size(); ++k) {
       // Bounds cover every point, so every key exists.
-      keyed.push_back({*grid->KeyOf(v.point_m[k].cast<double>()), running + k});
+      run[k] = {*grid->KeyOf(views[v].point_m[k].cast<double>()), static_cast<uint32_t>(v),
+                static_cast<uint32_t>(k)};
     }
-    running += v.point_m.size();
-  }
-  std::sort(keyed.begin(), keyed.end(), [](const Keyed& a, const Keyed& b) {
-    return a.key != b.key ? a.key < b.key : a.index < b.index;
+    std::stable_sort(run, run + views[v].point_m.size(), by_key);
   });
-  auto locate = [&](uint64_t index) -> std::pair<const ViewPoints*, size_t> {
-    const size_t v = std::upper_bound(view_start.begin(), view_start.end(), index) -
-                     view_start.begin() - 1;
-    return {&views[v], index - view_start[v]};
-  };
+  while (run_start.size() > 2) {
+    const size_t runs = run_start.size() - 1;
+    std::vector<uint64_t> next_start;
+    for (size_t r = 0; r < runs; r += 2) next_start.push_back(run_start[r]);
+    next_start.push_back(total);
+    ParallelFor((runs + 1) / 2, options.threads, [&](size_t m) {
+      const uint64_t a0 = run_start[2 * m], a1 = run_start[2 * m + 1];
+      const uint64_t b1 = 2 * m + 2 <= runs ? run_start[2 * m + 2] : a1;
+      std::merge(keyed.begin() + a0, keyed.begin() + a1, keyed.begin() + a1, keyed.begin() + b1,
+                 scratch.begin() + a0, by_key);
+    });
+    keyed.swap(scratch);
+    run_start.swap(next_start);
+  }
+  scratch = {};
 
+  // Leaf boundaries, then the samples and mean points gathered per leaf in parallel.
   std::vector<uint64_t> keys;
-  lf.samples.reserve(total);
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (size_t i = 0; i < keyed.size(); ++i) {
     if (i == 0 || keyed[i].key != keyed[i - 1].key) {
-      if (i > 0) lf.leaf_position_m.push_back((sum / double(lf.samples.size() - lf.leaf_offset.back())).cast<float>());
       keys.push_back(keyed[i].key);
-      lf.leaf_offset.push_back(lf.samples.size());
-      sum.setZero();
+      lf.leaf_offset.push_back(i);
     }
-    auto [v, k] = locate(keyed[i].index);
-    lf.samples.push_back(v->sample[k]);
-    sum += v->point_m[k].cast<double>();
   }
-  lf.leaf_position_m.push_back((sum / double(lf.samples.size() - lf.leaf_offset.back())).cast<float>());
-  lf.leaf_offset.push_back(lf.samples.size());
+  lf.leaf_offset.push_back(keyed.size());
+  lf.samples.resize(keyed.size());
+  lf.leaf_position_m.resize(keys.size());
+  ParallelFor(keys.size(), options.threads, [&](size_t leaf) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (uint64_t i = lf.leaf_offset[leaf]; i < lf.leaf_offset[leaf + 1]; ++i) {
+      const ViewPoints& v = views[keyed[i].view];
+      lf.samples[i] = v.sample[keyed[i].k];
+      sum += v.point_m[keyed[i].k].cast<double>();
+    }
+    const double count = static_cast<double>(lf.leaf_offset[leaf + 1] - lf.leaf_offset[leaf]);
+    lf.leaf_position_m[leaf] = (sum / count).cast<float>();
+  });
   lf.octree = Octree(grid.value(), std::move(keys));
   if (timings) timings->octree_s = Seconds(t_octree);
   return lf;

@@ -40,6 +40,13 @@ RenderedView RenderView(const Model& model, const PinholeCamera& cam, const Rend
   const size_t leaves = model.leaf_count();
   const double focal_px = std::sqrt(cam.fl_x_px * cam.fl_y_px);
   const Eigen::Isometry3d cam_from_world = cam.world_from_cam.inverse();
+  // Single precision for the per-leaf projection: positions are float32 already, and float keeps
+  // sub-millimetre accuracy at the depths of a capture.
+  const Eigen::Matrix3f rotation_f = cam_from_world.linear().cast<float>();
+  const Eigen::Vector3f translation_f = cam_from_world.translation().cast<float>();
+  const float fx = static_cast<float>(cam.fl_x_px), fy = static_cast<float>(cam.fl_y_px);
+  const float cx = static_cast<float>(cam.cx_px), cy = static_cast<float>(cam.cy_px);
+  const float half_scale = static_cast<float>(0.5 * opt.splat_scale * model.voxel_m * focal_px);
   const Eigen::Vector3d eye = cam.CentreInWorld();
 
   // Splat: one z-buffer per worker over a contiguous range of leaves, then a pixel-wise merge.
@@ -48,16 +55,19 @@ RenderedView RenderView(const Model& model, const PinholeCamera& cam, const Rend
   ParallelRanges(leaves, opt.threads, [&](size_t begin, size_t end, int worker) {
     ZBuffer& zb = buffers[worker];
     for (size_t l = begin; l < end; ++l) {
-      const Eigen::Vector3d p = cam_from_world * model.position_m[l].cast<double>();
-      const double depth = -p.z();
-      if (!(depth > 1e-6)) continue;  // behind or at the eye
-      const double u = cam.cx_px + cam.fl_x_px * p.x() / depth;
-      const double v = cam.cy_px - cam.fl_y_px * p.y() / depth;
-      const double half = 0.5 * opt.splat_scale * model.voxel_m * focal_px / depth;
+      const Eigen::Vector3f p = rotation_f * model.position_m[l] + translation_f;
+      const float depth = -p.z();
+      if (!(depth > 1e-6f)) continue;  // behind or at the eye
+      const float inv = 1.0f / depth;
+      const float u = cx + fx * p.x() * inv;
+      const float v = cy - fy * p.y() * inv;
+      const float half = half_scale * inv;
+      // Entirely outside the image: skip before any rounding.
+      if (u + half < 0.0f || v + half < 0.0f || u - half > w || v - half > h) continue;
       // Pixels whose centres (i + 0.5) fall inside [u - half, u + half]; at least the one
       // containing the projection.
-      int i0 = static_cast<int>(std::ceil(u - half - 0.5)), i1 = static_cast<int>(std::floor(u + half - 0.5));
-      int j0 = static_cast<int>(std::ceil(v - half - 0.5)), j1 = static_cast<int>(std::floor(v + half - 0.5));
+      int i0 = static_cast<int>(std::ceil(u - half - 0.5f)), i1 = static_cast<int>(std::floor(u + half - 0.5f));
+      int j0 = static_cast<int>(std::ceil(v - half - 0.5f)), j1 = static_cast<int>(std::floor(v + half - 0.5f));
       if (i1 < i0) i0 = i1 = static_cast<int>(std::floor(u));
       if (j1 < j0) j0 = j1 = static_cast<int>(std::floor(v));
       i0 = std::max(i0, 0);
@@ -66,7 +76,7 @@ RenderedView RenderView(const Model& model, const PinholeCamera& cam, const Rend
       j1 = std::min(j1, h - 1);
       for (int j = j0; j <= j1; ++j) {
         for (int i = i0; i <= i1; ++i) {
-          zb.Offer(static_cast<size_t>(j) * w + i, static_cast<float>(depth), static_cast<uint32_t>(l));
+          zb.Offer(static_cast<size_t>(j) * w + i, depth, static_cast<uint32_t>(l));
         }
       }
     }

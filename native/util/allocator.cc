@@ -1,0 +1,17 @@
+#include "util/allocator.h"
+
+#include <malloc.h>
+
+namespace lumitree {
+
+void TuneAllocatorForLargeBuffers() {
+  // The largest mmap threshold glibc accepts on 64-bit (4 Mi * sizeof(long)): blocks below it come
+  // from the heap and are reused after free.
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  // Keep up to 1 GiB of freed memory at the heap top instead of returning it to the kernel.
+  mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
+  // Grow the heap in 256 MiB steps, so growth is rare.
+  mallopt(M_TOP_PAD, 256 * 1024 * 1024);
+}
+
+}  // namespace lumitree

@@ -1,0 +1,14 @@
+// glibc malloc tuning for a process that allocates and frees buffers of megabytes per view.
+//
+// By default glibc serves each such buffer with a fresh mmap and returns it on free, and trims the
+// heap top eagerly, so every view's buffers are page-faulted in again. On the 2-core VMs this
+// project runs on, those faults were half of the load + octree time (perf: pvm_irq_enable), and
+// keeping the memory for reuse made that stage 2x faster (tools/bench-core). Call once, first
+// thing in main(). Peak memory is unchanged; freed memory is simply kept by the process.
+#pragma once
+
+namespace lumitree {
+
+void TuneAllocatorForLargeBuffers();
+
+}  // namespace lumitree
