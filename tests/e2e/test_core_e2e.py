@@ -8,7 +8,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from conftest import lumitree
+from e2e_cli import lumitree
 
 
 def metrics(tmp_path, dataset, method, split, name):
