@@ -21,6 +21,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
 
 include(native/cmake/lumitree.cmake)
 enable_testing()

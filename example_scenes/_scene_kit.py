@@ -20,6 +20,24 @@ def principled(name, base_color, roughness, specular=0.5):
     return mat
 
 
+def matte(name, base_color):
+    """A Lambertian material (Diffuse BSDF, roughness 0). Principled BSDF is not matte even with
+    specular 0: its Disney diffuse term brightens towards grazing angles (retro-reflection), which
+    is view dependence a scene called 'diffuse' must not have."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    for node in list(nodes):
+        if node.type == "BSDF_PRINCIPLED":
+            nodes.remove(node)
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Color"].default_value = (*base_color, 1.0)
+    diffuse.inputs["Roughness"].default_value = 0.0
+    output = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
+    mat.node_tree.links.new(diffuse.outputs["BSDF"], output.inputs["Surface"])
+    return mat
+
+
 def sphere(name, location, radius, material):
     bpy.ops.mesh.primitive_uv_sphere_add(segments=64, ring_count=32, radius=radius,
                                          location=location)
@@ -34,8 +52,7 @@ def floor(size=8.0, z=0.0):
     bpy.ops.mesh.primitive_plane_add(size=size, location=(0.0, 0.0, z))
     obj = bpy.context.active_object
     obj.name = "floor"
-    # Matte: full roughness and no specular, so the floor has no view dependence.
-    obj.data.materials.append(principled("floor_matte", (0.5, 0.5, 0.5), 1.0, specular=0.0))
+    obj.data.materials.append(matte("floor_matte", (0.5, 0.5, 0.5)))
     return obj
 
 

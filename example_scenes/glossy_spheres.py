@@ -19,4 +19,4 @@ for i, (roughness, color) in enumerate(zip((0.55, 0.40, 0.30, 0.22), colors)):
     x = -1.5 + i * 1.0
     kit.sphere(f"sphere_r{roughness:.2f}", (x, 0.0, 0.4), 0.4,
                kit.principled(f"glossy_r{roughness:.2f}", color, roughness))
-kit.point_light("key", (2.0, -3.0, 4.0), energy_w=1500.0, radius_m=0.1)
+kit.point_light("key", (2.0, -3.0, 4.0), energy_w=500.0, radius_m=0.1)

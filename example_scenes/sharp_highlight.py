@@ -14,4 +14,4 @@ kit.black_world()
 kit.floor()
 kit.sphere("sphere", (0.0, 0.0, 0.7), 0.7, kit.principled("sharp", (0.1, 0.1, 0.12), 0.05))
 # A larger light so that the mirror image of it is a visible disc, not a single pixel.
-kit.point_light("key", (2.0, -3.0, 4.0), energy_w=1500.0, radius_m=0.3)
+kit.point_light("key", (2.0, -3.0, 4.0), energy_w=500.0, radius_m=0.3)

@@ -1,6 +1,7 @@
 # Libraries, each linked only to those above it in this list:
-#   util -> geometry -> io -> lightfield -> appearance -> render, metrics -> app -> lumitree
-# Only io touches OpenEXR/OpenImageIO for files; metrics uses OpenImageIO's Yee metric only.
+#   util -> geometry -> io -> lightfield -> appearance -> fit, render, metrics -> app -> lumitree
+# Only io touches OpenEXR/OpenImageIO for files; metrics uses OpenImageIO's Yee metric only;
+# only fit touches Ceres.
 lumitree_library(util
   SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/progress.cc
   DEPS Eigen3::Eigen Threads::Threads)
@@ -16,8 +17,14 @@ lumitree_library(lightfield
   DEPS lumitree_io)
 lumitree_library(appearance
   SOURCES appearance/background.cc appearance/raw_appearance.cc
-          appearance/diffuse_appearance.cc appearance/model.cc appearance/model_file.cc
+          appearance/diffuse_appearance.cc appearance/lobe_appearance.cc
+          appearance/intuitive_appearance.cc appearance/sh_appearance.cc appearance/model.cc
+          appearance/model_file.cc
   DEPS lumitree_lightfield)
+lumitree_library(fit
+  SOURCES fit/observations.cc fit/highlight_graph.cc fit/phong_fit.cc fit/intuitive_fit.cc
+          fit/sh_fit.cc fit/fit_model.cc
+  DEPS lumitree_appearance Ceres::ceres nlohmann_json::nlohmann_json)
 lumitree_library(render
   SOURCES render/splat_renderer.cc
   DEPS lumitree_appearance)
@@ -28,13 +35,13 @@ lumitree_library(metrics
 lumitree_library(app
   SOURCES app/reconstruct_command.cc app/render_command.cc app/compare_command.cc
           app/export_command.cc app/info_command.cc
-  DEPS lumitree_render lumitree_metrics)
+  DEPS lumitree_fit lumitree_render lumitree_metrics)
 
 add_executable(lumitree app/main.cc)
 target_link_libraries(lumitree PRIVATE lumitree_app CLI11::CLI11)
 
 add_executable(lumitree_bench bench/kernels_bench.cc)
-target_link_libraries(lumitree_bench PRIVATE lumitree_render benchmark::benchmark)
+target_link_libraries(lumitree_bench PRIVATE lumitree_fit lumitree_render benchmark::benchmark)
 
 add_executable(lumitree_bench_core bench/core_bench.cc)
-target_link_libraries(lumitree_bench_core PRIVATE lumitree_render nlohmann_json::nlohmann_json)
+target_link_libraries(lumitree_bench_core PRIVATE lumitree_fit lumitree_render nlohmann_json::nlohmann_json)

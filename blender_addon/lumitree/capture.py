@@ -96,6 +96,15 @@ def _principled(material):
     return None
 
 
+def _diffuse(material):
+    if material is None or not material.use_nodes or material.node_tree is None:
+        return None
+    for node in material.node_tree.nodes:
+        if node.type == "BSDF_DIFFUSE":
+            return node
+    return None
+
+
 def _input(node, *names):
     for name in names:  # Blender 4.0 renamed "Specular" to "Specular IOR Level"
         if name in node.inputs:
@@ -133,14 +142,25 @@ def scene_truth(scene) -> Dict[str, object]:
             if mat is None:
                 continue
             names.append(mat.name)
+            if mat.name in materials:
+                continue
             node = _principled(mat)
-            if node is None or mat.name in materials:
+            if node is None:
+                diffuse = _diffuse(mat)
+                if diffuse is not None:
+                    materials[mat.name] = {
+                        "type": "diffuse",
+                        "base_color": list(diffuse.inputs["Color"].default_value)[:3],
+                        "roughness": float(diffuse.inputs["Roughness"].default_value),
+                        "specular": 0.0,
+                    }
                 continue
             roughness = float(_input(node, "Roughness"))
             # GGX with alpha = roughness^2; the Phong lobe of the same half-maximum width has
             # n ~ 0.84 / alpha^2 (DESIGN section 4). Roughness 0 would be a mirror: capped.
             alpha = max(roughness * roughness, 1e-3)
             materials[mat.name] = {
+                "type": "principled",
                 "base_color": list(_input(node, "Base Color"))[:3],
                 "roughness": roughness,
                 "specular": float(_input(node, "Specular", "Specular IOR Level")),

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "appearance/model.h"
+#include "fit/fit_model.h"
 #include "lightfield/light_field.h"
 #include "render/splat_renderer.h"
 #include "util/status.h"

@@ -22,13 +22,15 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "no progress output on stderr");
 
   ReconstructOptions rec;
-  std::string method = "diffuse", background = "median-mad";
+  std::string method = "auto", background = "median-mad";
   auto* c_rec = app.add_subcommand("reconstruct", "build a model from a dataset's train views");
   c_rec->add_option("dataset", rec.dataset, "dataset folder (with transforms.json)")->required();
   c_rec->add_option("-o,--output", rec.output, "model file to write")->required();
   c_rec->add_option("--method", method,
-                    "appearance model: raw (keep the direction quadtrees) or diffuse (background "
-                    "colour only); intuitive, phong, sh2, sh3, global and auto are planned")
+                    "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
+                    "phong (seed 3.3: a lobe per detected highlight), intuitive (seed 3.2), "
+                    "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
+                    "raw (keep the direction quadtrees: the reference); global is planned")
       ->capture_default_str();
   c_rec->add_option("--voxel", rec.light_field.voxel_m,
                     "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
@@ -40,6 +42,8 @@ int main(int argc, char** argv) {
   c_rec->add_option("--background", background,
                     "background colour estimator: median-mad (robust) or seed-stddev (seed 3.2.1)")
       ->capture_default_str();
+  c_rec->add_option("--max-iterations", rec.fit.max_iterations,
+                    "cap on Ceres iterations per lobe fit")->capture_default_str();
   c_rec->add_option("--timings", rec.timings_json, "write stage timings to this JSON file");
 
   RenderCommandOptions ren;

@@ -21,13 +21,22 @@ Status RunReconstruct(const ReconstructOptions& o) {
   auto lf = BuildLightField(ds.value(), o.light_field, &lt);
   if (!lf.ok()) return lf.status();
   const auto t_fit = Clock::now();
-  auto model = FitModel(lf.value(), o.fit);
+  FitReport report;
+  auto model = FitModel(lf.value(), o.fit, &report);
   if (!model.ok()) return model.status();
   const double fit_s = std::chrono::duration<double>(Clock::now() - t_fit).count();
   const auto t_write = Clock::now();
   if (Status s = WriteModel(o.output, model.value()); !s.ok()) return s;
   const double write_s = std::chrono::duration<double>(Clock::now() - t_write).count();
   const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (report.solves > 0) {
+    std::fprintf(stderr,
+                 "reconstruct: %llu of %llu leaves flat (not fitted), %llu lobe solves, %llu "
+                 "fallbacks to fewer lobes, %llu lobes dropped by BIC\n",
+                 (unsigned long long)report.skipped_flat, (unsigned long long)report.leaves,
+                 (unsigned long long)report.solves, (unsigned long long)report.fallbacks,
+                 (unsigned long long)report.rejected_by_bic);
+  }
   std::fprintf(stderr,
                "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
                "load %.2f s, octree %.2f s, fit %.2f s, write %.2f s\n",
@@ -38,7 +47,8 @@ Status RunReconstruct(const ReconstructOptions& o) {
     nlohmann::json j = {{"load_s", lt.load_s},   {"octree_s", lt.octree_s}, {"fit_s", fit_s},
                         {"write_s", write_s},    {"total_s", total_s},
                         {"leaves", model->leaf_count()}, {"samples", lf->samples.size()},
-                        {"voxel_m", lf->voxel_m}, {"method", MethodName(o.fit.method)}};
+                        {"voxel_m", lf->voxel_m}, {"method", MethodName(o.fit.method)},
+                        {"fit", report.ToJson()}};
     if (Status s = WriteFileAtomically(o.timings_json, j.dump(1) + "\n"); !s.ok()) return s;
   }
   return Status::Ok();

@@ -11,7 +11,6 @@
 
 #include "appearance/appearance.h"
 #include "appearance/background.h"
-#include "lightfield/light_field.h"
 
 namespace lumitree {
 
@@ -31,20 +30,6 @@ struct Model {
     return appearance->Radiance(leaf, background_rgb[leaf], dir_to_camera_in_world);
   }
 };
-
-struct FitOptions {
-  Method method = Method::kDiffuse;
-  BackgroundEstimator background = BackgroundEstimator::kMedianMad;
-  int quadtree_edge = 64;  // direction quadtree edge lq, in elements (a power of two)
-  int threads = 0;
-  bool progress = true;
-
-  Status Check() const;
-};
-
-// Fits the model of `options.method` to every leaf of the light field, in parallel over leaves
-// (output identical for any thread count).
-Result<Model> FitModel(const LightField& light_field, const FitOptions& options);
 
 // Bytes of the per-leaf data every model stores: position and background (6 x float32).
 inline constexpr size_t kCommonBytesPerLeaf = 6 * sizeof(float);

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "appearance/model.h"
+#include "fit/fit_model.h"
 #include "io/dataset.h"
 #include "io/exr_view.h"
 #include "lightfield/light_field.h"

@@ -45,13 +45,18 @@ DirectionQuadtree DirectionQuadtree::Build(std::span<const LightFieldSample> sam
       QuadtreeElement e;
       e.x = static_cast<uint16_t>(c.x());
       e.y = static_cast<uint16_t>(c.y());
+      e.dir = Eigen::Vector3f::Zero();
       q.elements_.push_back(e);
     }
     QuadtreeElement& e = q.elements_.back();
     e.rgb += samples[keyed[i].index].rgb;
+    e.dir += samples[keyed[i].index].dir_to_camera;
     ++e.count;
   }
-  for (auto& e : q.elements_) e.rgb /= static_cast<float>(e.count);
+  for (auto& e : q.elements_) {
+    e.rgb /= static_cast<float>(e.count);
+    e.dir.normalize();  // samples of one element lie within a few degrees: never near zero
+  }
   return q;
 }
 

@@ -20,3 +20,7 @@ lumitree_test(render_test
 lumitree_test(metrics_test
   SOURCES metrics/image_metrics_test.cc
   DEPS lumitree_metrics)
+lumitree_test(fit_test
+  SOURCES fit/phong_cost_test.cc fit/highlight_graph_test.cc fit/phong_fit_test.cc
+          fit/degenerate_test.cc
+  DEPS lumitree_fit)

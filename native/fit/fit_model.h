@@ -1,0 +1,38 @@
+// Stage 5 of reconstruction (DESIGN section 2.5): the appearance model of every leaf, fitted from
+// its direction quadtree, in parallel over leaves (output identical for any thread count).
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "appearance/model.h"
+#include "fit/phong_fit.h"
+#include "lightfield/light_field.h"
+
+namespace lumitree {
+
+struct FitOptions {
+  Method method = Method::kAuto;
+  BackgroundEstimator background = BackgroundEstimator::kMedianMad;
+  int quadtree_edge = 64;   // direction quadtree edge lq, in elements (a power of two)
+  int max_iterations = 50;  // Ceres iterations per lobe solve (phong, auto)
+  int threads = 0;
+  bool progress = true;
+
+  Status Check() const;
+};
+
+struct FitReport {
+  uint64_t leaves = 0;
+  uint64_t skipped_flat = 0;     // auto/phong: leaves with nothing above the noise, not fitted
+  uint64_t solves = 0;           // Ceres solves
+  uint64_t fallbacks = 0;        // solves that failed and were retried with fewer lobes
+  uint64_t rejected_by_bic = 0;  // auto: lobes fitted and then dropped by the criterion
+  nlohmann::json ToJson() const;
+};
+
+Result<Model> FitModel(const LightField& light_field, const FitOptions& options,
+                       FitReport* report = nullptr);
+
+}  // namespace lumitree

@@ -1,0 +1,330 @@
+#include "fit/phong_fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Dense>
+
+#include "fit/highlight_graph.h"
+#include "fit/phong_cost.h"
+#include "geometry/direction_map.h"
+
+namespace lumitree {
+namespace {
+
+constexpr double kMinExponent = 1.0;
+constexpr double kMaxExponent = 2e4;  // the tests go to 1e4; a little room above
+// The virtual centre may lie outside the observed directions (3.3.2), but not more than this
+// far from the brightest member: beyond, the paraboloid is an extrapolation of noise.
+constexpr double kMaxCentreShiftRad = 0.6;
+
+// Colour of a lobe with known centre and exponent, per channel by linear least squares over the
+// non-clipped observations (weighted), clamped at 0.
+Eigen::Vector3d FitColour(const LeafObservations& leaf, const std::vector<int>& members,
+                          const Eigen::Vector3d& centre, double n, const Eigen::Vector3d& fallback) {
+  Eigen::Vector3d num = Eigen::Vector3d::Zero();
+  double den = 0.0;
+  for (int i : members) {
+    const Observation& o = leaf.obs[i];
+    if (o.clipped) continue;
+    const double f = PhongFalloff(centre.dot(o.dir), n);
+    num += o.weight * f * (o.rgb - leaf.background);
+    den += o.weight * f * f;
+  }
+  // 1e-6: the members' falloff is at most 1, so below this no member sees the lobe.
+  if (den < 1e-6) return fallback.cwiseMax(0.0);
+  return (num / den).cwiseMax(0.0);
+}
+
+}  // namespace
+
+LobeFrame LobeFrame::About(const Eigen::Vector3d& centre) {
+  const DirectionFrame f = DirectionFrame::AboutAxis(centre);
+  return {f.local_from_world().row(0).transpose(), f.local_from_world().row(1).transpose(),
+          f.local_from_world().row(2).transpose()};
+}
+
+PhongLobe EstimateLobe(const LeafObservations& leaf, const std::vector<int>& members) {
+  int peak = members.front();
+  for (int i : members) {
+    if (leaf.obs[i].brightness > leaf.obs[peak].brightness) peak = i;
+  }
+  // Clipped plateau: its mean direction is a better first centre than any one member.
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  for (int i : members) {
+    if (leaf.obs[i].clipped) axis += leaf.obs[i].dir;
+  }
+  axis = axis.norm() > 0.5 ? axis.normalized() : leaf.obs[peak].dir;
+  const DirectionFrame frame = DirectionFrame::AboutAxis(axis);
+  const double peak_excess = leaf.obs[peak].brightness - leaf.background_brightness;
+
+  // Weighted LS of z = ln(excess) = alpha + beta |p|^2 + gamma x + delta y, p in radians.
+  std::vector<Eigen::Vector4d> rows;
+  std::vector<double> z, w;
+  for (int i : members) {
+    const Observation& o = leaf.obs[i];
+    const double excess = o.brightness - leaf.background_brightness;
+    if (o.clipped || excess <= 2.0 * leaf.sigma) continue;
+    const Eigen::Vector2d p = frame.ToDisk(o.dir) * std::numbers::pi;
+    rows.emplace_back(1.0, p.squaredNorm(), p.x(), p.y());
+    z.push_back(std::log(excess));
+    w.push_back(o.weight * excess * excess);  // d ln(e) = de / e: weight back to brightness units
+  }
+  PhongLobe lobe;
+  double n = 0.0;
+  Eigen::Vector3d centre = axis;
+  double log_c = std::log(std::max(peak_excess, 1e-6));
+  if (rows.size() >= 4) {
+    Eigen::MatrixXd a(rows.size(), 4);
+    Eigen::VectorXd rhs(rows.size());
+    for (size_t r = 0; r < rows.size(); ++r) {
+      const double sw = std::sqrt(w[r]);
+      a.row(r) = sw * rows[r].transpose();
+      rhs[r] = sw * z[r];
+    }
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+    qr.setThreshold(1e-9);
+    if (qr.rank() == 4) {
+      const Eigen::Vector4d x = qr.solve(rhs);
+      const double b = -x[1];
+      if (b > 0.0 && x.allFinite()) {
+        Eigen::Vector2d p0(x[2] / (2 * b), x[3] / (2 * b));
+        if (p0.norm() > kMaxCentreShiftRad) p0 *= kMaxCentreShiftRad / p0.norm();
+        centre = frame.FromDisk(p0 / std::numbers::pi);
+        n = 2.0 * b;
+        log_c = x[0] + b * p0.squaredNorm();
+      }
+    }
+  }
+  if (!(n > 0.0)) {
+    // Fallback: the exponent that takes the peak down to its dimmest lit neighbour member.
+    for (int i : members) {
+      const Observation& o = leaf.obs[i];
+      const double excess = o.brightness - leaf.background_brightness;
+      const double c = axis.dot(o.dir);
+      if (i == peak || o.clipped || excess <= 0.0 || excess >= peak_excess || c <= 0.0 || c >= 1.0) continue;
+      n = std::max(n, std::log(excess / peak_excess) / std::log(c));
+    }
+    if (!(n > 0.0)) n = 10.0;  // one lit element only: a moderate lobe, refined by the solve
+  }
+  n = std::clamp(n, kMinExponent, kMaxExponent);
+  Eigen::Vector3d chroma = (leaf.obs[peak].rgb - leaf.background).cwiseMax(0.0);
+  if (chroma.mean() > 0.0) chroma /= chroma.mean();
+  else chroma = Eigen::Vector3d::Ones();
+  const Eigen::Vector3d from_log = std::exp(std::min(log_c, 10.0)) * chroma;
+  const Eigen::Vector3d colour = FitColour(leaf, members, centre, n, from_log);
+  lobe.centre_dir = centre.cast<float>();
+  lobe.exponent = static_cast<float>(n);
+  lobe.rgb = (colour.mean() > 0.0 ? colour : from_log).cast<float>();
+  return lobe;
+}
+
+double WeightedSse(const LeafObservations& leaf, const Eigen::Vector3d& bg,
+                   const std::vector<PhongLobe>& lobes) {
+  double sse = 0.0;
+  for (const auto& o : leaf.obs) {
+    Eigen::Vector3d model = bg;
+    for (const auto& l : lobes) model += l.Radiance(o.dir).cast<double>();
+    Eigen::Vector3d r = model - o.rgb;
+    if (o.clipped) r = r.cwiseMin(0.0);
+    sse += o.weight * r.squaredNorm();
+  }
+  return sse;
+}
+
+namespace {
+
+template <int K>
+bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongLobe>* lobes,
+           int max_iterations) {
+  std::array<LobeFrame, K> frames;
+  std::array<std::array<double, 2>, K> ab;
+  std::array<double, K> log_n;
+  std::array<std::array<double, 3>, K> colour;
+  for (int k = 0; k < K; ++k) {
+    frames[k] = LobeFrame::About((*lobes)[k].centre_dir.cast<double>().normalized());
+    ab[k] = {0.0, 0.0};
+    log_n[k] = std::log(static_cast<double>((*lobes)[k].exponent));
+    for (int c = 0; c < 3; ++c) colour[k][c] = (*lobes)[k].rgb[c];
+  }
+  double b[3] = {(*bg)[0], (*bg)[1], (*bg)[2]};
+  ceres::Problem::Options po;
+  ceres::Problem problem(po);
+  std::vector<double*> blocks = {b};
+  for (int k = 0; k < K; ++k) {
+    blocks.push_back(ab[k].data());
+    blocks.push_back(&log_n[k]);
+    blocks.push_back(colour[k].data());
+  }
+  // Huber at 3 noise levels: Cycles fireflies and anti-aliased edges do not drag the lobes.
+  for (const auto& o : leaf.obs) {
+    const PhongObservation po{o.dir, o.rgb, std::sqrt(o.weight), o.clipped};
+    problem.AddResidualBlock(PhongResidual<K>::Create(po, frames),
+                             new ceres::HuberLoss(3.0 * leaf.sigma * std::sqrt(o.weight)), blocks);
+  }
+  for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(b, c, 0.0);
+  for (int k = 0; k < K; ++k) {
+    for (int c = 0; c < 2; ++c) {
+      // tan(63 deg): the centre moves at most this far from its estimate.
+      problem.SetParameterLowerBound(ab[k].data(), c, -2.0);
+      problem.SetParameterUpperBound(ab[k].data(), c, 2.0);
+    }
+    problem.SetParameterLowerBound(&log_n[k], 0, std::log(kMinExponent));
+    problem.SetParameterUpperBound(&log_n[k], 0, std::log(kMaxExponent));
+    for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(colour[k].data(), c, 0.0);
+  }
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = max_iterations;
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  options.num_threads = 1;  // leaves are already parallel
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) return false;
+  Eigen::Vector3d new_bg(b[0], b[1], b[2]);
+  if (!new_bg.allFinite()) return false;
+  for (int k = 0; k < K; ++k) {
+    const Eigen::Vector3d centre = LobeCentre(frames[k], ab[k].data());
+    PhongLobe l;
+    l.centre_dir = centre.cast<float>();
+    l.exponent = static_cast<float>(std::exp(log_n[k]));
+    l.rgb = Eigen::Vector3d(colour[k][0], colour[k][1], colour[k][2]).cast<float>();
+    if (!l.centre_dir.allFinite() || !l.rgb.allFinite() || !std::isfinite(l.exponent)) return false;
+    (*lobes)[k] = l;
+  }
+  *bg = new_bg;
+  return true;
+}
+
+bool SolveAny(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongLobe>* lobes,
+              int max_iterations) {
+  switch (lobes->size()) {
+    case 1: return Solve<1>(leaf, bg, lobes, max_iterations);
+    case 2: return Solve<2>(leaf, bg, lobes, max_iterations);
+    default: return false;
+  }
+}
+
+double Bic(double sse, size_t residuals, size_t lobes) {
+  const double m = static_cast<double>(residuals);
+  // The SSE floor (1e-12 per residual) keeps ln finite for noise-free synthetic data.
+  return m * std::log(std::max(sse, 1e-12 * m) / m) + (3.0 + 7.0 * lobes) * std::log(m);
+}
+
+}  // namespace
+
+PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions& options,
+                            FitCounters* counters) {
+  PhongFitResult result;
+  result.background = leaf.background;
+  if (counters) ++counters->leaves;
+  const size_t m = leaf.obs.size();
+  if (m == 0) return result;
+  const double threshold = leaf.background_brightness + kPeakSigmas * leaf.sigma;
+  bool any_above = false;
+  for (const auto& o : leaf.obs) any_above |= o.brightness > threshold;
+  if (!any_above) {  // the cheap skip: nothing here a lobe could explain
+    if (counters) ++counters->skipped_flat;
+    return result;
+  }
+
+  // Peaks and their groups (3.3.1). Tolerance for "equal brightness": float rounding only, so
+  // true plateaus (clipping) are flat and noisy slopes are not.
+  std::vector<Eigen::Vector2d> pos;
+  std::vector<double> brightness;
+  for (const auto& o : leaf.obs) {
+    pos.push_back(o.disk);
+    brightness.push_back(o.brightness);
+  }
+  const double tol = 1e-7 * std::max(1.0, *std::max_element(brightness.begin(), brightness.end()));
+  const NeighbourGraph graph = BuildNeighbourGraph(pos);
+  std::vector<int> peaks = FindPeaks(graph, brightness, tol);
+  const std::vector<int> group = GroupByFallingGradients(graph, brightness, peaks, tol);
+  // One candidate lobe per group whose peak is significant, brightest first.
+  std::vector<std::pair<double, std::vector<int>>> groups;
+  for (size_t k = 0; k < peaks.size(); ++k) {
+    std::vector<int> members;
+    for (size_t i = 0; i < m; ++i) {
+      if (group[i] == static_cast<int>(k)) members.push_back(static_cast<int>(i));
+    }
+    if (members.empty()) continue;
+    const double top = brightness[peaks[k]];
+    if (top <= threshold) continue;
+    // A lobe needs support: at least two significant members. One bright element (a firefly, or
+    // a highlight one view grazed) fixes none of a lobe's 7 parameters but its height.
+    int significant = 0;
+    for (int i : members) significant += brightness[i] > threshold;
+    if (significant < 2) continue;
+    groups.emplace_back(top, std::move(members));
+  }
+  std::sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  if (groups.size() > static_cast<size_t>(options.max_lobes)) groups.resize(options.max_lobes);
+
+  std::vector<PhongLobe> lobes;
+  for (const auto& g : groups) lobes.push_back(EstimateLobe(leaf, g.second));
+  Eigen::Vector3d bg = leaf.background;
+  while (!lobes.empty()) {
+    if (counters) ++counters->solves;
+    Eigen::Vector3d b = bg;
+    std::vector<PhongLobe> fitted = lobes;
+    if (SolveAny(leaf, &b, &fitted, options.max_iterations)) {
+      lobes = fitted;
+      bg = b;
+      break;
+    }
+    if (counters) ++counters->fallbacks;
+    lobes.pop_back();  // the weakest
+  }
+  // Brightest first; lobes that ended below the significance level carry nothing we can tell
+  // from noise.
+  std::erase_if(lobes, [&](const PhongLobe& l) { return !(l.rgb.mean() > kPeakSigmas * leaf.sigma); });
+  std::sort(lobes.begin(), lobes.end(), [](const PhongLobe& a, const PhongLobe& b) { return a.rgb.sum() > b.rgb.sum(); });
+  // One highlight found twice (two local maxima on one broad or noisy lobe): centres closer than
+  // the broader lobe's half-width are one lobe. Merge (colours add) and refit.
+  if (lobes.size() == 2) {
+    const double broad_n = std::min(lobes[0].exponent, lobes[1].exponent);
+    const double half_width = std::acos(std::pow(0.5, 1.0 / broad_n));
+    const Eigen::Vector3d c0 = lobes[0].centre_dir.cast<double>(), c1 = lobes[1].centre_dir.cast<double>();
+    if (std::atan2(c0.cross(c1).norm(), c0.dot(c1)) < half_width) {
+      std::vector<PhongLobe> merged = {lobes[0]};
+      merged[0].rgb += lobes[1].rgb;
+      Eigen::Vector3d b = bg;
+      if (counters) ++counters->solves;
+      if (SolveAny(leaf, &b, &merged, options.max_iterations)) {
+        lobes = merged;
+        bg = b;
+      } else {
+        lobes.resize(1);
+      }
+    }
+  }
+
+  if (options.select_by_bic && !lobes.empty()) {
+    const size_t residuals = 3 * m;
+    size_t best_k = lobes.size();
+    double best = Bic(WeightedSse(leaf, bg, lobes), residuals, lobes.size());
+    for (size_t k = 0; k < lobes.size(); ++k) {
+      const std::vector<PhongLobe> fewer(lobes.begin(), lobes.begin() + k);
+      // Without the lobes, the robust background is the right reference, not the one fitted
+      // under them.
+      const Eigen::Vector3d b = k == 0 ? leaf.background : bg;
+      const double bic = Bic(WeightedSse(leaf, b, fewer), residuals, k);
+      if (bic < best) {
+        best = bic;
+        best_k = k;
+      }
+    }
+    if (best_k < lobes.size()) {
+      if (counters) counters->rejected_by_bic += lobes.size() - best_k;
+      lobes.resize(best_k);
+      if (best_k == 0) bg = leaf.background;
+    }
+  }
+  result.background = bg;
+  result.lobes = lobes;
+  return result;
+}
+
+}  // namespace lumitree
