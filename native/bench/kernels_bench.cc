@@ -5,6 +5,7 @@
 #include <random>
 
 #include "appearance/background.h"
+#include "fit/phong_fit.h"
 #include "geometry/direction_map.h"
 #include "lightfield/direction_quadtree.h"
 #include "lightfield/octree.h"
@@ -60,6 +61,57 @@ void BM_DiffuseLeafFit(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DiffuseLeafFit)->Args({50, 0})->Args({50, 1})->Args({500, 1});
+
+// A one-lobe leaf with ~50 observations, as the goal states it: 12 of them on a n = 30
+// highlight (within about its half-width, 0.21 rad) and the rest on the background.
+LeafObservations OneLobeLeaf(int count) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g;
+  PhongLobe lobe;
+  lobe.centre_dir = Eigen::Vector3f(0.2f, 0.1f, 1.0f).normalized();
+  lobe.rgb = Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+  lobe.exponent = 30.0f;
+  LeafObservations leaf;
+  leaf.element_size = 2.0 / 64;
+  const DirectionFrame frame;
+  for (int k = 0; k < count; ++k) {
+    Observation o;
+    const double spread = k < 12 ? 0.15 : 1.5;
+    o.dir = (lobe.centre_dir.cast<double>() + spread * Eigen::Vector3d(g(rng), g(rng), 0.3 * g(rng))).normalized();
+    o.disk = frame.ToDisk(o.dir);
+    o.rgb = Eigen::Vector3d(0.2, 0.15, 0.1) + lobe.Radiance(o.dir).cast<double>() +
+            0.003 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    leaf.obs.push_back(o);
+  }
+  PrepareObservations(leaf, BackgroundEstimator::kMedianMad);
+  return leaf;
+}
+
+void BM_PhongLeafFit(benchmark::State& state) {
+  const LeafObservations leaf = OneLobeLeaf(static_cast<int>(state.range(0)));
+  PhongFitOptions options;
+  options.select_by_bic = true;
+  options.max_iterations = static_cast<int>(state.range(1));
+  size_t lobes = 0;
+  for (auto _ : state) {
+    const PhongFitResult r = FitPhongLeaf(leaf, options, nullptr);
+    lobes = r.lobes.size();
+    benchmark::DoNotOptimize(r.background);
+  }
+  state.counters["lobes"] = static_cast<double>(lobes);
+}
+BENCHMARK(BM_PhongLeafFit)->Args({50, 50})->Args({50, 10})->Args({50, 5})->Unit(benchmark::kMicrosecond);
+
+// A flat leaf: what auto pays for a diffuse leaf (the cheap skip).
+void BM_AutoFlatLeaf(benchmark::State& state) {
+  LeafObservations leaf = OneLobeLeaf(50);
+  for (auto& o : leaf.obs) o.rgb = Eigen::Vector3d(0.2, 0.15, 0.1);
+  PrepareObservations(leaf, BackgroundEstimator::kMedianMad);
+  PhongFitOptions options;
+  options.select_by_bic = true;
+  for (auto _ : state) benchmark::DoNotOptimize(FitPhongLeaf(leaf, options, nullptr).background);
+}
+BENCHMARK(BM_AutoFlatLeaf)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace lumitree
