@@ -29,6 +29,7 @@ Status FitOptions::Check() const {
 
 nlohmann::json FitReport::ToJson() const {
   return {{"leaves", leaves}, {"skipped_flat", skipped_flat}, {"solves", solves},
+          {"bounded_solves", bounded_solves},
           {"fallbacks", fallbacks}, {"rejected_by_bic", rejected_by_bic}};
 }
 
@@ -127,6 +128,7 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
     report->leaves = leaves;
     report->skipped_flat = counters.skipped_flat;
     report->solves = counters.solves;
+    report->bounded_solves = counters.bounded_solves;
     report->fallbacks = counters.fallbacks;
     report->rejected_by_bic = counters.rejected_by_bic;
   }

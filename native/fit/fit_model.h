@@ -26,7 +26,8 @@ struct FitOptions {
 struct FitReport {
   uint64_t leaves = 0;
   uint64_t skipped_flat = 0;     // auto/phong: leaves with nothing above the noise, not fitted
-  uint64_t solves = 0;           // Ceres solves
+  uint64_t solves = 0;           // lobe solves (TinySolver)
+  uint64_t bounded_solves = 0;   // of those, finished by the bounded ceres::Solve
   uint64_t fallbacks = 0;        // solves that failed and were retried with fewer lobes
   uint64_t rejected_by_bic = 0;  // auto: lobes fitted and then dropped by the criterion
   nlohmann::json ToJson() const;

@@ -1,11 +1,14 @@
-// The residual of one observation under the Phong model of a leaf (seed 3.3.3, eq. 3.10):
+// The residuals of a leaf's observations under its Phong model (seed 3.3.3, eq. 3.10):
 //
 //   model(w) = background + sum_k colour_k * cos^n_k(angle(w, centre_k))
 //   residual = sqrt(weight) * (model(w) - observed)        per channel
 //
 // minimised over the background (3), and per lobe the centre (2), log n (1) and colour (3). The
-// seed's Gauss-Helmert iteration becomes Levenberg-Marquardt in Ceres; its "Matrix is not of full
-// rank" becomes LM's damping. Parameterisation, chosen so that derivatives stay finite:
+// seed's Gauss-Helmert iteration becomes Levenberg-Marquardt (Ceres' TinySolver: the problem has
+// 9 or 15 parameters and ~50 observations, where the general Solver's set-up costs ~10x the
+// solve); its "Matrix is not of full rank" becomes LM's damping. Bounds are applied after each
+// solve (n clamped to [1, 2e4], colours and background at >= 0) and the Huber loss by
+// iteratively reweighted least squares. Parameterisation, chosen so that derivatives stay finite:
 //  * centre_k = normalize(e3 + a e1 + b e2) in a frame (e1, e2, e3) about the initial centre: a
 //    smooth map, no acos/atan, and the normalised vector has length >= 1 before normalising;
 //  * n = exp(log_n): the exponent spans 1..1e4, so steps are relative, and n stays positive;
@@ -14,10 +17,11 @@
 // its residual is min(model - observed, 0).
 #pragma once
 
-#include <ceres/ceres.h>
+#include <ceres/jet.h>
 
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -36,10 +40,6 @@ Eigen::Matrix<T, 3, 1> LobeCentre(const LobeFrame& f, const T* ab) {
   Eigen::Matrix<T, 3, 1> v = f.e3.cast<T>() + ab[0] * f.e1.cast<T>() + ab[1] * f.e2.cast<T>();
   return v / v.norm();  // |v| >= 1: e3 is orthogonal to e1, e2
 }
-
-// Parameter blocks: background[3], then per lobe ab[2], log_n[1], colour[3].
-template <int kLobes>
-struct PhongResidual;
 
 template <typename T, int kLobes>
 void PhongModel(const std::array<LobeFrame, kLobes>& frames, const Eigen::Vector3d& dir,
@@ -69,39 +69,49 @@ struct PhongObservation {
   }
 };
 
-template <>
-struct PhongResidual<1> {
-  PhongObservation o;
-  std::array<LobeFrame, 1> frames;
-  template <typename T>
-  bool operator()(const T* bg, const T* ab, const T* log_n, const T* colour, T* residual) const {
-    const T* lobe[3] = {ab, log_n, colour};
-    T model[3];
-    PhongModel<T, 1>(frames, o.dir, bg, lobe, model);
-    o.Residual(model, residual);
-    return true;
-  }
-  static ceres::CostFunction* Create(const PhongObservation& o, const std::array<LobeFrame, 1>& f) {
-    return new ceres::AutoDiffCostFunction<PhongResidual, 3, 3, 2, 1, 3>(new PhongResidual{o, f});
-  }
-};
+// All residuals of a leaf under a K-lobe model, as one functor over the packed parameter vector
+// [background(3), then per lobe a, b, log_n, r, g, b] (3 + 6K values): the form ceres::TinySolver
+// takes. `weight` (optional, per observation) is the IRLS weight that implements the Huber loss.
+template <int kLobes>
+struct LeafResiduals {
+  static constexpr int kParameters = 3 + 6 * kLobes;
+  static constexpr int NUM_PARAMETERS = kParameters;   // TinySolver's names
+  static constexpr int NUM_RESIDUALS = Eigen::Dynamic;
+  using Scalar = double;
 
-template <>
-struct PhongResidual<2> {
-  PhongObservation o;
-  std::array<LobeFrame, 2> frames;
+  const std::vector<PhongObservation>* observations = nullptr;
+  const std::vector<double>* irls_weight = nullptr;
+  std::array<LobeFrame, kLobes> frames;
+
+  int NumResiduals() const { return 3 * static_cast<int>(observations->size()); }
+
+  // The same residuals as a Ceres cost function of one parameter block (for ceres::Problem).
   template <typename T>
-  bool operator()(const T* bg, const T* ab0, const T* log_n0, const T* colour0, const T* ab1,
-                  const T* log_n1, const T* colour1, T* residual) const {
-    const T* lobe[6] = {ab0, log_n0, colour0, ab1, log_n1, colour1};
-    T model[3];
-    PhongModel<T, 2>(frames, o.dir, bg, lobe, model);
-    o.Residual(model, residual);
-    return true;
+  bool operator()(T const* const* x, T* residual) const {
+    return (*this)(x[0], residual);
   }
-  static ceres::CostFunction* Create(const PhongObservation& o, const std::array<LobeFrame, 2>& f) {
-    return new ceres::AutoDiffCostFunction<PhongResidual, 3, 3, 2, 1, 3, 2, 1, 3>(
-        new PhongResidual{o, f});
+
+  template <typename T>
+  bool operator()(const T* x, T* residual) const {
+    const T* lobe[3 * kLobes];
+    T log_n[kLobes];
+    for (int k = 0; k < kLobes; ++k) {
+      lobe[3 * k] = x + 3 + 6 * k;
+      log_n[k] = x[3 + 6 * k + 2];
+      lobe[3 * k + 1] = &log_n[k];
+      lobe[3 * k + 2] = x + 3 + 6 * k + 3;
+    }
+    for (size_t i = 0; i < observations->size(); ++i) {
+      const PhongObservation& o = (*observations)[i];
+      T model[3];
+      PhongModel<T, kLobes>(frames, o.dir, x, lobe, model);
+      o.Residual(model, residual + 3 * i);
+      if (irls_weight) {
+        const T w = T(std::sqrt((*irls_weight)[i]));
+        for (int c = 0; c < 3; ++c) residual[3 * i + c] *= w;
+      }
+    }
+    return true;
   }
 };
 

@@ -8,6 +8,10 @@
 
 #include "fit/highlight_graph.h"
 #include "fit/phong_cost.h"
+
+#include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
+#include <ceres/tiny_solver_autodiff_function.h>
 #include "geometry/direction_map.h"
 
 namespace lumitree {
@@ -137,60 +141,89 @@ namespace {
 
 template <int K>
 bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongLobe>* lobes,
-           int max_iterations) {
-  std::array<LobeFrame, K> frames;
-  std::array<std::array<double, 2>, K> ab;
-  std::array<double, K> log_n;
-  std::array<std::array<double, 3>, K> colour;
+           int max_iterations, std::atomic<uint64_t>* counters_bounded) {
+  using Functor = LeafResiduals<K>;
+  std::vector<PhongObservation> obs;
+  obs.reserve(leaf.obs.size());
+  for (const auto& o : leaf.obs) obs.push_back({o.dir, o.rgb, std::sqrt(o.weight), o.clipped});
+  std::vector<double> irls(obs.size(), 1.0);
+  Functor f;
+  f.observations = &obs;
+  f.irls_weight = &irls;
+  Eigen::Matrix<double, Functor::kParameters, 1> x;
+  x.template head<3>() = *bg;
   for (int k = 0; k < K; ++k) {
-    frames[k] = LobeFrame::About((*lobes)[k].centre_dir.cast<double>().normalized());
-    ab[k] = {0.0, 0.0};
-    log_n[k] = std::log(static_cast<double>((*lobes)[k].exponent));
-    for (int c = 0; c < 3; ++c) colour[k][c] = (*lobes)[k].rgb[c];
+    f.frames[k] = LobeFrame::About((*lobes)[k].centre_dir.cast<double>().normalized());
+    x.template segment<2>(3 + 6 * k).setZero();
+    x[3 + 6 * k + 2] = std::log(static_cast<double>((*lobes)[k].exponent));
+    x.template segment<3>(3 + 6 * k + 3) = (*lobes)[k].rgb.cast<double>();
   }
-  double b[3] = {(*bg)[0], (*bg)[1], (*bg)[2]};
-  ceres::Problem::Options po;
-  ceres::Problem problem(po);
-  std::vector<double*> blocks = {b};
-  for (int k = 0; k < K; ++k) {
-    blocks.push_back(ab[k].data());
-    blocks.push_back(&log_n[k]);
-    blocks.push_back(colour[k].data());
-  }
-  // Huber at 3 noise levels: Cycles fireflies and anti-aliased edges do not drag the lobes.
-  for (const auto& o : leaf.obs) {
-    const PhongObservation po{o.dir, o.rgb, std::sqrt(o.weight), o.clipped};
-    problem.AddResidualBlock(PhongResidual<K>::Create(po, frames),
-                             new ceres::HuberLoss(3.0 * leaf.sigma * std::sqrt(o.weight)), blocks);
-  }
-  for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(b, c, 0.0);
-  for (int k = 0; k < K; ++k) {
-    for (int c = 0; c < 2; ++c) {
-      // tan(63 deg): the centre moves at most this far from its estimate.
-      problem.SetParameterLowerBound(ab[k].data(), c, -2.0);
-      problem.SetParameterUpperBound(ab[k].data(), c, 2.0);
+  ceres::TinySolverAutoDiffFunction<Functor, Eigen::Dynamic, Functor::kParameters> cost(f);
+  ceres::TinySolver<decltype(cost)> solver;
+  solver.options.max_num_iterations = max_iterations;
+  // Huber at 3 noise levels by IRLS: a solve, reweight by min(1, delta / |r_i|), solve again.
+  // Cycles fireflies and anti-aliased edges then do not drag the lobes.
+  std::vector<double> residual(3 * obs.size());
+  bool bound_hit = false;
+  for (int pass = 0; pass < 2; ++pass) {
+    solver.Solve(cost, &x);
+    if (!x.allFinite()) return false;
+    // Bounds (DESIGN section 7: n bounded, colours and background non-negative).
+    const auto before = x;
+    x.template head<3>() = x.template head<3>().cwiseMax(0.0);
+    for (int k = 0; k < K; ++k) {
+      x[3 + 6 * k + 2] = std::clamp(x[3 + 6 * k + 2], std::log(kMinExponent), std::log(kMaxExponent));
+      x.template segment<3>(3 + 6 * k + 3) = x.template segment<3>(3 + 6 * k + 3).cwiseMax(0.0);
+      for (int c = 0; c < 2; ++c) x[3 + 6 * k + c] = std::clamp(x[3 + 6 * k + c], -2.0, 2.0);
     }
-    problem.SetParameterLowerBound(&log_n[k], 0, std::log(kMinExponent));
-    problem.SetParameterUpperBound(&log_n[k], 0, std::log(kMaxExponent));
-    for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(colour[k].data(), c, 0.0);
+    bound_hit = bound_hit || x != before;
+    if (pass == 1) break;
+    f.irls_weight = nullptr;  // `cost` refers to f: reweighting f reweights the next solve
+    f(x.data(), residual.data());
+    for (size_t i = 0; i < obs.size(); ++i) {
+      const double r = Eigen::Map<const Eigen::Vector3d>(&residual[3 * i]).norm();
+      const double delta = 3.0 * leaf.sigma * obs[i].sqrt_weight;
+      irls[i] = r > delta ? delta / r : 1.0;
+    }
+    f.irls_weight = &irls;
   }
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = max_iterations;
-  options.logging_type = ceres::SILENT;
-  options.minimizer_progress_to_stdout = false;
-  options.num_threads = 1;  // leaves are already parallel
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
-  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) return false;
-  Eigen::Vector3d new_bg(b[0], b[1], b[2]);
-  if (!new_bg.allFinite()) return false;
+  if (bound_hit) {
+    // A bound was active: TinySolver cannot hold it, so finish with the bounded Ceres solver
+    // (same residuals and IRLS weights) from the clamped point. Rare: mostly broad lobes (n near
+    // 1) whose colour trades off against the background, and clipped plateaus.
+    if (counters_bounded) ++*counters_bounded;
+    ceres::Problem problem;
+    auto* bounded = new ceres::DynamicAutoDiffCostFunction<Functor, 16>(new Functor(f));
+    bounded->AddParameterBlock(Functor::kParameters);
+    bounded->SetNumResiduals(f.NumResiduals());
+    problem.AddResidualBlock(bounded, nullptr, x.data());
+    for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(x.data(), c, 0.0);
+    for (int k = 0; k < K; ++k) {
+      const int o = 3 + 6 * k;
+      for (int c = 0; c < 2; ++c) {
+        problem.SetParameterLowerBound(x.data(), o + c, -2.0);  // tan(63 deg) from the estimate
+        problem.SetParameterUpperBound(x.data(), o + c, 2.0);
+      }
+      problem.SetParameterLowerBound(x.data(), o + 2, std::log(kMinExponent));
+      problem.SetParameterUpperBound(x.data(), o + 2, std::log(kMaxExponent));
+      for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(x.data(), o + 3 + c, 0.0);
+    }
+    ceres::Solver::Options options;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.max_num_iterations = max_iterations;
+    options.logging_type = ceres::SILENT;
+    options.num_threads = 1;  // leaves are already parallel
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    if (!summary.IsSolutionUsable() || !x.allFinite()) return false;
+  }
+  Eigen::Vector3d new_bg = x.template head<3>();
   for (int k = 0; k < K; ++k) {
-    const Eigen::Vector3d centre = LobeCentre(frames[k], ab[k].data());
+    const Eigen::Vector3d centre = LobeCentre(f.frames[k], x.data() + 3 + 6 * k);
     PhongLobe l;
     l.centre_dir = centre.cast<float>();
-    l.exponent = static_cast<float>(std::exp(log_n[k]));
-    l.rgb = Eigen::Vector3d(colour[k][0], colour[k][1], colour[k][2]).cast<float>();
+    l.exponent = static_cast<float>(std::exp(x[3 + 6 * k + 2]));
+    l.rgb = x.template segment<3>(3 + 6 * k + 3).template cast<float>();
     if (!l.centre_dir.allFinite() || !l.rgb.allFinite() || !std::isfinite(l.exponent)) return false;
     (*lobes)[k] = l;
   }
@@ -199,10 +232,11 @@ bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongL
 }
 
 bool SolveAny(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongLobe>* lobes,
-              int max_iterations) {
+              int max_iterations, FitCounters* counters) {
+  std::atomic<uint64_t>* bounded = counters ? &counters->bounded_solves : nullptr;
   switch (lobes->size()) {
-    case 1: return Solve<1>(leaf, bg, lobes, max_iterations);
-    case 2: return Solve<2>(leaf, bg, lobes, max_iterations);
+    case 1: return Solve<1>(leaf, bg, lobes, max_iterations, bounded);
+    case 2: return Solve<2>(leaf, bg, lobes, max_iterations, bounded);
     default: return false;
   }
 }
@@ -269,7 +303,7 @@ PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions&
     if (counters) ++counters->solves;
     Eigen::Vector3d b = bg;
     std::vector<PhongLobe> fitted = lobes;
-    if (SolveAny(leaf, &b, &fitted, options.max_iterations)) {
+    if (SolveAny(leaf, &b, &fitted, options.max_iterations, counters)) {
       lobes = fitted;
       bg = b;
       break;
@@ -292,7 +326,7 @@ PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions&
       merged[0].rgb += lobes[1].rgb;
       Eigen::Vector3d b = bg;
       if (counters) ++counters->solves;
-      if (SolveAny(leaf, &b, &merged, options.max_iterations)) {
+      if (SolveAny(leaf, &b, &merged, options.max_iterations, counters)) {
         lobes = merged;
         bg = b;
       } else {

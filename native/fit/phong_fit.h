@@ -5,9 +5,10 @@
 //     with at least two members more than kPeakSigmas noise levels above the background;
 //  3. per group, the parabolic estimate of the virtual centre and unclipped colour (3.3.2; see
 //     EstimateLobe);
-//  4. all lobes and the background refined together by nonlinear least squares in Ceres (3.3.3;
-//     fit/phong_cost.h) with a Huber loss and bounds; a failed or non-finite solve drops the
-//     weakest lobe and tries again (counted as a fallback), down to no lobe.
+//  4. all lobes and the background refined together by nonlinear least squares (3.3.3;
+//     fit/phong_cost.h): Ceres' TinySolver with a Huber loss by IRLS, and where a bound is hit
+//     the bounded ceres::Solve from there; a failed or non-finite solve drops the weakest lobe
+//     and tries again (counted as a fallback), down to no lobe.
 //  5. `auto` only: the model the samples call for, by the Bayesian information criterion over
 //     the 3-channel residuals: BIC(K) = m ln(SSE_K / m) + (3 + 7K) ln m, for K = 0 (background
 //     only) up to the fitted lobes; and a leaf whose every observation is within kPeakSigmas of
@@ -35,6 +36,7 @@ struct FitCounters {
   std::atomic<uint64_t> leaves{0};
   std::atomic<uint64_t> skipped_flat{0};      // no observation off the background: no fit at all
   std::atomic<uint64_t> solves{0};
+  std::atomic<uint64_t> bounded_solves{0};    // TinySolver hit a bound; finished by ceres::Solve
   std::atomic<uint64_t> fallbacks{0};         // a solve failed; fewer lobes were tried
   std::atomic<uint64_t> rejected_by_bic{0};   // lobes fitted but not worth their parameters
 };

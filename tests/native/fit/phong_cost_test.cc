@@ -1,5 +1,6 @@
 #include "fit/phong_cost.h"
 
+#include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
@@ -8,94 +9,113 @@
 namespace lumitree {
 namespace {
 
-TEST(PhongResidual, HandComputedValues) {
-  // Background (0.1, 0.2, 0.3), lobe centred on the frame axis (ab = 0), n = 2, colour 1: at 60 deg
-  // from the centre cos = 0.5, cos^2 = 0.25, model = bg + 0.25. Observed 0.5, weight 4 (sqrt 2):
+// Packs [bg, a, b, log_n, colour] for one lobe.
+std::vector<double> Pack1(const double* bg, double a, double b, double n, const double* col) {
+  return {bg[0], bg[1], bg[2], a, b, std::log(n), col[0], col[1], col[2]};
+}
+
+template <int K>
+std::vector<double> Residuals(const std::vector<PhongObservation>& obs,
+                              const std::array<LobeFrame, K>& frames, const std::vector<double>& x,
+                              const std::vector<double>* irls = nullptr) {
+  LeafResiduals<K> f;
+  f.observations = &obs;
+  f.irls_weight = irls;
+  f.frames = frames;
+  std::vector<double> r(f.NumResiduals());
+  f(x.data(), r.data());
+  return r;
+}
+
+TEST(LeafResiduals, HandComputedValues) {
+  // Background (0.1, 0.2, 0.3), lobe centred on the frame axis (a = b = 0), n = 2, colour 1: at 60
+  // deg from the centre cos = 0.5, cos^2 = 0.25, model = bg + 0.25. Observed 0.5, sqrt weight 2:
   // residual = 2 * (0.35 - 0.5, 0.45 - 0.5, 0.55 - 0.5) = (-0.3, -0.1, 0.1).
   const std::array<LobeFrame, 1> frames = {LobeFrame::About(Eigen::Vector3d::UnitZ())};
   const Eigen::Vector3d dir(std::sin(M_PI / 3), 0.0, 0.5);
-  PhongObservation o{dir, Eigen::Vector3d::Constant(0.5), 2.0, false};
-  const double bg[3] = {0.1, 0.2, 0.3}, ab[2] = {0, 0}, log_n[1] = {std::log(2.0)}, col[3] = {1, 1, 1};
-  double r[3];
-  PhongResidual<1>{o, frames}(bg, ab, log_n, col, r);
+  const double bg[3] = {0.1, 0.2, 0.3}, col[3] = {1, 1, 1};
+  const auto x = Pack1(bg, 0, 0, 2.0, col);
+  std::vector<PhongObservation> obs = {{dir, Eigen::Vector3d::Constant(0.5), 2.0, false}};
+  auto r = Residuals<1>(obs, frames, x);
   EXPECT_NEAR(r[0], -0.3, 1e-12);
   EXPECT_NEAR(r[1], -0.1, 1e-12);
   EXPECT_NEAR(r[2], 0.1, 1e-12);
   // Clipped: "at least 0.5" is only violated by being darker.
-  o.clipped = true;
-  PhongResidual<1>{o, frames}(bg, ab, log_n, col, r);
+  obs[0].clipped = true;
+  r = Residuals<1>(obs, frames, x);
   EXPECT_NEAR(r[0], -0.3, 1e-12);
   EXPECT_NEAR(r[2], 0.0, 1e-12);
+  // IRLS weight 0.25 scales the residual by 0.5.
+  obs[0].clipped = false;
+  const std::vector<double> w = {0.25};
+  r = Residuals<1>(obs, frames, x, &w);
+  EXPECT_NEAR(r[0], -0.15, 1e-12);
   // Behind the lobe (cos < 0): no lobe light at all, for any exponent.
-  PhongObservation back{-Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 1.0, false};
-  const double huge_n[1] = {std::log(1e4)};
-  PhongResidual<1>{back, frames}(bg, ab, huge_n, col, r);
+  obs = {{-Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 1.0, false}};
+  r = Residuals<1>(obs, frames, Pack1(bg, 0, 0, 1e4, col));
   EXPECT_DOUBLE_EQ(r[0], 0.1);
 }
 
-TEST(PhongResidual, TwoLobesAddUp) {
+TEST(LeafResiduals, TwoLobesAddUp) {
   const std::array<LobeFrame, 2> frames = {LobeFrame::About(Eigen::Vector3d::UnitZ()),
                                            LobeFrame::About(Eigen::Vector3d::UnitX())};
-  PhongObservation o{Eigen::Vector3d(1, 0, 1).normalized(), Eigen::Vector3d::Zero(), 1.0, false};
-  const double bg[3] = {0, 0, 0}, ab[2] = {0, 0}, ln1[1] = {0.0}, c0[3] = {1, 0, 0}, c1[3] = {0, 1, 0};
-  double r[3];
-  PhongResidual<2>{o, frames}(bg, ab, ln1, c0, ab, ln1, c1, r);
+  const std::vector<PhongObservation> obs = {
+      {Eigen::Vector3d(1, 0, 1).normalized(), Eigen::Vector3d::Zero(), 1.0, false}};
+  const std::vector<double> x = {0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 1, 0};  // n = 1 (log 0)
+  const auto r = Residuals<2>(obs, frames, x);
   EXPECT_NEAR(r[0], std::sqrt(0.5), 1e-12);  // cos 45 deg, n = 1
   EXPECT_NEAR(r[1], std::sqrt(0.5), 1e-12);
   EXPECT_NEAR(r[2], 0.0, 1e-12);
 }
 
-// Analytic (autodiff) Jacobians against numeric ones, two ways:
-//  * ceres::GradientChecker with its defaults, at relative precision 1e-6;
-//  * the same functor under ceres::NumericDiffCostFunction<RIDDERS>, compared entry by entry to
-//    1e-6 relative (plus 1e-9 absolute for entries that are 0).
-// Ridders' initial step is set to 1e-4 relative (default 1e-2): measured here, with the default
-// both GradientChecker and NumericDiffCostFunction<RIDDERS> returned derivatives of exactly 0 for
-// the centre of an n = 1e4 lobe, while forward and central differences at steps 1e-9..1e-5 agreed
-// with autodiff to 1e-6. Parameters are chosen off the lobe's horizon (cos > 0 after the centre
-// offset): cos^n is clamped at 0 there, a real kink no derivative check can pass.
-template <typename Functor, int... Sizes>
-void ExpectGradientsMatch(const Functor& functor, std::vector<const double*> given,
-                          const char* what, bool checker_ok) {
-  constexpr int sizes[] = {Sizes...};
-  std::vector<std::vector<double>> storage;
-  std::vector<const double*> params;
-  for (size_t b = 0; b < given.size(); ++b) storage.emplace_back(given[b], given[b] + sizes[b]);
-  for (auto& v : storage) params.push_back(v.data());
-  ceres::AutoDiffCostFunction<Functor, 3, Sizes...> autodiff(new Functor(functor));
+// LeafResiduals as a Ceres cost function with one parameter block.
+template <int K>
+struct AsCost {
+  LeafResiduals<K> f;
+  template <typename T>
+  bool operator()(T const* const* p, T* r) const { return f(p[0], r); }
+};
+
+// Autodiff against numeric Jacobians: ceres::GradientChecker at relative precision 1e-6, and the
+// same functor under DynamicNumericDiffCostFunction<RIDDERS> compared entry by entry (1e-6
+// relative + 1e-9 absolute). Ridders' initial step is 1e-4 relative (default 1e-2): measured
+// here, with the default both returned derivatives of exactly 0 for the centre of an n = 1e4
+// lobe, while forward and central differences at steps 1e-9..1e-5 agreed with autodiff to 1e-6.
+// Parameter vectors must not be const (numeric differentiation perturbs them in place), and lie
+// off the lobe's horizon (cos > 0 after the centre offset), where cos^n clamped at 0 has a kink.
+template <int K>
+void ExpectGradientsMatch(const std::vector<PhongObservation>& obs,
+                          const std::array<LobeFrame, K>& frames, std::vector<double> x,
+                          const char* what) {
+  AsCost<K> adapter;
+  adapter.f.observations = &obs;
+  adapter.f.frames = frames;
+  const int m = adapter.f.NumResiduals();
+  ceres::DynamicAutoDiffCostFunction<AsCost<K>, 16> autodiff(new AsCost<K>(adapter));
+  autodiff.AddParameterBlock(LeafResiduals<K>::kParameters);
+  autodiff.SetNumResiduals(m);
   ceres::NumericDiffOptions options;
   options.ridders_relative_initial_step_size = 1e-4;
-  if (checker_ok) {
-    const ceres::NumericDiffOptions& numeric = options;
-    const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
-    ceres::GradientChecker checker(&autodiff, no_manifolds, numeric);
-    ceres::GradientChecker::ProbeResults results;
-    EXPECT_TRUE(checker.Probe(params.data(), 1e-6, &results)) << what << ": " << results.error_log;
-  }
-  ceres::NumericDiffCostFunction<Functor, ceres::RIDDERS, 3, Sizes...> numeric(
-      new Functor(functor), ceres::TAKE_OWNERSHIP, 3, options);
-  std::vector<std::vector<double>> ja, jn;
-  std::vector<double*> pa, pn;
-  for (int s : sizes) {
-    ja.emplace_back(3 * s);
-    jn.emplace_back(3 * s);
-  }
-  for (size_t b = 0; b < ja.size(); ++b) {
-    pa.push_back(ja[b].data());
-    pn.push_back(jn[b].data());
-  }
-  double ra[3], rn[3];
-  ASSERT_TRUE(autodiff.Evaluate(params.data(), ra, pa.data()));
-  ASSERT_TRUE(numeric.Evaluate(params.data(), rn, pn.data()));
-  for (size_t b = 0; b < ja.size(); ++b) {
-    for (size_t k = 0; k < ja[b].size(); ++k) {
-      EXPECT_NEAR(ja[b][k], jn[b][k], 1e-6 * std::abs(jn[b][k]) + 1e-9)
-          << what << ": block " << b << " entry " << k;
-    }
+  const double* params[1] = {x.data()};
+  const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
+  ceres::GradientChecker checker(&autodiff, no_manifolds, options);
+  ceres::GradientChecker::ProbeResults results;
+  EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << what << ": " << results.error_log;
+  ceres::DynamicNumericDiffCostFunction<AsCost<K>, ceres::RIDDERS> numeric(new AsCost<K>(adapter),
+                                                                          ceres::TAKE_OWNERSHIP, options);
+  numeric.AddParameterBlock(LeafResiduals<K>::kParameters);
+  numeric.SetNumResiduals(m);
+  std::vector<double> ja(m * x.size()), jn(m * x.size()), ra(m), rn(m);
+  double* pa[1] = {ja.data()};
+  double* pn[1] = {jn.data()};
+  ASSERT_TRUE(autodiff.Evaluate(params, ra.data(), pa));
+  ASSERT_TRUE(numeric.Evaluate(params, rn.data(), pn));
+  for (size_t k = 0; k < ja.size(); ++k) {
+    EXPECT_NEAR(ja[k], jn[k], 1e-6 * std::abs(jn[k]) + 1e-9) << what << ": entry " << k;
   }
 }
 
-TEST(PhongResidual, GradientCheckAcrossExponentsAndAngles) {
+TEST(LeafResiduals, GradientCheckAcrossExponentsAndAngles) {
   const Eigen::Vector3d axis = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();
   const std::array<LobeFrame, 1> frames = {LobeFrame::About(axis)};
   const LobeFrame& f = frames[0];
@@ -103,38 +123,34 @@ TEST(PhongResidual, GradientCheckAcrossExponentsAndAngles) {
     double n;
     double angle_rad;  // observation angle from the lobe centre
     const char* what;
-    bool checker_ok;  // all true now; kept so a future case can opt out with a reason
   };
   const Case cases[] = {
-      {1.0, 0.3, "n 1", true},
-      {30.0, 0.15, "n 30", true},
-      {1e4, 0.008, "n 1e4 near its half width", true},
-      {1e4, 0.0005, "n 1e4 at the peak", true},
-      {1.0, M_PI / 2 - 1e-3, "grazing: cos = 1e-3", true},
-      {5.0, M_PI / 2 - 0.05, "near grazing, n 5", true},
+      {1.0, 0.3, "n 1"},
+      {30.0, 0.15, "n 30"},
+      {1e4, 0.008, "n 1e4 near its half width"},
+      {1e4, 0.0005, "n 1e4 at the peak"},
+      {1.0, M_PI / 2 - 1e-3, "grazing: cos = 1e-3"},
+      {5.0, M_PI / 2 - 0.05, "near grazing, n 5"},
   };
+  const double bg[3] = {0.1, 0.2, 0.3}, col[3] = {0.7, 0.5, 0.2};
   for (const Case& c : cases) {
-    const Eigen::Vector3d dir = std::cos(c.angle_rad) * f.e3 + std::sin(c.angle_rad) * (0.6 * f.e1 + 0.8 * f.e2);
-    PhongObservation o{dir, Eigen::Vector3d(0.4, 0.5, 0.6), 1.5, false};
-    // Offsets away from 0 so that the centre parameters matter in both directions.
-    double bg[3] = {0.1, 0.2, 0.3}, ab[2] = {1e-3, 2e-3}, log_n[1] = {std::log(c.n)};
-    double col[3] = {0.7, 0.5, 0.2};
-    ExpectGradientsMatch<PhongResidual<1>, 3, 2, 1, 3>(PhongResidual<1>{o, frames},
-                                                       {bg, ab, log_n, col}, c.what, c.checker_ok);
+    const Eigen::Vector3d dir =
+        std::cos(c.angle_rad) * f.e3 + std::sin(c.angle_rad) * (0.6 * f.e1 + 0.8 * f.e2);
+    // Two observations, one clipped (on its active side: observed brighter than the model).
+    const std::vector<PhongObservation> obs = {{dir, Eigen::Vector3d(0.4, 0.5, 0.6), 1.5, false},
+                                               {dir, Eigen::Vector3d(2, 2, 2), 1.0, true}};
+    ExpectGradientsMatch<1>(obs, frames, Pack1(bg, 1e-3, 2e-3, c.n, col), c.what);
   }
   // Two lobes, one sharp, one broad.
-  const std::array<LobeFrame, 2> two = {LobeFrame::About(axis), LobeFrame::About(Eigen::Vector3d(1, 1, 1).normalized())};
-  PhongObservation o{(axis + Eigen::Vector3d(0.01, 0, 0)).normalized(), Eigen::Vector3d(1, 1, 1), 1.0, false};
-  double bg[3] = {0.1, 0.1, 0.1}, ab[2] = {1e-3, 2e-3}, ab_b[2] = {-2e-3, 1e-3};
-  double ln_a[1] = {std::log(300.0)};
-  double ln_b[1] = {std::log(2.0)}, ca[3] = {1, 1, 1}, cb[3] = {0.2, 0.3, 0.4};
-  ExpectGradientsMatch<PhongResidual<2>, 3, 2, 1, 3, 2, 1, 3>(
-      PhongResidual<2>{o, two}, {bg, ab, ln_a, ca, ab_b, ln_b, cb}, "two lobes", true);
-  // The clipped (one-sided) residual, on its active side.
-  PhongObservation clipped{axis, Eigen::Vector3d(2, 2, 2), 1.0, true};
-  double ab1[2] = {1e-3, -1e-3}, ln1[1] = {std::log(50.0)}, c1[3] = {0.5, 0.5, 0.5};
-  ExpectGradientsMatch<PhongResidual<1>, 3, 2, 1, 3>(PhongResidual<1>{clipped, {frames[0]}},
-                                                     {bg, ab1, ln1, c1}, "clipped", true);
+  const std::array<LobeFrame, 2> two = {LobeFrame::About(axis),
+                                        LobeFrame::About(Eigen::Vector3d(1, 1, 1).normalized())};
+  const std::vector<PhongObservation> obs = {
+      {(axis + Eigen::Vector3d(0.01, 0, 0)).normalized(), Eigen::Vector3d(1, 1, 1), 1.0, false},
+      {Eigen::Vector3d(1, 1, 0.8).normalized(), Eigen::Vector3d(0.5, 0.5, 0.5), 2.0, false}};
+  ExpectGradientsMatch<2>(obs, two,
+                          {0.1, 0.1, 0.1, 1e-3, 2e-3, std::log(300.0), 1, 1, 1, -2e-3, 1e-3,
+                           std::log(2.0), 0.2, 0.3, 0.4},
+                          "two lobes");
 }
 
 TEST(PhongFalloff, FiniteForEveryInput) {
