@@ -23,12 +23,12 @@ def metrics(tmp_path, dataset, method, split, name):
 def test_raw_model_rerenders_the_train_views(datasets, tmp_path):
     doc, model = metrics(tmp_path, datasets["glossy_spheres"], "raw", "train", "raw_train")
     assert len(doc["views"]) == 64
-    # Measured at 64 px / 8 spp: mean PSNR 20.7 dB, SSIM 0.88, Yee 2.1%. At this size most of the
+    # Measured at 64 px / 8 spp: mean PSNR 25.1 dB, SSIM 0.90, Yee 1.9%. At this size most of the
     # error sits on silhouettes and shadow edges one voxel (one pixel) wide; see the issue note for
     # 256 px. Bounds leave ~1 dB margin.
-    assert doc["mean"]["psnr"] > 19.5
-    assert doc["mean"]["ssim"] > 0.85
-    assert doc["mean"]["yee_fail_fraction"] < 0.04
+    assert doc["mean"]["psnr"] > 24.0
+    assert doc["mean"]["ssim"] > 0.88
+    assert doc["mean"]["yee_fail_fraction"] < 0.03
     for v in doc["views"]:
         assert all(np.isfinite(v[k]) for k in ("psnr", "ssim", "yee_fail_fraction"))
     # Rendered views exist as linear EXR and sRGB PNG.
@@ -38,10 +38,10 @@ def test_raw_model_rerenders_the_train_views(datasets, tmp_path):
 
 def test_diffuse_model_reproduces_a_diffuse_scene(datasets, tmp_path):
     doc, model = metrics(tmp_path, datasets["diffuse_only"], "diffuse", "test", "diffuse_test")
-    # Measured: test-view PSNR 21.0 dB, SSIM 0.85 (raw: 20.7 / 0.84), i.e. the 24-byte diffuse
+    # Measured: test-view PSNR 25.5 dB, SSIM 0.875 (raw: 25.3 / 0.870), i.e. the 24-byte diffuse
     # leaf loses nothing against the full quadtree on a scene without view dependence.
-    assert doc["mean"]["psnr"] > 20.0
-    assert doc["mean"]["ssim"] > 0.82
+    assert doc["mean"]["psnr"] > 24.5
+    assert doc["mean"]["ssim"] > 0.85
     raw, _ = metrics(tmp_path, datasets["diffuse_only"], "raw", "test", "raw_test")
     assert doc["mean"]["psnr"] > raw["mean"]["psnr"] - 0.5
     kinds = {v["kind"] for v in doc["views"]}
