@@ -6,6 +6,9 @@
 #include <random>
 
 #include "appearance/diffuse_appearance.h"
+#include "appearance/intuitive_appearance.h"
+#include "appearance/lobe_appearance.h"
+#include "appearance/sh_appearance.h"
 #include "appearance/raw_appearance.h"
 
 namespace lumitree {
@@ -78,6 +81,57 @@ TEST(ModelFile, DiffuseRoundTrip) {
   EXPECT_EQ(back->Radiance(3, Eigen::Vector3d::UnitZ()), m.background_rgb[3]);
   EXPECT_EQ(std::filesystem::file_size(path), kModelFixedBytes + 5 * kCommonBytesPerLeaf);
   std::filesystem::remove(path);
+}
+
+// Every fitted appearance survives the file: same radiance in every direction, same sizes.
+TEST(ModelFile, FittedAppearancesRoundTrip) {
+  std::vector<std::unique_ptr<Appearance>> appearances;
+  auto lobes = std::make_unique<LobeAppearance>(Method::kAuto);
+  auto intuitive = std::make_unique<IntuitiveAppearance>();
+  auto sh = std::make_unique<ShAppearance>(3);
+  for (int leaf = 0; leaf < 5; ++leaf) {
+    std::vector<PhongLobe> l;
+    for (int k = 0; k < leaf % 3; ++k) {
+      PhongLobe p;
+      p.centre_dir = Eigen::Vector3f(0.1f * k, 0.2f, 1.0f).normalized();
+      p.rgb = Eigen::Vector3f(0.5f, 0.4f, 0.3f * k);
+      p.exponent = 10.0f * (k + 1) * (leaf + 1);
+      l.push_back(p);
+    }
+    lobes->AddLeaf(l);
+    if (leaf % 2) {
+      intuitive->AddLeaf(IntuitiveHighlight{{0.1f, -0.2f}, {0.3f, 0.3f, 0.2f}, 0.05f, 0.2f});
+    } else {
+      intuitive->AddLeaf(std::nullopt);
+    }
+    std::vector<float> c(48);
+    for (int k = 0; k < 48; ++k) c[k] = 0.01f * k * (leaf + 1);
+    sh->AddLeaf(c.data());
+  }
+  appearances.push_back(std::move(lobes));
+  appearances.push_back(std::move(intuitive));
+  appearances.push_back(std::move(sh));
+  for (auto& a : appearances) {
+    Model m = MakeRawModel();
+    m.method = a->method();
+    m.appearance = std::move(a);
+    const auto path = TempPath(std::string(MethodName(m.method)) + ".lumitree");
+    ASSERT_TRUE(WriteModel(path, m).ok());
+    EXPECT_EQ(std::filesystem::file_size(path), ModelFileBytes(m));
+    auto back = ReadModel(path);
+    ASSERT_TRUE(back.ok()) << back.message();
+    EXPECT_EQ(back->method, m.method);
+    const Eigen::Vector3d dirs[] = {{0, 0, 1}, {1, 0, 0.2}, {-0.3, 0.5, 0.8}, {0, 0, -1}};
+    for (size_t i = 0; i < m.leaf_count(); ++i) {
+      EXPECT_EQ(back->appearance->LobeCount(i), m.appearance->LobeCount(i));
+      for (const auto& d : dirs) {
+        const Eigen::Vector3f v = back->Radiance(i, d.normalized());
+        EXPECT_TRUE(v.allFinite());
+        EXPECT_EQ(v, m.Radiance(i, d.normalized())) << MethodName(m.method);
+      }
+    }
+    std::filesystem::remove(path);
+  }
 }
 
 TEST(ModelFile, TruncationCorruptionAndForeignFilesAreErrorsNamingTheFile) {
