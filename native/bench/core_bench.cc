@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
       {"ratio_to_needed_channel_decode", Median(build_s) / Median(decode_needed_s)},
   };
   const auto test = ds->Split("test");
-  for (Method method : {Method::kDiffuse, Method::kRaw}) {
+  for (Method method : {Method::kDiffuse, Method::kAuto, Method::kSh3, Method::kRaw}) {
     FitOptions fo;
     fo.method = method;
     fo.progress = false;

@@ -104,3 +104,21 @@ def test_declared_effects_are_recorded_and_flag_overrides(tmp_path):
     assert doc["lumitree"]["effects"]["simulated"] == ["direct_highlights",
                                                        "glossy_interreflection"]
     assert doc["lumitree"]["effects"]["light_paths"]["glossy_bounces"] > 0
+
+
+def test_blend_file_input(tmp_path):
+    """A saved .blend works like a scene script; its declared effects come from the scene's
+    `lumitree_effects` property."""
+    blend = tmp_path / "scene.blend"
+    script = os.path.join(ROOT, "example_scenes", "two_lights.py")
+    expr = ("import bpy, runpy; [bpy.data.objects.remove(o) for o in list(bpy.data.objects)]; "
+            f"runpy.run_path({script!r}); "
+            "bpy.context.scene['lumitree_effects'] = 'shadows'; "
+            f"bpy.ops.wm.save_as_mainfile(filepath={str(blend)!r})")
+    subprocess.run(["blender", "-b", "--factory-startup", "--python-exit-code", "1",
+                    "--python-expr", expr], check=True, capture_output=True, timeout=300)
+    proc = run(str(blend), "-o", str(tmp_path / "ds"), *TINY)
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "ds" / "transforms.json").read_text())
+    assert doc["lumitree"]["effects"]["simulated"] == ["direct_highlights", "shadows"]
+    assert len(doc["lumitree"]["truth"]["lights"]) == 2
