@@ -17,23 +17,23 @@ NeighbourGraph BuildNeighbourGraph(const std::vector<Eigen::Vector2d>& p) {
     // links two highlights, and one's brighter vertex would veto the other's peak.
     constexpr double kMaxReach = 4.0;
     double nearest2 = std::numeric_limits<double>::infinity();
-    for (int u = 0; u < n; ++u) {
-      const double d2 = (p[u] - p[v]).squaredNorm();
-      if (u != v && d2 > 0.0) nearest2 = std::min(nearest2, d2);
-    }
     std::array<double, 4> best;
-    best.fill(kMaxReach * kMaxReach * nearest2);
+    best.fill(std::numeric_limits<double>::infinity());
     for (int u = 0; u < n; ++u) {
       if (u == v) continue;
       const Eigen::Vector2d d = p[u] - p[v];
       const double d2 = d.squaredNorm();
       if (d2 == 0.0) continue;  // coincident elements carry no direction
+      nearest2 = std::min(nearest2, d2);
       // Regions split by the diagonals; ties on a diagonal go north/south.
       const int region = std::abs(d.y()) >= std::abs(d.x()) ? (d.y() > 0 ? 0 : 2) : (d.x() > 0 ? 1 : 3);
       if (d2 < best[region]) {
         best[region] = d2;
         g.neighbours[v][region] = u;
       }
+    }
+    for (int r = 0; r < 4; ++r) {
+      if (best[r] > kMaxReach * kMaxReach * nearest2) g.neighbours[v][r] = -1;
     }
   }
   return g;

@@ -41,16 +41,16 @@ Eigen::Matrix<T, 3, 1> LobeCentre(const LobeFrame& f, const T* ab) {
   return v / v.norm();  // |v| >= 1: e3 is orthogonal to e1, e2
 }
 
+// The model colour in direction `dir`, given each lobe's centre (unit) and exponent.
 template <typename T, int kLobes>
-void PhongModel(const std::array<LobeFrame, kLobes>& frames, const Eigen::Vector3d& dir,
-                const T* bg, const T* const* lobe_params, T* model) {
-  using std::exp;
+void PhongModel(const std::array<Eigen::Matrix<T, 3, 1>, kLobes>& centre,
+                const std::array<T, kLobes>& exponent, const T* const* colour,
+                const Eigen::Vector3d& dir, const T* bg, T* model) {
   for (int ch = 0; ch < 3; ++ch) model[ch] = bg[ch];
   for (int k = 0; k < kLobes; ++k) {
-    const Eigen::Matrix<T, 3, 1> centre = LobeCentre(frames[k], lobe_params[3 * k]);
-    const T c = centre.dot(dir.cast<T>());
-    const T f = PhongFalloff(c, exp(lobe_params[3 * k + 1][0]));
-    for (int ch = 0; ch < 3; ++ch) model[ch] += lobe_params[3 * k + 2][ch] * f;
+    const T c = centre[k].dot(dir.cast<T>());
+    const T f = PhongFalloff(c, exponent[k]);
+    for (int ch = 0; ch < 3; ++ch) model[ch] += colour[k][ch] * f;
   }
 }
 
@@ -93,18 +93,20 @@ struct LeafResiduals {
 
   template <typename T>
   bool operator()(const T* x, T* residual) const {
-    const T* lobe[3 * kLobes];
-    T log_n[kLobes];
+    using std::exp;
+    // Per lobe once, not per observation: the centre direction, the exponent, the colour.
+    std::array<Eigen::Matrix<T, 3, 1>, kLobes> centre;
+    std::array<T, kLobes> exponent;
+    const T* colour[kLobes];
     for (int k = 0; k < kLobes; ++k) {
-      lobe[3 * k] = x + 3 + 6 * k;
-      log_n[k] = x[3 + 6 * k + 2];
-      lobe[3 * k + 1] = &log_n[k];
-      lobe[3 * k + 2] = x + 3 + 6 * k + 3;
+      centre[k] = LobeCentre(frames[k], x + 3 + 6 * k);
+      exponent[k] = exp(x[3 + 6 * k + 2]);
+      colour[k] = x + 3 + 6 * k + 3;
     }
     for (size_t i = 0; i < observations->size(); ++i) {
       const PhongObservation& o = (*observations)[i];
       T model[3];
-      PhongModel<T, kLobes>(frames, o.dir, x, lobe, model);
+      PhongModel<T, kLobes>(centre, exponent, colour, o.dir, x, model);
       o.Residual(model, residual + 3 * i);
       if (irls_weight) {
         const T w = T(std::sqrt((*irls_weight)[i]));

@@ -161,6 +161,9 @@ bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongL
   ceres::TinySolverAutoDiffFunction<Functor, Eigen::Dynamic, Functor::kParameters> cost(f);
   ceres::TinySolver<decltype(cost)> solver;
   solver.options.max_num_iterations = max_iterations;
+  // Stop once a step changes the parameters by less than 1e-6 relative (TinySolver's default is
+  // 1e-8): far below what noise and the half-width resolve, and it saves the last iterations.
+  solver.options.parameter_tolerance = 1e-6;
   // Huber at 3 noise levels by IRLS: a solve, reweight by min(1, delta / |r_i|), solve again.
   // Cycles fireflies and anti-aliased edges then do not drag the lobes.
   std::vector<double> residual(3 * obs.size());
@@ -180,12 +183,15 @@ bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongL
     if (pass == 1) break;
     f.irls_weight = nullptr;  // `cost` refers to f: reweighting f reweights the next solve
     f(x.data(), residual.data());
+    bool outliers = false;
     for (size_t i = 0; i < obs.size(); ++i) {
       const double r = Eigen::Map<const Eigen::Vector3d>(&residual[3 * i]).norm();
       const double delta = 3.0 * leaf.sigma * obs[i].sqrt_weight;
       irls[i] = r > delta ? delta / r : 1.0;
+      outliers = outliers || r > delta;
     }
     f.irls_weight = &irls;
+    if (!outliers) break;  // every weight is 1: the second solve would repeat the first
   }
   if (bound_hit) {
     // A bound was active: TinySolver cannot hold it, so finish with the bounded Ceres solver
