@@ -148,7 +148,7 @@ int OneLobeRight(const std::array<Category, 5>& cats) {
 TEST(PhongFit, AutoRecoversKnownLobesOverTheGrid) {
   const auto cats = RunGrid(true);
   ExpectAccuracy(cats);
-  // Measured: one lobe right in 120 of 120 (builds before the single-pass IRLS stop missed one:
+  // Measured: one lobe right in 120 of 120 (an earlier build of the solver missed one:
   // n = 1, noisy and clipped, a noise bump on the hemisphere-wide lobe); two lobes right in 94 of
   // 96 (the misses: broad n = 10 pairs 2.4 half-widths apart, centres outside the samples).
   EXPECT_GE(OneLobeRight(cats), 118);
