@@ -1,0 +1,1 @@
+"""The accuracy-versus-time sweep behind tools/bench (stdlib, numpy, matplotlib, OpenImageIO)."""
