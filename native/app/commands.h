@@ -30,6 +30,7 @@ struct RenderCommandOptions {
   std::vector<int> frames;        // frame indices in transforms.json; overrides split
   std::filesystem::path output;   // OUTDIR; views go to OUTDIR/<file_path> (+ .png)
   bool png = true;
+  std::filesystem::path timings_json;  // optional: rendering vs writing time, per view
   RenderOptions render;
 };
 Status RunRender(const RenderCommandOptions& options);

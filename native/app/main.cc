@@ -57,6 +57,8 @@ int main(int argc, char** argv) {
   bool no_fill = false, no_png = false;
   c_ren->add_flag("--no-fill", no_fill, "do not fill pinholes");
   c_ren->add_flag("--no-png", no_png, "write only the EXR");
+  c_ren->add_option("--timings", ren.timings_json,
+                    "write rendering time (without file writing) per view as JSON");
 
   CompareOptions cmp;
   auto* c_cmp = app.add_subcommand("compare", "metrics of rendered views against the ground truth");

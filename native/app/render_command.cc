@@ -1,9 +1,13 @@
+#include <chrono>
 #include <cstdio>
+
+#include <nlohmann/json.hpp>
 
 #include "app/commands.h"
 #include "appearance/model_file.h"
 #include "io/dataset.h"
 #include "io/image_write.h"
+#include "util/atomic_file.h"
 #include "util/progress.h"
 
 namespace lumitree {
@@ -40,9 +44,14 @@ Status RunRender(const RenderCommandOptions& o) {
   if (!ds.ok()) return ds.status();
   auto frames = SelectFrames(ds.value(), o.split, o.frames);
   if (!frames.ok()) return frames.status();
+  using Clock = std::chrono::steady_clock;
+  double render_s = 0.0, write_s = 0.0;
   Progress progress("render: views", frames->size(), true);
   for (const DatasetFrame* f : frames.value()) {
+    const auto t0 = Clock::now();
     const RenderedView view = RenderView(model.value(), f->camera, o.render);
+    const auto t1 = Clock::now();
+    render_s += std::chrono::duration<double>(t1 - t0).count();
     std::filesystem::path exr = o.output / f->file_path;
     exr.replace_extension(".exr");
     std::error_code ec;
@@ -54,7 +63,14 @@ Status RunRender(const RenderCommandOptions& o) {
       png.replace_extension(".png");
       if (Status s = WritePng(png, view.image); !s.ok()) return s;
     }
+    write_s += std::chrono::duration<double>(Clock::now() - t1).count();
     progress.Advance();
+  }
+  if (!o.timings_json.empty()) {
+    const double n = static_cast<double>(frames->size());
+    nlohmann::json j = {{"views", frames->size()}, {"render_s", render_s}, {"write_s", write_s},
+                        {"render_per_view_s", render_s / n}};
+    if (Status s = WriteFileAtomically(o.timings_json, j.dump(1) + "\n"); !s.ok()) return s;
   }
   return Status::Ok();
 }

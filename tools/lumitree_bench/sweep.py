@@ -120,8 +120,10 @@ def measure(scene_path: str, s: Setting, outdir: str, log) -> Dict:
          "--quadtree-edge", str(s.quadtree_edge), "--voxel-scale", str(s.voxel_scale),
          "--max-iterations", str(s.max_iterations), "--timings", os.path.join(work, "timings.json")],
         log)
-    render_s = run([lt, "-q", "render", model, "--dataset", ds, "--split", "test", "-o",
-                    os.path.join(work, "render"), "--no-png", "--threads", "0"], log)
+    run([lt, "-q", "render", model, "--dataset", ds, "--split", "test", "-o",
+         os.path.join(work, "render"), "--no-png", "--timings", os.path.join(work, "render.json")],
+        log)
+    render_timing = json.load(open(os.path.join(work, "render.json")))
     run([lt, "compare", os.path.join(work, "render"), "--dataset", ds, "--split", "test",
          "--json", os.path.join(work, "metrics.json")], log)
     info = json.loads(subprocess.run([lt, "info", model], capture_output=True, text=True,
@@ -130,7 +132,6 @@ def measure(scene_path: str, s: Setting, outdir: str, log) -> Dict:
     metrics = json.load(open(os.path.join(work, "metrics.json")))
     transforms = json.load(open(os.path.join(ds, "transforms.json")))
     floor = json.load(open(os.path.join(ds, "decode_floor.json")))
-    tests = [f for f in transforms["frames"] if f["split"] == "test"]
     cycles_s = transforms["lumitree"]["timing"]["cycles_seconds"]
     views_total = len(transforms["frames"])
     row = {
@@ -146,7 +147,8 @@ def measure(scene_path: str, s: Setting, outdir: str, log) -> Dict:
         "reconstruct_fit_s": timings["fit_s"], "reconstruct_write_s": timings["write_s"],
         "reconstruct_total_s": timings["total_s"],
         "decode_floor_s": floor["decode_only_s"],
-        "render_per_view_s": render_s / max(len(tests), 1),
+        # Splatting and shading only: process start, model loading and EXR writing excluded.
+        "render_per_view_s": render_timing["render_per_view_s"],
         "bytes_per_leaf": info["bytes_per_leaf"], "bytes_total": info["bytes_total"],
         "compression_vs_raw": info["compression_vs_raw"], "leaves": info["leaves"],
         "lobes_per_leaf": info["lobes_per_leaf_mean"],
