@@ -54,36 +54,26 @@ def _by_method(rows):
 def plots(rows: List[Dict], outdir: str) -> Dict[str, str]:
     files = {}
     colours = {m: plt.cm.tab10(i) for i, m in enumerate(sorted({r["method"] for r in rows}))}
-    # Error against total time, Pareto front drawn.
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    pts = [(r["total_s"], -accuracy(r)) for r in rows]
-    for m, rs in _by_method(rows).items():
-        ax.scatter([r["total_s"] for r in rs], [accuracy(r) for r in rs], label=m, color=colours[m], s=18)
-    front = pareto_front(pts)
-    ax.plot([rows[i]["total_s"] for i in front], [accuracy(rows[i]) for i in front], "k--", lw=1,
-            label="Pareto front")
-    ax.set_xscale("log")
-    ax.set_xlabel("capture (Cycles) + reconstruct time, s")
-    ax.set_ylabel("highlight PSNR, interpolation views, dB")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    files["pareto"] = "pareto_time.png"
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, files["pareto"]), dpi=110)
-    plt.close(fig)
-    # Error against storage.
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for m, rs in _by_method(rows).items():
-        ax.scatter([r["bytes_per_leaf"] for r in rs], [accuracy(r) for r in rs], label=m, color=colours[m], s=18)
-    ax.set_xscale("log")
-    ax.set_xlabel("bytes per leaf")
-    ax.set_ylabel("highlight PSNR, interpolation views, dB")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    files["storage"] = "error_storage.png"
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, files["storage"]), dpi=110)
-    plt.close(fig)
+    def scatter(x_key, xlabel, name, front=None):
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        for m, rs in _by_method(rows).items():
+            ax.scatter([r[x_key] for r in rs], [accuracy(r) for r in rs], label=m, color=colours[m], s=18)
+        if front is not None:
+            ax.plot([rows[i][x_key] for i in front], [accuracy(rows[i]) for i in front], "k--", lw=1,
+                    label="Pareto front")
+        ax.set_xscale("log")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("highlight PSNR, interpolation views, dB")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(os.path.join(outdir, name), dpi=110)
+        plt.close(fig)
+        return name
+
+    files["pareto"] = scatter("total_s", "capture (Cycles) + reconstruct time, s", "pareto_time.png",
+                              front=pareto_front([(r["total_s"], -accuracy(r)) for r in rows]))
+    files["storage"] = scatter("bytes_per_leaf", "bytes per leaf", "error_storage.png")
     # Error against the number of views, one line per method.
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for m, rs in _by_method([r for r in rows if r["axis"] == "views"]).items():
