@@ -337,6 +337,8 @@ def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tu
                 raise CaptureError(f"{rel}: Cycles did not write the view")
             render_seconds += dt
             cycles_seconds += _cycles_time(scene.render.filepath)
+            if "sensor_8bit" in effects:
+                _apply_sensor_8bit(scene.render.filepath)
             entry = metadata.frame_entry(n, pose, rel)
             entry["render_seconds"] = dt
             frames.append(entry)
@@ -381,6 +383,35 @@ def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tu
             bpy.data.cameras.remove(data)
         if tmp_dir is not None:
             shutil.rmtree(tmp_dir, ignore_errors=True)
+
+
+def _apply_sensor_8bit(exr_path: str) -> None:
+    """Rewrites the Combined colour of a rendered EXR as an 8-bit sensor would have recorded it
+    (core/effects.py: quantise_8bit_srgb); alpha, depth and the other passes are kept. Needs
+    OpenImageIO's Python module (Debian: python3-openimageio), which Blender's system Python
+    sees on Debian; elsewhere the capture fails with one line saying so."""
+    try:
+        import numpy as np
+        import OpenImageIO as oiio
+    except ImportError:
+        raise CaptureError("the sensor_8bit effect needs numpy and OpenImageIO's Python module "
+                           "(python3-numpy, python3-openimageio) in Blender's Python") from None
+    inp = oiio.ImageInput.open(exr_path)
+    if inp is None:
+        raise CaptureError(f"{exr_path}: cannot read for sensor_8bit ({oiio.geterror()})")
+    spec = inp.spec()
+    pixels = inp.read_image("float")
+    inp.close()
+    for i, name in enumerate(spec.channelnames):
+        if name.endswith((".Combined.R", ".Combined.G", ".Combined.B")):
+            pixels[:, :, i] = fx.quantise_8bit_srgb(pixels[:, :, i]).astype(np.float32)
+    tmp = exr_path + ".8bit.exr"
+    out = oiio.ImageOutput.create(tmp)
+    out_spec = oiio.ImageSpec(spec)
+    out_spec.set_format("float")
+    if not out.open(tmp, out_spec) or not out.write_image(pixels) or not out.close():
+        raise CaptureError(f"{exr_path}: cannot write for sensor_8bit ({out.geterror()})")
+    os.replace(tmp, exr_path)
 
 
 def _cycles_time(exr_path: str) -> float:

@@ -62,3 +62,20 @@ def test_effects_decide_light_paths():
         ["direct_highlights", "shadows"]
     with pytest.raises(ValueError, match="unknown effect"):
         effects.normalise_effects(["lens_flare"])
+
+
+def test_sensor_8bit_clips_and_quantises_on_the_srgb_grid():
+    import numpy as np
+
+    v = effects.quantise_8bit_srgb(np.array([-1.0, 0.0, 0.18, 0.5, 1.0, 7.0, np.nan]))
+    assert v[0] == 0.0 and v[1] == 0.0 and v[-1] == 0.0
+    assert v[4] == pytest.approx(1.0) and v[5] == pytest.approx(1.0)  # clipped: a plateau
+    # Every output is an 8-bit sRGB code value decoded to linear.
+    encoded = np.where(v <= 0.0031308, 12.92 * v, 1.055 * np.power(v, 1 / 2.4) - 0.055)
+    assert np.allclose(encoded * 255, np.round(encoded * 255), atol=1e-6)
+    # Quantisation error is at most half a code step (in sRGB).
+    x = np.linspace(0, 1, 1001)
+    q = effects.quantise_8bit_srgb(x)
+    enc = lambda a: np.where(a <= 0.0031308, 12.92 * a, 1.055 * np.power(a, 1 / 2.4) - 0.055)
+    assert np.max(np.abs(enc(q) - enc(x))) <= 0.5 / 255 + 1e-9
+    assert "sensor_8bit" in effects.normalise_effects(["sensor_8bit"])

@@ -163,3 +163,22 @@ def test_scene_settings_are_restored(empty_scene, tmp_path):
                         samples=1))
     assert empty_scene.render.resolution_x == 123
     assert empty_scene.render.engine == "BLENDER_EEVEE"
+
+
+def test_sensor_8bit_writes_clipped_quantised_colour(empty_scene, tmp_path):
+    # A bright light: the sphere's highlight saturates; with the 8-bit sensor it clips at 1.
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0)
+    light = bpy.data.objects.new("l", bpy.data.lights.new("l", "POINT"))
+    light.location = (2, -2, 3)
+    light.data.energy = 5000.0
+    empty_scene.collection.objects.link(light)
+    settings = CaptureSettings(ring=RingSettings(rings=1, per_ring=1, test_views=0),
+                               resolution=16, samples=4, effects=["sensor_8bit"])
+    doc = run(empty_scene, tmp_path / "ds", settings)
+    assert "sensor_8bit" in doc["lumitree"]["effects"]["simulated"]
+    c = channels(str(tmp_path / "ds" / doc["frames"][0]["file_path"]))
+    rgb = np.stack([c["Combined.R"], c["Combined.G"], c["Combined.B"]], -1).astype(np.float64)
+    assert rgb.max() == pytest.approx(1.0)  # saturated, clipped
+    enc = np.where(rgb <= 0.0031308, 12.92 * rgb, 1.055 * np.power(rgb, 1 / 2.4) - 0.055)
+    assert np.allclose(enc * 255, np.round(enc * 255), atol=1e-4)
+    assert "Depth.Z" in c and np.all(np.isfinite(c["Depth.Z"]))

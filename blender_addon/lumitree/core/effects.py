@@ -18,6 +18,8 @@ KNOWN_EFFECTS: Dict[str, str] = {
     "glossy_interreflection": "surfaces mirrored in glossy surfaces",
     "transmission": "light refracted through transmissive materials",
     "caustics": "light focused by glossy or refractive paths onto diffuse surfaces",
+    "sensor_8bit": "an 8-bit sensor: colour clipped to [0, 1] and quantised to 8-bit sRGB "
+                   "(after rendering), which makes the seed's saturated plateaus",
 }
 
 DEFAULT_EFFECTS = ("direct_highlights", "shadows")
@@ -73,3 +75,15 @@ def light_paths_for(effects: Iterable[str]) -> LightPaths:
         cast_shadows="shadows" in e,
     )
 
+
+
+def quantise_8bit_srgb(linear):
+    """The sensor_8bit effect on linear colour values (numpy array or float): clip to [0, 1],
+    encode sRGB, round to 1/255, decode back to linear. NaN becomes 0, so a simulated sensor never
+    writes NaN."""
+    import numpy as np
+
+    x = np.clip(np.nan_to_num(np.asarray(linear, dtype=np.float64)), 0.0, 1.0)
+    encoded = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055)
+    code = np.round(encoded * 255.0) / 255.0
+    return np.where(code <= 0.04045, code / 12.92, np.power((code + 0.055) / 1.055, 2.4))
