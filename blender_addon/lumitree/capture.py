@@ -20,6 +20,7 @@ from mathutils import Matrix, Vector
 
 from .core import effects as fx
 from .core import metadata
+from .core.exr_header import cycles_total_seconds
 from .core.intrinsics import check_pixel_aspect, intrinsics_from_blender
 from .core.rings import RingSettings, framing_radius, ring_poses, subject_bounds, held_out_poses
 
@@ -336,7 +337,7 @@ def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tu
             if "FINISHED" not in result or not os.path.isfile(scene.render.filepath):
                 raise CaptureError(f"{rel}: Cycles did not write the view")
             render_seconds += dt
-            cycles_seconds += _cycles_time(scene.render.filepath)
+            cycles_seconds += cycles_total_seconds(scene.render.filepath)
             if "sensor_8bit" in effects:
                 _apply_sensor_8bit(scene.render.filepath)
             entry = metadata.frame_entry(n, pose, rel)
@@ -412,27 +413,3 @@ def _apply_sensor_8bit(exr_path: str) -> None:
     if not out.open(tmp, out_spec) or not out.write_image(pixels) or not out.close():
         raise CaptureError(f"{exr_path}: cannot write for sensor_8bit ({out.geterror()})")
     os.replace(tmp, exr_path)
-
-
-def _cycles_time(exr_path: str) -> float:
-    """Cycles' own time for a view, from the `cycles.<layer>.total_time` header Blender writes
-    ("MM:SS.ss"); 0 when absent. Read from the EXR header without an image library."""
-    try:
-        with open(exr_path, "rb") as f:
-            head = f.read(65536)
-    except OSError:
-        return 0.0
-    key = b"total_time\x00string\x00"
-    at = head.find(key)
-    if at < 0:
-        return 0.0
-    at += len(key)
-    size = int.from_bytes(head[at:at + 4], "little")
-    text = head[at + 4:at + 4 + size].decode("ascii", "replace")
-    seconds = 0.0
-    for part in text.split(":"):
-        try:
-            seconds = seconds * 60.0 + float(part)
-        except ValueError:
-            return 0.0
-    return seconds

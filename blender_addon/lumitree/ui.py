@@ -1,6 +1,5 @@
 """Properties, the Render Ring operator and the sidebar panel (thin bpy layer)."""
 
-from __future__ import annotations
 
 import bpy
 from bpy.props import (BoolProperty, FloatProperty, FloatVectorProperty, IntProperty,

@@ -34,27 +34,29 @@ struct Decoded {
   std::vector<float> pixels;
 };
 
-bool Wanted(const std::string& name, const ViewReadOptions& o) {
-  for (const char* c : {"Combined.R", "Combined.G", "Combined.B"}) {
-    if (EndsWith(name, c) || name == std::string(1, c[9])) return true;
+// The channels a view read needs, as (suffix, flat name) pairs for FindChannel.
+std::vector<std::pair<std::string, std::string>> NeededChannels(const ViewReadOptions& o) {
+  std::vector<std::pair<std::string, std::string>> out = {
+      {"Combined.R", "R"}, {"Combined.G", "G"}, {"Combined.B", "B"}};
+  if (o.need_alpha) out.emplace_back("Combined.A", "A");
+  if (o.need_depth) out.emplace_back("Depth.Z", "Z");
+  if (o.want_glossy) {
+    for (const char* pass : {"GlossDir", "GlossInd"}) {
+      for (const char* c : {"R", "G", "B"}) out.emplace_back(std::string(pass) + "." + c, "");
+    }
   }
-  if (o.need_alpha && (EndsWith(name, "Combined.A") || name == "A")) return true;
-  if (o.need_depth && (EndsWith(name, "Depth.Z") || name == "Z")) return true;
-  if (o.want_glossy && (name.find("GlossDir.") != std::string::npos ||
-                        name.find("GlossInd.") != std::string::npos)) {
-    return true;
-  }
-  return false;
+  return out;
 }
 
 // The smallest contiguous channel range holding every channel the view needs (in Blender's
-// files, Combined and Depth come first, so Normal and Position are never decoded).
+// files, Combined and Depth come first, so Normal and Position are never decoded). Channels that
+// are missing are left to ReadViewExr to report; with none found, everything is decoded.
 std::pair<int, int> NeededRange(const OIIO::ImageSpec& spec, const ViewReadOptions& o) {
   int lo = spec.nchannels, hi = 0;
-  for (int c = 0; c < spec.nchannels; ++c) {
-    if (Wanted(spec.channelnames[c], o)) {
-      lo = std::min(lo, c);
-      hi = std::max(hi, c + 1);
+  for (const auto& [suffix, flat] : NeededChannels(o)) {
+    if (auto c = FindChannel(spec, suffix, flat)) {
+      lo = std::min(lo, *c);
+      hi = std::max(hi, *c + 1);
     }
   }
   return lo < hi ? std::pair{lo, hi} : std::pair{0, spec.nchannels};

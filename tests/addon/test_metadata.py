@@ -79,3 +79,17 @@ def test_sensor_8bit_clips_and_quantises_on_the_srgb_grid():
     enc = lambda a: np.where(a <= 0.0031308, 12.92 * a, 1.055 * np.power(a, 1 / 2.4) - 0.055)
     assert np.max(np.abs(enc(q) - enc(x))) <= 0.5 / 255 + 1e-9
     assert "sensor_8bit" in effects.normalise_effects(["sensor_8bit"])
+
+
+def test_cycles_time_from_an_exr_header(tmp_path):
+    from lumitree.core.exr_header import cycles_total_seconds
+
+    # The attribute as OpenEXR stores it: name, type, int32 size, value.
+    value = b"01:02.50"
+    head = (b"\x76\x2f\x31\x01" + b"cycles.ViewLayer.total_time\x00string\x00" +
+            len(value).to_bytes(4, "little") + value)
+    (tmp_path / "a.exr").write_bytes(head)
+    assert cycles_total_seconds(str(tmp_path / "a.exr")) == pytest.approx(62.5)
+    (tmp_path / "b.exr").write_bytes(b"\x76\x2f\x31\x01 no attribute")
+    assert cycles_total_seconds(str(tmp_path / "b.exr")) == 0.0
+    assert cycles_total_seconds(str(tmp_path / "missing.exr")) == 0.0
