@@ -142,13 +142,9 @@ class LUMITREE_PT_capture(bpy.types.Panel):
 classes = (LUMITREE_PG_capture, LUMITREE_OT_render_ring, LUMITREE_PT_capture)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+def register():  # after the classes are registered (see __init__.py)
     bpy.types.Scene.lumitree_capture = PointerProperty(type=LUMITREE_PG_capture)
 
 
-def unregister():
+def unregister():  # before the classes are unregistered
     del bpy.types.Scene.lumitree_capture
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)

@@ -61,3 +61,25 @@ def intrinsics_from_blender(lens_mm: float, sensor_width_mm: float, sensor_heigh
 def check_pixel_aspect(aspect_x: float, aspect_y: float) -> None:
     if abs(aspect_x - aspect_y) > 1e-9 * max(aspect_x, aspect_y):
         raise ValueError(f"only square pixels are supported (pixel aspect {aspect_x}:{aspect_y})")
+
+
+@dataclass(frozen=True)
+class BlenderCamera:
+    lens_mm: float
+    sensor_width_mm: float
+    sensor_fit: str
+    shift_x: float
+    shift_y: float
+
+
+def blender_from_intrinsics(intr: Intrinsics, sensor_width_mm: float = 36.0) -> BlenderCamera:
+    """The inverse of `intrinsics_from_blender` with a HORIZONTAL fit (the dataset's cameras
+    imported back into Blender). Square pixels only: fl_x must equal fl_y."""
+    if intr.w <= 0 or intr.h <= 0 or intr.fl_x <= 0.0:
+        raise ValueError(f"intrinsics must be positive (w {intr.w}, h {intr.h}, fl_x {intr.fl_x})")
+    if abs(intr.fl_x - intr.fl_y) > 1e-6 * intr.fl_x:
+        raise ValueError(f"only square pixels are supported (fl_x {intr.fl_x}, fl_y {intr.fl_y})")
+    return BlenderCamera(lens_mm=intr.fl_x * sensor_width_mm / intr.w,
+                         sensor_width_mm=sensor_width_mm, sensor_fit="HORIZONTAL",
+                         shift_x=(intr.w / 2.0 - intr.cx) / intr.w,
+                         shift_y=(intr.cy - intr.h / 2.0) / intr.w)

@@ -1,0 +1,166 @@
+"""The live-highlight material and the point display node group (DESIGN section 5).
+
+The material evaluates the same model as `lumitree render` (native/appearance/phong_lobe.h):
+
+    colour(view) = background + sum_k lobe_k.rgb * max(dot(lobe_k.dir, v), 0) ^ lobe_k.exponent
+
+where v is the unit direction from the point's centre (not the shaded spot on its sphere) towards
+the viewer, as the native renderer takes it per leaf: the camera sits at P + Incoming * View
+Distance (Geometry and Camera Data nodes, in Eevee and in Cycles), and v = normalize(camera -
+centre), with the centre stored as the `centre` attribute. With the shading point's own Incoming
+a lobe of exponent 10^3 would already dim by 20% across one point. It is an Emission shader of strength 1, so a render
+with the Standard view transform reproduces the model's linear colour. The parameters are read
+per point with Attribute nodes from the named attributes the importer stores (the PLY's column
+names, unchanged).
+
+Display: Eevee in Blender 3.4 does not draw point-cloud geometry, so the node group can instance
+a small icosphere (radius half the voxel) on each point and realise it; for Cycles it can turn the
+vertices into real points (Mesh to Points). The node-group socket API moved in Blender 4.0
+(`interface.new_socket` instead of `inputs.new`), handled in `_new_socket`.
+"""
+
+from __future__ import annotations
+
+import bpy
+
+DISPLAY_ICOSPHERES = "ICOSPHERES"
+DISPLAY_POINTS = "POINTS"
+
+
+def _attribute(nodes, name, x, y):
+    node = nodes.new("ShaderNodeAttribute")
+    node.attribute_type = "GEOMETRY"
+    node.attribute_name = name
+    node.location = (x, y)
+    return node
+
+
+def _combine(nodes, links, names, x, y):
+    """A vector from three float attributes (the PLY stores one float per component)."""
+    comb = nodes.new("ShaderNodeCombineXYZ")
+    comb.location = (x + 200, y)
+    for i, n in enumerate(names):
+        a = _attribute(nodes, n, x, y - 120 * i)
+        links.new(a.outputs["Fac"], comb.inputs[i])
+    return comb
+
+
+def build_live_material(name: str, lobe_slots: int) -> bpy.types.Material:
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    tree = mat.node_tree
+    nodes, links = tree.nodes, tree.links
+    nodes.clear()
+    out = nodes.new("ShaderNodeOutputMaterial")
+    out.location = (1400, 0)
+    emit = nodes.new("ShaderNodeEmission")
+    emit.location = (1200, 0)
+    emit.inputs["Strength"].default_value = 1.0
+    links.new(emit.outputs["Emission"], out.inputs["Surface"])
+    geo = nodes.new("ShaderNodeNewGeometry")
+    geo.location = (-1200, 600)
+    camdata = nodes.new("ShaderNodeCameraData")
+    camdata.location = (-1200, 300)
+    to_cam = nodes.new("ShaderNodeVectorMath")  # Incoming * View Distance
+    to_cam.operation = "SCALE"
+    to_cam.location = (-1000, 500)
+    links.new(geo.outputs["Incoming"], to_cam.inputs[0])
+    links.new(camdata.outputs["View Distance"], to_cam.inputs["Scale"])
+    cam_pos = nodes.new("ShaderNodeVectorMath")
+    cam_pos.operation = "ADD"
+    cam_pos.location = (-800, 500)
+    links.new(geo.outputs["Position"], cam_pos.inputs[0])
+    links.new(to_cam.outputs["Vector"], cam_pos.inputs[1])
+    centre = _attribute(nodes, "centre", -1000, 250)
+    rel = nodes.new("ShaderNodeVectorMath")
+    rel.operation = "SUBTRACT"
+    rel.location = (-600, 500)
+    links.new(cam_pos.outputs["Vector"], rel.inputs[0])
+    links.new(centre.outputs["Vector"], rel.inputs[1])
+    view = nodes.new("ShaderNodeVectorMath")
+    view.operation = "NORMALIZE"
+    view.location = (-400, 500)
+    links.new(rel.outputs["Vector"], view.inputs[0])
+
+    total = _combine(nodes, links, ("bg_r", "bg_g", "bg_b"), -600, 0).outputs["Vector"]
+    for k in range(lobe_slots):
+        y = -500 - 700 * k
+        p = f"lobe{k}_"
+        direction = _combine(nodes, links, (p + "dir_x", p + "dir_y", p + "dir_z"), -600, y)
+        rgb = _combine(nodes, links, (p + "r", p + "g", p + "b"), -600, y - 360)
+        exponent = _attribute(nodes, p + "exponent", -200, y - 200)
+        dot = nodes.new("ShaderNodeVectorMath")
+        dot.operation = "DOT_PRODUCT"
+        dot.location = (0, y)
+        links.new(direction.outputs["Vector"], dot.inputs[0])
+        links.new(view.outputs["Vector"], dot.inputs[1])
+        clamp = nodes.new("ShaderNodeMath")
+        clamp.operation = "MAXIMUM"
+        clamp.location = (200, y)
+        links.new(dot.outputs["Value"], clamp.inputs[0])
+        clamp.inputs[1].default_value = 0.0
+        power = nodes.new("ShaderNodeMath")
+        power.operation = "POWER"
+        power.location = (400, y)
+        links.new(clamp.outputs["Value"], power.inputs[0])
+        links.new(exponent.outputs["Fac"], power.inputs[1])
+        scale = nodes.new("ShaderNodeVectorMath")
+        scale.operation = "SCALE"
+        scale.location = (600, y)
+        links.new(rgb.outputs["Vector"], scale.inputs[0])
+        links.new(power.outputs["Value"], scale.inputs["Scale"])
+        add = nodes.new("ShaderNodeVectorMath")
+        add.operation = "ADD"
+        add.location = (800, y)
+        links.new(total, add.inputs[0])
+        links.new(scale.outputs["Vector"], add.inputs[1])
+        total = add.outputs["Vector"]
+    links.new(total, emit.inputs["Color"])
+    return mat
+
+
+def _new_socket(group, name, in_out, socket_type):
+    if hasattr(group, "interface"):  # Blender 4.0 and later
+        return group.interface.new_socket(name, in_out=in_out, socket_type=socket_type)
+    sockets = group.inputs if in_out == "INPUT" else group.outputs
+    return sockets.new(socket_type, name)
+
+
+def build_display_group(name: str, material: bpy.types.Material, radius_m: float,
+                        display: str) -> bpy.types.NodeTree:
+    group = bpy.data.node_groups.new(name, "GeometryNodeTree")
+    _new_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
+    _new_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
+    nodes, links = group.nodes, group.links
+    gin = nodes.new("NodeGroupInput")
+    gout = nodes.new("NodeGroupOutput")
+    gout.location = (800, 0)
+    if display == DISPLAY_POINTS:
+        to_points = nodes.new("GeometryNodeMeshToPoints")
+        to_points.location = (200, 0)
+        to_points.inputs["Radius"].default_value = radius_m
+        links.new(gin.outputs[0], to_points.inputs["Mesh"])
+        shaped = to_points.outputs["Points"]
+    elif display == DISPLAY_ICOSPHERES:
+        ico = nodes.new("GeometryNodeMeshIcoSphere")
+        ico.location = (0, -200)
+        ico.inputs["Radius"].default_value = radius_m
+        ico.inputs["Subdivisions"].default_value = 1
+        inst = nodes.new("GeometryNodeInstanceOnPoints")
+        inst.location = (200, 0)
+        links.new(gin.outputs[0], inst.inputs["Points"])
+        links.new(ico.outputs["Mesh"], inst.inputs["Instance"])
+        # Realised, the point attributes land on the icosphere vertices, where Attribute nodes
+        # read them in Eevee as well as in Cycles.
+        real = nodes.new("GeometryNodeRealizeInstances")
+        real.location = (400, 0)
+        links.new(inst.outputs["Instances"], real.inputs["Geometry"])
+        shaped = real.outputs["Geometry"]
+    else:
+        raise ValueError(f"unknown display {display!r}")
+    setmat = nodes.new("GeometryNodeSetMaterial")
+    setmat.location = (600, 0)
+    setmat.inputs["Material"].default_value = material
+    links.new(shaped, setmat.inputs["Geometry"])
+    links.new(setmat.outputs["Geometry"], gout.inputs[0])
+    return group

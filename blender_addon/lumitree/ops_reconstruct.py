@@ -1,0 +1,102 @@
+"""The Reconstruct operator: runs the lumitree executable (reconstruct, export, render of the
+test views, compare) in a subprocess while Blender stays responsive, then imports the result."""
+
+import os
+
+import bpy
+from bpy.props import StringProperty
+
+from . import importer, preferences
+from .core.pipeline import Outputs, Pipeline, PipelineError, resolve_executable, steps
+
+
+class LUMITREE_OT_reconstruct(bpy.types.Operator):
+    """Reconstruct the dataset with lumitree and import the model, cameras and metrics"""
+    bl_idname = "lumitree.reconstruct"
+    bl_label = "Reconstruct"
+    bl_options = {"REGISTER"}
+
+    executable: StringProperty(name="Executable", default="", options={"SKIP_SAVE"},
+                               description="lumitree executable; empty: the add-on preferences'")
+
+    _timer = None
+    _pipeline = None
+    _outputs = None
+
+    def _prepare(self, context):
+        p = context.scene.lumitree_compare
+        exe = resolve_executable(self.executable or preferences.executable(context))
+        dataset = bpy.path.abspath(p.dataset)
+        if not os.path.isfile(os.path.join(dataset, "transforms.json")):
+            raise PipelineError(f"{dataset}: no transforms.json (set the panel's Dataset)")
+        self._outputs = Outputs(bpy.path.abspath(p.output_dir))
+        try:
+            os.makedirs(self._outputs.folder, exist_ok=True)
+        except OSError as e:
+            raise PipelineError(f"{self._outputs.folder}: cannot create: {e.strerror}") from None
+        self._pipeline = Pipeline(steps(exe, dataset, self._outputs, p.method))
+
+    def execute(self, context):  # headless or scripted: blocking
+        try:
+            self._prepare(context)
+            self._pipeline.run_to_end()
+        except PipelineError as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        return self._import(context)
+
+    def invoke(self, context, event):
+        try:
+            self._prepare(context)
+        except PipelineError as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        wm.progress_begin(0, 1)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            self._pipeline.cancel()
+            self._finish(context)
+            self.report({"WARNING"}, "lumitree: reconstruction cancelled")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        if self._pipeline.poll():
+            context.window_manager.progress_update(self._pipeline.fraction)
+            context.workspace.status_text_set(f"lumitree: {self._pipeline.message}")
+            return {"RUNNING_MODAL"}
+        self._finish(context)
+        if self._pipeline.error:
+            self.report({"ERROR"}, self._pipeline.error)
+            return {"CANCELLED"}
+        return self._import(context)
+
+    def _finish(self, context):
+        wm = context.window_manager
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
+        wm.progress_end()
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+
+    def _import(self, context):
+        p = context.scene.lumitree_compare
+        try:
+            obj = importer.import_model(context, self._outputs.ply, display=p.display,
+                                        name=f"lumitree {p.method}")
+            if not any(o.get("lumitree_frame") is not None for o in bpy.data.objects):
+                importer.import_cameras(context, bpy.path.abspath(p.dataset))
+        except importer.ImportFailure as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"lumitree: reconstructed {len(obj.data.vertices)} points "
+                              f"({p.method}); results in {self._outputs.folder}")
+        return {"FINISHED"}
+
+
+classes = (LUMITREE_OT_reconstruct,)

@@ -1,0 +1,47 @@
+"""Builds the inputs of the headless Blender tests on the host, once per `tools/test` run:
+a tiny glossy_spheres dataset (64 px, 8 samples), its phong model, the PLY export, the test-view
+renders and `lumitree compare`'s metrics. The Blender 4.3 tier runs in a Debian 13 root where
+build/bin/lumitree (linked against Debian 12's libraries) cannot run, so both tiers read these.
+
+    /usr/bin/python3 tests/blender/build_fixtures.py OUTDIR
+"""
+import os
+import shutil
+import subprocess
+import sys
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+LUMITREE = os.path.join(ROOT, "build", "bin", "lumitree")
+
+
+def run(*argv):
+    proc = subprocess.run(list(map(str, argv)), capture_output=True, text=True, timeout=900)
+    if proc.returncode != 0:
+        sys.exit(f"build_fixtures: {' '.join(map(str, argv))} failed:\n{proc.stderr[-2000:]}")
+
+
+def main():
+    out = os.path.abspath(sys.argv[1])
+    partial = out + ".partial"
+    shutil.rmtree(partial, ignore_errors=True)
+    os.makedirs(partial)
+    dataset = os.path.join(partial, "dataset")
+    run(os.path.join(ROOT, "tools", "render-dataset"),
+        os.path.join(ROOT, "example_scenes", "glossy_spheres.py"), "-o", dataset,
+        "--resolution", "64", "--samples", "8")
+    # Model and renders keep their final paths' names: the tests find them relative to `out`.
+    run(LUMITREE, "-q", "reconstruct", dataset, "-o", os.path.join(partial, "model.lumitree"),
+        "--method", "phong")
+    run(LUMITREE, "-q", "export", os.path.join(partial, "model.lumitree"), "-o",
+        os.path.join(partial, "model.ply"))
+    run(LUMITREE, "-q", "render", os.path.join(partial, "model.lumitree"), "--dataset", dataset,
+        "--split", "test", "-o", os.path.join(partial, "render"), "--no-png")
+    run(LUMITREE, "-q", "compare", os.path.join(partial, "render"), "--dataset", dataset,
+        "--json", os.path.join(partial, "metrics.json"))
+    shutil.rmtree(out, ignore_errors=True)
+    os.rename(partial, out)
+    print(f"build_fixtures: {out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,168 @@
+"""lumitree.import_model: the points and their attributes, the live material, bad input."""
+import os
+
+import bpy
+import numpy as np
+import pytest
+
+import plyfile
+from conftest import datablock_counts
+from lumitree import nodes
+from lumitree.core.ply import read_lumitree_ply
+
+
+def _synthetic(path, n=500, slots=2, seed=3):
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
+    bg = rng.uniform(0, 1, (n, 3)).astype(np.float32)
+    floats = {"lobe_count": rng.integers(0, slots + 1, n).astype(np.float32)}
+    for k in range(slots):
+        d = rng.normal(size=(n, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        for i, a in enumerate("xyz"):
+            floats[f"lobe{k}_dir_{a}"] = d[:, i].astype(np.float32)
+        for c in "rgb":
+            floats[f"lobe{k}_{c}"] = rng.uniform(0, 2, n).astype(np.float32)
+        floats[f"lobe{k}_exponent"] = np.exp(rng.uniform(0, np.log(1e4), n)).astype(np.float32)
+    return plyfile.write(path, pos, bg, floats)
+
+
+def _read_attr(mesh, name, n, key="value", width=1):
+    out = np.empty(n * width, dtype=np.float32)
+    mesh.attributes[name].data.foreach_get(key, out)
+    return out.reshape(n, width) if width > 1 else out
+
+
+def test_import_creates_exactly_the_files_points_and_values(addon, tmp_path):
+    path = str(tmp_path / "syn.ply")
+    table = _synthetic(path)
+    assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
+    obj = bpy.data.objects["syn"]
+    mesh = obj.data
+    n = len(table)
+    assert len(mesh.vertices) == n
+    co = np.empty(3 * n, dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    np.testing.assert_array_equal(co.reshape(n, 3)[:, 0], table["x"])
+    np.testing.assert_array_equal(co.reshape(n, 3)[:, 2], table["z"])
+    for name in table.dtype.names:
+        if name in ("x", "y", "z", "red", "green", "blue"):
+            continue
+        np.testing.assert_array_equal(_read_attr(mesh, name, n), table[name], err_msg=name)
+    centre = _read_attr(mesh, "centre", n, "vector", 3)
+    np.testing.assert_array_equal(centre[:, 1], table["y"])
+    assert obj.name in bpy.data.collections["lumitree"].objects
+    assert obj["lumitree_method"] == "phong"
+    assert obj.modifiers["lumitree display"].node_group is not None
+    assert mesh.materials[0].node_tree.nodes.get("Emission") is not None
+
+
+def _render_setup(scene, w, h, samples=1):
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = samples
+    scene.cycles.use_denoising = False
+    scene.cycles.filter_width = 0.01
+    scene.render.film_transparent = True
+    scene.render.resolution_x, scene.render.resolution_y = w, h
+    scene.render.resolution_percentage = 100
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.world = bpy.data.worlds.new("black")
+    scene.world.color = (0.0, 0.0, 0.0)
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+
+
+def _render(scene, path):
+    from lumitree.core import exr_image
+    scene.render.filepath = path
+    bpy.ops.render.render(write_still=True)
+    return exr_image.rgba(path)
+
+
+@pytest.mark.parametrize("display", [nodes.DISPLAY_POINTS, nodes.DISPLAY_ICOSPHERES])
+def test_live_material_evaluates_background_plus_lobes_exactly(addon, tmp_path, display):
+    """Three points in a row seen from +Z: a lobe aimed at the camera (n = 1), a very sharp lobe
+    aimed at the camera (n = 1000: the direction must be the centre's, not the shaded spot's) and
+    one aimed away. Each point's pixels must show exactly bg + rgb * max(cos, 0)^n."""
+    from mathutils import Vector
+    pos = np.array([[-0.5, 0, 0], [0, 0, 0], [0.5, 0, 0]], np.float32)
+    cam = np.array([0.0, 0.0, 5.0])
+    to_cam = (cam - pos) / np.linalg.norm(cam - pos, axis=1, keepdims=True)
+    tilt = np.array([np.sin(0.3), 0, np.cos(0.3)])  # 0.3 rad off the first point's view
+    dirs = np.stack([tilt, to_cam[1], [0, 0, -1]])
+    rgb = np.array([0.5, 0.3, 0.9], np.float32)
+    expo = np.array([3.0, 1000.0, 5.0], np.float32)
+    floats = {"lobe_count": np.ones(3, np.float32)}
+    for i, a in enumerate("xyz"):
+        floats[f"lobe0_dir_{a}"] = dirs[:, i].astype(np.float32)
+    for c in "rgb":
+        floats[f"lobe0_{c}"] = rgb
+    floats["lobe0_exponent"] = expo
+    bg = np.full((3, 3), 0.1, np.float32)
+    path = str(tmp_path / "row.ply")
+    plyfile.write(path, pos, bg, floats, voxel_m=0.2)
+    assert bpy.ops.lumitree.import_model(filepath=path, display=display) == {"FINISHED"}
+    scene = bpy.context.scene
+    cam_obj = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+    scene.collection.objects.link(cam_obj)
+    cam_obj.location = Vector(cam)
+    scene.camera = cam_obj
+    _render_setup(scene, 64, 16)
+    img = _render(scene, str(tmp_path / "row.exr"))
+    expect = bg[:, 0] + rgb * np.maximum((dirs * to_cam).sum(axis=1), 0) ** expo
+    assert 0.2 < expect[0] < 0.59 and expect[1] > 0.39 and abs(expect[2] - 0.1) < 1e-6
+    row = img[8, :, 0]
+    focal_px = cam_obj.data.lens / cam_obj.data.sensor_width * 64
+    for k, x in enumerate((-0.5, 0.0, 0.5)):
+        col = int(32 + x / 5.0 * focal_px)  # the column of the point's centre
+        assert img[8, col, 3] > 0.99, f"point {k} not drawn at column {col}"
+        # Emission through the Standard view is exact to float rounding (measured: at most 8e-8).
+        assert row[col] == pytest.approx(expect[k], abs=1e-4), f"point {k}"
+
+
+def _bad_input_leaves_nothing(path, match):
+    before = datablock_counts()
+    with pytest.raises(RuntimeError, match=match):
+        bpy.ops.lumitree.import_model(filepath=path)
+    assert datablock_counts() == before
+
+
+def test_missing_file_is_reported_and_nothing_is_imported(addon, tmp_path):
+    _bad_input_leaves_nothing(str(tmp_path / "absent.ply"), "cannot open")
+
+
+def test_a_file_that_is_not_a_ply_is_reported(addon, tmp_path):
+    path = tmp_path / "notes.ply"
+    path.write_text("these are not points\n")
+    _bad_input_leaves_nothing(str(path), "not a PLY")
+
+
+def test_a_ply_that_is_not_lumitrees_is_reported(addon, tmp_path):
+    path = tmp_path / "mesh.ply"
+    path.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 1\n"
+                     b"property float x\nproperty float y\nproperty float z\n"
+                     b"property float nx\nend_header\n" + bytes(16))
+    _bad_input_leaves_nothing(str(path), "not a lumitree export")
+
+
+def test_a_truncated_ply_is_reported(addon, tmp_path):
+    path = str(tmp_path / "cut.ply")
+    _synthetic(path, n=100)
+    with open(path, "r+b") as f:
+        f.truncate(os.path.getsize(path) - 10)
+    _bad_input_leaves_nothing(path, "truncated")
+
+
+def test_a_failure_after_the_lumitree_collection_was_made_removes_it(addon, tmp_path, monkeypatch):
+    from lumitree import importer
+    path = str(tmp_path / "syn.ply")
+    _synthetic(path, n=20)
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("injected failure while building the material")
+    monkeypatch.setattr(importer.nodes, "build_live_material", broken)
+    before = datablock_counts()
+    with pytest.raises(RuntimeError, match="injected"):
+        importer.import_model(bpy.context, path)
+    assert datablock_counts() == before
