@@ -157,12 +157,12 @@ def test_bad_settings_raise_capture_error(empty_scene, tmp_path):
 def test_scene_settings_are_restored(empty_scene, tmp_path):
     bpy.ops.mesh.primitive_cube_add()
     empty_scene.render.resolution_x = 123
-    empty_scene.render.engine = "BLENDER_EEVEE"
+    empty_scene.render.engine = "BLENDER_WORKBENCH"  # exists under this name in 3.x and 4.x
     run(empty_scene, tmp_path / "ds",
         CaptureSettings(ring=RingSettings(rings=1, per_ring=1, test_views=1), resolution=8,
                         samples=1))
     assert empty_scene.render.resolution_x == 123
-    assert empty_scene.render.engine == "BLENDER_EEVEE"
+    assert empty_scene.render.engine == "BLENDER_WORKBENCH"
 
 
 def test_sensor_8bit_writes_clipped_quantised_colour(empty_scene, tmp_path):
