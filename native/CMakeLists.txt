@@ -14,6 +14,7 @@ lumitree_library(io
   PRIVATE_DEPS PkgConfig::OIIO)
 lumitree_library(lightfield
   SOURCES lightfield/octree.cc lightfield/direction_quadtree.cc lightfield/light_field.cc
+          lightfield/leaf_normals.cc
   DEPS lumitree_io)
 lumitree_library(appearance
   SOURCES appearance/background.cc appearance/raw_appearance.cc
