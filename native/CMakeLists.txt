@@ -35,7 +35,7 @@ lumitree_library(metrics
   PRIVATE_DEPS PkgConfig::OIIO)
 lumitree_library(app
   SOURCES app/reconstruct_command.cc app/render_command.cc app/compare_command.cc
-          app/export_command.cc app/info_command.cc
+          app/export_command.cc app/info_command.cc app/normals_command.cc
   DEPS lumitree_fit lumitree_render lumitree_metrics)
 
 add_executable(lumitree app/main.cc)

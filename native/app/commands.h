@@ -49,6 +49,14 @@ struct ExportOptions {
 };
 Status RunExport(const ExportOptions& options);
 
+struct NormalsOptions {
+  std::filesystem::path dataset;
+  std::filesystem::path json;  // optional
+  int radius_cells = 2;
+  int threads = 0;
+};
+Status RunNormals(const NormalsOptions& options);
+
 struct InfoOptions {
   std::filesystem::path model;
 };

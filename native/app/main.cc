@@ -76,8 +76,17 @@ int main(int argc, char** argv) {
   auto* c_info = app.add_subcommand("info", "print a JSON summary of a model");
   c_info->add_option("model", info.model, "model file")->required();
 
+  NormalsOptions nrm;
+  auto* c_nrm = app.add_subcommand(
+      "normals", "estimate leaf normals and check them against the dataset's Normal pass (JSON)");
+  c_nrm->add_option("dataset", nrm.dataset, "dataset folder with transforms.json")->required();
+  c_nrm->add_option("--radius-cells", nrm.radius_cells,
+                    "plane-fit neighbourhood: leaves within this many cells per axis")
+      ->capture_default_str()->check(CLI::Range(1, 8));
+  c_nrm->add_option("--json", nrm.json, "also write the statistics to this file");
+
   int threads = 0;
-  for (auto* c : {c_rec, c_ren}) {
+  for (auto* c : {c_rec, c_ren, c_nrm}) {
     c->add_option("--threads", threads, "worker threads; 0 = every core")->capture_default_str();
   }
 
@@ -109,6 +118,9 @@ int main(int argc, char** argv) {
     status = RunExport(exp);
   } else if (*c_info) {
     status = RunInfo(info);
+  } else if (*c_nrm) {
+    nrm.threads = threads;
+    status = RunNormals(nrm);
   }
   if (!status.ok()) {
     std::fprintf(stderr, "lumitree: error: %s\n", status.message().c_str());

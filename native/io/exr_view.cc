@@ -45,6 +45,9 @@ std::vector<std::pair<std::string, std::string>> NeededChannels(const ViewReadOp
       for (const char* c : {"R", "G", "B"}) out.emplace_back(std::string(pass) + "." + c, "");
     }
   }
+  if (o.need_normal) {
+    for (const char* c : {"X", "Y", "Z"}) out.emplace_back(std::string("Normal.") + c, "");
+  }
   return out;
 }
 
@@ -175,6 +178,15 @@ Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadO
       std::fill(part.begin(), part.end(), 0.0f);
     }
     if (any) view.glossy = std::move(glossy);
+  }
+  if (options.need_normal) {
+    view.normal.resize(3 * n);
+    for (int k = 0; k < 3; ++k) {
+      const std::string name = std::string("Normal.") + "XYZ"[k];
+      auto c = need(name, "");
+      if (!c.ok()) return c.status();
+      if (Status s = copy(c.value(), name, view.normal, 3, k, false); !s.ok()) return s;
+    }
   }
   return view;
 }

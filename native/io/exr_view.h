@@ -19,6 +19,7 @@ struct ViewImage {
   std::vector<float> alpha;   // empty when not requested
   std::vector<float> depth_m; // planar depth; empty when not requested
   std::vector<float> glossy;  // GlossDir + GlossInd, 3 per pixel; empty when absent/not requested
+  std::vector<float> normal;  // Normal pass, 3 per pixel, world frame; empty when not requested
 
   size_t pixels() const { return static_cast<size_t>(width) * height; }
   Eigen::Vector3f Rgb(size_t p) const { return {rgb[3 * p], rgb[3 * p + 1], rgb[3 * p + 2]}; }
@@ -28,6 +29,7 @@ struct ViewReadOptions {
   bool need_alpha = true;
   bool need_depth = true;
   bool want_glossy = false;  // read the glossy passes when present
+  bool need_normal = false;  // read the Normal pass (world frame), for checking estimated normals
 };
 
 // Reads and checks a view: the channels exist, the size matches (when expected_w/h > 0), and
