@@ -13,10 +13,21 @@
 
 namespace lumitree::testing {
 
+// Removes every folder FreshDir made when the test program exits, so runs leave nothing in /tmp.
+struct FreshDirs {
+  std::vector<std::filesystem::path> made;
+  ~FreshDirs() {
+    std::error_code ec;
+    for (const auto& d : made) std::filesystem::remove_all(d, ec);
+  }
+};
+
 inline std::filesystem::path FreshDir(const std::string& name) {
+  static FreshDirs dirs;
   auto dir = std::filesystem::temp_directory_path() /
              ("lumitree_io_test_" + std::to_string(::getpid()) + "_" + name);
   std::filesystem::remove_all(dir);
+  dirs.made.push_back(dir);
   std::filesystem::create_directories(dir / "train");
   return dir;
 }
