@@ -26,6 +26,9 @@ lumitree_library(fit
   SOURCES fit/observations.cc fit/highlight_graph.cc fit/phong_fit.cc fit/intuitive_fit.cc
           fit/sh_fit.cc fit/fit_model.cc
   DEPS lumitree_appearance Ceres::ceres nlohmann_json::nlohmann_json)
+lumitree_library(scene
+  SOURCES scene/light_rays.cc scene/light_estimate.cc
+  DEPS lumitree_fit lumitree_lightfield Ceres::ceres)
 lumitree_library(render
   SOURCES render/splat_renderer.cc
   DEPS lumitree_appearance)

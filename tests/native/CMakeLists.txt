@@ -25,3 +25,6 @@ lumitree_test(fit_test
   SOURCES fit/phong_cost_test.cc fit/highlight_graph_test.cc fit/phong_fit_test.cc
           fit/degenerate_test.cc
   DEPS lumitree_fit)
+lumitree_test(scene_test
+  SOURCES scene/light_estimate_test.cc
+  DEPS lumitree_scene)
