@@ -20,6 +20,7 @@ lumitree_library(appearance
   SOURCES appearance/background.cc appearance/raw_appearance.cc
           appearance/diffuse_appearance.cc appearance/lobe_appearance.cc
           appearance/intuitive_appearance.cc appearance/sh_appearance.cc appearance/model.cc
+          appearance/global_appearance.cc
           appearance/model_file.cc
   DEPS lumitree_lightfield)
 lumitree_library(fit
@@ -27,7 +28,8 @@ lumitree_library(fit
           fit/sh_fit.cc fit/fit_model.cc
   DEPS lumitree_appearance Ceres::ceres nlohmann_json::nlohmann_json)
 lumitree_library(scene
-  SOURCES scene/light_rays.cc scene/light_estimate.cc
+  SOURCES scene/light_rays.cc scene/light_estimate.cc scene/materials.cc scene/visibility.cc
+          scene/material_fit.cc scene/global_fit.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)
 lumitree_library(render
   SOURCES render/splat_renderer.cc
@@ -39,7 +41,7 @@ lumitree_library(metrics
 lumitree_library(app
   SOURCES app/reconstruct_command.cc app/render_command.cc app/compare_command.cc
           app/export_command.cc app/info_command.cc app/normals_command.cc
-  DEPS lumitree_fit lumitree_render lumitree_metrics)
+  DEPS lumitree_fit lumitree_scene lumitree_render lumitree_metrics)
 
 add_executable(lumitree app/main.cc)
 target_link_libraries(lumitree PRIVATE lumitree_app CLI11::CLI11)

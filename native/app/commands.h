@@ -8,6 +8,7 @@
 
 #include "appearance/model.h"
 #include "fit/fit_model.h"
+#include "scene/global_fit.h"
 #include "lightfield/light_field.h"
 #include "render/splat_renderer.h"
 #include "util/status.h"
@@ -20,6 +21,7 @@ struct ReconstructOptions {
   std::filesystem::path timings_json;  // optional: stage timings as JSON
   LightFieldOptions light_field;
   FitOptions fit;
+  GlobalFitOptions global;  // global and auto
 };
 Status RunReconstruct(const ReconstructOptions& options);
 

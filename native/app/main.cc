@@ -30,7 +30,9 @@ int main(int argc, char** argv) {
                     "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
                     "phong (seed 3.3: a lobe per detected highlight), intuitive (seed 3.2), "
                     "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
-                    "raw (keep the direction quadtrees: the reference); global is planned")
+                    "raw (keep the direction quadtrees: the reference), global (lights, normals "
+                    "and materials shared across leaves; highlights where no view looked); auto "
+                    "also uses the global lobes where it finds lights")
       ->capture_default_str();
   c_rec->add_option("--voxel", rec.light_field.voxel_m,
                     "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
@@ -45,6 +47,13 @@ int main(int argc, char** argv) {
   c_rec->add_option("--max-iterations", rec.fit.max_iterations,
                     "cap on Ceres iterations per lobe fit")->capture_default_str();
   c_rec->add_option("--timings", rec.timings_json, "write stage timings to this JSON file");
+  std::string lobe_shape = "phong";
+  c_rec->add_option("--lobe", lobe_shape,
+                    "global/auto material lobe: phong (seed 3.3) or blinn-phong (half vector)")
+      ->capture_default_str();
+  c_rec->add_option("--max-lights", rec.global.lights.max_lights,
+                    "global/auto: at most this many lights (1 to 8)")
+      ->capture_default_str()->check(CLI::Range(1, 8));
 
   RenderCommandOptions ren;
   auto* c_ren = app.add_subcommand("render", "render dataset cameras from a model");
@@ -102,10 +111,15 @@ int main(int argc, char** argv) {
       status = Status::Error("--background: unknown estimator " + background);
     } else {
       rec.fit.method = *m;
+      if (auto shape = ParseLobeShape(lobe_shape)) {
+        rec.global.material_fit.shape = *shape;
+      } else {
+        status = Status::Error("--lobe: unknown shape " + lobe_shape + " (phong, blinn-phong)");
+      }
       rec.fit.background = *b;
       rec.fit.threads = rec.light_field.threads = threads;
       rec.fit.progress = rec.light_field.progress = !quiet;
-      status = RunReconstruct(rec);
+      if (status.ok()) status = RunReconstruct(rec);
     }
   } else if (*c_ren) {
     ren.render.threads = threads;

@@ -22,7 +22,10 @@ Status RunReconstruct(const ReconstructOptions& o) {
   if (!lf.ok()) return lf.status();
   const auto t_fit = Clock::now();
   FitReport report;
-  auto model = FitModel(lf.value(), o.fit, &report);
+  GlobalFitReport global;
+  const bool consistent = o.fit.method == Method::kGlobal || o.fit.method == Method::kAuto;
+  auto model = consistent ? FitGlobalModel(lf.value(), o.fit, o.global, &report, &global)
+                          : FitModel(lf.value(), o.fit, &report);
   if (!model.ok()) return model.status();
   const double fit_s = std::chrono::duration<double>(Clock::now() - t_fit).count();
   const auto t_write = Clock::now();
@@ -37,6 +40,15 @@ Status RunReconstruct(const ReconstructOptions& o) {
                  (unsigned long long)report.solves, (unsigned long long)report.fallbacks,
                  (unsigned long long)report.rejected_by_bic);
   }
+  if (consistent) {
+    std::fprintf(stderr,
+                 "reconstruct: %zu highlight rays -> %zu light(s); %zu materials, %zu specular; "
+                 "%zu leaves with global lobes; normals %.2f s, lights %.2f s, materials %.2f s, "
+                 "shadows %.2f s, material fit %.2f s\n",
+                 global.rays, global.lights.size(), global.materials, global.specular_materials,
+                 global.leaves_with_global_lobes, global.normals_s, global.lights_s,
+                 global.materials_s, global.visibility_s, global.material_fit_s);
+  }
   std::fprintf(stderr,
                "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
                "load %.2f s, octree %.2f s, fit %.2f s, write %.2f s\n",
@@ -49,6 +61,7 @@ Status RunReconstruct(const ReconstructOptions& o) {
                         {"leaves", model->leaf_count()}, {"samples", lf->samples.size()},
                         {"voxel_m", lf->voxel_m}, {"method", MethodName(o.fit.method)},
                         {"fit", report.ToJson()}};
+    if (consistent) j["global"] = global.ToJson();
     if (Status s = WriteFileAtomically(o.timings_json, j.dump(1) + "\n"); !s.ok()) return s;
   }
   return Status::Ok();

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,10 @@ class Appearance {
   // given the leaf's background colour. Finite for every unit direction.
   virtual Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                                    const Eigen::Vector3d& dir_to_camera_in_world) const = 0;
+
+  // Models that need the leaves' positions (global: directions towards point lights) keep a view
+  // of the model's own; the model outlives its appearance's use.
+  virtual void AttachPositions(std::span<const Eigen::Vector3f> /*position_m*/) {}
 
   // Highlights (lobes) stored for the leaf; 0 for models without lobes.
   virtual size_t LobeCount(size_t /*leaf*/) const { return 0; }

@@ -1,6 +1,7 @@
 #include "appearance/model.h"
 
 #include "appearance/diffuse_appearance.h"
+#include "appearance/global_appearance.h"
 #include "appearance/intuitive_appearance.h"
 #include "appearance/lobe_appearance.h"
 #include "appearance/raw_appearance.h"
@@ -29,15 +30,16 @@ std::optional<Method> ParseMethod(std::string_view name) {
   return std::nullopt;
 }
 
-bool MethodImplemented(Method m) { return m != Method::kGlobal; }
+bool MethodImplemented(Method) { return true; }
 
 Result<std::unique_ptr<Appearance>> DeserializeAppearance(Method method, ByteReader& in,
                                                           size_t leaf_count) {
   switch (method) {
     case Method::kRaw: return RawAppearance::Deserialize(in, leaf_count);
     case Method::kDiffuse: return std::unique_ptr<Appearance>(new DiffuseAppearance());
-    case Method::kPhong:
-    case Method::kAuto: return LobeAppearance::Deserialize(method, in, leaf_count);
+    case Method::kPhong: return LobeAppearance::Deserialize(method, in, leaf_count);
+    case Method::kGlobal:
+    case Method::kAuto: return GlobalAppearance::Deserialize(method, in, leaf_count);
     case Method::kIntuitive: return IntuitiveAppearance::Deserialize(in, leaf_count);
     case Method::kSh2: return ShAppearance::Deserialize(2, in, leaf_count);
     case Method::kSh3: return ShAppearance::Deserialize(3, in, leaf_count);

@@ -107,6 +107,7 @@ Result<Model> ReadModel(const std::filesystem::path& path) {
   if (!appearance.ok()) return Status::Error(name + ": " + appearance.message());
   if (p.remaining() != 0) return Status::Error(name + ": trailing bytes after the payload");
   m.appearance = std::move(appearance.value());
+  m.appearance->AttachPositions(m.position_m);
   return m;
 }
 

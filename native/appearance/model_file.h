@@ -21,7 +21,8 @@
 
 namespace lumitree {
 
-inline constexpr uint32_t kModelFormatVersion = 1;
+// 2: auto models store the global appearance (appearance/global_appearance.h); global added.
+inline constexpr uint32_t kModelFormatVersion = 2;
 inline constexpr size_t kModelHeaderBytes = 32;
 
 // The file's size for this model, without writing it.

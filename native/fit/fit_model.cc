@@ -1,6 +1,7 @@
 #include "fit/fit_model.h"
 
 #include "appearance/diffuse_appearance.h"
+#include "appearance/global_appearance.h"
 #include "appearance/intuitive_appearance.h"
 #include "appearance/lobe_appearance.h"
 #include "appearance/raw_appearance.h"
@@ -14,11 +15,6 @@
 namespace lumitree {
 
 Status FitOptions::Check() const {
-  if (!MethodImplemented(method)) {
-    return Status::Error("--method " + std::string(MethodName(method)) +
-                         ": not implemented in this version (available: raw, diffuse, "
-                         "intuitive, phong, sh2, sh3, auto)");
-  }
   if (!IsPowerOfTwo(quadtree_edge) || quadtree_edge < 2 ||
       quadtree_edge > DirectionQuadtree::kMaxEdge) {
     return Status::Error("--quadtree-edge: expected a power of two in [2, 4096]");
@@ -35,6 +31,9 @@ nlohmann::json FitReport::ToJson() const {
 
 Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitReport* report) {
   if (Status s = options.Check(); !s.ok()) return s;
+  if (options.method == Method::kGlobal) {
+    return Status::Error("--method global is fitted by FitGlobalModel (scene/global_fit.h)");
+  }
   const size_t leaves = lf.leaf_count();
   const DirectionFrame frame;  // the seed's axis, world +Z
   const Method method = options.method;
@@ -101,10 +100,18 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
       model.appearance = std::move(raw);
       break;
     }
-    case Method::kPhong:
-    case Method::kAuto: {
+    case Method::kPhong: {
       auto a = std::make_unique<LobeAppearance>(method);
       for (const auto& l : lobes) a->AddLeaf(l);
+      model.appearance = std::move(a);
+      break;
+    }
+    case Method::kAuto: {
+      // Per-point lobes only, in the global container (no lights, no per-leaf global data);
+      // scene/global_fit.h adds lights and materials when it finds them.
+      auto a = std::make_unique<GlobalAppearance>(method, std::vector<SceneLight>{},
+                                                  std::vector<SceneMaterial>{}, true);
+      for (const auto& l : lobes) a->AddLeaf(Eigen::Vector3f::UnitZ(), GlobalAppearance::kNoMaterial, 0, l);
       model.appearance = std::move(a);
       break;
     }

@@ -15,11 +15,10 @@
 
 #include <Eigen/Geometry>
 
+#include "appearance/global_appearance.h"  // LightType
 #include "scene/light_rays.h"
 
 namespace lumitree {
-
-enum class LightType : uint8_t { kPoint = 0, kDirectional = 1 };
 
 struct EstimatedLight {
   LightType type = LightType::kPoint;

@@ -14,6 +14,7 @@ lumitree_test(lightfield_test
   DEPS lumitree_lightfield)
 lumitree_test(appearance_test
   SOURCES appearance/background_test.cc appearance/model_file_test.cc
+          appearance/global_appearance_test.cc
   DEPS lumitree_appearance)
 lumitree_test(render_test
   SOURCES render/splat_renderer_test.cc

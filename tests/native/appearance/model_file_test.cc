@@ -6,6 +6,7 @@
 #include <random>
 
 #include "appearance/diffuse_appearance.h"
+#include "appearance/global_appearance.h"
 #include "appearance/intuitive_appearance.h"
 #include "appearance/lobe_appearance.h"
 #include "appearance/sh_appearance.h"
@@ -86,7 +87,23 @@ TEST(ModelFile, DiffuseRoundTrip) {
 // Every fitted appearance survives the file: same radiance in every direction, same sizes.
 TEST(ModelFile, FittedAppearancesRoundTrip) {
   std::vector<std::unique_ptr<Appearance>> appearances;
-  auto lobes = std::make_unique<LobeAppearance>(Method::kAuto);
+  auto lobes = std::make_unique<LobeAppearance>(Method::kPhong);
+  auto per_point_auto = std::make_unique<GlobalAppearance>(Method::kAuto, std::vector<SceneLight>{},
+                                                           std::vector<SceneMaterial>{}, true);
+  SceneLight point, sun;
+  point.position_m = Eigen::Vector3f(2.0f, -3.0f, 4.0f);
+  sun.type = LightType::kDirectional;
+  sun.direction = Eigen::Vector3f(0.0f, 0.6f, 0.8f);
+  SceneMaterial phong, blinn;
+  phong.specular_rgb = Eigen::Vector3f(0.5f, 0.4f, 0.3f);
+  phong.exponent = 120.0f;
+  blinn.specular_rgb = Eigen::Vector3f(0.2f, 0.2f, 0.9f);
+  blinn.exponent = 4000.0f;
+  blinn.shape = LobeShape::kBlinnPhong;
+  auto global = std::make_unique<GlobalAppearance>(Method::kGlobal, std::vector<SceneLight>{point, sun},
+                                                   std::vector<SceneMaterial>{phong, blinn}, false);
+  auto hybrid = std::make_unique<GlobalAppearance>(Method::kAuto, std::vector<SceneLight>{point},
+                                                   std::vector<SceneMaterial>{phong, SceneMaterial{}}, true);
   auto intuitive = std::make_unique<IntuitiveAppearance>();
   auto sh = std::make_unique<ShAppearance>(3);
   for (int leaf = 0; leaf < 5; ++leaf) {
@@ -99,6 +116,11 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
       l.push_back(p);
     }
     lobes->AddLeaf(l);
+    per_point_auto->AddLeaf(Eigen::Vector3f::UnitZ(), GlobalAppearance::kNoMaterial, 0, l);
+    const Eigen::Vector3f normal = Eigen::Vector3f(0.3f * leaf - 0.5f, 0.1f, 1.0f).normalized();
+    global->AddLeaf(normal, leaf == 4 ? GlobalAppearance::kNoMaterial : static_cast<uint16_t>(leaf % 2),
+                    static_cast<uint8_t>(leaf % 4), l);
+    hybrid->AddLeaf(normal, static_cast<uint16_t>(leaf % 2), 1, l);
     if (leaf % 2) {
       intuitive->AddLeaf(IntuitiveHighlight{{0.1f, -0.2f}, {0.3f, 0.3f, 0.2f}, 0.05f, 0.2f});
     } else {
@@ -109,13 +131,17 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
     sh->AddLeaf(c.data());
   }
   appearances.push_back(std::move(lobes));
+  appearances.push_back(std::move(per_point_auto));
+  appearances.push_back(std::move(global));
+  appearances.push_back(std::move(hybrid));
   appearances.push_back(std::move(intuitive));
   appearances.push_back(std::move(sh));
   for (auto& a : appearances) {
     Model m = MakeRawModel();
     m.method = a->method();
     m.appearance = std::move(a);
-    const auto path = TempPath(std::string(MethodName(m.method)) + ".lumitree");
+    m.appearance->AttachPositions(m.position_m);
+    const auto path = TempPath(std::string(MethodName(m.method)) + std::to_string(m.appearance->PayloadBytes()) + ".lumitree");
     ASSERT_TRUE(WriteModel(path, m).ok());
     EXPECT_EQ(std::filesystem::file_size(path), ModelFileBytes(m));
     auto back = ReadModel(path);

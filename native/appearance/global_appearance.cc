@@ -1,0 +1,177 @@
+#include "appearance/global_appearance.h"
+
+#include <cmath>
+
+namespace lumitree {
+
+GlobalAppearance::GlobalAppearance(Method method, std::vector<SceneLight> lights,
+                                   std::vector<SceneMaterial> materials, bool with_fallback)
+    : method_(method), lights_(std::move(lights)), materials_(std::move(materials)) {
+  if (with_fallback) fallback_.emplace(method);
+}
+
+void GlobalAppearance::AddLeaf(const Eigen::Vector3f& normal, uint16_t material,
+                               uint8_t visible_lights, const std::vector<PhongLobe>& lobes) {
+  if (has_leaf_data()) {
+    normal_.push_back(EncodeOctahedral(normal));
+    material_.push_back(material);
+    visible_.push_back(visible_lights);
+  }
+  if (fallback_) fallback_->AddLeaf(UsesGlobalLobesFor(material) ? std::vector<PhongLobe>{} : lobes);
+}
+
+bool GlobalAppearance::UsesGlobalLobes(size_t leaf) const {
+  return has_leaf_data() && UsesGlobalLobesFor(material_[leaf]);
+}
+
+std::vector<PhongLobe> GlobalAppearance::EffectiveLobes(size_t leaf) const {
+  std::vector<PhongLobe> out;
+  if (!UsesGlobalLobes(leaf)) {
+    if (fallback_) {
+      for (size_t k = 0; k < fallback_->LobeCount(leaf); ++k) out.push_back(fallback_->lobe(leaf, k));
+    }
+    return out;
+  }
+  const SceneMaterial& m = materials_[material_[leaf]];
+  const Eigen::Vector3f n = normal(leaf);
+  const Eigen::Vector3f p = leaf < position_m_.size() ? position_m_[leaf] : Eigen::Vector3f::Zero();
+  for (size_t k = 0; k < lights_.size(); ++k) {
+    if (!(visible_[leaf] & (1u << k))) continue;
+    const Eigen::Vector3f l = lights_[k].DirectionFrom(p);
+    if (n.dot(l) <= 0.0f) continue;
+    PhongLobe lobe;
+    lobe.centre_dir = (2.0f * n.dot(l) * n - l).normalized();
+    lobe.rgb = m.specular_rgb;
+    lobe.exponent = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
+    out.push_back(lobe);
+  }
+  return out;
+}
+
+size_t GlobalAppearance::LobeCount(size_t leaf) const { return EffectiveLobes(leaf).size(); }
+
+Eigen::Vector3f GlobalAppearance::Radiance(size_t leaf, const Eigen::Vector3f& bg,
+                                           const Eigen::Vector3d& dir) const {
+  if (!UsesGlobalLobes(leaf)) return fallback_ ? fallback_->Radiance(leaf, bg, dir) : bg;
+  const SceneMaterial& m = materials_[material_[leaf]];
+  const Eigen::Vector3d n = normal(leaf).cast<double>();
+  const Eigen::Vector3f p = leaf < position_m_.size() ? position_m_[leaf] : Eigen::Vector3f::Zero();
+  Eigen::Vector3f out = bg;
+  for (size_t k = 0; k < lights_.size(); ++k) {
+    if (!(visible_[leaf] & (1u << k))) continue;
+    const Eigen::Vector3d l = lights_[k].DirectionFrom(p).cast<double>();
+    const double f = SpecularFalloff(m.shape, n.data(), l.data(), dir.data(),
+                                     static_cast<double>(m.exponent));
+    out += m.specular_rgb * static_cast<float>(f);
+  }
+  return out;
+}
+
+size_t GlobalAppearance::PayloadBytes() const {
+  size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * 25 + materials_.size() * 29;
+  b += normal_.size() * kBytesPerLeaf;
+  if (fallback_) b += fallback_->PayloadBytes();
+  return b;
+}
+
+void GlobalAppearance::Serialize(ByteWriter& out) const {
+  out.Put<uint8_t>(static_cast<uint8_t>((fallback_ ? 1 : 0) | (has_leaf_data() ? 2 : 0)));
+  out.Put<uint8_t>(static_cast<uint8_t>(lights_.size()));
+  out.Put<uint16_t>(static_cast<uint16_t>(materials_.size()));
+  for (const SceneLight& l : lights_) {
+    out.Put<uint8_t>(static_cast<uint8_t>(l.type));
+    out.PutBytes(l.position_m.data(), 3 * sizeof(float));
+    out.PutBytes(l.direction.data(), 3 * sizeof(float));
+  }
+  for (const SceneMaterial& m : materials_) {
+    out.PutBytes(m.specular_rgb.data(), 3 * sizeof(float));
+    out.Put<float>(m.exponent);
+    out.Put<uint8_t>(static_cast<uint8_t>(m.shape));
+    out.PutBytes(m.diffuse_rgb.data(), 3 * sizeof(float));
+  }
+  for (size_t i = 0; i < normal_.size(); ++i) {
+    out.Put<int16_t>(normal_[i].x());
+    out.Put<int16_t>(normal_[i].y());
+    out.Put<uint16_t>(material_[i]);
+    out.Put<uint8_t>(visible_[i]);
+  }
+  if (fallback_) fallback_->Serialize(out);
+}
+
+Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method, ByteReader& in,
+                                                                  size_t leaves) {
+  uint8_t flags = 0, nl = 0;
+  uint16_t nm = 0;
+  if (!in.Get(&flags) || !in.Get(&nl) || !in.Get(&nm)) return Status::Error("global payload: truncated header");
+  if (flags > 3 || nl > kMaxLights) return Status::Error("global payload: bad flags or light count");
+  if (((flags & 2) != 0) != (nl > 0)) return Status::Error("global payload: leaf data without lights");
+  std::vector<SceneLight> lights(nl);
+  for (SceneLight& l : lights) {
+    uint8_t type = 0;
+    if (!in.Get(&type) || !in.GetBytes(l.position_m.data(), 3 * sizeof(float)) ||
+        !in.GetBytes(l.direction.data(), 3 * sizeof(float))) {
+      return Status::Error("global payload: truncated lights");
+    }
+    if (type > 1 || !l.position_m.allFinite() || !l.direction.allFinite()) {
+      return Status::Error("global payload: invalid light");
+    }
+    l.type = static_cast<LightType>(type);
+  }
+  std::vector<SceneMaterial> materials(nm);
+  for (SceneMaterial& m : materials) {
+    uint8_t shape = 0;
+    if (!in.GetBytes(m.specular_rgb.data(), 3 * sizeof(float)) || !in.Get(&m.exponent) ||
+        !in.Get(&shape) || !in.GetBytes(m.diffuse_rgb.data(), 3 * sizeof(float))) {
+      return Status::Error("global payload: truncated materials");
+    }
+    if (shape > 1 || !m.specular_rgb.allFinite() || !m.diffuse_rgb.allFinite() ||
+        !std::isfinite(m.exponent) || m.exponent < 0) {
+      return Status::Error("global payload: invalid material");
+    }
+    m.shape = static_cast<LobeShape>(shape);
+  }
+  auto a = std::make_unique<GlobalAppearance>(method, std::move(lights), std::move(materials),
+                                              (flags & 1) != 0);
+  if (flags & 2) {
+    if (leaves * kBytesPerLeaf > in.remaining()) return Status::Error("global payload: truncated leaves");
+    a->normal_.resize(leaves);
+    a->material_.resize(leaves);
+    a->visible_.resize(leaves);
+    for (size_t i = 0; i < leaves; ++i) {
+      in.Get(&a->normal_[i].x());
+      in.Get(&a->normal_[i].y());
+      in.Get(&a->material_[i]);
+      in.Get(&a->visible_[i]);
+      if ((a->material_[i] >= nm && a->material_[i] != kNoMaterial) ||
+          (nl < 8 && a->visible_[i] >= (1u << nl))) {
+        return Status::Error("global payload: leaf " + std::to_string(i) + ": invalid material or lights");
+      }
+    }
+  }
+  if (flags & 1) {
+    auto lobes = LobeAppearance::Deserialize(method, in, leaves);
+    if (!lobes.ok()) return lobes.status();
+    a->fallback_.emplace(std::move(static_cast<LobeAppearance&>(*lobes.value())));
+  }
+  return std::unique_ptr<Appearance>(std::move(a));
+}
+
+std::vector<std::string> GlobalAppearance::PlyFloatNames() const {
+  std::vector<std::string> names = LobeAppearance(method_).PlyFloatNames();
+  for (const char* f : {"normal_x", "normal_y", "normal_z", "material"}) names.push_back(f);
+  return names;
+}
+
+void GlobalAppearance::PlyFloats(size_t leaf, float* out) const {
+  LobeAppearance one(method_);
+  one.AddLeaf(EffectiveLobes(leaf));
+  one.PlyFloats(0, out);
+  const size_t lobe_columns = one.PlyFloatNames().size();
+  const Eigen::Vector3f n = has_leaf_data() ? normal(leaf) : Eigen::Vector3f::Zero();
+  for (int c = 0; c < 3; ++c) out[lobe_columns + c] = n[c];
+  // -1: no material (no lights found, or a leaf outside every material).
+  out[lobe_columns + 3] = has_leaf_data() && material_[leaf] != kNoMaterial
+                              ? static_cast<float>(material_[leaf]) : -1.0f;
+}
+
+}  // namespace lumitree

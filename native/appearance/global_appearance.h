@@ -1,0 +1,104 @@
+// --method global, and --method auto (issue 5, deliverable 4; the seed's chapter 5, first
+// proposal): highlights that are consistent across points. A few lights are shared by the whole
+// scene and one specular lobe (colour, exponent, shape) by all the leaves of a material; each
+// leaf stores only its normal, its material and which lights it sees. A leaf's highlight from
+// light k is then centred on the light's mirror direction about its normal, wherever the cameras
+// were, so highlights appear at viewing directions no train view sampled.
+//
+// Leaves the global model does not explain keep per-point Phong lobes (the fallback): in `auto`
+// every leaf outside a specular material, and in `global` every leaf when no light was found.
+//
+// Stored: a flags byte, the light and material tables (25 and 29 bytes each), then per leaf,
+// when there are lights, the normal (2 x int16, octahedral), the material (uint16) and the
+// visible-light mask (uint8): 7 bytes a leaf; then, when present, the fallback lobes as
+// appearance/lobe_appearance.h stores them.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "appearance/appearance.h"
+#include "appearance/lobe_appearance.h"
+#include "appearance/octahedral.h"
+#include "appearance/specular_lobe.h"
+
+namespace lumitree {
+
+enum class LightType : uint8_t { kPoint = 0, kDirectional = 1 };
+
+struct SceneLight {
+  LightType type = LightType::kPoint;
+  Eigen::Vector3f position_m = Eigen::Vector3f::Zero();  // point lights, world, metres
+  Eigen::Vector3f direction = Eigen::Vector3f::UnitZ();  // directional lights: unit, towards it
+
+  Eigen::Vector3f DirectionFrom(const Eigen::Vector3f& point_m) const {
+    if (type == LightType::kDirectional) return direction;
+    const Eigen::Vector3f d = position_m - point_m;
+    const float n = d.norm();
+    return n > 0.0f ? Eigen::Vector3f(d / n) : Eigen::Vector3f::UnitZ();
+  }
+};
+
+struct SceneMaterial {
+  Eigen::Vector3f specular_rgb = Eigen::Vector3f::Zero();  // linear, at the lobe's peak
+  float exponent = 0.0f;                                   // 0: a diffuse material
+  LobeShape shape = LobeShape::kPhong;
+  Eigen::Vector3f diffuse_rgb = Eigen::Vector3f::Zero();   // mean background, for reports
+
+  bool specular() const { return exponent >= 1.0f && specular_rgb.maxCoeff() > 0.0f; }
+};
+
+class GlobalAppearance final : public Appearance {
+ public:
+  static constexpr int kMaxLights = 8;
+  static constexpr uint16_t kNoMaterial = 0xFFFF;
+  static constexpr size_t kBytesPerLeaf = 2 * sizeof(int16_t) + sizeof(uint16_t) + sizeof(uint8_t);
+
+  GlobalAppearance(Method method, std::vector<SceneLight> lights,
+                   std::vector<SceneMaterial> materials, bool with_fallback);
+  // Leaves in order. `fallback_lobes` are ignored without a fallback.
+  void AddLeaf(const Eigen::Vector3f& normal, uint16_t material, uint8_t visible_lights,
+               const std::vector<PhongLobe>& fallback_lobes);
+
+  Method method() const override { return method_; }
+  void AttachPositions(std::span<const Eigen::Vector3f> position_m) override {
+    position_m_ = position_m;
+  }
+  Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
+                           const Eigen::Vector3d& dir_to_camera_in_world) const override;
+  size_t LobeCount(size_t leaf) const override;
+  size_t PayloadBytes() const override;
+  void Serialize(ByteWriter& out) const override;
+  static Result<std::unique_ptr<Appearance>> Deserialize(Method method, ByteReader& in,
+                                                         size_t leaf_count);
+  std::vector<std::string> PlyFloatNames() const override;
+  void PlyFloats(size_t leaf, float* out) const override;
+
+  const std::vector<SceneLight>& lights() const { return lights_; }
+  const std::vector<SceneMaterial>& materials() const { return materials_; }
+  bool has_leaf_data() const { return !lights_.empty(); }
+  Eigen::Vector3f normal(size_t leaf) const { return DecodeOctahedral(normal_[leaf]); }
+  uint16_t material(size_t leaf) const { return material_[leaf]; }
+  uint8_t visible_lights(size_t leaf) const { return visible_[leaf]; }
+  // The global lobes of the leaf as Phong lobes (exact for the Phong shape; for Blinn-Phong the
+  // usual equivalent, a quarter of the exponent, for PLY export and display).
+  std::vector<PhongLobe> EffectiveLobes(size_t leaf) const;
+  bool UsesGlobalLobes(size_t leaf) const;
+
+ private:
+  bool UsesGlobalLobesFor(uint16_t material) const {
+    return material != kNoMaterial && material < materials_.size() && materials_[material].specular();
+  }
+
+  Method method_;
+  std::vector<SceneLight> lights_;
+  std::vector<SceneMaterial> materials_;
+  std::vector<Eigen::Matrix<int16_t, 2, 1>> normal_;
+  std::vector<uint16_t> material_;
+  std::vector<uint8_t> visible_;
+  std::optional<LobeAppearance> fallback_;
+  std::span<const Eigen::Vector3f> position_m_;
+};
+
+}  // namespace lumitree

@@ -1,0 +1,51 @@
+// The specular lobe of a material lit by a known light (issue 5; the seed's chapter 5): what
+// `--method global` evaluates, and what its material fit (scene/material_fit.h) differentiates,
+// through the same templated expression.
+//  * Phong (seed 3.3, eq. 3.9): cos^n of the angle between the view and the light's mirror
+//    direction about the normal.
+//  * Blinn-Phong, the physically motivated variant (the seed's Torrance-Sparrow suggestion in its
+//    simplest microfacet form): cos^n of the angle between the normal and the half vector of
+//    light and view.
+// Both are 0 where the light or the viewer is behind the surface.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "appearance/phong_lobe.h"
+
+namespace lumitree {
+
+enum class LobeShape : uint8_t { kPhong = 0, kBlinnPhong = 1 };
+
+inline std::string_view LobeShapeName(LobeShape s) {
+  return s == LobeShape::kBlinnPhong ? "blinn-phong" : "phong";
+}
+inline std::optional<LobeShape> ParseLobeShape(std::string_view s) {
+  if (s == "phong") return LobeShape::kPhong;
+  if (s == "blinn-phong") return LobeShape::kBlinnPhong;
+  return std::nullopt;
+}
+
+// n, l, v: unit normal, unit direction towards the light, unit direction towards the viewer.
+template <typename T>
+T SpecularFalloff(LobeShape shape, const T* n, const T* l, const T* v, const T& exponent) {
+  using std::sqrt;
+  const T nl = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
+  const T nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
+  if (nl <= T(0.0) || nv <= T(0.0)) return T(0.0);
+  if (shape == LobeShape::kPhong) {
+    // v . (2 (n.l) n - l)
+    const T c = T(2.0) * nl * nv - (l[0] * v[0] + l[1] * v[1] + l[2] * v[2]);
+    return PhongFalloff(c, exponent);
+  }
+  const T h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
+  const T len_sq = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+  if (len_sq <= T(1e-24)) return T(0.0);
+  const T c = (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / sqrt(len_sq);
+  return PhongFalloff(c, exponent);
+}
+
+}  // namespace lumitree

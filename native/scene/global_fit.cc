@@ -1,0 +1,146 @@
+#include "scene/global_fit.h"
+
+#include <chrono>
+
+#include "appearance/lobe_appearance.h"
+#include "scene/light_rays.h"
+#include "util/parallel.h"
+
+namespace lumitree {
+namespace {
+
+double Since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::vector<std::vector<PhongLobe>> PerLeafLobes(const Appearance& a, size_t leaves) {
+  std::vector<std::vector<PhongLobe>> out(leaves);
+  if (const auto* lobes = dynamic_cast<const LobeAppearance*>(&a)) {
+    for (size_t i = 0; i < leaves; ++i) {
+      for (size_t k = 0; k < lobes->LobeCount(i); ++k) out[i].push_back(lobes->lobe(i, k));
+    }
+  } else if (const auto* g = dynamic_cast<const GlobalAppearance*>(&a)) {
+    for (size_t i = 0; i < leaves; ++i) out[i] = g->EffectiveLobes(i);
+  }
+  return out;
+}
+
+SceneLight ToSceneLight(const EstimatedLight& e) {
+  SceneLight l;
+  l.type = e.type;
+  l.position_m = e.position_m.cast<float>();
+  l.direction = e.direction.cast<float>();
+  return l;
+}
+
+}  // namespace
+
+nlohmann::json GlobalFitReport::ToJson() const {
+  nlohmann::json lj = nlohmann::json::array();
+  for (const auto& l : lights) {
+    nlohmann::json j = {{"type", l.type == LightType::kPoint ? "point" : "directional"},
+                        {"rays", l.rays},
+                        {"median_angle_deg", l.median_angle_deg}};
+    if (l.type == LightType::kPoint) {
+      j["position"] = {l.position_m.x(), l.position_m.y(), l.position_m.z()};
+    } else {
+      j["direction"] = {l.direction.x(), l.direction.y(), l.direction.z()};
+    }
+    lj.push_back(j);
+  }
+  return {{"seconds", {{"per_point_fit", per_point_s}, {"normals", normals_s}, {"lights", lights_s},
+                       {"materials", materials_s}, {"visibility", visibility_s},
+                       {"material_fit", material_fit_s}}},
+          {"rays", rays}, {"normal_fallbacks", normal_fallbacks}, {"lights", lj},
+          {"materials", materials}, {"specular_materials", specular_materials},
+          {"leaves_with_global_lobes", leaves_with_global_lobes}};
+}
+
+Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
+                             const GlobalFitOptions& g, FitReport* report,
+                             GlobalFitReport* gr) {
+  GlobalFitReport local;
+  if (!gr) gr = &local;
+  const Method method = options.method;
+  if (method != Method::kGlobal && method != Method::kAuto) {
+    return Status::Error("FitGlobalModel: method must be global or auto");
+  }
+  auto t0 = std::chrono::steady_clock::now();
+  FitOptions per_point = options;
+  per_point.method = method == Method::kGlobal ? Method::kPhong : Method::kAuto;
+  auto fitted = FitModel(lf, per_point, report);
+  if (!fitted.ok()) return fitted.status();
+  Model model = std::move(fitted.value());
+  const size_t leaves = model.leaf_count();
+  const std::vector<std::vector<PhongLobe>> lobes = PerLeafLobes(*model.appearance, leaves);
+  gr->per_point_s = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  NormalOptions no = g.normals;
+  no.threads = options.threads;
+  const LeafNormals normals = EstimateLeafNormals(lf, no);
+  gr->normal_fallbacks = normals.fallbacks;
+  gr->normals_s = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const std::vector<LightRay> rays = RaysFromLobes(model.position_m, normals.normal, lobes);
+  Eigen::AlignedBox3d box;
+  for (const auto& p : model.position_m) box.extend(p.cast<double>());
+  LightEstimateOptions lo = g.lights;
+  lo.max_lights = std::min(lo.max_lights, GlobalAppearance::kMaxLights);
+  const LightEstimate estimate = EstimateLights(rays, box, lo);
+  gr->rays = rays.size();
+  gr->lights = estimate.lights;
+  gr->lights_s = Since(t0);
+
+  std::vector<SceneLight> lights;
+  for (const auto& e : estimate.lights) lights.push_back(ToSceneLight(e));
+  if (lights.empty()) {
+    // No light: the per-point model stands (global keeps phong's lobes, in a global container).
+    auto a = std::make_unique<GlobalAppearance>(method, std::vector<SceneLight>{},
+                                                std::vector<SceneMaterial>{}, true);
+    for (size_t i = 0; i < leaves; ++i) a->AddLeaf(normals.normal[i], GlobalAppearance::kNoMaterial, 0, lobes[i]);
+    model.method = method;
+    model.appearance = std::move(a);
+    model.appearance->AttachPositions(model.position_m);
+    return model;
+  }
+
+  t0 = std::chrono::steady_clock::now();
+  const MaterialClusters clusters = ClusterMaterials(lf.octree, model.background_rgb, g.materials);
+  gr->materials = clusters.mean_rgb.size();
+  gr->materials_s = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  VisibilityOptions vo = g.visibility;
+  vo.threads = options.threads;
+  const std::vector<uint8_t> visible =
+      LightVisibility(lf.octree, model.position_m, normals.normal, lights, vo);
+  gr->visibility_s = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  std::vector<std::vector<size_t>> members(clusters.mean_rgb.size());
+  for (size_t i = 0; i < leaves; ++i) {
+    if (clusters.leaf_material[i] != kNoMaterialIndex) members[clusters.leaf_material[i]].push_back(i);
+  }
+  MaterialFitInput in{model.position_m, normals.normal, model.background_rgb, visible, lobes, lights};
+  std::vector<SceneMaterial> materials(members.size());
+  ParallelFor(members.size(), options.threads, [&](size_t m) {
+    materials[m] = FitMaterial(lf, in, members[m], clusters.mean_rgb[m], g.material_fit).material;
+  });
+  for (const auto& m : materials) gr->specular_materials += m.specular();
+  gr->material_fit_s = Since(t0);
+
+  auto a = std::make_unique<GlobalAppearance>(method, lights, materials, method == Method::kAuto);
+  for (size_t i = 0; i < leaves; ++i) {
+    a->AddLeaf(normals.normal[i], clusters.leaf_material[i], visible[i], lobes[i]);
+  }
+  model.method = method;
+  model.appearance = std::move(a);
+  model.appearance->AttachPositions(model.position_m);
+  const auto* ga = static_cast<const GlobalAppearance*>(model.appearance.get());
+  for (size_t i = 0; i < leaves; ++i) gr->leaves_with_global_lobes += ga->UsesGlobalLobes(i);
+  return model;
+}
+
+}  // namespace lumitree

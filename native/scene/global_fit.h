@@ -1,0 +1,42 @@
+// `--method global` and `--method auto` (issue 5): the per-point fit first (phong for global,
+// auto for auto), then what makes highlights consistent across points:
+//   normals (lightfield/leaf_normals.h) -> rays from the per-point peaks (scene/light_rays.h) ->
+//   lights (scene/light_estimate.h) -> materials (scene/materials.h) -> shadows
+//   (scene/visibility.h) -> one lobe per material (scene/material_fit.h).
+// Without a light, the per-point model stands: global keeps the phong lobes, auto its own.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "fit/fit_model.h"
+#include "lightfield/leaf_normals.h"
+#include "scene/light_estimate.h"
+#include "scene/material_fit.h"
+#include "scene/materials.h"
+#include "scene/visibility.h"
+
+namespace lumitree {
+
+struct GlobalFitOptions {
+  NormalOptions normals;
+  LightEstimateOptions lights;
+  MaterialOptions materials;
+  MaterialFitOptions material_fit;
+  VisibilityOptions visibility;
+};
+
+struct GlobalFitReport {
+  double per_point_s = 0, normals_s = 0, lights_s = 0, materials_s = 0, visibility_s = 0,
+         material_fit_s = 0;
+  size_t rays = 0, normal_fallbacks = 0, materials = 0, specular_materials = 0,
+         leaves_with_global_lobes = 0;
+  std::vector<EstimatedLight> lights;
+  nlohmann::json ToJson() const;
+};
+
+// `options.method` is kGlobal or kAuto.
+Result<Model> FitGlobalModel(const LightField& light_field, const FitOptions& options,
+                             const GlobalFitOptions& global, FitReport* report = nullptr,
+                             GlobalFitReport* global_report = nullptr);
+
+}  // namespace lumitree

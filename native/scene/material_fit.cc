@@ -1,0 +1,118 @@
+#include "scene/material_fit.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <ceres/ceres.h>
+
+#include "scene/specular_cost.h"
+
+namespace lumitree {
+namespace {
+
+// Huber's threshold in linear radiance: a sample further off than this is a shadow edge, a
+// neighbour's colour or an inter-reflection, not the lobe.
+constexpr double kHuberScale = 0.05;
+// A sample this far above its background is a highlight candidate: always kept.
+constexpr double kCandidateExcess = 0.02;
+
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
+                              std::span<const size_t> leaves, const Eigen::Vector3f& mean_rgb,
+                              const MaterialFitOptions& o) {
+  MaterialFitResult out;
+  out.material.shape = o.shape;
+  out.material.diffuse_rgb = mean_rgb;
+  std::vector<double> exponents, colours[3];
+  size_t lobe_leaves = 0;
+  for (size_t i : leaves) {
+    if (in.per_point_lobes[i].empty()) continue;
+    ++lobe_leaves;
+    for (const PhongLobe& l : in.per_point_lobes[i]) {
+      exponents.push_back(std::log(std::max(1.0f, l.exponent)));
+      for (int c = 0; c < 3; ++c) colours[c].push_back(std::max(0.0f, l.rgb[c]));
+    }
+  }
+  if (lobe_leaves < o.min_lobe_leaves) return out;  // no evidence of a highlight
+  double log_n = Median(exponents);
+  if (o.shape == LobeShape::kBlinnPhong) log_n += std::log(4.0);  // Blinn's n ~ 4 x Phong's
+  double ks[3] = {Median(colours[0]), Median(colours[1]), Median(colours[2])};
+
+  // The samples: every highlight candidate, then an even stride of the others.
+  struct Pick { size_t leaf; const LightFieldSample* s; };
+  std::vector<Pick> candidates, others;
+  for (size_t i : leaves) {
+    if (in.visible_lights[i] == 0) continue;
+    for (const LightFieldSample& s : lf.SamplesOf(i)) {
+      const double excess = (s.rgb - in.background_rgb[i]).maxCoeff();
+      (excess > kCandidateExcess ? candidates : others).push_back({i, &s});
+    }
+  }
+  std::vector<Pick> picks = candidates;
+  if (picks.size() > o.max_samples) {
+    std::vector<Pick> thinned;
+    for (size_t k = 0; k < o.max_samples; ++k) thinned.push_back(picks[k * picks.size() / o.max_samples]);
+    picks = std::move(thinned);
+  }
+  const size_t room = o.max_samples > picks.size() ? o.max_samples - picks.size() : 0;
+  const size_t stride = others.empty() || room == 0 ? 0 : std::max<size_t>(1, others.size() / room);
+  for (size_t k = 0; stride && k < others.size(); k += stride) picks.push_back(others[k]);
+  if (picks.empty()) return out;
+
+  ceres::Problem::Options po;
+  ceres::Problem problem(po);
+  double cost_without = 0.0;
+  ceres::HuberLoss without_loss(kHuberScale);
+  for (const Pick& p : picks) {
+    std::vector<Eigen::Vector3d> to_lights;
+    for (size_t k = 0; k < in.lights.size(); ++k) {
+      if (in.visible_lights[p.leaf] & (1u << k)) {
+        to_lights.push_back(in.lights[k].DirectionFrom(in.position_m[p.leaf]).cast<double>());
+      }
+    }
+    const Eigen::Vector3d bg = in.background_rgb[p.leaf].cast<double>();
+    const Eigen::Vector3d obs = p.s->rgb.cast<double>();
+    double rho[3];
+    without_loss.Evaluate((obs - bg).squaredNorm(), rho);
+    cost_without += 0.5 * rho[0];
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(new SpecularSampleCost(
+            o.shape, in.normal[p.leaf].cast<double>(), std::move(to_lights),
+            p.s->dir_to_camera.cast<double>(), bg, obs)),
+        new ceres::HuberLoss(kHuberScale), &log_n, ks);
+  }
+  problem.SetParameterLowerBound(&log_n, 0, 0.0);
+  problem.SetParameterUpperBound(&log_n, 0, std::log(1e4));
+  for (int c = 0; c < 3; ++c) {
+    problem.SetParameterLowerBound(ks, c, 0.0);
+    problem.SetParameterUpperBound(ks, c, 100.0);
+  }
+  log_n = std::clamp(log_n, 0.0, std::log(1e4));
+  ceres::Solver::Options so;
+  so.max_num_iterations = o.max_iterations;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  out.samples = picks.size();
+  out.cost_before = cost_without;
+  out.cost_after = summary.final_cost;
+  const bool finite = std::isfinite(log_n) && std::isfinite(ks[0]) && std::isfinite(ks[1]) &&
+                      std::isfinite(ks[2]) && std::isfinite(summary.final_cost);
+  if (!finite || !summary.IsSolutionUsable() ||
+      summary.final_cost > (1.0 - kMinGain) * cost_without) {
+    return out;  // stays diffuse
+  }
+  out.fitted = true;
+  out.material.exponent = static_cast<float>(std::exp(log_n));
+  out.material.specular_rgb = Eigen::Vector3f(ks[0], ks[1], ks[2]);
+  return out;
+}
+
+}  // namespace lumitree

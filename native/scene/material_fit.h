@@ -1,0 +1,44 @@
+// One exponent and one specular colour per material, fitted jointly over all the samples of its
+// leaves (issue 5, deliverable 3) with the lights and normals held fixed: nonlinear least
+// squares in Ceres with a Huber loss, the log-exponent bounded to [0, ln 10^4] and the colour to
+// [0, 100]. The per-point lobes of the material's leaves give the start (median exponent and
+// colour); a material none of whose leaves had a per-point lobe has no evidence of a highlight
+// and stays diffuse, as does one whose fit does not lower the cost by kMinGain.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "appearance/global_appearance.h"
+#include "lightfield/light_field.h"
+
+namespace lumitree {
+
+struct MaterialFitOptions {
+  LobeShape shape = LobeShape::kPhong;
+  size_t max_samples = 20000;     // per material: all highlight candidates, then a stride of the rest
+  size_t min_lobe_leaves = 3;     // leaves with a per-point lobe needed to try a fit
+  int max_iterations = 100;
+};
+
+inline constexpr double kMinGain = 0.05;  // relative cost reduction for a material to be specular
+
+struct MaterialFitInput {
+  std::span<const Eigen::Vector3f> position_m, normal, background_rgb;
+  std::span<const uint8_t> visible_lights;
+  std::span<const std::vector<PhongLobe>> per_point_lobes;
+  std::span<const SceneLight> lights;
+};
+
+struct MaterialFitResult {
+  SceneMaterial material;
+  size_t samples = 0;
+  double cost_before = 0.0, cost_after = 0.0;  // without the lobe / with it
+  bool fitted = false;
+};
+
+MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
+                              std::span<const size_t> leaves, const Eigen::Vector3f& mean_rgb,
+                              const MaterialFitOptions& options);
+
+}  // namespace lumitree

@@ -1,0 +1,45 @@
+#include "scene/visibility.h"
+
+#include <Eigen/Geometry>
+
+#include "util/parallel.h"
+
+namespace lumitree {
+
+std::vector<uint8_t> LightVisibility(const Octree& octree, std::span<const Eigen::Vector3f> pos,
+                                     std::span<const Eigen::Vector3f> normal,
+                                     std::span<const SceneLight> lights,
+                                     const VisibilityOptions& o) {
+  std::vector<uint8_t> mask(pos.size(), 0);
+  Eigen::AlignedBox3d occupied;
+  for (const auto& p : pos) occupied.extend(p.cast<double>());
+  const double voxel = octree.grid().voxel_m();
+  occupied.extend(occupied.min() - Eigen::Vector3d::Constant(voxel));
+  occupied.extend(occupied.max() + Eigen::Vector3d::Constant(voxel));
+  const size_t nl = std::min<size_t>(lights.size(), GlobalAppearance::kMaxLights);
+  ParallelFor(pos.size(), o.threads, [&](size_t i) {
+    const Eigen::Vector3d n = normal[i].cast<double>();
+    const Eigen::Vector3d p0 = pos[i].cast<double>() + o.start_offset_cells * voxel * n;
+    for (size_t k = 0; k < nl; ++k) {
+      const Eigen::Vector3d l = lights[k].DirectionFrom(pos[i]).cast<double>();
+      if (n.dot(l) <= 0.0) continue;  // behind the surface
+      const double limit = lights[k].type == LightType::kPoint
+                               ? (lights[k].position_m.cast<double>() - p0).norm()
+                               : std::numeric_limits<double>::infinity();
+      bool blocked = false;
+      for (double t = 0.0; t < limit; t += o.step_cells * voxel) {
+        const Eigen::Vector3d x = p0 + t * l;
+        if (!occupied.contains(x)) break;
+        auto hit = octree.FindLeaf(x);
+        if (hit && *hit != i) {
+          blocked = true;
+          break;
+        }
+      }
+      if (!blocked) mask[i] |= static_cast<uint8_t>(1u << k);
+    }
+  });
+  return mask;
+}
+
+}  // namespace lumitree

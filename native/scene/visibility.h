@@ -1,0 +1,31 @@
+// Shadows for the global model (issue 5, deliverable 4): a light is visible from a leaf when the
+// ray from the leaf towards it leaves the occupied octree without entering another leaf. The ray
+// starts `start_offset_cells` out along the normal (so the leaf's own surface does not shadow
+// it) and steps half a cell at a time, which can miss a leaf only at a corner.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "appearance/global_appearance.h"
+#include "lightfield/octree.h"
+
+namespace lumitree {
+
+struct VisibilityOptions {
+  double start_offset_cells = 1.5;
+  double step_cells = 0.5;
+  int threads = 0;
+};
+
+// Per leaf, bit k set when light k (at most GlobalAppearance::kMaxLights) is visible and in front
+// of the surface.
+std::vector<uint8_t> LightVisibility(const Octree& octree,
+                                     std::span<const Eigen::Vector3f> leaf_position_m,
+                                     std::span<const Eigen::Vector3f> leaf_normal,
+                                     std::span<const SceneLight> lights,
+                                     const VisibilityOptions& options);
+
+}  // namespace lumitree
