@@ -15,10 +15,13 @@ namespace lumitree {
 // there and the residual is held at the ray's own (bounded) value instead of dividing by zero.
 inline constexpr double kMinLightDistanceSq = 1e-18;
 
+// Both residuals are multiplied by `weight`, 1 / the ray's expected angular error, so that a
+// robust loss sees them in units of that error.
+
 // Point light at x (3 parameters, metres, world).
 struct PointLightRayCost {
-  PointLightRayCost(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& dir)
-      : origin_m(origin_m), dir(dir) {}
+  PointLightRayCost(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& dir, double weight = 1.0)
+      : origin_m(origin_m), dir(dir), weight(weight) {}
 
   template <typename T>
   bool operator()(const T* x, T* r) const {
@@ -26,29 +29,32 @@ struct PointLightRayCost {
     const T d[3] = {x[0] - origin_m.x(), x[1] - origin_m.y(), x[2] - origin_m.z()};
     const T len_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     if (len_sq < T(kMinLightDistanceSq)) {
-      for (int k = 0; k < 3; ++k) r[k] = T(-dir[k]);
+      for (int k = 0; k < 3; ++k) r[k] = T(-weight * dir[k]);
       return true;
     }
     const T inv = T(1.0) / sqrt(len_sq);
-    for (int k = 0; k < 3; ++k) r[k] = d[k] * inv - dir[k];
+    for (int k = 0; k < 3; ++k) r[k] = T(weight) * (d[k] * inv - dir[k]);
     return true;
   }
 
   Eigen::Vector3d origin_m, dir;
+  double weight;
 };
 
 // Directional light: unit direction towards it, d (3 parameters on the unit sphere; the solver
 // keeps them there with a SphereManifold).
 struct DirectionalLightRayCost {
-  explicit DirectionalLightRayCost(const Eigen::Vector3d& dir) : dir(dir) {}
+  explicit DirectionalLightRayCost(const Eigen::Vector3d& dir, double weight = 1.0)
+      : dir(dir), weight(weight) {}
 
   template <typename T>
   bool operator()(const T* d, T* r) const {
-    for (int k = 0; k < 3; ++k) r[k] = d[k] - dir[k];
+    for (int k = 0; k < 3; ++k) r[k] = T(weight) * (d[k] - dir[k]);
     return true;
   }
 
   Eigen::Vector3d dir;
+  double weight;
 };
 
 }  // namespace lumitree

@@ -21,13 +21,24 @@ double AngleTo(const LightRay& ray, const EstimatedLight& light) {
   return std::acos(std::clamp(u.dot(ray.dir), -1.0, 1.0));
 }
 
+// Rays within `sigmas` of their own expected error of the light.
 std::vector<size_t> Inliers(std::span<const LightRay> rays, const std::vector<bool>& taken,
-                            const EstimatedLight& light, double max_angle) {
+                            const EstimatedLight& light, double sigmas) {
   std::vector<size_t> in;
   for (size_t i = 0; i < rays.size(); ++i) {
-    if (!taken[i] && AngleTo(rays[i], light) < max_angle) in.push_back(i);
+    if (!taken[i] && AngleTo(rays[i], light) < sigmas * rays[i].sigma_rad) in.push_back(i);
   }
   return in;
+}
+
+// The evidence a set of rays gives: a precise ray (sigma at most kPreciseSigma) counts 1, a vague
+// one (sigma / kPreciseSigma)^-2, as its information does: a handful of vague peaks on a shadow
+// edge cannot outvote three sharp highlights.
+constexpr double kPreciseSigma = 2.0 * kDegToRad;
+double Support(std::span<const LightRay> rays, const std::vector<size_t>& in) {
+  double s = 0.0;
+  for (size_t i : in) s += std::min(1.0, std::pow(kPreciseSigma / rays[i].sigma_rad, 2));
+  return s;
 }
 
 // Where two rays pass closest, if in front of both; else a directional guess when parallel.
@@ -47,7 +58,7 @@ std::optional<EstimatedLight> FromPair(const LightRay& a, const LightRay& b) {
   return h.position_m.allFinite() ? std::optional(h) : std::nullopt;
 }
 
-void Refine(std::span<const LightRay> rays, const std::vector<size_t>& inliers, double loss_chord,
+void Refine(std::span<const LightRay> rays, const std::vector<size_t>& inliers, double loss_sigmas,
             EstimatedLight* light) {
   ceres::Problem problem;
   double x[3];
@@ -58,10 +69,11 @@ void Refine(std::span<const LightRay> rays, const std::vector<size_t>& inliers, 
     ceres::CostFunction* cost =
         point ? static_cast<ceres::CostFunction*>(
                     new ceres::AutoDiffCostFunction<PointLightRayCost, 3, 3>(
-                        new PointLightRayCost(rays[i].origin_m, rays[i].dir)))
+                        new PointLightRayCost(rays[i].origin_m, rays[i].dir, 1.0 / rays[i].sigma_rad)))
               : new ceres::AutoDiffCostFunction<DirectionalLightRayCost, 3, 3>(
-                    new DirectionalLightRayCost(rays[i].dir));
-    problem.AddResidualBlock(cost, new ceres::CauchyLoss(loss_chord), x);
+                    new DirectionalLightRayCost(rays[i].dir, 1.0 / rays[i].sigma_rad));
+    // Residuals in units of the ray's sigma (the chord is the angle, for small angles).
+    problem.AddResidualBlock(cost, new ceres::CauchyLoss(loss_sigmas), x);
   }
   if (!point) problem.SetManifold(x, new ceres::SphereManifold<3>());
   ceres::Solver::Options o;
@@ -93,12 +105,13 @@ LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::Aligne
   LightEstimate out;
   out.ray_light.assign(rays.size(), -1);
   std::vector<bool> taken(rays.size(), false);
-  const double max_angle = o.inlier_angle_deg * kDegToRad;
-  const double loss_chord = 2.0 * std::sin(0.5 * max_angle);
+  const double max_angle = o.inlier_sigmas;  // in sigmas of each ray
+  const double loss_sigmas = o.inlier_sigmas;
   const Eigen::Vector3d centre =
       scene.isEmpty() ? Eigen::Vector3d(Eigen::Vector3d::Zero()) : Eigen::Vector3d(scene.center());
   const double radius = scene.isEmpty() ? 1.0 : std::max(0.5 * scene.diagonal().norm(), 1e-6);
   std::mt19937 rng(o.seed);
+  double first_support = 0.0;
   for (int round = 0; round < o.max_lights; ++round) {
     std::vector<size_t> free;
     for (size_t i = 0; i < rays.size(); ++i) {
@@ -107,14 +120,20 @@ LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::Aligne
     if (free.size() < o.min_rays) break;
     std::uniform_int_distribution<size_t> pick(0, free.size() - 1);
     std::optional<EstimatedLight> best;
-    size_t best_count = 0;
+    double best_support = 0.0;
     auto consider = [&](const EstimatedLight& h) {
-      const size_t n = Inliers(rays, taken, h, max_angle).size();
-      if (n > best_count) best_count = n, best = h;
+      const double support = Support(rays, Inliers(rays, taken, h, max_angle));
+      if (support > best_support) best_support = support, best = h;
     };
-    for (int t = 0; t < o.hypotheses; ++t) {
-      const LightRay& a = rays[free[pick(rng)]];
-      const LightRay& b = rays[free[pick(rng)]];
+    // Every pair when there are few (sharp highlights give a handful of rays), else a sample.
+    const size_t pairs = free.size() * (free.size() - 1) / 2;
+    const bool all_pairs = pairs <= static_cast<size_t>(o.hypotheses);
+    const size_t tries = all_pairs ? pairs : static_cast<size_t>(o.hypotheses);
+    size_t pa = 0, pb = 1;
+    for (size_t t = 0; t < tries; ++t) {
+      const LightRay& a = rays[free[all_pairs ? pa : pick(rng)]];
+      const LightRay& b = rays[free[all_pairs ? pb : pick(rng)]];
+      if (all_pairs && ++pb == free.size()) pb = ++pa + 1;
       if (auto h = FromPair(a, b)) consider(*h);
       if (t % 8 == 0) {  // now and then a directional hypothesis from one ray
         EstimatedLight d;
@@ -123,20 +142,26 @@ LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::Aligne
         consider(d);
       }
     }
-    if (!best || best_count < o.min_rays) break;
+    if (!best || best_support < static_cast<double>(o.min_rays)) break;
     EstimatedLight light = *best;
     // Refine on a generous inlier set, then again on the final one.
-    Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_chord, &light);
+    Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_sigmas, &light);
     if (light.type == LightType::kPoint &&
         (light.position_m - centre).norm() > o.directional_distance * radius) {
       light.type = LightType::kDirectional;
       light.direction = (light.position_m - centre).normalized();
-      Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_chord, &light);
+      Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_sigmas, &light);
     }
     std::vector<size_t> in = Inliers(rays, taken, light, max_angle);
-    Refine(rays, in, loss_chord, &light);
+    Refine(rays, in, loss_sigmas, &light);
     in = Inliers(rays, taken, light, max_angle);
-    if (in.size() < o.min_rays) break;
+    const double support = Support(rays, in);
+    const double needed = out.lights.empty()
+        ? static_cast<double>(o.min_rays)
+        : std::max<double>(o.min_rays, o.min_share_of_first * first_support);
+    if (support < needed) break;
+    if (out.lights.empty()) first_support = support;
+    if (light.type == LightType::kPoint && !scene.isEmpty() && scene.contains(light.position_m)) break;
     std::vector<double> angles;
     for (size_t i : in) angles.push_back(AngleTo(rays[i], light) / kDegToRad);
     // The light's noisy tail (rays within kTailFactor times the inlier angle) is its own too:

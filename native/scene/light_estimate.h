@@ -2,12 +2,16 @@
 // (scene/light_rays.h), by robust global least squares in Ceres (issue 5, deliverable 2).
 //
 // The number of lights is the data's: hypotheses come from pairs of rays (where they pass
-// closest) and from single rays (a directional light makes every ray parallel); the one most rays
-// agree with within `inlier_angle_deg` is refined by Ceres with a Cauchy loss over its inliers,
-// its inliers and their noisy tail (rays within three times the angle) are removed, and the
-// search repeats while a light gathers at least `min_rays`. A
+// closest) and from single rays (a directional light makes every ray parallel). A ray agrees with
+// a light when its angle to it is within `inlier_sigmas` of the ray's own expected error
+// (LightRay::sigma_rad: sharp highlights give precise rays). The hypothesis most rays agree with
+// is refined by Ceres over its inliers, each residual in units of its ray's sigma, with a Cauchy
+// loss; its inliers and their noisy tail (three times the angle) are removed, and the search
+// repeats while a light gathers at least `min_rays`. A
 // refined point light further than `directional_distance` scene radii from the scene is a
-// directional light, and is refitted as one.
+// directional light, and is refitted as one. A point light inside the box of the leaves (the
+// scene's own volume, where it would sit inside the objects whose highlights it makes) is a
+// chance alignment and ends the search.
 #pragma once
 
 #include <span>
@@ -33,18 +37,24 @@ struct EstimatedLight {
 
 struct LightEstimateOptions {
   int max_lights = 4;
-  // A ray agrees with a light within this angle. Rays err by twice the normal's error plus the
-  // lobe centre's: measured a few degrees (see the tests), so 6 deg.
-  double inlier_angle_deg = 6.0;
-  size_t min_rays = 8;          // fewer inliers than this: no light (a single highlight is none)
-  int hypotheses = 512;         // ray pairs tried per light
+  double inlier_sigmas = 2.5;
+  // Less support than this: no light. Support counts a precise ray (sigma 2 deg or less) as 1
+  // and a vague one less, by its information (sigma ratio squared). Two rays always meet
+  // somewhere; a third that agrees is the least evidence of a light (a single highlight is none).
+  // Sharp highlights are seen by very few leaves (sharp_highlight at 64 views: 5), so the bar
+  // cannot be higher.
+  size_t min_rays = 3;
+  // A further light needs at least this share of the first light's support: a second real light
+  // lights a comparable part of the scene, a chance alignment of stray peaks does not.
+  double min_share_of_first = 0.3;
+  int hypotheses = 2048;        // ray pairs tried per light (all of them, when fewer)
   double directional_distance = 20.0;  // in scene radii
   uint32_t seed = 1;            // deterministic
 };
 
 struct LightEstimate {
   std::vector<EstimatedLight> lights;
-  std::vector<int> ray_light;   // per ray: the light whose cone (3 x the inlier angle) holds it, or -1
+  std::vector<int> ray_light;   // per ray: the light whose cone (3 x the inlier bound) holds it, or -1
 };
 
 LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::AlignedBox3d& scene,
