@@ -1,0 +1,91 @@
+"""--method global end to end: lights, materials and consistent highlights (64 px, 8 spp)."""
+import json
+import math
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+
+from e2e_cli import lumitree
+from test_fit_e2e import run
+
+
+def _truth_lights(dataset):
+    doc = json.loads((dataset / "transforms.json").read_text())
+    return doc, [l["position"] for l in doc["lumitree"]["truth"]["lights"]]
+
+
+def _relative_errors(estimated, truth, centre):
+    out = []
+    for t in truth:
+        t = np.array(t)
+        out.append(min(np.linalg.norm(np.array(e["position"]) - t) for e in estimated
+                       if e["type"] == "point") / np.linalg.norm(t - centre))
+    return out
+
+
+@pytest.fixture(scope="module")
+def two_lights(datasets, tmp_path_factory):
+    out = tmp_path_factory.mktemp("two_lights_fit")
+    return {m: run(out, datasets["two_lights"], m) for m in ("diffuse", "phong", "global")}, out
+
+
+def test_global_finds_both_lights(two_lights, datasets):
+    _, info = two_lights[0]["global"]
+    _, truth = _truth_lights(datasets["two_lights"])
+    assert len(info["lights"]) == 2
+    errors = _relative_errors(info["lights"], truth, np.array([0.0, 0.0, 0.8]))
+    # Measured at 64 px: 20% and 19% of the light's distance. Both estimates sit nearer the
+    # sphere than the lights (rough GGX lobes peak off the mirror direction, towards grazing).
+    # At 256 px see the issue note. The goal there is 5%.
+    assert max(errors) < 0.3, errors
+    assert any(m["specular"] for m in info["materials"])
+
+
+def test_global_beats_phong_on_highlights_in_test_views(two_lights):
+    phong, glob = two_lights[0]["phong"][0], two_lights[0]["global"][0]
+    # Measured: phong 15.8 dB, global 21.2 dB; the bound keeps half of the margin.
+    assert glob["highlight_psnr"] > phong["highlight_psnr"] + 2.7, (phong, glob)
+    assert glob["psnr"] >= phong["psnr"] - 0.1
+
+
+def test_extrapolation_views_show_no_bright_patches(two_lights, datasets):
+    runs, out = two_lights
+    doc, _ = _truth_lights(datasets["two_lights"])
+    worst = {}
+    for m in ("diffuse", "phong", "global"):
+        over = []
+        for f in doc["frames"]:
+            if f.get("kind") != "extrapolation":
+                continue
+            stem = f["file_path"].rsplit(".", 1)[0]
+            r = oiio.ImageBuf(str(out / m / (stem + ".exr"))).get_pixels(oiio.FLOAT)[..., :3]
+            t = oiio.ImageBuf(str(datasets["two_lights"] / f["file_path"]))
+            names = t.spec().channelnames
+            idx = [next(i for i, n in enumerate(names) if n.endswith("Combined." + c)) for c in "RGBA"]
+            t = t.get_pixels(oiio.FLOAT)[..., idx]
+            surface = t[..., 3] >= 0.5
+            # A bright patch: on the surface, the render brighter than the truth by a quarter of
+            # the range.
+            bright = np.clip(r, 0, 1).max(axis=2) > np.clip(t[..., :3], 0, 1).max(axis=2) + 0.25
+            over.append(np.mean(bright[surface]))
+        worst[m] = max(over)
+    # Measured (worst extrapolation view): diffuse 0%, phong 0.13%, global 0% of the
+    # surface pixels. Predicted highlights add no bright patches beyond what the per-point
+    # models already show.
+    assert worst["global"] <= worst["phong"] + 0.002, worst
+    assert worst["global"] <= worst["diffuse"] + 0.005, worst
+
+
+def test_no_highlight_anywhere_means_no_light_and_the_per_point_model(datasets, tmp_path):
+    _, info = run(tmp_path, datasets["diffuse_only"], "global")
+    assert info["lights"] == [] and info["materials"] == []
+    # The per-point (phong) lobes stand: stray peaks on shadow edges only (measured 0.003).
+    assert info["lobes_per_leaf_mean"] < 0.01
+
+
+def test_global_storage_grows_by_at_most_12_bytes_over_diffuse(two_lights, datasets, tmp_path):
+    _, diffuse = run(tmp_path, datasets["two_lights"], "diffuse")
+    grown = two_lights[0]["global"][1]["bytes_per_leaf"] - diffuse["bytes_per_leaf"]
+    # 7 bytes a leaf (normal, material, lights) plus the light and material tables.
+    assert 6.9 < grown < 12.0, grown
