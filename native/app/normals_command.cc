@@ -1,7 +1,9 @@
 // `lumitree normals`: the leaf normals (lightfield/leaf_normals.h) checked against the dataset's
 // Normal pass. Each leaf's true normal is the mean of the Normal pass over the train pixels that
 // land in it; a leaf whose true normals spread by more than kEdgeSpreadDeg is an edge leaf (it
-// straddles a crease or a silhouette), reported apart from the smooth ones.
+// straddles a crease or a silhouette), reported apart from the smooth ones. Smooth leaves are
+// split again into flat and curved ones (a face neighbour's true normal differs by more than
+// kCurvedDeg), so that a large plane (a floor) does not hide the error on curved surfaces.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +21,7 @@ namespace lumitree {
 namespace {
 
 constexpr double kEdgeSpreadDeg = 5.0;
+constexpr double kCurvedDeg = 0.5;
 
 nlohmann::json Stats(std::vector<double> deg) {
   if (deg.empty()) return {{"leaves", 0}};
@@ -66,8 +69,11 @@ Status RunNormals(const NormalsOptions& o) {
     }
     progress.Advance();
   }
-  std::vector<double> smooth, edge, all;
+  std::vector<double> smooth, flat, curved, edge, all;
   const double edge_cos = std::cos(kEdgeSpreadDeg * M_PI / 180.0);
+  const double curved_cos = std::cos(kCurvedDeg * M_PI / 180.0);
+  const Octree& octree = lf->octree;
+  const int64_t limit = (int64_t{1} << octree.grid().levels()) - 1;
   for (size_t l = 0; l < leaves; ++l) {
     if (truth_count[l] == 0) continue;
     const double resultant = truth_sum[l].norm() / truth_count[l];  // 1: every normal agrees
@@ -75,14 +81,33 @@ Status RunNormals(const NormalsOptions& o) {
     const double c = std::clamp(t.dot(est.normal[l].cast<double>()), -1.0, 1.0);
     const double deg = std::acos(c) * 180.0 / M_PI;
     all.push_back(deg);
-    (resultant >= edge_cos ? smooth : edge).push_back(deg);
+    if (resultant < edge_cos) {
+      edge.push_back(deg);
+      continue;
+    }
+    smooth.push_back(deg);
+    bool is_curved = false;
+    const Eigen::Vector3i cell = MortonDecode(octree.keys()[l]);
+    for (int axis = 0; axis < 3 && !is_curved; ++axis) {
+      for (int step : {-1, 1}) {
+        Eigen::Vector3i nb = cell;
+        nb[axis] += step;
+        if (nb[axis] < 0 || nb[axis] > limit) continue;
+        auto j = octree.FindKey(MortonEncode(nb.x(), nb.y(), nb.z()));
+        if (j && truth_count[*j] > 0 && truth_sum[*j].normalized().dot(t) < curved_cos) is_curved = true;
+      }
+    }
+    (is_curved ? curved : flat).push_back(deg);
   }
   nlohmann::json out = {{"leaves", leaves},
                         {"fallbacks", est.fallbacks},
                         {"radius_cells", no.radius_cells},
                         {"edge_spread_deg", kEdgeSpreadDeg},
                         {"all", Stats(all)},
+                        {"curved_deg", kCurvedDeg},
                         {"smooth", Stats(smooth)},
+                        {"smooth_flat", Stats(flat)},
+                        {"smooth_curved", Stats(curved)},
                         {"edge", Stats(edge)}};
   std::printf("%s\n", out.dump(2).c_str());
   if (!o.json.empty()) return WriteFileAtomically(o.json, out.dump(2) + "\n");
