@@ -111,21 +111,36 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   gr->materials = clusters.mean_rgb.size();
   gr->materials_s = Since(t0);
 
-  t0 = std::chrono::steady_clock::now();
-  VisibilityOptions vo = g.visibility;
-  vo.threads = options.threads;
-  const std::vector<uint8_t> visible =
-      LightVisibility(lf.octree, model.position_m, normals.normal, lights, vo);
-  gr->visibility_s = Since(t0);
-
-  t0 = std::chrono::steady_clock::now();
+  // Materials that may be specular: enough of their leaves had a per-point lobe
+  // (scene/material_fit.h). Only their leaves need shadow rays.
   std::vector<std::vector<size_t>> members(clusters.mean_rgb.size());
   for (size_t i = 0; i < leaves; ++i) {
     if (clusters.leaf_material[i] != kNoMaterialIndex) members[clusters.leaf_material[i]].push_back(i);
   }
+  std::vector<bool> candidate(members.size(), false), wanted(leaves, false);
+  for (size_t m = 0; m < members.size(); ++m) {
+    size_t with_lobe = 0;
+    for (size_t i : members[m]) with_lobe += !lobes[i].empty();
+    candidate[m] = with_lobe >= g.material_fit.min_lobe_leaves;
+    for (size_t i : members[m]) wanted[i] = candidate[m];
+  }
+
+  t0 = std::chrono::steady_clock::now();
+  VisibilityOptions vo = g.visibility;
+  vo.threads = options.threads;
+  const std::vector<uint8_t> visible =
+      LightVisibility(lf.octree, model.position_m, normals.normal, lights, vo, wanted);
+  gr->visibility_s = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
   MaterialFitInput in{model.position_m, normals.normal, model.background_rgb, visible, lobes, lights};
   std::vector<SceneMaterial> materials(members.size());
   ParallelFor(members.size(), options.threads, [&](size_t m) {
+    if (!candidate[m]) {
+      materials[m].diffuse_rgb = clusters.mean_rgb[m];
+      materials[m].shape = g.material_fit.shape;
+      return;
+    }
     materials[m] = FitMaterial(lf, in, members[m], clusters.mean_rgb[m], g.material_fit).material;
   });
   for (const auto& m : materials) gr->specular_materials += m.specular();

@@ -1,7 +1,8 @@
 // Shadows for the global model (issue 5, deliverable 4): a light is visible from a leaf when the
 // ray from the leaf towards it leaves the occupied octree without entering another leaf. The ray
 // starts `start_offset_cells` out along the normal (so the leaf's own surface does not shadow
-// it) and steps half a cell at a time, which can miss a leaf only at a corner.
+// it) and steps half a cell at a time, which can miss a leaf only at a corner; through empty
+// 8-leaf blocks it steps 4 leaves at a time, which can clip a block's corner.
 #pragma once
 
 #include <span>
@@ -21,11 +22,13 @@ struct VisibilityOptions {
 };
 
 // Per leaf, bit k set when light k (at most GlobalAppearance::kMaxLights) is visible and in front
-// of the surface.
+// of the surface. Only leaves with `wanted[i]` are traced (empty: all); the others get 0. Leaves
+// of diffuse materials never show a lobe, so their rays would be wasted.
 std::vector<uint8_t> LightVisibility(const Octree& octree,
                                      std::span<const Eigen::Vector3f> leaf_position_m,
                                      std::span<const Eigen::Vector3f> leaf_normal,
                                      std::span<const SceneLight> lights,
-                                     const VisibilityOptions& options);
+                                     const VisibilityOptions& options,
+                                     const std::vector<bool>& wanted = {});
 
 }  // namespace lumitree

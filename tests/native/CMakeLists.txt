@@ -27,5 +27,5 @@ lumitree_test(fit_test
           fit/degenerate_test.cc
   DEPS lumitree_fit)
 lumitree_test(scene_test
-  SOURCES scene/light_estimate_test.cc
+  SOURCES scene/light_estimate_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
   DEPS lumitree_scene)

@@ -1,0 +1,128 @@
+#include "scene/material_fit.h"
+
+#include <numeric>
+#include <random>
+
+#include <ceres/ceres.h>
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include "scene/specular_cost.h"
+
+namespace lumitree {
+namespace {
+
+TEST(SpecularCost, HandComputedResidual) {
+  // Normal +Z, light and viewer mirrored about it: the Phong lobe is at its peak, 1.
+  const Eigen::Vector3d n = Eigen::Vector3d::UnitZ(), l(0.6, 0.0, 0.8), v(-0.6, 0.0, 0.8);
+  const SpecularSampleCost c(LobeShape::kPhong, n, {l}, v, Eigen::Vector3d(0.1, 0.1, 0.1),
+                             Eigen::Vector3d(0.6, 0.4, 0.3));
+  double log_n = std::log(50.0), ks[3] = {0.5, 0.3, 0.1}, r[3];
+  c(&log_n, ks, r);
+  EXPECT_NEAR(r[0], 0.0, 1e-12);
+  EXPECT_NEAR(r[1], 0.0, 1e-12);
+  EXPECT_NEAR(r[2], 0.1, 1e-12);
+  // The viewer below the surface: no lobe, the residual is the excess over the background.
+  const SpecularSampleCost below(LobeShape::kBlinnPhong, n, {l}, Eigen::Vector3d(0, 0, -1),
+                                 Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.6, 0.4, 0.3));
+  below(&log_n, ks, r);
+  EXPECT_NEAR(r[0], 0.5, 1e-12);
+}
+
+TEST(SpecularCost, GradientChecks) {
+  const Eigen::Vector3d n = Eigen::Vector3d(0.1, 0.2, 1.0).normalized();
+  const Eigen::Vector3d l = Eigen::Vector3d(0.6, 0.1, 0.8).normalized();
+  ceres::NumericDiffOptions nd;
+  nd.ridders_relative_initial_step_size = 1e-4;
+  // Near the peak, 20 deg off it, grazing (viewer at 85 deg), and huge exponents.
+  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
+    for (const Eigen::Vector3d& v : {Eigen::Vector3d(-0.55, -0.1, 0.83), Eigen::Vector3d(-0.2, 0.1, 0.97),
+                                     Eigen::Vector3d(-0.99, 0.0, 0.087)}) {
+      for (double exponent : {2.0, 100.0, 1e4}) {
+        ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3> cost(new SpecularSampleCost(
+            shape, n, {l}, v.normalized(), Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
+        const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
+        ceres::GradientChecker checker(&cost, no_manifolds, nd);
+        double log_n = std::log(exponent), ks[3] = {0.5, 0.4, 0.3};
+        double* params[] = {&log_n, ks};
+        ceres::GradientChecker::ProbeResults results;
+        EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << results.error_log;
+      }
+    }
+  }
+}
+
+// A material of 200 leaves on a sphere cap lit by one point light, seen from a ring of views:
+// the joint fit recovers the exponent and colour it was rendered with, for both shapes.
+class MaterialFitTest : public ::testing::TestWithParam<std::tuple<LobeShape, double>> {};
+
+TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
+  const auto [shape, exponent] = GetParam();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  LightField lf;
+  std::vector<Eigen::Vector3f> pos, normal, bg;
+  std::vector<std::vector<PhongLobe>> lobes;
+  SceneLight light;
+  light.position_m = Eigen::Vector3f(2.0f, -3.0f, 4.0f);
+  const Eigen::Vector3d ks(0.6, 0.5, 0.4);
+  lf.leaf_offset.push_back(0);
+  for (int i = 0; i < 200; ++i) {
+    Eigen::Vector3d n(g(rng), g(rng), std::abs(g(rng)) + 1.0);
+    n.normalize();
+    const Eigen::Vector3d p = 0.5 * n;
+    const Eigen::Vector3d l = light.DirectionFrom(p.cast<float>()).cast<double>();
+    const Eigen::Vector3d mirror = 2.0 * n.dot(l) * n - l;
+    for (int view = 0; view < 64; ++view) {
+      // Views scattered around the mirror direction, some near the peak.
+      const Eigen::Vector3d v = (mirror + 0.6 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+      const double f = SpecularFalloff(shape, n.data(), l.data(), v.data(), exponent);
+      LightFieldSample s;
+      s.rgb = (Eigen::Vector3d(0.2, 0.1, 0.05) + ks * f).cast<float>();
+      s.dir_to_camera = v.cast<float>();
+      s.view = view;
+      lf.samples.push_back(s);
+    }
+    lf.leaf_offset.push_back(lf.samples.size());
+    pos.push_back(p.cast<float>());
+    normal.push_back(n.cast<float>());
+    bg.push_back(Eigen::Vector3f(0.2f, 0.1f, 0.05f));
+    PhongLobe start;  // a rough per-point estimate: a third of the exponent, half the colour
+    start.exponent = static_cast<float>(exponent / 3.0);
+    start.rgb = (0.5 * ks).cast<float>();
+    lobes.push_back(i % 4 == 0 ? std::vector<PhongLobe>{start} : std::vector<PhongLobe>{});
+  }
+  std::vector<uint8_t> visible(200, 1);
+  std::vector<SceneLight> lights = {light};
+  MaterialFitInput in{pos, normal, bg, visible, lobes, lights};
+  std::vector<size_t> leaves(200);
+  std::iota(leaves.begin(), leaves.end(), 0);
+  MaterialFitOptions o;
+  o.shape = shape;
+  const MaterialFitResult r = FitMaterial(lf, in, leaves, Eigen::Vector3f(0.2f, 0.1f, 0.05f), o);
+  ASSERT_TRUE(r.fitted);
+  EXPECT_NEAR(std::log(r.material.exponent), std::log(exponent), 0.02);
+  EXPECT_TRUE(r.material.specular_rgb.isApprox(ks.cast<float>(), 0.02f)) << r.material.specular_rgb.transpose();
+  EXPECT_LT(r.cost_after, 1e-6 * r.cost_before);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, MaterialFitTest,
+                         ::testing::Combine(::testing::Values(LobeShape::kPhong, LobeShape::kBlinnPhong),
+                                            ::testing::Values(5.0, 100.0, 3000.0)));
+
+TEST(MaterialFit, NoPerPointLobesMeansADiffuseMaterial) {
+  LightField lf;
+  lf.leaf_offset = {0, 0};
+  std::vector<Eigen::Vector3f> pos(1), normal(1, Eigen::Vector3f::UnitZ()), bg(1);
+  std::vector<std::vector<PhongLobe>> lobes(1);
+  std::vector<uint8_t> visible(1, 1);
+  std::vector<SceneLight> lights(1);
+  MaterialFitInput in{pos, normal, bg, visible, lobes, lights};
+  const std::vector<size_t> leaves = {0};
+  const MaterialFitResult r = FitMaterial(lf, in, leaves, Eigen::Vector3f::Zero(), {});
+  EXPECT_FALSE(r.fitted);
+  EXPECT_FALSE(r.material.specular());
+}
+
+}  // namespace
+}  // namespace lumitree

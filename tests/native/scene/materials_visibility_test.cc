@@ -1,0 +1,88 @@
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "scene/materials.h"
+#include "scene/visibility.h"
+
+namespace lumitree {
+namespace {
+
+// Leaves on a grid of cells: `cells` are integer coordinates of occupied leaves (voxel 0.1 m).
+struct Grid {
+  explicit Grid(const std::vector<Eigen::Vector3i>& cells) {
+    std::vector<uint64_t> keys;
+    for (const auto& c : cells) keys.push_back(MortonEncode(c.x(), c.y(), c.z()));
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    octree = Octree(OctreeGrid(Eigen::Vector3d::Zero(), 0.1, 8), keys);
+    for (uint64_t k : octree.keys()) {
+      position.push_back(((MortonDecode(k).cast<double>().array() + 0.5) * 0.1).matrix().cast<float>());
+    }
+  }
+  size_t Index(const Eigen::Vector3i& c) const { return *octree.FindKey(MortonEncode(c.x(), c.y(), c.z())); }
+  Octree octree{OctreeGrid(Eigen::Vector3d::Zero(), 1.0, 0), {}};
+  std::vector<Eigen::Vector3f> position;
+};
+
+std::vector<Eigen::Vector3i> Plane(int x0, int x1, int y0, int y1, int z) {
+  std::vector<Eigen::Vector3i> out;
+  for (int x = x0; x < x1; ++x) {
+    for (int y = y0; y < y1; ++y) out.emplace_back(x, y, z);
+  }
+  return out;
+}
+
+TEST(Materials, TwoTouchingColoursAreTwoAndShadingIsOne) {
+  const Grid g(Plane(10, 50, 10, 30, 5));
+  std::vector<Eigen::Vector3f> rgb(g.position.size());
+  for (size_t i = 0; i < rgb.size(); ++i) {
+    const float x = g.position[i].x();
+    // Red on the left, grey on the right; brightness falls by 4x across each half (shading).
+    const float shade = 1.0f - 0.75f * std::fmod(x - 1.0f, 2.0f) / 2.0f;
+    rgb[i] = (x < 3.0f ? Eigen::Vector3f(0.8f, 0.1f, 0.1f) : Eigen::Vector3f(0.5f, 0.5f, 0.5f)) * shade;
+  }
+  const MaterialClusters m = ClusterMaterials(g.octree, rgb, {});
+  ASSERT_EQ(m.mean_rgb.size(), 2u);
+  EXPECT_EQ(m.leaf_material[g.Index({10, 10, 5})], m.leaf_material[g.Index({29, 29, 5})]);
+  EXPECT_NE(m.leaf_material[g.Index({10, 10, 5})], m.leaf_material[g.Index({30, 10, 5})]);
+}
+
+TEST(Materials, DarkLeavesAndSmallClustersHaveNoMaterial) {
+  auto cells = Plane(10, 20, 10, 20, 5);          // 100 leaves, one colour
+  for (auto c : Plane(40, 43, 40, 43, 5)) cells.push_back(c);  // 9 leaves: too few
+  const Grid g(cells);
+  std::vector<Eigen::Vector3f> rgb(g.position.size(), Eigen::Vector3f(0.2f, 0.3f, 0.4f));
+  rgb[g.Index({15, 15, 5})] = Eigen::Vector3f::Zero();  // black: no chromaticity
+  const MaterialClusters m = ClusterMaterials(g.octree, rgb, {});
+  ASSERT_EQ(m.mean_rgb.size(), 1u);
+  EXPECT_EQ(m.leaves[0], 99u);
+  EXPECT_EQ(m.leaf_material[g.Index({15, 15, 5})], kNoMaterialIndex);
+  EXPECT_EQ(m.leaf_material[g.Index({41, 41, 5})], kNoMaterialIndex);
+}
+
+TEST(Visibility, ABlockerCastsAShadowAndBackFacesSeeNoLight) {
+  // A floor at z = 5 cells and a roof over part of it at z = 15.
+  auto cells = Plane(0, 60, 0, 60, 5);
+  for (auto c : Plane(20, 40, 20, 40, 15)) cells.push_back(c);
+  const Grid g(cells);
+  std::vector<Eigen::Vector3f> normal(g.position.size(), Eigen::Vector3f::UnitZ());
+  SceneLight overhead;
+  overhead.position_m = Eigen::Vector3f(3.0f, 3.0f, 20.0f);
+  SceneLight below;
+  below.type = LightType::kDirectional;
+  below.direction = -Eigen::Vector3f::UnitZ();
+  const std::vector<SceneLight> lights = {overhead, below};
+  const auto mask = LightVisibility(g.octree, g.position, normal, lights, {});
+  EXPECT_EQ(mask[g.Index({30, 30, 5})], 0);  // under the roof
+  EXPECT_EQ(mask[g.Index({5, 5, 5})], 1);    // open floor: the overhead light only
+  EXPECT_EQ(mask[g.Index({30, 30, 15})], 1); // the roof itself
+  std::vector<bool> wanted(g.position.size(), false);
+  wanted[g.Index({5, 5, 5})] = true;
+  const auto some = LightVisibility(g.octree, g.position, normal, lights, {}, wanted);
+  EXPECT_EQ(some[g.Index({5, 5, 5})], 1);
+  EXPECT_EQ(some[g.Index({6, 5, 5})], 0);    // not traced
+}
+
+}  // namespace
+}  // namespace lumitree
