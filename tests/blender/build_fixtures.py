@@ -1,6 +1,6 @@
 """Builds the inputs of the headless Blender tests on the host, once per `tools/test` run:
 a tiny glossy_spheres dataset (64 px, 8 samples), its phong model, the PLY export, the test-view
-renders and `lumitree compare`'s metrics. The Blender 4.3 tier runs in a Debian 13 root where
+renders and `lumitree compare`'s metrics, and the PLY of its global model. The Blender 4.3 tier runs in a Debian 13 root where
 build/bin/lumitree (linked against Debian 12's libraries) cannot run, so both tiers read these.
 
     /usr/bin/python3 tests/blender/build_fixtures.py OUTDIR
@@ -34,6 +34,11 @@ def main():
         "--method", "phong")
     run(LUMITREE, "-q", "export", os.path.join(partial, "model.lumitree"), "-o",
         os.path.join(partial, "model.ply"))
+    # The global model too: its PLY adds normal_x/y/z and material to the lobe columns.
+    run(LUMITREE, "-q", "reconstruct", dataset, "-o", os.path.join(partial, "global.lumitree"),
+        "--method", "global")
+    run(LUMITREE, "-q", "export", os.path.join(partial, "global.lumitree"), "-o",
+        os.path.join(partial, "global.ply"))
     run(LUMITREE, "-q", "render", os.path.join(partial, "model.lumitree"), "--dataset", dataset,
         "--split", "test", "-o", os.path.join(partial, "render"), "--no-png")
     run(LUMITREE, "-q", "compare", os.path.join(partial, "render"), "--dataset", dataset,

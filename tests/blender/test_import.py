@@ -166,3 +166,19 @@ def test_a_failure_after_the_lumitree_collection_was_made_removes_it(addon, tmp_
     with pytest.raises(RuntimeError, match="injected"):
         importer.import_model(bpy.context, path)
     assert datablock_counts() == before
+
+
+def test_a_global_model_imports_its_normals_materials_and_predicted_lobes(addon, fixtures):
+    from lumitree.core.ply import read_lumitree_ply
+    path = os.path.join(fixtures, "global.ply")
+    ply = read_lumitree_ply(path)
+    assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
+    mesh = bpy.data.objects["global"].data
+    n = ply.count
+    for name in ("normal_x", "normal_y", "normal_z", "material", "lobe0_exponent"):
+        np.testing.assert_array_equal(_read_attr(mesh, name, n), ply.columns[name], err_msg=name)
+    normals = np.stack([ply.columns[f"normal_{a}"] for a in "xyz"], axis=1)
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-4)
+    # The global lobes are in the lobe slots, so the live material shows them.
+    assert (ply.columns["lobe_count"] > 0).sum() > 100
+    assert ply.columns["material"].max() >= 1

@@ -15,7 +15,7 @@ from typing import Dict, List
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BIN = os.path.join(ROOT, "build", "bin")
 RENDER_DATASET = os.path.join(ROOT, "tools", "render-dataset")
-METHODS = ["raw", "diffuse", "intuitive", "phong", "sh2", "sh3", "auto"]
+METHODS = ["raw", "diffuse", "intuitive", "phong", "sh2", "sh3", "auto", "global"]
 
 
 @dataclass(frozen=True)
