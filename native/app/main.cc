@@ -47,6 +47,11 @@ int main(int argc, char** argv) {
   c_rec->add_option("--max-iterations", rec.fit.max_iterations,
                     "cap on Ceres iterations per lobe fit")->capture_default_str();
   c_rec->add_option("--timings", rec.timings_json, "write stage timings to this JSON file");
+  std::string quadtree_axis = "z";
+  c_rec->add_option("--quadtree-axis", quadtree_axis,
+                    "axis of each leaf's direction quadtree: z (the seed's world +Z) or normal "
+                    "(the leaf's estimated normal; not for raw or intuitive)")
+      ->capture_default_str()->check(CLI::IsMember({"z", "normal"}));
   std::string lobe_shape = "phong";
   c_rec->add_option("--lobe", lobe_shape,
                     "global/auto material lobe: phong (seed 3.3) or blinn-phong (half vector)")
@@ -111,6 +116,7 @@ int main(int argc, char** argv) {
       status = Status::Error("--background: unknown estimator " + background);
     } else {
       rec.fit.method = *m;
+      rec.fit.quadtree_axis = quadtree_axis == "normal" ? QuadtreeAxis::kNormal : QuadtreeAxis::kWorldZ;
       if (auto shape = ParseLobeShape(lobe_shape)) {
         rec.global.material_fit.shape = *shape;
       } else {

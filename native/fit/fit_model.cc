@@ -8,6 +8,7 @@
 #include "appearance/sh_appearance.h"
 #include "appearance/sh_basis.h"
 #include "fit/intuitive_fit.h"
+#include "lightfield/leaf_normals.h"
 #include "fit/sh_fit.h"
 #include "util/parallel.h"
 #include "util/progress.h"
@@ -20,6 +21,11 @@ Status FitOptions::Check() const {
     return Status::Error("--quadtree-edge: expected a power of two in [2, 4096]");
   }
   if (max_iterations < 1) return Status::Error("--max-iterations: expected at least 1");
+  if (quadtree_axis == QuadtreeAxis::kNormal &&
+      (method == Method::kRaw || method == Method::kIntuitive)) {
+    return Status::Error("--quadtree-axis normal: not for --method raw or intuitive (they store "
+                         "disk coordinates in the one +Z frame)");
+  }
   return Status::Ok();
 }
 
@@ -36,6 +42,12 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
   }
   const size_t leaves = lf.leaf_count();
   const DirectionFrame frame;  // the seed's axis, world +Z
+  std::vector<Eigen::Vector3f> axis;  // per leaf, with QuadtreeAxis::kNormal
+  if (options.quadtree_axis == QuadtreeAxis::kNormal) {
+    NormalOptions no;
+    no.threads = options.threads;
+    axis = EstimateLeafNormals(lf, no).normal;
+  }
   const Method method = options.method;
   Model model;
   model.method = method;
@@ -62,9 +74,11 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
     Progress progress("reconstruct: fitting leaves", leaves, options.progress);
     ParallelRanges(leaves, options.threads, [&](size_t begin, size_t end, int) {
       for (size_t i = begin; i < end; ++i) {
-        DirectionQuadtree q = DirectionQuadtree::Build(lf.SamplesOf(i), frame, options.quadtree_edge);
+        const DirectionFrame leaf_frame =
+            axis.empty() ? frame : DirectionFrame::AboutAxis(axis[i].cast<double>());
+        DirectionQuadtree q = DirectionQuadtree::Build(lf.SamplesOf(i), leaf_frame, options.quadtree_edge);
         element_count[i] = static_cast<uint32_t>(q.elements().size());
-        const LeafObservations obs = MakeObservations(q, frame, options.background);
+        const LeafObservations obs = MakeObservations(q, leaf_frame, options.background);
         Eigen::Vector3d background = obs.background;
         switch (method) {
           case Method::kRaw: quadtrees[i] = std::move(q); break;

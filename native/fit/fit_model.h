@@ -12,10 +12,17 @@
 
 namespace lumitree {
 
+// The axis of each leaf's direction quadtree: the seed's fixed world +Z, or the leaf's estimated
+// surface normal (lightfield/leaf_normals.h), which puts the visible hemisphere in the inner half
+// of the disk, where the azimuthal-equidistant map distorts least. raw and intuitive store disk
+// coordinates in one frame for all leaves, so they take only +Z.
+enum class QuadtreeAxis { kWorldZ, kNormal };
+
 struct FitOptions {
   Method method = Method::kAuto;
   BackgroundEstimator background = BackgroundEstimator::kMedianMad;
   int quadtree_edge = 64;   // direction quadtree edge lq, in elements (a power of two)
+  QuadtreeAxis quadtree_axis = QuadtreeAxis::kWorldZ;
   int max_iterations = 50;  // Ceres iterations per lobe solve (phong, auto)
   int threads = 0;
   bool progress = true;

@@ -89,3 +89,20 @@ def test_global_storage_grows_by_at_most_12_bytes_over_diffuse(two_lights, datas
     grown = two_lights[0]["global"][1]["bytes_per_leaf"] - diffuse["bytes_per_leaf"]
     # 7 bytes a leaf (normal, material, lights) plus the light and material tables.
     assert 6.9 < grown < 12.0, grown
+
+
+def test_quadtree_axis_normal_fits_as_well_and_raw_refuses_it(datasets, tmp_path):
+    ds = datasets["glossy_spheres"]
+    scores = {}
+    for axis in ("z", "normal"):
+        model = tmp_path / f"{axis}.lumitree"
+        lumitree("reconstruct", ds, "-o", model, "--method", "phong", "--quadtree-axis", axis)
+        lumitree("render", model, "--dataset", ds, "-o", tmp_path / axis, "--no-png")
+        lumitree("compare", tmp_path / axis, "--dataset", ds, "--json", tmp_path / f"{axis}.json")
+        scores[axis] = json.loads((tmp_path / f"{axis}.json").read_text())["mean"]["highlight_psnr"]
+    # Measured at 256 px: 17.25 dB (z) and 17.34 dB (normal); here the two agree within 1 dB.
+    assert abs(scores["normal"] - scores["z"]) < 1.0, scores
+    proc = lumitree("reconstruct", ds, "-o", tmp_path / "raw.lumitree", "--method", "raw",
+                    "--quadtree-axis", "normal", check=False)
+    assert proc.returncode != 0 and "--quadtree-axis normal" in proc.stderr
+    assert not (tmp_path / "raw.lumitree").exists()
