@@ -35,6 +35,10 @@ inline double RaySigma(double exponent, double normal_sigma_rad) {
 // direction swings by twice the normal's error and more, and the lobe's centre is least certain.
 inline constexpr double kMinPeakCosToNormal = 0.05;
 
+// The share of the off-specular shift (tan(theta) / n) taken back before reflecting a peak; see
+// light_rays.cc for the measurement that chose it.
+inline constexpr double kOffSpecularShare = 0.5;
+
 // The mirror direction of unit `v` about unit normal `n` (pbrt's Reflect): 2 (n.v) n - v.
 inline Eigen::Vector3d Reflect(const Eigen::Vector3d& v, const Eigen::Vector3d& n) {
   return 2.0 * n.dot(v) * n - v;

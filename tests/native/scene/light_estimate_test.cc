@@ -14,9 +14,11 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-// Leaves on the upper halves of a few unit-scale spheres, and the lobes a perfect per-point fit
-// would give them for each light: centred on the light's mirror direction about the normal, the
-// centre perturbed by `centre_noise_deg` and the normal by `normal_noise_deg`.
+// Leaves on the upper halves of a few unit-scale spheres, and the lobes a per-point fit gives
+// them for each light: centred on the light's mirror direction about the normal, shifted
+// towards grazing as rendered microfacet lobes are (kOffSpecularShare * tan(theta) / n, which
+// RaysFromLobes takes back), the centre perturbed by `centre_noise_deg` and the normal by
+// `normal_noise_deg`.
 struct Scene {
   std::vector<Eigen::Vector3f> position, normal;
   std::vector<std::vector<PhongLobe>> lobes;
@@ -50,9 +52,16 @@ Scene MakeScene(const std::vector<Eigen::Vector3d>& point_lights, double centre_
       // Only some leaves show a highlight to the ring's cameras: keep one in four.
       if (which(rng) != 0) continue;
       PhongLobe lobe;
-      lobe.centre_dir = Perturb(Reflect(l, n), centre_noise_deg, rng).cast<float>();
-      lobe.rgb = Eigen::Vector3f(0.5f, 0.5f, 0.5f);
       lobe.exponent = 50.0f;
+      const Eigen::Vector3d mirror = Reflect(l, n);
+      const double cos_t = n.dot(mirror), theta = std::acos(cos_t);
+      const Eigen::Vector3d tangent = (mirror - cos_t * n).normalized();
+      const double shifted = std::min(theta + kOffSpecularShare * std::tan(theta) / lobe.exponent,
+                                      M_PI / 2 - 0.01);
+      const Eigen::Vector3d peak =
+          tangent.allFinite() ? Eigen::Vector3d(std::cos(shifted) * n + std::sin(shifted) * tangent) : mirror;
+      lobe.centre_dir = Perturb(peak, centre_noise_deg, rng).cast<float>();
+      lobe.rgb = Eigen::Vector3f(0.5f, 0.5f, 0.5f);
       lobes.push_back(lobe);
     }
     s.position.push_back(p.cast<float>());
@@ -179,12 +188,20 @@ TEST(LightEstimate, GrazingPeaksAreNotReflected) {
   std::vector<Eigen::Vector3f> p = {Eigen::Vector3f::Zero()}, n = {Eigen::Vector3f::UnitZ()};
   PhongLobe grazing;
   grazing.centre_dir = Eigen::Vector3f(1.0f, 0.0f, 0.01f).normalized();
-  PhongLobe fine;
+  PhongLobe fine;  // sharp, so that the off-specular correction (0.5 tan(theta) / n) is 4e-5 rad
   fine.centre_dir = Eigen::Vector3f(0.5f, 0.0f, 0.8f).normalized();
+  fine.exponent = 1e4f;
   std::vector<std::vector<PhongLobe>> lobes = {{grazing, fine}};
   const auto rays = RaysFromLobes(p, n, lobes);
   ASSERT_EQ(rays.size(), 1u);
-  EXPECT_NEAR(rays[0].dir.dot(Eigen::Vector3d(-0.5, 0.0, 0.8).normalized()), 1.0, 1e-6);
+  EXPECT_NEAR(rays[0].dir.dot(Eigen::Vector3d(-0.5, 0.0, 0.8).normalized()), 1.0, 1e-8);
+  // A broad lobe's peak is tilted back towards the normal before reflection, and reflection
+  // keeps the polar angle: the ray leans towards the normal by 0.5 tan(32 deg) / 10 = 0.031 rad.
+  fine.exponent = 10.0f;
+  lobes = {{fine}};
+  const auto broad = RaysFromLobes(p, n, lobes);
+  const double tilt = std::acos(broad[0].dir.z()) - std::acos(0.8 / std::sqrt(0.89));
+  EXPECT_NEAR(-tilt, 0.5 * std::tan(std::acos(0.8 / std::sqrt(0.89))) / 10.0, 1e-6);
 }
 
 // Ceres' numeric check of the automatic derivatives (Ridders' method, as the Phong costs use).
