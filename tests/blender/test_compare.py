@@ -101,6 +101,8 @@ def test_cycles_render_of_the_imported_cloud_matches_lumitree_render(addon, fixt
         assert both.sum() > 0.8 * (ref[..., 3] > 0).sum(), obj.name
         psnrs.append(compare.psnr_db(cyc[..., :3], ref[..., :3], both))
     assert len(psnrs) == 8
+    print(f"Cycles vs lumitree render, PSNR per test view: {[float(round(p, 2)) for p in psnrs]}, "
+          f"mean {np.mean(psnrs):.2f} dB")
     # Measured at 64 px, 4 samples: 22.8 to 31.7 dB per view, 28.7 dB on average; what differs
     # is which leaf is nearest at a pixel (sphere against square), not the shading, which
     # test_live_material_evaluates_background_plus_lobes_exactly pins to 1e-4.
