@@ -91,7 +91,7 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_ICOSPHERES,
         obj["lumitree_method"] = ply.method
         obj["lumitree_voxel_m"] = voxel_m
         obj["lumitree_source"] = os.path.abspath(path)
-        mat = nodes.build_live_material(f"{name} live highlights", ply.lobe_slots())
+        mat = nodes.build_live_material(f"{name} live highlights", min(ply.lobe_slots(), 3))
         created.append(mat)
         mesh.materials.append(mat)
         group = nodes.build_display_group(f"{name} display", mat, 0.5 * voxel_m * size_scale,
@@ -111,8 +111,19 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly) -> None:
         attr.data.foreach_set("value", values.astype(np.float32))
     # The centre again, as an attribute: the live material needs it on every shaded spot, and
     # realised icosphere vertices no longer sit at their point's centre.
-    centre = mesh.attributes.new("centre", "FLOAT_VECTOR", "POINT")
-    centre.data.foreach_set("vector", ply.positions().ravel())
+    _vector_attribute(mesh, "centre", ply.positions())
+    # The live material reads packed vectors: Eevee compiles at most 16 attributes into a
+    # material, and bg + 2 lobes as single floats would be 17.
+    _vector_attribute(mesh, nodes.PACKED_BACKGROUND, ply.vector("bg_", ("r", "g", "b")))
+    slots = ply.lobe_slots()
+    for k in range(slots):
+        _vector_attribute(mesh, nodes.packed_lobe_dir(k), ply.vector(f"lobe{k}_dir_"))
+        _vector_attribute(mesh, nodes.packed_lobe_rgb(k), ply.vector(f"lobe{k}_", ("r", "g", "b")))
+    if slots:
+        exps = np.zeros((ply.count, 3), np.float32)
+        for k in range(min(slots, 3)):
+            exps[:, k] = ply.columns[f"lobe{k}_exponent"]
+        _vector_attribute(mesh, nodes.PACKED_EXPONENTS, exps)
     srgb = np.stack([ply.columns[c] for c in ("red", "green", "blue")], axis=1) / 255.0
     rgba = np.concatenate([srgb, np.ones((ply.count, 1))], axis=1).astype(np.float32)
     col = mesh.attributes.new("background_srgb", "BYTE_COLOR", "POINT")
@@ -120,6 +131,11 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly) -> None:
     # `color_srgb` and make `color` linear.
     key = "color_srgb" if hasattr(col.data[0], "color_srgb") else "color"
     col.data.foreach_set(key, rgba.ravel())
+
+
+def _vector_attribute(mesh, name: str, values: np.ndarray) -> None:
+    attr = mesh.attributes.new(name, "FLOAT_VECTOR", "POINT")
+    attr.data.foreach_set("vector", np.ascontiguousarray(values, dtype=np.float32).ravel())
 
 
 def read_transforms(dataset_dir: str) -> dict:

@@ -10,8 +10,10 @@ Distance (Geometry and Camera Data nodes, in Eevee and in Cycles), and v = norma
 centre), with the centre stored as the `centre` attribute. With the shading point's own Incoming
 a lobe of exponent 10^3 would already dim by 20% across one point. It is an Emission shader of strength 1, so a render
 with the Standard view transform reproduces the model's linear colour. The parameters are read
-per point with Attribute nodes from the named attributes the importer stores (the PLY's column
-names, unchanged).
+per point with Attribute nodes from packed vector attributes the importer stores beside the
+PLY's columns (`lt_bg`, `lt_lobe{k}_dir`, `lt_lobe{k}_rgb`, `lt_exponents` and `centre`): Eevee
+compiles at most 16 attributes into one material, and the single-float columns of a two-lobe
+model would need 17.
 
 Display: Eevee in Blender 3.4 does not draw point-cloud geometry, so the node group can instance
 a small icosphere (radius half the voxel) on each point and realise it; for Cycles it can turn the
@@ -26,6 +28,17 @@ import bpy
 DISPLAY_ICOSPHERES = "ICOSPHERES"
 DISPLAY_POINTS = "POINTS"
 
+PACKED_BACKGROUND = "lt_bg"
+PACKED_EXPONENTS = "lt_exponents"  # x, y, z: the exponents of lobe slots 0, 1, 2
+
+
+def packed_lobe_dir(k: int) -> str:
+    return f"lt_lobe{k}_dir"
+
+
+def packed_lobe_rgb(k: int) -> str:
+    return f"lt_lobe{k}_rgb"
+
 
 def _attribute(nodes, name, x, y):
     node = nodes.new("ShaderNodeAttribute")
@@ -33,16 +46,6 @@ def _attribute(nodes, name, x, y):
     node.attribute_name = name
     node.location = (x, y)
     return node
-
-
-def _combine(nodes, links, names, x, y):
-    """A vector from three float attributes (the PLY stores one float per component)."""
-    comb = nodes.new("ShaderNodeCombineXYZ")
-    comb.location = (x + 200, y)
-    for i, n in enumerate(names):
-        a = _attribute(nodes, n, x, y - 120 * i)
-        links.new(a.outputs["Fac"], comb.inputs[i])
-    return comb
 
 
 def build_live_material(name: str, lobe_slots: int) -> bpy.types.Material:
@@ -82,13 +85,18 @@ def build_live_material(name: str, lobe_slots: int) -> bpy.types.Material:
     view.location = (-400, 500)
     links.new(rel.outputs["Vector"], view.inputs[0])
 
-    total = _combine(nodes, links, ("bg_r", "bg_g", "bg_b"), -600, 0).outputs["Vector"]
+    total = _attribute(nodes, PACKED_BACKGROUND, -600, 0).outputs["Vector"]
+    if lobe_slots > 3:
+        raise ValueError(f"at most 3 lobe slots (got {lobe_slots})")
+    if lobe_slots:
+        exponents = nodes.new("ShaderNodeSeparateXYZ")
+        exponents.location = (-400, -300)
+        links.new(_attribute(nodes, PACKED_EXPONENTS, -600, -300).outputs["Vector"],
+                  exponents.inputs[0])
     for k in range(lobe_slots):
         y = -500 - 700 * k
-        p = f"lobe{k}_"
-        direction = _combine(nodes, links, (p + "dir_x", p + "dir_y", p + "dir_z"), -600, y)
-        rgb = _combine(nodes, links, (p + "r", p + "g", p + "b"), -600, y - 360)
-        exponent = _attribute(nodes, p + "exponent", -200, y - 200)
+        direction = _attribute(nodes, packed_lobe_dir(k), -600, y)
+        rgb = _attribute(nodes, packed_lobe_rgb(k), -600, y - 360)
         dot = nodes.new("ShaderNodeVectorMath")
         dot.operation = "DOT_PRODUCT"
         dot.location = (0, y)
@@ -103,7 +111,7 @@ def build_live_material(name: str, lobe_slots: int) -> bpy.types.Material:
         power.operation = "POWER"
         power.location = (400, y)
         links.new(clamp.outputs["Value"], power.inputs[0])
-        links.new(exponent.outputs["Fac"], power.inputs[1])
+        links.new(exponents.outputs[k], power.inputs[1])
         scale = nodes.new("ShaderNodeVectorMath")
         scale.operation = "SCALE"
         scale.location = (600, y)

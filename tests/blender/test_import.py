@@ -182,3 +182,14 @@ def test_a_global_model_imports_its_normals_materials_and_predicted_lobes(addon,
     # The global lobes are in the lobe slots, so the live material shows them.
     assert (ply.columns["lobe_count"] > 0).sum() > 100
     assert ply.columns["material"].max() >= 1
+
+
+def test_the_live_material_reads_few_enough_attributes_for_eevee(addon, fixtures):
+    """Eevee compiles at most 16 attributes into a material (seen under Xvfb: with one float
+    attribute per PLY column, a two-lobe model failed to compile). The material reads packed
+    vectors instead."""
+    bpy.ops.lumitree.import_model(filepath=os.path.join(fixtures, "global.ply"))
+    mat = bpy.data.objects["global"].data.materials[0]
+    names = {n.attribute_name for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
+    assert len(names) <= 16, sorted(names)
+    assert len(names) == 7  # bg, centre, exponents, 2 x (direction, colour)
