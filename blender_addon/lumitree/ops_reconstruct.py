@@ -6,7 +6,7 @@ import os
 import bpy
 from bpy.props import StringProperty
 
-from . import importer, preferences
+from . import importer, modal_progress, preferences
 from .core.pipeline import Outputs, Pipeline, PipelineError, resolve_executable, steps
 
 
@@ -51,10 +51,7 @@ class LUMITREE_OT_reconstruct(bpy.types.Operator):
         except PipelineError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
-        wm.progress_begin(0, 1)
+        self._timer = modal_progress.begin(context, self, 0.1)
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
@@ -66,8 +63,7 @@ class LUMITREE_OT_reconstruct(bpy.types.Operator):
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         if self._pipeline.poll():
-            context.window_manager.progress_update(self._pipeline.fraction)
-            context.workspace.status_text_set(f"lumitree: {self._pipeline.message}")
+            modal_progress.update(context, self._pipeline.fraction, self._pipeline.message)
             return {"RUNNING_MODAL"}
         self._finish(context)
         if self._pipeline.error:
@@ -76,13 +72,8 @@ class LUMITREE_OT_reconstruct(bpy.types.Operator):
         return self._import(context)
 
     def _finish(self, context):
-        wm = context.window_manager
-        if self._timer is not None:
-            wm.event_timer_remove(self._timer)
-            self._timer = None
-        wm.progress_end()
-        if context.workspace is not None:
-            context.workspace.status_text_set(None)
+        modal_progress.end(context, self._timer)
+        self._timer = None
 
     def _import(self, context):
         p = context.scene.lumitree_compare

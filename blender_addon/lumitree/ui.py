@@ -5,6 +5,8 @@ import bpy
 from bpy.props import (BoolProperty, FloatProperty, FloatVectorProperty, IntProperty,
                        PointerProperty, StringProperty)
 
+from . import modal_progress
+
 
 class LUMITREE_PG_capture(bpy.types.PropertyGroup):
     output_dir: StringProperty(name="Dataset", subtype="DIR_PATH", default="//lumitree_dataset",
@@ -44,10 +46,7 @@ class LUMITREE_OT_render_ring(bpy.types.Operator):
         except (CaptureError, ValueError) as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.05, window=context.window)
-        wm.modal_handler_add(self)
-        wm.progress_begin(0, 1)
+        self._timer = modal_progress.begin(context, self, 0.05)
         return {"RUNNING_MODAL"}
 
     def execute(self, context):  # headless or scripted call: run to completion
@@ -94,18 +93,12 @@ class LUMITREE_OT_render_ring(bpy.types.Operator):
             self._finish(context)
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        context.window_manager.progress_update(done / max(total, 1))
-        context.workspace.status_text_set(f"lumitree: {done}/{total} {message}")
+        modal_progress.update(context, done / max(total, 1), f"{done}/{total} {message}")
         return {"RUNNING_MODAL"}
 
     def _finish(self, context):
-        wm = context.window_manager
-        if self._timer is not None:
-            wm.event_timer_remove(self._timer)
-            self._timer = None
-        wm.progress_end()
-        if context.workspace is not None:
-            context.workspace.status_text_set(None)
+        modal_progress.end(context, self._timer)
+        self._timer = None
 
 
 class LUMITREE_PT_capture(bpy.types.Panel):

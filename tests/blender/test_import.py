@@ -8,7 +8,6 @@ import pytest
 import plyfile
 from conftest import datablock_counts
 from lumitree import nodes
-from lumitree.core.ply import read_lumitree_ply
 
 
 def _synthetic(path, n=500, slots=2, seed=3):

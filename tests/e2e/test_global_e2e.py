@@ -1,6 +1,5 @@
 """--method global end to end: lights, materials and consistent highlights (64 px, 8 spp)."""
 import json
-import math
 
 import numpy as np
 import OpenImageIO as oiio
