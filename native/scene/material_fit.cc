@@ -10,8 +10,8 @@
 namespace lumitree {
 namespace {
 
-// Huber's threshold in linear radiance: a sample further off than this is a shadow edge, a
-// neighbour's colour or an inter-reflection, not the lobe.
+// Huber's threshold on log(1 + radiance), about 5% relative: a sample further off than this is a
+// shadow edge, a neighbour's colour or an inter-reflection, not the lobe.
 constexpr double kHuberScale = 0.05;
 // A sample this far above its background is a highlight candidate: always kept.
 constexpr double kCandidateExcess = 0.02;
@@ -79,7 +79,9 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
     const Eigen::Vector3d bg = in.background_rgb[p.leaf].cast<double>();
     const Eigen::Vector3d obs = p.s->rgb.cast<double>();
     double rho[3];
-    without_loss.Evaluate((obs - bg).squaredNorm(), rho);
+    const Eigen::Vector3d compressed = obs.cwiseMax(0.0).array().log1p().matrix() -
+                                       bg.cwiseMax(0.0).array().log1p().matrix();
+    without_loss.Evaluate(compressed.squaredNorm(), rho);
     cost_without += 0.5 * rho[0];
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(new SpecularSampleCost(

@@ -1,6 +1,7 @@
 // One exponent and one specular colour per material, fitted jointly over all the samples of its
 // leaves (issue 5, deliverable 3) with the lights and normals held fixed: nonlinear least
-// squares in Ceres with a Huber loss, the log-exponent bounded to [0, ln 10^4] and the colour to
+// squares in Ceres with a Huber loss on log(1 + radiance) residuals (scene/specular_cost.h), the
+// log-exponent bounded to [0, ln 10^4] and the colour to
 // [0, 100]. The per-point lobes of the material's leaves give the start (median exponent and
 // colour); a material none of whose leaves had a per-point lobe has no evidence of a highlight
 // and stays diffuse, as does one whose fit does not lower the cost by kMinGain.

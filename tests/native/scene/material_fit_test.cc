@@ -19,14 +19,14 @@ TEST(SpecularCost, HandComputedResidual) {
                              Eigen::Vector3d(0.6, 0.4, 0.3));
   double log_n = std::log(50.0), ks[3] = {0.5, 0.3, 0.1}, r[3];
   c(&log_n, ks, r);
-  EXPECT_NEAR(r[0], 0.0, 1e-12);
+  EXPECT_NEAR(r[0], 0.0, 1e-12);  // log(1.6) - log(1 + 0.1 + 0.5)
   EXPECT_NEAR(r[1], 0.0, 1e-12);
-  EXPECT_NEAR(r[2], 0.1, 1e-12);
+  EXPECT_NEAR(r[2], std::log(1.3) - std::log(1.2), 1e-12);
   // The viewer below the surface: no lobe, the residual is the excess over the background.
   const SpecularSampleCost below(LobeShape::kBlinnPhong, n, {l}, Eigen::Vector3d(0, 0, -1),
                                  Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.6, 0.4, 0.3));
   below(&log_n, ks, r);
-  EXPECT_NEAR(r[0], 0.5, 1e-12);
+  EXPECT_NEAR(r[0], std::log(1.6) - std::log(1.1), 1e-12);
 }
 
 TEST(SpecularCost, GradientChecks) {
