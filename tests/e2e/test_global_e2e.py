@@ -105,3 +105,17 @@ def test_quadtree_axis_normal_fits_as_well_and_raw_refuses_it(datasets, tmp_path
                     "--quadtree-axis", "normal", check=False)
     assert proc.returncode != 0 and "--quadtree-axis normal" in proc.stderr
     assert not (tmp_path / "raw.lumitree").exists()
+
+
+def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_path):
+    """At 64 px only 3 leaves of the mirror sphere show its highlight to a ring camera: too few
+    to place the light (measured: one directional light 5 deg off the true direction, and one
+    spurious point light). What must hold: global loses nothing against phong. The 256 px
+    figures (+4.3 dB on interpolation views) are in the issue note."""
+    ds = datasets["sharp_highlight"]
+    phong, _ = run(tmp_path, ds, "phong")
+    glob, info = run(tmp_path, ds, "global")
+    # Measured: 4.75 dB both.
+    assert glob["highlight_psnr"] >= phong["highlight_psnr"] - 0.1, (phong, glob)
+    assert glob["psnr"] >= phong["psnr"] - 0.1
+    assert all(np.isfinite(l.get("position", l.get("direction"))).all() for l in info["lights"])
