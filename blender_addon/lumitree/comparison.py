@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 
 from .core import compare, exr_image
-from .importer import ImportFailure, _frame_exr, read_transforms
+from .importer import ImportFailure, frame_exr_path, read_transforms
 
 IMAGE_TRUTH = "lumitree truth"
 IMAGE_RENDER = "lumitree render"
@@ -55,7 +55,7 @@ def show(dataset_dir: str, renders_dir: str, test_index: int,
     if not 0 <= test_index < len(tests):
         raise ImportFailure(f"test view {test_index} out of range: the dataset has {len(tests)}")
     _, frame = tests[test_index]
-    truth_path = _frame_exr(dataset_dir, frame)
+    truth_path = frame_exr_path(dataset_dir, frame)
     render_path = os.path.splitext(os.path.join(renders_dir, frame["file_path"]))[0] + ".exr"
     if not os.path.isfile(render_path):
         raise ImportFailure(f"{render_path}: missing render (run lumitree render --split test)")

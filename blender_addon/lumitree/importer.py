@@ -83,9 +83,10 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_ICOSPHERES,
     created: List = []
     with _undo_on_failure(created):
         coll = lumitree_collection(context, created)
-        mesh = _points_mesh(name, ply.positions())
+        positions = ply.positions()
+        mesh = _points_mesh(name, positions)
         created.append(mesh)
-        _store_attributes(mesh, ply)
+        _store_attributes(mesh, ply, positions)
         obj = bpy.data.objects.new(name, mesh)
         created.append(obj)
         obj["lumitree_method"] = ply.method
@@ -103,7 +104,7 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_ICOSPHERES,
     return obj
 
 
-def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly) -> None:
+def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndarray) -> None:
     for column, values in ply.columns.items():
         if column in _NOT_ATTRIBUTES:
             continue
@@ -111,7 +112,7 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly) -> None:
         attr.data.foreach_set("value", values.astype(np.float32))
     # The centre again, as an attribute: the live material needs it on every shaded spot, and
     # realised icosphere vertices no longer sit at their point's centre.
-    _vector_attribute(mesh, "centre", ply.positions())
+    _vector_attribute(mesh, "centre", positions)
     # The live material reads packed vectors: Eevee compiles at most 16 attributes into a
     # material, and bg + 2 lobes as single floats would be 17.
     _vector_attribute(mesh, nodes.PACKED_BACKGROUND, ply.vector("bg_", ("r", "g", "b")))
@@ -207,7 +208,8 @@ def _matrix(rows):
     return Matrix([list(map(float, r)) for r in rows])
 
 
-def _frame_exr(dataset_dir: str, frame: dict) -> str:
+def frame_exr_path(dataset_dir: str, frame: dict) -> str:
+    """The EXR of a frame of transforms.json (`file_path` may omit the extension)."""
     path = os.path.join(dataset_dir, frame["file_path"])
     return path if os.path.splitext(path)[1] else path + ".exr"
 
@@ -223,7 +225,7 @@ def import_samples(context, dataset_dir: str, *, stride: int, max_views: int) ->
     pick = np.unique(np.linspace(0, len(train) - 1, min(max_views, len(train))).round().astype(int))
     positions, colours = [], []
     for k in pick:
-        path = _frame_exr(dataset_dir, train[k])
+        path = frame_exr_path(dataset_dir, train[k])
         try:
             ch = exr_image.read_channels(path)
             depth = exr_image.find(ch, "Depth.Z", path)

@@ -72,8 +72,6 @@ Status RunNormals(const NormalsOptions& o) {
   std::vector<double> smooth, flat, curved, edge, all;
   const double edge_cos = std::cos(kEdgeSpreadDeg * M_PI / 180.0);
   const double curved_cos = std::cos(kCurvedDeg * M_PI / 180.0);
-  const Octree& octree = lf->octree;
-  const int64_t limit = (int64_t{1} << octree.grid().levels()) - 1;
   for (size_t l = 0; l < leaves; ++l) {
     if (truth_count[l] == 0) continue;
     const double resultant = truth_sum[l].norm() / truth_count[l];  // 1: every normal agrees
@@ -87,16 +85,10 @@ Status RunNormals(const NormalsOptions& o) {
     }
     smooth.push_back(deg);
     bool is_curved = false;
-    const Eigen::Vector3i cell = MortonDecode(octree.keys()[l]);
-    for (int axis = 0; axis < 3 && !is_curved; ++axis) {
-      for (int step : {-1, 1}) {
-        Eigen::Vector3i nb = cell;
-        nb[axis] += step;
-        if (nb[axis] < 0 || nb[axis] > limit) continue;
-        auto j = octree.FindKey(MortonEncode(nb.x(), nb.y(), nb.z()));
-        if (j && truth_count[*j] > 0 && truth_sum[*j].normalized().dot(t) < curved_cos) is_curved = true;
-      }
-    }
+    lf->octree.ForEachNeighbour(l, 1, [&](size_t j, const Eigen::Vector3i& offset) {
+      const bool face = offset.cwiseAbs().sum() == 1;
+      if (face && truth_count[j] > 0 && truth_sum[j].normalized().dot(t) < curved_cos) is_curved = true;
+    });
     (is_curved ? curved : flat).push_back(deg);
   }
   nlohmann::json out = {{"leaves", leaves},

@@ -40,7 +40,7 @@ std::vector<PhongLobe> GlobalAppearance::EffectiveLobes(size_t leaf) const {
     const Eigen::Vector3f l = lights_[k].DirectionFrom(p);
     if (n.dot(l) <= 0.0f) continue;
     PhongLobe lobe;
-    lobe.centre_dir = (2.0f * n.dot(l) * n - l).normalized();
+    lobe.centre_dir = Reflect(l, n).normalized();
     lobe.rgb = m.specular_rgb;
     lobe.exponent = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
     out.push_back(lobe);
@@ -157,21 +157,19 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
 }
 
 std::vector<std::string> GlobalAppearance::PlyFloatNames() const {
-  std::vector<std::string> names = LobeAppearance(method_).PlyFloatNames();
+  std::vector<std::string> names = LobeAppearance::PlyLobeColumnNames();
   for (const char* f : {"normal_x", "normal_y", "normal_z", "material"}) names.push_back(f);
   return names;
 }
 
 void GlobalAppearance::PlyFloats(size_t leaf, float* out) const {
-  LobeAppearance one(method_);
-  one.AddLeaf(EffectiveLobes(leaf));
-  one.PlyFloats(0, out);
-  const size_t lobe_columns = one.PlyFloatNames().size();
+  LobeAppearance::WritePlyLobes(EffectiveLobes(leaf), out);
+  float* rest = out + LobeAppearance::kPlyLobeColumns;
   const Eigen::Vector3f n = has_leaf_data() ? normal(leaf) : Eigen::Vector3f::Zero();
-  for (int c = 0; c < 3; ++c) out[lobe_columns + c] = n[c];
+  for (int c = 0; c < 3; ++c) rest[c] = n[c];
   // -1: no material (no lights found, or a leaf outside every material).
-  out[lobe_columns + 3] = has_leaf_data() && material_[leaf] != kNoMaterial
-                              ? static_cast<float>(material_[leaf]) : -1.0f;
+  rest[3] = has_leaf_data() && material_[leaf] != kNoMaterial ? static_cast<float>(material_[leaf])
+                                                              : -1.0f;
 }
 
 }  // namespace lumitree

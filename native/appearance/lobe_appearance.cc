@@ -57,7 +57,7 @@ Result<std::unique_ptr<Appearance>> LobeAppearance::Deserialize(Method method, B
   return std::unique_ptr<Appearance>(std::move(a));
 }
 
-std::vector<std::string> LobeAppearance::PlyFloatNames() const {
+std::vector<std::string> LobeAppearance::PlyLobeColumnNames() {
   std::vector<std::string> names = {"lobe_count"};
   for (int k = 0; k < kPlyLobes; ++k) {
     const std::string p = "lobe" + std::to_string(k) + "_";
@@ -66,13 +66,13 @@ std::vector<std::string> LobeAppearance::PlyFloatNames() const {
   return names;
 }
 
-void LobeAppearance::PlyFloats(size_t leaf, float* out) const {
-  const size_t n = LobeCount(leaf);
+void LobeAppearance::WritePlyLobes(std::span<const PhongLobe> lobes, float* out) {
+  const size_t n = lobes.size();
   out[0] = static_cast<float>(n);
   for (int k = 0; k < kPlyLobes; ++k) {
     float* o = out + 1 + 7 * k;
     if (static_cast<size_t>(k) < n) {
-      const PhongLobe& l = lobe(leaf, k);
+      const PhongLobe& l = lobes[k];
       for (int c = 0; c < 3; ++c) o[c] = l.centre_dir[c];
       for (int c = 0; c < 3; ++c) o[3 + c] = l.rgb[c];
       o[6] = l.exponent;
@@ -81,6 +81,12 @@ void LobeAppearance::PlyFloats(size_t leaf, float* out) const {
       o[0] = 0.0f, o[1] = 0.0f, o[2] = 1.0f, o[3] = o[4] = o[5] = 0.0f, o[6] = 1.0f;
     }
   }
+}
+
+std::vector<std::string> LobeAppearance::PlyFloatNames() const { return PlyLobeColumnNames(); }
+
+void LobeAppearance::PlyFloats(size_t leaf, float* out) const {
+  WritePlyLobes({lobes_.data() + offset_[leaf], LobeCount(leaf)}, out);
 }
 
 }  // namespace lumitree

@@ -4,6 +4,7 @@
 // exponent (float32): 28 bytes a lobe, 1 byte a leaf.
 #pragma once
 
+#include <span>
 #include <vector>
 
 #include "appearance/appearance.h"
@@ -16,6 +17,11 @@ class LobeAppearance final : public Appearance {
   static constexpr size_t kBytesPerLobe = 7 * sizeof(float);
   static constexpr int kMaxLobes = 4;   // per leaf
   static constexpr int kPlyLobes = 2;   // lobe slots in the PLY export (brightest first)
+  static constexpr size_t kPlyLobeColumns = 1 + 7 * kPlyLobes;  // lobe_count, then 7 a slot
+  // The PLY lobe columns: their names, and one leaf's values from its lobes (brightest first).
+  // Shared with the global model, whose predicted lobes take the same slots.
+  static std::vector<std::string> PlyLobeColumnNames();
+  static void WritePlyLobes(std::span<const PhongLobe> lobes, float* out);
 
   explicit LobeAppearance(Method method) : method_(method) {}
   // Leaves must be added in order.

@@ -14,6 +14,8 @@
 #include <optional>
 #include <string_view>
 
+#include <Eigen/Core>
+
 #include "appearance/phong_lobe.h"
 
 namespace lumitree {
@@ -27,6 +29,14 @@ inline std::optional<LobeShape> ParseLobeShape(std::string_view s) {
   if (s == "phong") return LobeShape::kPhong;
   if (s == "blinn-phong") return LobeShape::kBlinnPhong;
   return std::nullopt;
+}
+
+// The mirror direction of unit `v` about unit normal `n` (pbrt's Reflect): 2 (n.v) n - v. The
+// global model's lobe centre (the light's mirror direction) and the light estimate's rays (a
+// peak's mirror direction) are both this.
+template <typename S>
+Eigen::Matrix<S, 3, 1> Reflect(const Eigen::Matrix<S, 3, 1>& v, const Eigen::Matrix<S, 3, 1>& n) {
+  return S(2) * n.dot(v) * n - v;
 }
 
 // n, l, v: unit normal, unit direction towards the light, unit direction towards the viewer.

@@ -35,18 +35,25 @@ nlohmann::json FitReport::ToJson() const {
           {"fallbacks", fallbacks}, {"rejected_by_bic", rejected_by_bic}};
 }
 
-Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitReport* report) {
+Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitReport* report,
+                       std::span<const Eigen::Vector3f> leaf_normals) {
   if (Status s = options.Check(); !s.ok()) return s;
   if (options.method == Method::kGlobal) {
     return Status::Error("--method global is fitted by FitGlobalModel (scene/global_fit.h)");
   }
   const size_t leaves = lf.leaf_count();
   const DirectionFrame frame;  // the seed's axis, world +Z
-  std::vector<Eigen::Vector3f> axis;  // per leaf, with QuadtreeAxis::kNormal
+  std::span<const Eigen::Vector3f> axis;  // per leaf, with QuadtreeAxis::kNormal
+  std::vector<Eigen::Vector3f> estimated;
   if (options.quadtree_axis == QuadtreeAxis::kNormal) {
-    NormalOptions no;
-    no.threads = options.threads;
-    axis = EstimateLeafNormals(lf, no).normal;
+    if (leaf_normals.size() == leaves) {
+      axis = leaf_normals;
+    } else {
+      NormalOptions no;
+      no.threads = options.threads;
+      estimated = EstimateLeafNormals(lf, no).normal;
+      axis = estimated;
+    }
   }
   const Method method = options.method;
   Model model;

@@ -2,6 +2,7 @@
 // its direction quadtree, in parallel over leaves (output identical for any thread count).
 #pragma once
 
+#include <span>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -40,7 +41,10 @@ struct FitReport {
   nlohmann::json ToJson() const;
 };
 
+// `leaf_normals`: the leaves' normals when the caller has them already (scene/global_fit.h does);
+// with QuadtreeAxis::kNormal and none given, FitModel estimates them itself.
 Result<Model> FitModel(const LightField& light_field, const FitOptions& options,
-                       FitReport* report = nullptr);
+                       FitReport* report = nullptr,
+                       std::span<const Eigen::Vector3f> leaf_normals = {});
 
 }  // namespace lumitree

@@ -27,29 +27,19 @@ LeafNormals EstimateLeafNormals(const Octree& octree,
   out.normal.assign(n, Eigen::Vector3f::UnitZ());
   out.source.assign(n, NormalSource::kViewFallback);
   const int r = std::max(1, options.radius_cells);
-  const int64_t limit = (int64_t{1} << octree.grid().levels()) - 1;
   ParallelFor(n, options.threads, [&](size_t i) {
-    const Eigen::Vector3i cell = MortonDecode(octree.keys()[i]);
     // Centred on the leaf's own point: the covariance is then well conditioned whatever the
     // scene's distance from the world origin.
     const Eigen::Vector3d origin = leaf_position_m[i].cast<double>();
     Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     int count = 0;
-    for (int dz = -r; dz <= r; ++dz) {
-      for (int dy = -r; dy <= r; ++dy) {
-        for (int dx = -r; dx <= r; ++dx) {
-          const Eigen::Vector3i c = cell + Eigen::Vector3i(dx, dy, dz);
-          if ((c.array() < 0).any() || (c.cast<int64_t>().array() > limit).any()) continue;
-          auto j = octree.FindKey(MortonEncode(c.x(), c.y(), c.z()));
-          if (!j) continue;
-          const Eigen::Vector3d p = leaf_position_m[*j].cast<double>() - origin;
-          scatter += p * p.transpose();
-          sum += p;
-          ++count;
-        }
-      }
-    }
+    octree.ForEachNeighbour(i, r, [&](size_t j, const Eigen::Vector3i&) {
+      const Eigen::Vector3d p = leaf_position_m[j].cast<double>() - origin;
+      scatter += p * p.transpose();
+      sum += p;
+      ++count;
+    });
     const Eigen::Vector3f view = Unit(towards_cameras[i]);
     Eigen::Vector3f normal = view;
     bool plane = false;

@@ -54,6 +54,11 @@ class Octree {
   // Index of the leaf containing the point, if that leaf exists.
   std::optional<size_t> FindLeaf(const Eigen::Vector3d& point_m) const;
   std::optional<size_t> FindKey(uint64_t key) const;
+  // Calls fn(j, offset) for every leaf j whose cell lies within `radius_cells` of leaf i's along
+  // each axis (leaf i itself included, offset 0), z outermost, x innermost; cells outside the
+  // grid are skipped. The neighbourhood of the normals, the materials and their checks.
+  template <typename Fn>
+  void ForEachNeighbour(size_t i, int radius_cells, Fn&& fn) const;
   // Nodes of the pointer octree these leaves imply (root to leaves), for storage reports.
   size_t NodeCount() const;
 
@@ -61,5 +66,21 @@ class Octree {
   OctreeGrid grid_;
   std::vector<uint64_t> keys_;
 };
+
+template <typename Fn>
+void Octree::ForEachNeighbour(size_t i, int r, Fn&& fn) const {
+  const Eigen::Vector3i cell = MortonDecode(keys_[i]);
+  const int64_t limit = (int64_t{1} << grid_.levels()) - 1;
+  for (int dz = -r; dz <= r; ++dz) {
+    for (int dy = -r; dy <= r; ++dy) {
+      for (int dx = -r; dx <= r; ++dx) {
+        const Eigen::Vector3i offset(dx, dy, dz);
+        const Eigen::Vector3i c = cell + offset;
+        if ((c.array() < 0).any() || (c.cast<int64_t>().array() > limit).any()) continue;
+        if (auto j = FindKey(MortonEncode(c.x(), c.y(), c.z()))) fn(*j, offset);
+      }
+    }
+  }
+}
 
 }  // namespace lumitree

@@ -65,22 +65,23 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   if (method != Method::kGlobal && method != Method::kAuto) {
     return Status::Error("FitGlobalModel: method must be global or auto");
   }
+  // Normals first: the per-point fit may build its quadtrees about them (--quadtree-axis normal).
   auto t0 = std::chrono::steady_clock::now();
-  FitOptions per_point = options;
-  per_point.method = method == Method::kGlobal ? Method::kPhong : Method::kAuto;
-  auto fitted = FitModel(lf, per_point, report);
-  if (!fitted.ok()) return fitted.status();
-  Model model = std::move(fitted.value());
-  const size_t leaves = model.leaf_count();
-  const std::vector<std::vector<PhongLobe>> lobes = PerLeafLobes(*model.appearance, leaves);
-  gr->per_point_s = Since(t0);
-
-  t0 = std::chrono::steady_clock::now();
   NormalOptions no = g.normals;
   no.threads = options.threads;
   const LeafNormals normals = EstimateLeafNormals(lf, no);
   gr->normal_fallbacks = normals.fallbacks;
   gr->normals_s = Since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  FitOptions per_point = options;
+  per_point.method = method == Method::kGlobal ? Method::kPhong : Method::kAuto;
+  auto fitted = FitModel(lf, per_point, report, normals.normal);
+  if (!fitted.ok()) return fitted.status();
+  Model model = std::move(fitted.value());
+  const size_t leaves = model.leaf_count();
+  const std::vector<std::vector<PhongLobe>> lobes = PerLeafLobes(*model.appearance, leaves);
+  gr->per_point_s = Since(t0);
 
   t0 = std::chrono::steady_clock::now();
   const std::vector<LightRay> rays = RaysFromLobes(model.position_m, normals.normal, lobes);

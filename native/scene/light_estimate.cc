@@ -35,9 +35,24 @@ std::vector<size_t> Inliers(std::span<const LightRay> rays, const std::vector<bo
 // one (sigma / kPreciseSigma)^-2, as its information does: a handful of vague peaks on a shadow
 // edge cannot outvote three sharp highlights.
 constexpr double kPreciseSigma = 2.0 * kDegToRad;
+double RayWeight(const LightRay& ray) { return std::min(1.0, std::pow(kPreciseSigma / ray.sigma_rad, 2)); }
+
 double Support(std::span<const LightRay> rays, const std::vector<size_t>& in) {
   double s = 0.0;
-  for (size_t i : in) s += std::min(1.0, std::pow(kPreciseSigma / rays[i].sigma_rad, 2));
+  for (size_t i : in) s += RayWeight(rays[i]);
+  return s;
+}
+
+// The support of a hypothesis: Support over its inliers, without building the list (the search
+// scores thousands of hypotheses a round).
+double SupportOf(std::span<const LightRay> rays, const std::vector<bool>& taken,
+                 const EstimatedLight& light, double sigmas) {
+  double s = 0.0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (!taken[i] && AngleTo(rays[i], light) < sigmas * rays[i].sigma_rad) {
+      s += RayWeight(rays[i]);
+    }
+  }
   return s;
 }
 
@@ -122,7 +137,7 @@ LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::Aligne
     std::optional<EstimatedLight> best;
     double best_support = 0.0;
     auto consider = [&](const EstimatedLight& h) {
-      const double support = Support(rays, Inliers(rays, taken, h, max_angle));
+      const double support = SupportOf(rays, taken, h, max_angle);
       if (support > best_support) best_support = support, best = h;
     };
     // Every pair when there are few (sharp highlights give a handful of rays), else a sample.

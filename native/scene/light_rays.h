@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "appearance/phong_lobe.h"
+#include "appearance/specular_lobe.h"  // Reflect
 
 namespace lumitree {
 
@@ -39,10 +40,6 @@ inline constexpr double kMinPeakCosToNormal = 0.05;
 // light_rays.cc for the measurement that chose it.
 inline constexpr double kOffSpecularShare = 0.5;
 
-// The mirror direction of unit `v` about unit normal `n` (pbrt's Reflect): 2 (n.v) n - v.
-inline Eigen::Vector3d Reflect(const Eigen::Vector3d& v, const Eigen::Vector3d& n) {
-  return 2.0 * n.dot(v) * n - v;
-}
 
 // One ray per fitted lobe whose centre lies on the normal's side (and whose reflection does too)
 // and whose peak stands at least `min_peak` (linear radiance) above the background.

@@ -37,20 +37,11 @@ MaterialClusters ClusterMaterials(const Octree& octree, std::span<const Eigen::V
     const Eigen::Vector3f cb = rgb[b] / (3.0f * static_cast<float>(bb));
     return (ca - cb).cwiseAbs().sum() <= o.max_chroma_l1;
   };
-  const int64_t limit = (int64_t{1} << octree.grid().levels()) - 1;
   for (size_t i = 0; i < n; ++i) {
     if (!usable[i]) continue;
-    const Eigen::Vector3i cell = MortonDecode(octree.keys()[i]);
-    for (int dz = -1; dz <= 1; ++dz) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const Eigen::Vector3i c = cell + Eigen::Vector3i(dx, dy, dz);
-          if ((c.array() < 0).any() || (c.cast<int64_t>().array() > limit).any()) continue;
-          auto j = octree.FindKey(MortonEncode(c.x(), c.y(), c.z()));
-          if (j && *j > i && usable[*j] && agree(i, *j)) uf.Join(i, *j);
-        }
-      }
-    }
+    octree.ForEachNeighbour(i, 1, [&](size_t j, const Eigen::Vector3i&) {
+      if (j > i && usable[j] && agree(i, j)) uf.Join(i, j);
+    });
   }
   std::map<size_t, std::vector<size_t>> groups;
   for (size_t i = 0; i < n; ++i) {

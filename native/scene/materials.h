@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "appearance/global_appearance.h"
 #include "lightfield/octree.h"
 
 namespace lumitree {
@@ -22,7 +23,8 @@ struct MaterialOptions {
   size_t min_leaves = 30;        // smaller clusters are no material
 };
 
-inline constexpr uint16_t kNoMaterialIndex = 0xFFFF;
+// The global model's "no material" (one constant for the clustering and the model file).
+inline constexpr uint16_t kNoMaterialIndex = GlobalAppearance::kNoMaterial;
 
 struct MaterialClusters {
   std::vector<uint16_t> leaf_material;  // index, or kNoMaterialIndex

@@ -2,6 +2,7 @@
 
 import numpy as np
 import OpenImageIO as oiio
+from lumitree.core.compare import srgb_encode
 
 
 def read_rgba(path):
@@ -27,8 +28,8 @@ def read_rgba(path):
 
 
 def srgb(linear):
-    x = np.clip(np.nan_to_num(linear), 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+    """sRGB-encoded [0, 1] (lumitree.core.compare's encoding), NaN read as 0."""
+    return srgb_encode(np.nan_to_num(linear))
 
 
 def write_png(path, rgb01):
