@@ -17,6 +17,7 @@
 // its residual is min(model - observed, 0).
 #pragma once
 
+#include <ceres/cost_function.h>
 #include <ceres/jet.h>
 
 #include <array>
@@ -91,6 +92,80 @@ struct LeafResiduals {
     return (*this)(x[0], residual);
   }
 
+  // TinySolver's form: residuals and, when `jacobian` is not null, the analytic Jacobian in
+  // column-major order (3m x kParameters). Same values as the templated form below (the tests
+  // compare the two entry by entry, and against numeric differences): the fit spends its time
+  // here, and Jets of 9-15 derivatives through exp/log cost ~2x the closed form.
+  bool operator()(const double* x, double* residual, double* jacobian) const {
+    const int m = NumResiduals();
+    return Evaluate(x, residual, jacobian, /*row_stride=*/1, /*column_stride=*/m);
+  }
+
+  // Residuals and the analytic Jacobian J(row, p) at jacobian[row * row_stride + p *
+  // column_stride] (TinySolver: column-major; ceres::CostFunction: row-major). For lobe k with
+  // v = e3 + a e1 + b e2, u = v / |v|, c = u . w, n = exp(s) and f = exp(n ln c):
+  //   dc/da = (w . e1 - c a / |v|) / |v|,  dc/db = (w . e2 - c b / |v|) / |v|   (u . e1 = a / |v|)
+  //   df/dc = n f / c,  df/ds = n f ln c;   f = 0 (and every derivative 0) where c <= kMinLobeCos.
+  bool Evaluate(const double* x, double* residual, double* jacobian, int row_stride,
+                int column_stride) const {
+    struct Lobe {
+      Eigen::Vector3d u;
+      double inv_norm, a, b, n;
+    };
+    std::array<Lobe, kLobes> lobe;
+    for (int k = 0; k < kLobes; ++k) {
+      const double* p = x + 3 + 6 * k;
+      const Eigen::Vector3d v = frames[k].e3 + p[0] * frames[k].e1 + p[1] * frames[k].e2;
+      lobe[k].inv_norm = 1.0 / v.norm();
+      lobe[k].u = v * lobe[k].inv_norm;
+      lobe[k].a = p[0];
+      lobe[k].b = p[1];
+      lobe[k].n = std::exp(p[2]);
+    }
+    auto J = [&](int row, int p) -> double& { return jacobian[row * row_stride + p * column_stride]; };
+    for (size_t i = 0; i < observations->size(); ++i) {
+      const PhongObservation& o = (*observations)[i];
+      const double s = o.sqrt_weight * (irls_weight ? std::sqrt((*irls_weight)[i]) : 1.0);
+      // Per lobe: falloff f and its derivatives in (a, b, s).
+      std::array<double, kLobes> f, df_da, df_db, df_ds;
+      for (int k = 0; k < kLobes; ++k) {
+        const Lobe& l = lobe[k];
+        const double c = l.u.dot(o.dir);
+        if (c <= kMinLobeCos) {
+          f[k] = df_da[k] = df_db[k] = df_ds[k] = 0.0;
+          continue;
+        }
+        const double log_c = std::log(c);
+        f[k] = std::exp(l.n * log_c);
+        const double df_dc = l.n * f[k] / c;
+        df_da[k] = df_dc * (o.dir.dot(frames[k].e1) - c * l.a * l.inv_norm) * l.inv_norm;
+        df_db[k] = df_dc * (o.dir.dot(frames[k].e2) - c * l.b * l.inv_norm) * l.inv_norm;
+        df_ds[k] = l.n * f[k] * log_c;
+      }
+      for (int ch = 0; ch < 3; ++ch) {
+        const int row = 3 * static_cast<int>(i) + ch;
+        double model = x[ch];
+        for (int k = 0; k < kLobes; ++k) model += x[3 + 6 * k + 3 + ch] * f[k];
+        double r = model - o.rgb[ch];
+        // A clipped observation on its inactive side: residual and derivatives 0.
+        const bool active = !(o.clipped && r > 0.0);
+        residual[row] = active ? s * r : 0.0;
+        if (!jacobian) continue;
+        const double g = active ? s : 0.0;
+        for (int p = 0; p < 3; ++p) J(row, p) = p == ch ? g : 0.0;
+        for (int k = 0; k < kLobes; ++k) {
+          const int base = 3 + 6 * k;
+          const double colour = x[base + 3 + ch];
+          J(row, base + 0) = g * colour * df_da[k];
+          J(row, base + 1) = g * colour * df_db[k];
+          J(row, base + 2) = g * colour * df_ds[k];
+          for (int q = 0; q < 3; ++q) J(row, base + 3 + q) = q == ch ? g * f[k] : 0.0;
+        }
+      }
+    }
+    return true;
+  }
+
   template <typename T>
   bool operator()(const T* x, T* residual) const {
     using std::exp;
@@ -115,6 +190,26 @@ struct LeafResiduals {
     }
     return true;
   }
+};
+
+// LeafResiduals with its analytic Jacobian as a ceres::CostFunction of one parameter block
+// (the bounded solve, and the gradient checks).
+template <int kLobes>
+class LeafCostFunction : public ceres::CostFunction {
+ public:
+  explicit LeafCostFunction(const LeafResiduals<kLobes>& f) : f_(f) {
+    mutable_parameter_block_sizes()->push_back(LeafResiduals<kLobes>::kParameters);
+    set_num_residuals(f_.NumResiduals());
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    double* jacobian = jacobians ? jacobians[0] : nullptr;
+    return f_.Evaluate(parameters[0], residuals, jacobian,
+                       /*row_stride=*/LeafResiduals<kLobes>::kParameters, /*column_stride=*/1);
+  }
+
+ private:
+  LeafResiduals<kLobes> f_;
 };
 
 }  // namespace lumitree

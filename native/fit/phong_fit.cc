@@ -11,7 +11,6 @@
 
 #include <ceres/ceres.h>
 #include <ceres/tiny_solver.h>
-#include <ceres/tiny_solver_autodiff_function.h>
 #include "geometry/direction_map.h"
 
 namespace lumitree {
@@ -158,8 +157,8 @@ bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongL
     x[3 + 6 * k + 2] = std::log(static_cast<double>((*lobes)[k].exponent));
     x.template segment<3>(3 + 6 * k + 3) = (*lobes)[k].rgb.cast<double>();
   }
-  ceres::TinySolverAutoDiffFunction<Functor, Eigen::Dynamic, Functor::kParameters> cost(f);
-  ceres::TinySolver<decltype(cost)> solver;
+  const Functor& cost = f;  // analytic Jacobian (phong_cost.h)
+  ceres::TinySolver<Functor> solver;
   solver.options.max_num_iterations = max_iterations;
   // Stop once a step changes the parameters by less than 1e-6 relative (TinySolver's default is
   // 1e-8): far below what noise and the half-width resolve, and it saves the last iterations.
@@ -199,10 +198,7 @@ bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongL
     // 1) whose colour trades off against the background, and clipped plateaus.
     if (counters_bounded) ++*counters_bounded;
     ceres::Problem problem;
-    auto* bounded = new ceres::DynamicAutoDiffCostFunction<Functor, 16>(new Functor(f));
-    bounded->AddParameterBlock(Functor::kParameters);
-    bounded->SetNumResiduals(f.NumResiduals());
-    problem.AddResidualBlock(bounded, nullptr, x.data());
+    problem.AddResidualBlock(new LeafCostFunction<K>(f), nullptr, x.data());
     for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(x.data(), c, 0.0);
     for (int k = 0; k < K; ++k) {
       const int o = 3 + 6 * k;

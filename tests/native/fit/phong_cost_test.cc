@@ -113,6 +113,30 @@ void ExpectGradientsMatch(const std::vector<PhongObservation>& obs,
   for (size_t k = 0; k < ja.size(); ++k) {
     EXPECT_NEAR(ja[k], jn[k], 1e-6 * std::abs(jn[k]) + 1e-9) << what << ": entry " << k;
   }
+  // The analytic Jacobian the fit uses (LeafCostFunction, row-major here): the gradient checker,
+  // and autodiff entry by entry. Both evaluate the same closed form in a different order, so
+  // they agree to rounding. exp(n ln c) turns a rounding of c into a relative error of about
+  // n * 1e-16 (measured: 2.3e-12 at n = 1e4), hence the tolerance 1e-15 * (1 + n) relative.
+  double n_max = 1.0;
+  for (int k = 0; k < K; ++k) n_max = std::max(n_max, std::exp(x[3 + 6 * k + 2]));
+  const double rel = 1e-15 * (1.0 + n_max);
+  LeafCostFunction<K> analytic(adapter.f);
+  ceres::GradientChecker analytic_checker(&analytic, no_manifolds, options);
+  EXPECT_TRUE(analytic_checker.Probe(params, 1e-6, &results)) << what << " (analytic): " << results.error_log;
+  std::vector<double> jl(m * x.size()), rl(m);
+  double* pl[1] = {jl.data()};
+  ASSERT_TRUE(analytic.Evaluate(params, rl.data(), pl));
+  for (int k = 0; k < m; ++k) EXPECT_NEAR(rl[k], ra[k], rel * std::abs(ra[k]) + 1e-14) << what << ": residual " << k;
+  for (size_t k = 0; k < ja.size(); ++k) {
+    EXPECT_NEAR(jl[k], ja[k], rel * std::abs(ja[k]) + 1e-14) << what << " (analytic): entry " << k;
+  }
+  // TinySolver's form is the same Jacobian, column-major.
+  std::vector<double> jc(m * x.size()), rc(m);
+  ASSERT_TRUE(adapter.f(x.data(), rc.data(), jc.data()));
+  const int p = static_cast<int>(x.size());
+  for (int row = 0; row < m; ++row) {
+    for (int col = 0; col < p; ++col) EXPECT_EQ(jc[col * m + row], jl[row * p + col]) << what;
+  }
 }
 
 TEST(LeafResiduals, GradientCheckAcrossExponentsAndAngles) {
