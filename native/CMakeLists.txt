@@ -29,7 +29,7 @@ lumitree_library(fit
   DEPS lumitree_appearance Ceres::ceres nlohmann_json::nlohmann_json)
 lumitree_library(scene
   SOURCES scene/light_rays.cc scene/light_estimate.cc scene/materials.cc scene/visibility.cc
-          scene/material_fit.cc scene/global_fit.cc
+          scene/material_fit.cc scene/light_refine.cc scene/global_fit.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)
 lumitree_library(render
   SOURCES render/splat_renderer.cc

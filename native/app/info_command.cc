@@ -43,10 +43,12 @@ Status RunInfo(const InfoOptions& o) {
     for (const SceneLight& l : g->lights()) {
       if (l.type == LightType::kPoint) {
         lights.push_back({{"type", "point"},
-                          {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}}});
+                          {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}},
+                          {"radius_m", l.radius_m}});
       } else {
         lights.push_back({{"type", "directional"},
-                          {"direction", {l.direction.x(), l.direction.y(), l.direction.z()}}});
+                          {"direction", {l.direction.x(), l.direction.y(), l.direction.z()}},
+                          {"angular_radius_rad", l.angular_radius_rad}});
       }
     }
     std::vector<size_t> members(g->materials().size(), 0);

@@ -1,5 +1,6 @@
 #include "appearance/global_appearance.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace lumitree {
@@ -42,7 +43,14 @@ std::vector<PhongLobe> GlobalAppearance::EffectiveLobes(size_t leaf) const {
     PhongLobe lobe;
     lobe.centre_dir = Reflect(l, n).normalized();
     lobe.rgb = m.specular_rgb;
-    lobe.exponent = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
+    double n_phong = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
+    const double beta = lights_[k].AngularRadiusFrom(p);
+    if (beta > 0.0) {
+      // The bell with the disc lobe's half-width: beta plus the bell's own, acos(0.5^(1/n)).
+      const double half_rad = std::min(1.5, beta + std::acos(std::pow(0.5, 1.0 / n_phong)));
+      n_phong = std::max(1.0, std::log(0.5) / std::log(std::cos(half_rad)));
+    }
+    lobe.exponent = static_cast<float>(n_phong);
     out.push_back(lobe);
   }
   return out;
@@ -61,14 +69,15 @@ Eigen::Vector3f GlobalAppearance::Radiance(size_t leaf, const Eigen::Vector3f& b
     if (!(visible_[leaf] & (1u << k))) continue;
     const Eigen::Vector3d l = lights_[k].DirectionFrom(p).cast<double>();
     const double f = SpecularFalloff(m.shape, n.data(), l.data(), dir.data(),
-                                     static_cast<double>(m.exponent));
+                                     static_cast<double>(m.exponent),
+                                     static_cast<double>(lights_[k].AngularRadiusFrom(p)));
     out += m.specular_rgb * static_cast<float>(f);
   }
   return out;
 }
 
 size_t GlobalAppearance::PayloadBytes() const {
-  size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * 25 + materials_.size() * 29;
+  size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * 33 + materials_.size() * 29;
   b += normal_.size() * kBytesPerLeaf;
   if (fallback_) b += fallback_->PayloadBytes();
   return b;
@@ -82,6 +91,8 @@ void GlobalAppearance::Serialize(ByteWriter& out) const {
     out.Put<uint8_t>(static_cast<uint8_t>(l.type));
     out.PutBytes(l.position_m.data(), 3 * sizeof(float));
     out.PutBytes(l.direction.data(), 3 * sizeof(float));
+    out.Put<float>(l.radius_m);
+    out.Put<float>(l.angular_radius_rad);
   }
   for (const SceneMaterial& m : materials_) {
     out.PutBytes(m.specular_rgb.data(), 3 * sizeof(float));
@@ -109,10 +120,13 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   for (SceneLight& l : lights) {
     uint8_t type = 0;
     if (!in.Get(&type) || !in.GetBytes(l.position_m.data(), 3 * sizeof(float)) ||
-        !in.GetBytes(l.direction.data(), 3 * sizeof(float))) {
+        !in.GetBytes(l.direction.data(), 3 * sizeof(float)) || !in.Get(&l.radius_m) ||
+        !in.Get(&l.angular_radius_rad)) {
       return Status::Error("global payload: truncated lights");
     }
-    if (type > 1 || !l.position_m.allFinite() || !l.direction.allFinite()) {
+    if (type > 1 || !l.position_m.allFinite() || !l.direction.allFinite() ||
+        !(l.radius_m >= 0.0f && l.radius_m < 1e30f) ||
+        !(l.angular_radius_rad >= 0.0f && l.angular_radius_rad <= 1.5707964f)) {
       return Status::Error("global payload: invalid light");
     }
     l.type = static_cast<LightType>(type);

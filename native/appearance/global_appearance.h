@@ -8,12 +8,13 @@
 // Leaves the global model does not explain keep per-point Phong lobes (the fallback): in `auto`
 // every leaf outside a specular material, and in `global` every leaf when no light was found.
 //
-// Stored: a flags byte, the light and material tables (25 and 29 bytes each), then per leaf,
+// Stored: a flags byte, the light and material tables (33 and 29 bytes each), then per leaf,
 // when there are lights, the normal (2 x int16, octahedral), the material (uint16) and the
 // visible-light mask (uint8): 7 bytes a leaf; then, when present, the fallback lobes as
 // appearance/lobe_appearance.h stores them.
 #pragma once
 
+#include <cmath>
 #include <optional>
 #include <span>
 #include <vector>
@@ -31,6 +32,18 @@ struct SceneLight {
   LightType type = LightType::kPoint;
   Eigen::Vector3f position_m = Eigen::Vector3f::Zero();  // point lights, world, metres
   Eigen::Vector3f direction = Eigen::Vector3f::UnitZ();  // directional lights: unit, towards it
+  // The light's size (appearance/specular_lobe.h), 0 for a point: a point light's sphere radius
+  // (metres), a directional light's angular radius (radians, the sun's is 0.0047).
+  float radius_m = 0.0f;
+  float angular_radius_rad = 0.0f;
+
+  // The angle the light's disc subtends from `point_m` (its half-angle, radians).
+  float AngularRadiusFrom(const Eigen::Vector3f& point_m) const {
+    if (type == LightType::kDirectional) return angular_radius_rad;
+    if (!(radius_m > 0.0f)) return 0.0f;
+    const float d = (position_m - point_m).norm();
+    return d > radius_m ? std::asin(radius_m / d) : 1.5707964f;  // inside the light: a hemisphere
+  }
 
   Eigen::Vector3f DirectionFrom(const Eigen::Vector3f& point_m) const {
     if (type == LightType::kDirectional) return direction;
@@ -81,8 +94,9 @@ class GlobalAppearance final : public Appearance {
   Eigen::Vector3f normal(size_t leaf) const { return DecodeOctahedral(normal_[leaf]); }
   uint16_t material(size_t leaf) const { return material_[leaf]; }
   uint8_t visible_lights(size_t leaf) const { return visible_[leaf]; }
-  // The global lobes of the leaf as Phong lobes (exact for the Phong shape; for Blinn-Phong the
-  // usual equivalent, a quarter of the exponent, for PLY export and display).
+  // The global lobes of the leaf as Phong lobes, for PLY export and display: exact for the
+  // Phong shape and a point light; for Blinn-Phong the usual equivalent, a quarter of the
+  // exponent; for a light with a size, the bell of the same half-width (it has no flat top).
   std::vector<PhongLobe> EffectiveLobes(size_t leaf) const;
   bool UsesGlobalLobes(size_t leaf) const;
 

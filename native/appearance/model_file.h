@@ -22,7 +22,7 @@
 namespace lumitree {
 
 // 2: auto models store the global appearance (appearance/global_appearance.h); global added.
-inline constexpr uint32_t kModelFormatVersion = 2;
+inline constexpr uint32_t kModelFormatVersion = 3;  // 3: lights have a size
 inline constexpr size_t kModelHeaderBytes = 32;
 
 // The file's size for this model, without writing it.

@@ -7,6 +7,16 @@
 //    simplest microfacet form): cos^n of the angle between the normal and the half vector of
 //    light and view.
 // Both are 0 where the light or the viewer is behind the surface.
+//
+// Lights have a size (issue 5; not in the seed, whose lights are points). A sphere light of
+// radius r at distance d subtends the angle beta = asin(r / d), and a near-mirror shows its disc:
+// a flat-topped highlight with a hard edge (sharp_highlight's, measured in its EXRs: a plateau at
+// 6-8 falling to the background within one pixel), which no single cos^n bell matches. The lobe
+// is therefore flat over the disc and falls off from its edge: cos^n(max(0, theta - beta)), theta
+// the angle the point light's lobe uses. This is the "representative point" approximation of
+// Karis (Real Shading in Unreal Engine 4, 2013), which takes the light direction closest to the
+// reflected ray; for Blinn-Phong the half vector turns half as far, so beta / 2. beta = 0 is the
+// point light exactly.
 #pragma once
 
 #include <cmath>
@@ -39,9 +49,27 @@ Eigen::Matrix<S, 3, 1> Reflect(const Eigen::Matrix<S, 3, 1>& v, const Eigen::Mat
   return S(2) * n.dot(v) * n - v;
 }
 
-// n, l, v: unit normal, unit direction towards the light, unit direction towards the viewer.
+// cos^n(max(0, theta - beta)) from c = cos(theta): 1 over the disc (theta <= beta), and below
+// it cos(theta - beta) = c cos(beta) + sin(theta) sin(beta). sin(theta) = sqrt(1 - c^2) is only
+// taken where c < cos(beta) < 1, so its derivative stays finite.
 template <typename T>
-T SpecularFalloff(LobeShape shape, const T* n, const T* l, const T* v, const T& exponent) {
+T DiscFalloff(const T& c, const T& exponent, const T& beta) {
+  if (!(beta > T(0.0))) return PhongFalloff(c, exponent);
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T cos_beta = cos(beta);
+  if (c >= cos_beta) return T(1.0);
+  if (c <= T(-1.0)) return T(0.0);  // rounding past the antipode; the lobe is 0 there anyway
+  const T sin_theta = sqrt(T(1.0) - c * c);
+  return PhongFalloff(c * cos_beta + sin_theta * sin(beta), exponent);
+}
+
+// n, l, v: unit normal, unit direction towards the light (its centre), unit direction towards
+// the viewer. angular_radius_rad: the light's beta as seen from the point (0: a point light).
+template <typename T>
+T SpecularFalloff(LobeShape shape, const T* n, const T* l, const T* v, const T& exponent,
+                  const T& angular_radius_rad) {
   using std::sqrt;
   const T nl = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
   const T nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
@@ -49,13 +77,13 @@ T SpecularFalloff(LobeShape shape, const T* n, const T* l, const T* v, const T& 
   if (shape == LobeShape::kPhong) {
     // v . (2 (n.l) n - l)
     const T c = T(2.0) * nl * nv - (l[0] * v[0] + l[1] * v[1] + l[2] * v[2]);
-    return PhongFalloff(c, exponent);
+    return DiscFalloff(c, exponent, angular_radius_rad);
   }
   const T h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
   const T len_sq = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
   if (len_sq <= T(1e-24)) return T(0.0);
   const T c = (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / sqrt(len_sq);
-  return PhongFalloff(c, exponent);
+  return DiscFalloff(c, exponent, T(0.5) * angular_radius_rad);
 }
 
 }  // namespace lumitree

@@ -1,5 +1,6 @@
 #include "scene/global_fit.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "appearance/lobe_appearance.h"
@@ -48,12 +49,25 @@ nlohmann::json GlobalFitReport::ToJson() const {
     }
     lj.push_back(j);
   }
+  nlohmann::json rj = nlohmann::json::array();
+  for (const auto& r : refinements) {
+    nlohmann::json j = {{"light", r.light}, {"material", r.material}, {"samples", r.samples},
+                        {"cost_before", r.cost_before}, {"cost_after", r.cost_after}};
+    if (r.result.type == LightType::kPoint) {
+      j["position"] = {r.result.position_m.x(), r.result.position_m.y(), r.result.position_m.z()};
+      j["radius_m"] = r.result.radius_m;
+    } else {
+      j["direction"] = {r.result.direction.x(), r.result.direction.y(), r.result.direction.z()};
+      j["angular_radius_rad"] = r.result.angular_radius_rad;
+    }
+    rj.push_back(j);
+  }
   return {{"seconds", {{"per_point_fit", per_point_s}, {"normals", normals_s}, {"lights", lights_s},
                        {"materials", materials_s}, {"visibility", visibility_s},
-                       {"material_fit", material_fit_s}}},
+                       {"material_fit", material_fit_s}, {"light_refine", light_refine_s}}},
           {"rays", rays}, {"normal_fallbacks", normal_fallbacks}, {"lights", lj},
           {"materials", materials}, {"specular_materials", specular_materials},
-          {"leaves_with_global_lobes", leaves_with_global_lobes}};
+          {"leaves_with_global_lobes", leaves_with_global_lobes}, {"refinements", rj}};
 }
 
 Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
@@ -129,7 +143,7 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   t0 = std::chrono::steady_clock::now();
   VisibilityOptions vo = g.visibility;
   vo.threads = options.threads;
-  const std::vector<uint8_t> visible =
+  std::vector<uint8_t> visible =
       LightVisibility(lf.octree, model.position_m, normals.normal, lights, vo, wanted);
   gr->visibility_s = Since(t0);
 
@@ -144,8 +158,43 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
     }
     materials[m] = FitMaterial(lf, in, members[m], clusters.mean_rgb[m], g.material_fit).material;
   });
-  for (const auto& m : materials) gr->specular_materials += m.specular();
   gr->material_fit_s = Since(t0);
+
+  // Light refinement, where a sharp material shows a light's disc: each light by the sharpest
+  // specular material that sees it. Then shadows again (the lights moved), and every other
+  // candidate material again with the refined lights.
+  t0 = std::chrono::steady_clock::now();
+  const Eigen::AlignedBox3d scene_box = box;
+  std::vector<bool> refined_material(members.size(), false);
+  for (size_t k = 0; k < lights.size(); ++k) {
+    size_t best = members.size();
+    for (size_t m = 0; m < members.size(); ++m) {
+      if (!materials[m].specular() || materials[m].exponent < g.light_refine.min_exponent) continue;
+      const bool sees = std::any_of(members[m].begin(), members[m].end(),
+                                    [&](size_t i) { return (visible[i] >> k) & 1u; });
+      if (sees && (best == members.size() || materials[m].exponent > materials[best].exponent)) best = m;
+    }
+    if (best == members.size()) continue;
+    LightRefineOptions ro = g.light_refine;
+    ro.threads = options.threads;
+    const LightRefineResult r = RefineLight(lf, in, k, members[best], materials[best], scene_box, ro);
+    if (!r.refined) continue;
+    lights[k] = r.light;
+    materials[best] = r.material;
+    refined_material[best] = true;
+    gr->refinements.push_back({k, best, r.samples, r.cost_before, r.cost_after, r.light});
+  }
+  if (!gr->refinements.empty()) {
+    visible = LightVisibility(lf.octree, model.position_m, normals.normal, lights, vo, wanted);
+    in.visible_lights = visible;
+    ParallelFor(members.size(), options.threads, [&](size_t m) {
+      if (candidate[m] && !refined_material[m]) {
+        materials[m] = FitMaterial(lf, in, members[m], clusters.mean_rgb[m], g.material_fit).material;
+      }
+    });
+  }
+  gr->light_refine_s = Since(t0);
+  for (const auto& m : materials) gr->specular_materials += m.specular();
 
   auto a = std::make_unique<GlobalAppearance>(method, lights, materials, method == Method::kAuto);
   for (size_t i = 0; i < leaves; ++i) {

@@ -2,7 +2,9 @@
 // auto for auto), then what makes highlights consistent across points:
 //   normals (lightfield/leaf_normals.h) -> rays from the per-point peaks (scene/light_rays.h) ->
 //   lights (scene/light_estimate.h) -> materials (scene/materials.h) -> shadows
-//   (scene/visibility.h) -> one lobe per material (scene/material_fit.h).
+//   (scene/visibility.h) -> one lobe per material (scene/material_fit.h) -> where a material is
+//   sharp, each light's position and size refined on its highlights (scene/light_refine.h),
+//   and then the shadows and the other materials again.
 // Without a light, the per-point model stands: global keeps the phong lobes, auto its own.
 #pragma once
 
@@ -11,6 +13,7 @@
 #include "fit/fit_model.h"
 #include "lightfield/leaf_normals.h"
 #include "scene/light_estimate.h"
+#include "scene/light_refine.h"
 #include "scene/material_fit.h"
 #include "scene/materials.h"
 #include "scene/visibility.h"
@@ -23,14 +26,21 @@ struct GlobalFitOptions {
   MaterialOptions materials;
   MaterialFitOptions material_fit;
   VisibilityOptions visibility;
+  LightRefineOptions light_refine;
 };
 
 struct GlobalFitReport {
   double per_point_s = 0, normals_s = 0, lights_s = 0, materials_s = 0, visibility_s = 0,
-         material_fit_s = 0;
+         material_fit_s = 0, light_refine_s = 0;
   size_t rays = 0, normal_fallbacks = 0, materials = 0, specular_materials = 0,
          leaves_with_global_lobes = 0;
   std::vector<EstimatedLight> lights;
+  struct Refinement {
+    size_t light = 0, material = 0, samples = 0;
+    double cost_before = 0, cost_after = 0;
+    SceneLight result;
+  };
+  std::vector<Refinement> refinements;  // accepted ones
   nlohmann::json ToJson() const;
 };
 

@@ -23,6 +23,38 @@ double Median(std::vector<double> v) {
 
 }  // namespace
 
+std::vector<MaterialSample> PickMaterialSamples(const LightField& lf, const MaterialFitInput& in,
+                                                std::span<const size_t> leaves, size_t max_samples) {
+  std::vector<MaterialSample> candidates, others;
+  for (size_t i : leaves) {
+    if (in.visible_lights[i] == 0) continue;
+    for (const LightFieldSample& s : lf.SamplesOf(i)) {
+      const double excess = (s.rgb - in.background_rgb[i]).maxCoeff();
+      (excess > kCandidateExcess ? candidates : others).push_back({i, &s});
+    }
+  }
+  std::vector<MaterialSample> picks = candidates;
+  if (picks.size() > max_samples) {
+    std::vector<MaterialSample> thinned;
+    for (size_t k = 0; k < max_samples; ++k) thinned.push_back(picks[k * picks.size() / max_samples]);
+    picks = std::move(thinned);
+  }
+  const size_t room = max_samples > picks.size() ? max_samples - picks.size() : 0;
+  const size_t stride = others.empty() || room == 0 ? 0 : std::max<size_t>(1, others.size() / room);
+  for (size_t k = 0; stride && k < others.size(); k += stride) picks.push_back(others[k]);
+  return picks;
+}
+
+std::vector<LitDirection> LitDirections(const MaterialFitInput& in, size_t leaf, int except) {
+  std::vector<LitDirection> out;
+  for (size_t k = 0; k < in.lights.size(); ++k) {
+    if (static_cast<int>(k) == except || !(in.visible_lights[leaf] & (1u << k))) continue;
+    const Eigen::Vector3f p = in.position_m[leaf];
+    out.push_back({in.lights[k].DirectionFrom(p).cast<double>(), in.lights[k].AngularRadiusFrom(p)});
+  }
+  return out;
+}
+
 MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
                               std::span<const size_t> leaves, const Eigen::Vector3f& mean_rgb,
                               const MaterialFitOptions& o) {
@@ -44,40 +76,16 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
   if (o.shape == LobeShape::kBlinnPhong) log_n += std::log(4.0);  // Blinn's n ~ 4 x Phong's
   double ks[3] = {Median(colours[0]), Median(colours[1]), Median(colours[2])};
 
-  // The samples: every highlight candidate, then an even stride of the others.
-  struct Pick { size_t leaf; const LightFieldSample* s; };
-  std::vector<Pick> candidates, others;
-  for (size_t i : leaves) {
-    if (in.visible_lights[i] == 0) continue;
-    for (const LightFieldSample& s : lf.SamplesOf(i)) {
-      const double excess = (s.rgb - in.background_rgb[i]).maxCoeff();
-      (excess > kCandidateExcess ? candidates : others).push_back({i, &s});
-    }
-  }
-  std::vector<Pick> picks = candidates;
-  if (picks.size() > o.max_samples) {
-    std::vector<Pick> thinned;
-    for (size_t k = 0; k < o.max_samples; ++k) thinned.push_back(picks[k * picks.size() / o.max_samples]);
-    picks = std::move(thinned);
-  }
-  const size_t room = o.max_samples > picks.size() ? o.max_samples - picks.size() : 0;
-  const size_t stride = others.empty() || room == 0 ? 0 : std::max<size_t>(1, others.size() / room);
-  for (size_t k = 0; stride && k < others.size(); k += stride) picks.push_back(others[k]);
+  const std::vector<MaterialSample> picks = PickMaterialSamples(lf, in, leaves, o.max_samples);
   if (picks.empty()) return out;
 
   ceres::Problem::Options po;
   ceres::Problem problem(po);
   double cost_without = 0.0;
   ceres::HuberLoss without_loss(kHuberScale);
-  for (const Pick& p : picks) {
-    std::vector<Eigen::Vector3d> to_lights;
-    for (size_t k = 0; k < in.lights.size(); ++k) {
-      if (in.visible_lights[p.leaf] & (1u << k)) {
-        to_lights.push_back(in.lights[k].DirectionFrom(in.position_m[p.leaf]).cast<double>());
-      }
-    }
+  for (const MaterialSample& p : picks) {
     const Eigen::Vector3d bg = in.background_rgb[p.leaf].cast<double>();
-    const Eigen::Vector3d obs = p.s->rgb.cast<double>();
+    const Eigen::Vector3d obs = p.sample->rgb.cast<double>();
     double rho[3];
     const Eigen::Vector3d compressed = obs.cwiseMax(0.0).array().log1p().matrix() -
                                        bg.cwiseMax(0.0).array().log1p().matrix();
@@ -85,8 +93,8 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
     cost_without += 0.5 * rho[0];
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(new SpecularSampleCost(
-            o.shape, in.normal[p.leaf].cast<double>(), std::move(to_lights),
-            p.s->dir_to_camera.cast<double>(), bg, obs)),
+            o.shape, in.normal[p.leaf].cast<double>(), LitDirections(in, p.leaf),
+            p.sample->dir_to_camera.cast<double>(), bg, obs)),
         new ceres::HuberLoss(kHuberScale), &log_n, ks);
   }
   problem.SetParameterLowerBound(&log_n, 0, 0.0);

@@ -12,6 +12,7 @@
 
 #include "appearance/global_appearance.h"
 #include "lightfield/light_field.h"
+#include "scene/specular_cost.h"
 
 namespace lumitree {
 
@@ -37,6 +38,19 @@ struct MaterialFitResult {
   double cost_before = 0.0, cost_after = 0.0;  // without the lobe / with it
   bool fitted = false;
 };
+
+// The samples a material's fit uses: every highlight candidate of its lit leaves (more than
+// kCandidateExcess above the background), then an even stride of the others, `max_samples` in
+// all.
+struct MaterialSample {
+  size_t leaf;
+  const LightFieldSample* sample;
+};
+std::vector<MaterialSample> PickMaterialSamples(const LightField& lf, const MaterialFitInput& in,
+                                                std::span<const size_t> leaves, size_t max_samples);
+
+// The lights leaf `leaf` sees, as it sees them; `except` (an index into in.lights) left out.
+std::vector<LitDirection> LitDirections(const MaterialFitInput& in, size_t leaf, int except = -1);
 
 MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
                               std::span<const size_t> leaves, const Eigen::Vector3f& mean_rgb,

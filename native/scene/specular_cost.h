@@ -6,48 +6,114 @@
 // shows once it saturates. Measured at 256 px, highlight PSNR of global: sharp_highlight 9.36 ->
 // 9.76 dB, glossy_spheres 23.82 -> 23.93 dB, two_lights 24.64 -> 24.62 dB. The parameters are
 // the exponent's logarithm (so that one step means the same from n = 1 to 10^4, and n stays
-// positive) and the specular colour.
+// positive) and the specular colour; LightSampleCost (the light refinement, scene/light_refine.h)
+// adds one light's position or direction and its size.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "appearance/global_appearance.h"
 #include "appearance/specular_lobe.h"
 
 namespace lumitree {
 
+// A light as one leaf sees it: the unit direction to its centre and its angular radius.
+struct LitDirection {
+  Eigen::Vector3d to_light;
+  double angular_radius_rad = 0.0;
+};
+
+// log(1 + observed) - log(1 + background + ks * falloff), per channel.
+template <typename T>
+void CompressedResidual(const Eigen::Vector3d& observed, const Eigen::Vector3d& background,
+                        const T* specular_rgb, const T& falloff, T* r) {
+  using std::log1p;
+  for (int c = 0; c < 3; ++c) {
+    r[c] = T(std::log1p(std::max(observed[c], 0.0))) -
+           log1p(T(std::max(background[c], 0.0)) + specular_rgb[c] * falloff);
+  }
+}
+
+// The summed falloff of lights held fixed.
+template <typename T>
+T FixedLightsFalloff(LobeShape shape, const T* n, const T* v, const std::vector<LitDirection>& lights,
+                     const T& exponent) {
+  T falloff(0.0);
+  for (const LitDirection& l : lights) {
+    const T lt[3] = {T(l.to_light.x()), T(l.to_light.y()), T(l.to_light.z())};
+    falloff += SpecularFalloff(shape, n, lt, v, exponent, T(l.angular_radius_rad));
+  }
+  return falloff;
+}
+
 struct SpecularSampleCost {
-  SpecularSampleCost(LobeShape shape, const Eigen::Vector3d& normal, std::vector<Eigen::Vector3d> to_lights,
+  SpecularSampleCost(LobeShape shape, const Eigen::Vector3d& normal, std::vector<LitDirection> lights,
                      const Eigen::Vector3d& to_camera, const Eigen::Vector3d& background,
                      const Eigen::Vector3d& observed)
-      : shape(shape), normal(normal), to_lights(std::move(to_lights)), to_camera(to_camera),
+      : shape(shape), normal(normal), lights(std::move(lights)), to_camera(to_camera),
         background(background), observed(observed) {}
 
   template <typename T>
   bool operator()(const T* log_exponent, const T* specular_rgb, T* r) const {
     using std::exp;
-    const T exponent = exp(log_exponent[0]);
     const T n[3] = {T(normal.x()), T(normal.y()), T(normal.z())};
     const T v[3] = {T(to_camera.x()), T(to_camera.y()), T(to_camera.z())};
-    T falloff(0.0);
-    for (const Eigen::Vector3d& l : to_lights) {
-      const T lt[3] = {T(l.x()), T(l.y()), T(l.z())};
-      falloff += SpecularFalloff(shape, n, lt, v, exponent);
-    }
-    using std::log1p;
-    for (int c = 0; c < 3; ++c) {
-      r[c] = T(std::log1p(std::max(observed[c], 0.0))) -
-             log1p(T(std::max(background[c], 0.0)) + specular_rgb[c] * falloff);
-    }
+    const T falloff = FixedLightsFalloff(shape, n, v, lights, exp(log_exponent[0]));
+    CompressedResidual(observed, background, specular_rgb, falloff, r);
     return true;
   }
 
   LobeShape shape;
   Eigen::Vector3d normal;
-  std::vector<Eigen::Vector3d> to_lights;
+  std::vector<LitDirection> lights;
+  Eigen::Vector3d to_camera, background, observed;
+};
+
+// The same residual with one light free: `light` is a point light's position (metres) or a
+// directional light's direction (any length; a SphereManifold keeps it unit), `size` its radius
+// (metres) or angular radius (radians). The leaf's other lights stay fixed.
+struct LightSampleCost {
+  LightSampleCost(LobeShape shape, LightType type, const Eigen::Vector3d& position_m,
+                  const Eigen::Vector3d& normal, std::vector<LitDirection> other_lights,
+                  const Eigen::Vector3d& to_camera, const Eigen::Vector3d& background,
+                  const Eigen::Vector3d& observed)
+      : shape(shape), type(type), position_m(position_m), normal(normal),
+        other_lights(std::move(other_lights)), to_camera(to_camera), background(background),
+        observed(observed) {}
+
+  template <typename T>
+  bool operator()(const T* light, const T* size, const T* log_exponent, const T* specular_rgb,
+                  T* r) const {
+    using std::asin;
+    using std::exp;
+    using std::sqrt;
+    T d[3];
+    for (int c = 0; c < 3; ++c) d[c] = type == LightType::kPoint ? light[c] - T(position_m[c]) : light[c];
+    const T len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(len > T(1e-9))) return false;
+    const T l[3] = {d[0] / len, d[1] / len, d[2] / len};
+    T beta = size[0];
+    if (type == LightType::kPoint) {
+      beta = size[0] < len ? asin(size[0] / len) : T(0.5 * std::numbers::pi);
+    }
+    const T n[3] = {T(normal.x()), T(normal.y()), T(normal.z())};
+    const T v[3] = {T(to_camera.x()), T(to_camera.y()), T(to_camera.z())};
+    const T exponent = exp(log_exponent[0]);
+    const T falloff =
+        SpecularFalloff(shape, n, l, v, exponent, beta) + FixedLightsFalloff(shape, n, v, other_lights, exponent);
+    CompressedResidual(observed, background, specular_rgb, falloff, r);
+    return true;
+  }
+
+  LobeShape shape;
+  LightType type;
+  Eigen::Vector3d position_m, normal;
+  std::vector<LitDirection> other_lights;
   Eigen::Vector3d to_camera, background, observed;
 };
 

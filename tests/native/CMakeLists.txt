@@ -28,4 +28,5 @@ lumitree_test(fit_test
   DEPS lumitree_fit)
 lumitree_test(scene_test
   SOURCES scene/light_estimate_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
+          scene/light_refine_test.cc
   DEPS lumitree_scene)

@@ -51,6 +51,49 @@ TEST_F(GlobalAppearanceTest, ShadowedOrBackFacingGivesTheBackground) {
   EXPECT_EQ(lit.Radiance(0, bg_, Eigen::Vector3d(0.0, 0.0, -1.0)), bg_);  // viewer below
 }
 
+// A sphere light of radius 0.5 m at 5 m subtends beta = asin(0.1) = 5.74 deg: the lobe is flat at
+// its peak up to beta from the mirror direction, then cos^n(theta - beta).
+TEST(DiscFalloff, FlatOverTheDiscThenThePhongBellFromItsEdge) {
+  const double beta = std::asin(0.1), n = 200.0;
+  for (double theta_deg : {0.0, 2.0, 5.7}) {
+    EXPECT_DOUBLE_EQ(DiscFalloff(std::cos(theta_deg * M_PI / 180), n, beta), 1.0) << theta_deg;
+  }
+  for (double theta : {beta + 0.01, beta + 0.1, 1.0, 2.0}) {
+    EXPECT_NEAR(DiscFalloff(std::cos(theta), n, beta), PhongFalloff(std::cos(theta - beta), n), 1e-12) << theta;
+  }
+  // Continuous at the edge, the point light at beta = 0, and finite at the poles of c.
+  EXPECT_NEAR(DiscFalloff(std::cos(beta + 1e-9), n, beta), 1.0, 1e-6);
+  EXPECT_DOUBLE_EQ(DiscFalloff(0.9, n, 0.0), PhongFalloff(0.9, n));
+  for (double c : {-1.0, -1.0 - 1e-15, 1.0, 1.0 + 1e-15}) {
+    const double f = DiscFalloff(c, 1e4, beta);
+    EXPECT_TRUE(std::isfinite(f) && f >= 0.0 && f <= 1.0) << c;
+  }
+}
+
+TEST_F(GlobalAppearanceTest, ASizedLightGivesAFlatToppedHighlight) {
+  GlobalAppearance point = Make(LobeShape::kPhong, 1);
+  SceneLight light;
+  light.position_m = Eigen::Vector3f(3.0f, 0.0f, 4.0f);
+  light.radius_m = 0.5f;  // at 5 m: beta = 5.74 deg
+  SceneMaterial m;
+  m.specular_rgb = Eigen::Vector3f(0.5f, 0.25f, 1.0f);
+  m.exponent = 200.0f;
+  GlobalAppearance a(Method::kGlobal, {light}, {m}, false);
+  a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
+  a.AttachPositions(position_);
+  const double base = std::atan2(0.8, -0.6);
+  auto at = [&](const GlobalAppearance& g, double off_deg) {
+    const double t = base + off_deg * M_PI / 180;
+    return g.Radiance(0, bg_, Eigen::Vector3d(std::cos(t), 0.0, std::sin(t))).z() - bg_.z();
+  };
+  EXPECT_NEAR(at(a, 5.0), 1.0f, 1e-5);  // inside the disc: the full colour
+  EXPECT_NEAR(at(point, 5.0), std::pow(std::cos(5.0 * M_PI / 180), 200.0), 1e-4);  // 0.47
+  EXPECT_NEAR(at(a, 15.74), std::pow(std::cos(10.0 * M_PI / 180), 200.0), 1e-3);
+  // For display, the bell of the same half-width: beta + acos(0.5^(1/200)) = 10.5 deg.
+  const float n_eq = a.EffectiveLobes(0)[0].exponent;
+  EXPECT_NEAR(std::pow(std::cos(10.5 * M_PI / 180), n_eq), 0.5, 0.02);
+}
+
 TEST(OctahedralNormals, RoundTripWithinATenthOfAMilliradian) {
   double worst = 0.0;
   for (int i = 0; i < 2000; ++i) {

@@ -94,6 +94,8 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
   point.position_m = Eigen::Vector3f(2.0f, -3.0f, 4.0f);
   sun.type = LightType::kDirectional;
   sun.direction = Eigen::Vector3f(0.0f, 0.6f, 0.8f);
+  point.radius_m = 0.3f;             // lights with a size: the flat-topped lobe
+  sun.angular_radius_rad = 0.0047f;
   SceneMaterial phong, blinn;
   phong.specular_rgb = Eigen::Vector3f(0.5f, 0.4f, 0.3f);
   phong.exponent = 120.0f;

@@ -15,7 +15,7 @@ namespace {
 TEST(SpecularCost, HandComputedResidual) {
   // Normal +Z, light and viewer mirrored about it: the Phong lobe is at its peak, 1.
   const Eigen::Vector3d n = Eigen::Vector3d::UnitZ(), l(0.6, 0.0, 0.8), v(-0.6, 0.0, 0.8);
-  const SpecularSampleCost c(LobeShape::kPhong, n, {l}, v, Eigen::Vector3d(0.1, 0.1, 0.1),
+  const SpecularSampleCost c(LobeShape::kPhong, n, {{l, 0.0}}, v, Eigen::Vector3d(0.1, 0.1, 0.1),
                              Eigen::Vector3d(0.6, 0.4, 0.3));
   double log_n = std::log(50.0), ks[3] = {0.5, 0.3, 0.1}, r[3];
   c(&log_n, ks, r);
@@ -23,7 +23,7 @@ TEST(SpecularCost, HandComputedResidual) {
   EXPECT_NEAR(r[1], 0.0, 1e-12);
   EXPECT_NEAR(r[2], std::log(1.3) - std::log(1.2), 1e-12);
   // The viewer below the surface: no lobe, the residual is the excess over the background.
-  const SpecularSampleCost below(LobeShape::kBlinnPhong, n, {l}, Eigen::Vector3d(0, 0, -1),
+  const SpecularSampleCost below(LobeShape::kBlinnPhong, n, {{l, 0.0}}, Eigen::Vector3d(0, 0, -1),
                                  Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.6, 0.4, 0.3));
   below(&log_n, ks, r);
   EXPECT_NEAR(r[0], std::log(1.6) - std::log(1.1), 1e-12);
@@ -40,7 +40,7 @@ TEST(SpecularCost, GradientChecks) {
                                      Eigen::Vector3d(-0.99, 0.0, 0.087)}) {
       for (double exponent : {2.0, 100.0, 1e4}) {
         ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3> cost(new SpecularSampleCost(
-            shape, n, {l}, v.normalized(), Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
+            shape, n, {{l, 0.0}}, v.normalized(), Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
         const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
         ceres::GradientChecker checker(&cost, no_manifolds, nd);
         double log_n = std::log(exponent), ks[3] = {0.5, 0.4, 0.3};
@@ -76,7 +76,7 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
     for (int view = 0; view < 64; ++view) {
       // Views scattered around the mirror direction, some near the peak.
       const Eigen::Vector3d v = (mirror + 0.6 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
-      const double f = SpecularFalloff(shape, n.data(), l.data(), v.data(), exponent);
+      const double f = SpecularFalloff(shape, n.data(), l.data(), v.data(), exponent, 0.0);
       LightFieldSample s;
       s.rgb = (Eigen::Vector3d(0.2, 0.1, 0.05) + ks * f).cast<float>();
       s.dir_to_camera = v.cast<float>();
