@@ -59,6 +59,11 @@ int main(int argc, char** argv) {
   c_rec->add_option("--max-lights", rec.global.lights.max_lights,
                     "global/auto: at most this many lights (1 to 8)")
       ->capture_default_str()->check(CLI::Range(1, 8));
+  c_rec->add_option("--refine-lights-min-exponent", rec.global.light_refine.min_exponent,
+                    "global/auto: refine each light's position and size on the sharpest material "
+                    "that sees it, if its exponent is at least this (above 1e4, the exponent's "
+                    "bound: never)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
 
   RenderCommandOptions ren;
   auto* c_ren = app.add_subcommand("render", "render dataset cameras from a model");

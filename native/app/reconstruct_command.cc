@@ -48,6 +48,22 @@ Status RunReconstruct(const ReconstructOptions& o) {
                  global.rays, global.lights.size(), global.materials, global.specular_materials,
                  global.leaves_with_global_lobes, global.normals_s, global.lights_s,
                  global.materials_s, global.visibility_s, global.material_fit_s);
+    for (const auto& r : global.refinements) {
+      const SceneLight& l = r.result;
+      if (l.type == LightType::kPoint) {
+        std::fprintf(stderr,
+                     "reconstruct: light %zu refined on %zu samples of %zu material(s): at (%.3f, "
+                     "%.3f, %.3f) m, radius %.3f m (%.2f s with shadows and refits)\n",
+                     r.light, r.samples, r.materials.size(), l.position_m.x(), l.position_m.y(),
+                     l.position_m.z(), l.radius_m, global.light_refine_s);
+      } else {
+        std::fprintf(stderr,
+                     "reconstruct: light %zu refined on %zu samples of %zu material(s): towards "
+                     "(%.3f, %.3f, %.3f), angular radius %.4f rad (%.2f s with shadows and refits)\n",
+                     r.light, r.samples, r.materials.size(), l.direction.x(), l.direction.y(),
+                     l.direction.z(), l.angular_radius_rad, global.light_refine_s);
+      }
+    }
   }
   std::fprintf(stderr,
                "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "

@@ -13,9 +13,9 @@
 // a flat-topped highlight with a hard edge (sharp_highlight's, measured in its EXRs: a plateau at
 // 6-8 falling to the background within one pixel), which no single cos^n bell matches. The lobe
 // is therefore flat over the disc and falls off from its edge: cos^n(max(0, theta - beta)), theta
-// the angle the point light's lobe uses. This is the "representative point" approximation of
-// Karis (Real Shading in Unreal Engine 4, 2013), which takes the light direction closest to the
-// reflected ray; for Blinn-Phong the half vector turns half as far, so beta / 2. beta = 0 is the
+// the angle the point light's lobe uses (for broad lobes a smaller flat top, FlatTopRad). This is
+// the "representative point" approximation of Karis (Real Shading in Unreal Engine 4, 2013),
+// which takes the light direction closest to the reflected ray; for Blinn-Phong the half vector turns half as far, so beta / 2. beta = 0 is the
 // point light exactly.
 #pragma once
 
@@ -49,15 +49,27 @@ Eigen::Matrix<S, 3, 1> Reflect(const Eigen::Matrix<S, 3, 1>& v, const Eigen::Mat
   return S(2) * n.dot(v) * n - v;
 }
 
-// cos^n(max(0, theta - beta)) from c = cos(theta): 1 over the disc (theta <= beta), and below
-// it cos(theta - beta) = c cos(beta) + sin(theta) sin(beta). sin(theta) = sqrt(1 - c^2) is only
-// taken where c < cos(beta) < 1, so its derivative stays finite.
+// The flat top's angular radius for a light of angular radius beta: beta where the bell is much
+// narrower than the disc, shrinking to 0 where it is much broader (its variance 1/n against
+// beta^2): beta^3 / (beta^2 + 1/n). A broad lobe convolved with a small disc is a slightly broader
+// bell, not a plateau, and its fitted exponent absorbs the widening. Measured on an unseen
+// two-sphere scene (a mirror, n ~ 3000, and a glossy sphere, n ~ 50; 256 px): highlight PSNR 20.11
+// dB with the plain beta, 20.28 dB with this; sharp_highlight 13.91 dB either way.
 template <typename T>
-T DiscFalloff(const T& c, const T& exponent, const T& beta) {
-  if (!(beta > T(0.0))) return PhongFalloff(c, exponent);
+T FlatTopRad(const T& beta_rad, const T& exponent) {
+  return beta_rad * beta_rad * beta_rad / (beta_rad * beta_rad + T(1.0) / exponent);
+}
+
+// cos^n(max(0, theta - b)) from c = cos(theta), b = FlatTopRad(beta, n): 1 over the flat top
+// (theta <= b), and beyond it cos(theta - b) = c cos(b) + sin(theta) sin(b). sin(theta) =
+// sqrt(1 - c^2) is only taken where c < cos(b) < 1, so its derivative stays finite.
+template <typename T>
+T DiscFalloff(const T& c, const T& exponent, const T& beta_rad) {
+  if (!(beta_rad > T(0.0))) return PhongFalloff(c, exponent);
   using std::cos;
   using std::sin;
   using std::sqrt;
+  const T beta = FlatTopRad(beta_rad, exponent);
   const T cos_beta = cos(beta);
   if (c >= cos_beta) return T(1.0);
   if (c <= T(-1.0)) return T(0.0);  // rounding past the antipode; the lobe is 0 there anyway

@@ -51,7 +51,7 @@ nlohmann::json GlobalFitReport::ToJson() const {
   }
   nlohmann::json rj = nlohmann::json::array();
   for (const auto& r : refinements) {
-    nlohmann::json j = {{"light", r.light}, {"material", r.material}, {"samples", r.samples},
+    nlohmann::json j = {{"light", r.light}, {"materials", r.materials}, {"samples", r.samples},
                         {"cost_before", r.cost_before}, {"cost_after", r.cost_after}};
     if (r.result.type == LightType::kPoint) {
       j["position"] = {r.result.position_m.x(), r.result.position_m.y(), r.result.position_m.z()};
@@ -160,29 +160,35 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   });
   gr->material_fit_s = Since(t0);
 
-  // Light refinement, where a sharp material shows a light's disc: each light by the sharpest
-  // specular material that sees it. Then shadows again (the lights moved), and every other
-  // candidate material again with the refined lights.
+  // Light refinement, where a sharp material shows a light's disc: each light with every
+  // specular material that sees it (scene/light_refine.h). Then shadows again (the lights
+  // moved), and every other candidate material again with the refined lights.
   t0 = std::chrono::steady_clock::now();
   const Eigen::AlignedBox3d scene_box = box;
   std::vector<bool> refined_material(members.size(), false);
   for (size_t k = 0; k < lights.size(); ++k) {
-    size_t best = members.size();
+    std::vector<size_t> seeing;
+    float sharpest = 0.0f;
     for (size_t m = 0; m < members.size(); ++m) {
-      if (!materials[m].specular() || materials[m].exponent < g.light_refine.min_exponent) continue;
-      const bool sees = std::any_of(members[m].begin(), members[m].end(),
-                                    [&](size_t i) { return (visible[i] >> k) & 1u; });
-      if (sees && (best == members.size() || materials[m].exponent > materials[best].exponent)) best = m;
+      if (!materials[m].specular()) continue;
+      if (std::any_of(members[m].begin(), members[m].end(), [&](size_t i) { return (visible[i] >> k) & 1u; })) {
+        seeing.push_back(m);
+        sharpest = std::max(sharpest, materials[m].exponent);
+      }
     }
-    if (best == members.size()) continue;
+    if (sharpest < g.light_refine.min_exponent) continue;
+    std::vector<RefineMaterial> refine;
+    for (size_t m : seeing) refine.push_back({members[m], materials[m]});
     LightRefineOptions ro = g.light_refine;
     ro.threads = options.threads;
-    const LightRefineResult r = RefineLight(lf, in, k, members[best], materials[best], scene_box, ro);
+    const LightRefineResult r = RefineLight(lf, in, k, refine, scene_box, ro);
     if (!r.refined) continue;
     lights[k] = r.light;
-    materials[best] = r.material;
-    refined_material[best] = true;
-    gr->refinements.push_back({k, best, r.samples, r.cost_before, r.cost_after, r.light});
+    for (size_t j = 0; j < seeing.size(); ++j) {
+      materials[seeing[j]] = r.materials[j];
+      refined_material[seeing[j]] = true;
+    }
+    gr->refinements.push_back({k, seeing, r.samples, r.cost_before, r.cost_after, r.light});
   }
   if (!gr->refinements.empty()) {
     visible = LightVisibility(lf.octree, model.position_m, normals.normal, lights, vo, wanted);

@@ -36,7 +36,9 @@ struct GlobalFitReport {
          leaves_with_global_lobes = 0;
   std::vector<EstimatedLight> lights;
   struct Refinement {
-    size_t light = 0, material = 0, samples = 0;
+    size_t light = 0;
+    std::vector<size_t> materials;  // refitted with it
+    size_t samples = 0;
     double cost_before = 0, cost_after = 0;
     SceneLight result;
   };

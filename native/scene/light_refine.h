@@ -3,16 +3,22 @@
 // The rays of scene/light_estimate.h come from per-point peaks: a sharp highlight gives few of
 // them (sharp_highlight at 256 px: 19 leaves, from a cap that spans ~7 deg seen from the light),
 // so the light's depth along them is poorly fixed (9.4% position error there). Every sample of
-// the sharpest material that sees the light also says where the highlight's edge is. This step
-// fits the light's position (or direction) and its size together with that material's exponent
-// and colour to those samples, with the residual and Huber loss of the material fit
-// (scene/specular_cost.h, LightSampleCost): a small photometric bundle adjustment. It runs only
-// where some specular material is at least `min_exponent` sharp: a broad lobe convolved with a
-// small disc looks like a slightly broader lobe, so it fixes neither the size nor the position
-// better than the rays did, and the scene does not call for it.
+// a specular material that sees the light also says where the highlight's edge is. This step
+// fits the light's position (or direction) and its size together with the exponent and colour of
+// every specular material that sees it, to those materials' samples, with the residual and Huber
+// loss of the material fit (scene/specular_cost.h, LightSampleCost): a small photometric bundle
+// adjustment. All of them, not only the sharp one: one small mirror sphere alone fixes the
+// light's direction and angular size but hardly its distance (measured on an unseen two-sphere
+// scene at 128 px: the mirror alone took the light from 3.7% to 9% error), while the broader
+// lobes across the scene triangulate it. It runs only where some specular material is at least
+// `min_exponent` sharp: a broad lobe convolved with a small disc looks like a slightly broader
+// lobe, so broad lobes alone fix neither the size nor the position better than the rays did
+// (glossy_spheres, sharpest n = 149: the light went from 1.3% to 4% error), and the scene does
+// not call for it.
 #pragma once
 
 #include <span>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -30,18 +36,24 @@ struct LightRefineOptions {
   int threads = 1;
 };
 
+// A material that sees the light: its leaves, and its lobe as fitted so far.
+struct RefineMaterial {
+  std::span<const size_t> leaves;
+  SceneMaterial material;
+};
+
 struct LightRefineResult {
   bool refined = false;
   SceneLight light;
-  SceneMaterial material;
+  std::vector<SceneMaterial> materials;  // as `materials`, refitted with the light
   size_t samples = 0;
   double cost_before = 0.0, cost_after = 0.0;
 };
 
-// Refines in.lights[light] over the samples of the material's `leaves` (those that see it),
-// starting from the light and the material as they are.
+// Refines in.lights[light] over the samples of every given material's leaves that see it, each
+// material with its own exponent and colour, starting from the light and materials as they are.
 LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, size_t light,
-                              std::span<const size_t> leaves, const SceneMaterial& material,
+                              std::span<const RefineMaterial> materials,
                               const Eigen::AlignedBox3d& scene, const LightRefineOptions& options);
 
 }  // namespace lumitree

@@ -111,7 +111,8 @@ def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_pa
     """At 64 px only 3 leaves of the mirror sphere show its highlight to a ring camera: too few
     to place the light (measured: one directional light 5 deg off the true direction, and one
     spurious point light). What must hold: global loses nothing against phong. The 256 px
-    figures (+4.3 dB on interpolation views) are in the issue note."""
+    figures (+7.2 dB on interpolation views, with the light refined on the mirror) are in the
+    issue note."""
     ds = datasets["sharp_highlight"]
     phong, _ = run(tmp_path, ds, "phong")
     glob, info = run(tmp_path, ds, "global")

@@ -51,18 +51,21 @@ TEST_F(GlobalAppearanceTest, ShadowedOrBackFacingGivesTheBackground) {
   EXPECT_EQ(lit.Radiance(0, bg_, Eigen::Vector3d(0.0, 0.0, -1.0)), bg_);  // viewer below
 }
 
-// A sphere light of radius 0.5 m at 5 m subtends beta = asin(0.1) = 5.74 deg: the lobe is flat at
-// its peak up to beta from the mirror direction, then cos^n(theta - beta).
+// A sphere light of radius 0.5 m at 5 m subtends beta = asin(0.1) = 5.74 deg. A sharp lobe
+// (n = 1e4) is flat at its peak up to nearly beta from the mirror direction, then cos^n(theta - b).
 TEST(DiscFalloff, FlatOverTheDiscThenThePhongBellFromItsEdge) {
-  const double beta = std::asin(0.1), n = 200.0;
-  for (double theta_deg : {0.0, 2.0, 5.7}) {
-    EXPECT_DOUBLE_EQ(DiscFalloff(std::cos(theta_deg * M_PI / 180), n, beta), 1.0) << theta_deg;
+  const double beta = std::asin(0.1), n = 1e4;
+  const double b = FlatTopRad(beta, n);
+  EXPECT_NEAR(b, beta, 0.01 * beta);  // 1/n = 1e-4 against beta^2 = 0.01
+  for (double theta : {0.0, 0.5 * b, b - 1e-9}) {
+    EXPECT_DOUBLE_EQ(DiscFalloff(std::cos(theta), n, beta), 1.0) << theta;
   }
-  for (double theta : {beta + 0.01, beta + 0.1, 1.0, 2.0}) {
-    EXPECT_NEAR(DiscFalloff(std::cos(theta), n, beta), PhongFalloff(std::cos(theta - beta), n), 1e-12) << theta;
+  for (double theta : {b + 0.001, b + 0.01, 1.0, 2.0}) {
+    // n = 1e4 turns rounding in the cosine into ~1e-12 (n x 1e-16).
+    EXPECT_NEAR(DiscFalloff(std::cos(theta), n, beta), PhongFalloff(std::cos(theta - b), n), 1e-10) << theta;
   }
   // Continuous at the edge, the point light at beta = 0, and finite at the poles of c.
-  EXPECT_NEAR(DiscFalloff(std::cos(beta + 1e-9), n, beta), 1.0, 1e-6);
+  EXPECT_NEAR(DiscFalloff(std::cos(b + 1e-9), n, beta), 1.0, 1e-6);
   EXPECT_DOUBLE_EQ(DiscFalloff(0.9, n, 0.0), PhongFalloff(0.9, n));
   for (double c : {-1.0, -1.0 - 1e-15, 1.0, 1.0 + 1e-15}) {
     const double f = DiscFalloff(c, 1e4, beta);
@@ -70,28 +73,39 @@ TEST(DiscFalloff, FlatOverTheDiscThenThePhongBellFromItsEdge) {
   }
 }
 
+TEST(DiscFalloff, ABroadLobeStaysABell) {
+  // n = 10 (variance 0.1) against a disc of 0.05 rad (0.0025): the flat top is 1.2 mrad, and the
+  // lobe within 0.3% of the point light's everywhere.
+  const double beta = 0.05, n = 10.0;
+  EXPECT_LT(FlatTopRad(beta, n), 0.03 * beta);
+  for (double theta : {0.0, 0.1, 0.5, 1.0}) {
+    EXPECT_NEAR(DiscFalloff(std::cos(theta), n, beta), PhongFalloff(std::cos(theta), n), 3e-3) << theta;
+  }
+}
+
 TEST_F(GlobalAppearanceTest, ASizedLightGivesAFlatToppedHighlight) {
-  GlobalAppearance point = Make(LobeShape::kPhong, 1);
   SceneLight light;
   light.position_m = Eigen::Vector3f(3.0f, 0.0f, 4.0f);
   light.radius_m = 0.5f;  // at 5 m: beta = 5.74 deg
   SceneMaterial m;
   m.specular_rgb = Eigen::Vector3f(0.5f, 0.25f, 1.0f);
-  m.exponent = 200.0f;
+  m.exponent = 5000.0f;  // flat top 5.68 deg
   GlobalAppearance a(Method::kGlobal, {light}, {m}, false);
   a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
   a.AttachPositions(position_);
   const double base = std::atan2(0.8, -0.6);
-  auto at = [&](const GlobalAppearance& g, double off_deg) {
+  auto at = [&](double off_deg) {
     const double t = base + off_deg * M_PI / 180;
-    return g.Radiance(0, bg_, Eigen::Vector3d(std::cos(t), 0.0, std::sin(t))).z() - bg_.z();
+    return a.Radiance(0, bg_, Eigen::Vector3d(std::cos(t), 0.0, std::sin(t))).z() - bg_.z();
   };
-  EXPECT_NEAR(at(a, 5.0), 1.0f, 1e-5);  // inside the disc: the full colour
-  EXPECT_NEAR(at(point, 5.0), std::pow(std::cos(5.0 * M_PI / 180), 200.0), 1e-4);  // 0.47
-  EXPECT_NEAR(at(a, 15.74), std::pow(std::cos(10.0 * M_PI / 180), 200.0), 1e-3);
-  // For display, the bell of the same half-width: beta + acos(0.5^(1/200)) = 10.5 deg.
+  const double b_deg = FlatTopRad(std::asin(0.1), 5000.0) * 180 / M_PI;
+  EXPECT_NEAR(at(5.0), 1.0f, 1e-5);  // inside the disc: the full colour
+  // A point light's lobe is 1e-8 there: cos(5 deg)^5000.
+  EXPECT_NEAR(at(b_deg + 1.0), std::pow(std::cos(1.0 * M_PI / 180), 5000.0), 1e-4);  // 0.47
+  // For display, the bell of the same half-width: beta + acos(0.5^(1/n)).
   const float n_eq = a.EffectiveLobes(0)[0].exponent;
-  EXPECT_NEAR(std::pow(std::cos(10.5 * M_PI / 180), n_eq), 0.5, 0.02);
+  const double half_deg = std::asin(0.1) * 180 / M_PI + std::acos(std::pow(0.5, 1.0 / 5000.0)) * 180 / M_PI;
+  EXPECT_NEAR(std::pow(std::cos(half_deg * M_PI / 180), n_eq), 0.5, 0.02);
 }
 
 TEST(OctahedralNormals, RoundTripWithinATenthOfAMilliradian) {

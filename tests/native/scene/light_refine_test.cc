@@ -170,12 +170,13 @@ TEST(LightRefine, RecoversThePositionAndSizeOfASphereLight) {
     const double noise = c.noise;
     const RefineScene s(noise, 5, c.normal_noise_rad);
     Eigen::AlignedBox3d box(Eigen::Vector3d::Constant(-0.7), Eigen::Vector3d::Constant(0.7));
-    const LightRefineResult r = RefineLight(s.lf, s.Input(), 0, s.leaves, s.material, box, {});
+    const std::vector<RefineMaterial> m = {{s.leaves, s.material}};
+    const LightRefineResult r = RefineLight(s.lf, s.Input(), 0, m, box, {});
     ASSERT_TRUE(r.refined) << noise;
     const double distance = s.truth.position_m.norm();
     const double error = (r.light.position_m - s.truth.position_m).norm() / distance;
     std::printf("noise %.2f, normals %.3f rad: position error %.4f of the distance, radius %.4f m (truth 0.3), n %.0f\n",
-                noise, c.normal_noise_rad, error, r.light.radius_m, r.material.exponent);
+                noise, c.normal_noise_rad, error, r.light.radius_m, r.materials[0].exponent);
     // Measured (seed 5): position error 0.0000, 0.0001 and 0.0164 of the distance; radius 0.300,
     // 0.300 and 0.289 m. The normals' error dominates, as on the rendered scene.
     EXPECT_LT(error, c.normal_noise_rad > 0 ? 0.025 : 0.001) << noise;
@@ -189,7 +190,8 @@ TEST(LightRefine, NoLitSampleLeavesTheLightAsItWas) {
   RefineScene s(0.0, 5);
   s.visible.assign(s.pos.size(), 0);  // all in shadow
   Eigen::AlignedBox3d box(Eigen::Vector3d::Constant(-0.7), Eigen::Vector3d::Constant(0.7));
-  const LightRefineResult r = RefineLight(s.lf, s.Input(), 0, s.leaves, s.material, box, {});
+  const std::vector<RefineMaterial> m = {{s.leaves, s.material}};
+    const LightRefineResult r = RefineLight(s.lf, s.Input(), 0, m, box, {});
   EXPECT_FALSE(r.refined);
   EXPECT_EQ(r.light.position_m, s.lights[0].position_m);
   EXPECT_EQ(r.light.radius_m, 0.0f);
