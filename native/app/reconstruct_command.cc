@@ -42,10 +42,12 @@ Status RunReconstruct(const ReconstructOptions& o) {
   }
   if (consistent) {
     std::fprintf(stderr,
-                 "reconstruct: %zu highlight rays -> %zu light(s); %zu materials, %zu specular; "
+                 "reconstruct: %zu highlight rays -> %zu light(s), %zu dropped (no specular "
+                 "material sees them); %zu materials, %zu specular; "
                  "%zu leaves with global lobes; normals %.2f s, lights %.2f s, materials %.2f s, "
                  "shadows %.2f s, material fit %.2f s\n",
-                 global.rays, global.lights.size(), global.materials, global.specular_materials,
+                 global.rays, global.lights.size(), global.lights_dropped, global.materials,
+                 global.specular_materials,
                  global.leaves_with_global_lobes, global.normals_s, global.lights_s,
                  global.materials_s, global.visibility_s, global.material_fit_s);
     for (const auto& r : global.refinements) {

@@ -67,7 +67,8 @@ nlohmann::json GlobalFitReport::ToJson() const {
                        {"material_fit", material_fit_s}, {"light_refine", light_refine_s}}},
           {"rays", rays}, {"normal_fallbacks", normal_fallbacks}, {"lights", lj},
           {"materials", materials}, {"specular_materials", specular_materials},
-          {"leaves_with_global_lobes", leaves_with_global_lobes}, {"refinements", rj}};
+          {"leaves_with_global_lobes", leaves_with_global_lobes}, {"refinements", rj},
+          {"lights_dropped", lights_dropped}};
 }
 
 Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
@@ -110,16 +111,17 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
 
   std::vector<SceneLight> lights;
   for (const auto& e : estimate.lights) lights.push_back(ToSceneLight(e));
-  if (lights.empty()) {
-    // No light: the per-point model stands (global keeps phong's lobes, in a global container).
+  // No light: the per-point model stands (global keeps phong's lobes, in a global container).
+  auto per_point_only = [&]() {
     auto a = std::make_unique<GlobalAppearance>(method, std::vector<SceneLight>{},
                                                 std::vector<SceneMaterial>{}, true);
     for (size_t i = 0; i < leaves; ++i) a->AddLeaf(normals.normal[i], GlobalAppearance::kNoMaterial, 0, lobes[i]);
     model.method = method;
     model.appearance = std::move(a);
     model.appearance->AttachPositions(model.position_m);
-    return model;
-  }
+    return std::move(model);
+  };
+  if (lights.empty()) return per_point_only();
 
   t0 = std::chrono::steady_clock::now();
   const MaterialClusters clusters = ClusterMaterials(lf.octree, model.background_rgb, g.materials);
@@ -200,6 +202,35 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
     });
   }
   gr->light_refine_s = Since(t0);
+
+  // A light that no specular material sees explains no highlight: its rays were a chance
+  // alignment of stray peaks (sharp_highlight at 128 px and 8 spp: four such lights from Cycles
+  // noise, and not the real one). Drop it; with none left, the per-point model stands.
+  std::vector<bool> used(lights.size(), false);
+  for (size_t i = 0; i < leaves; ++i) {
+    const uint16_t m = clusters.leaf_material[i];
+    if (m == kNoMaterialIndex || !materials[m].specular()) continue;
+    for (size_t k = 0; k < lights.size(); ++k) used[k] = used[k] || ((visible[i] >> k) & 1u);
+  }
+  std::vector<SceneLight> kept;
+  std::vector<int> new_index(lights.size(), -1);
+  for (size_t k = 0; k < lights.size(); ++k) {
+    if (!used[k]) continue;
+    new_index[k] = static_cast<int>(kept.size());
+    kept.push_back(lights[k]);
+  }
+  gr->lights_dropped = lights.size() - kept.size();
+  if (kept.empty()) return per_point_only();
+  if (kept.size() < lights.size()) {
+    for (uint8_t& mask : visible) {
+      uint8_t remapped = 0;
+      for (size_t k = 0; k < lights.size(); ++k) {
+        if (new_index[k] >= 0 && ((mask >> k) & 1u)) remapped |= static_cast<uint8_t>(1u << new_index[k]);
+      }
+      mask = remapped;
+    }
+    lights = std::move(kept);
+  }
   for (const auto& m : materials) gr->specular_materials += m.specular();
 
   auto a = std::make_unique<GlobalAppearance>(method, lights, materials, method == Method::kAuto);

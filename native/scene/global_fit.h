@@ -4,7 +4,8 @@
 //   lights (scene/light_estimate.h) -> materials (scene/materials.h) -> shadows
 //   (scene/visibility.h) -> one lobe per material (scene/material_fit.h) -> where a material is
 //   sharp, each light's position and size refined on its highlights (scene/light_refine.h),
-//   and then the shadows and the other materials again.
+//   and then the shadows and the other materials again -> lights no specular material sees are
+//   dropped (with none left, the per-point model stands).
 // Without a light, the per-point model stands: global keeps the phong lobes, auto its own.
 #pragma once
 
@@ -34,6 +35,7 @@ struct GlobalFitReport {
          material_fit_s = 0, light_refine_s = 0;
   size_t rays = 0, normal_fallbacks = 0, materials = 0, specular_materials = 0,
          leaves_with_global_lobes = 0;
+  size_t lights_dropped = 0;  // estimated, but seen by no specular material
   std::vector<EstimatedLight> lights;
   struct Refinement {
     size_t light = 0;

@@ -109,8 +109,9 @@ def test_quadtree_axis_normal_fits_as_well_and_raw_refuses_it(datasets, tmp_path
 
 def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_path):
     """At 64 px only 3 leaves of the mirror sphere show its highlight to a ring camera: too few
-    to place the light (measured: one directional light 5 deg off the true direction, and one
-    spurious point light). What must hold: global loses nothing against phong. The 256 px
+    to place the light. The rays give one directional light 5 deg off the true direction and one
+    spurious point light, and no material turns specular under them, so both are dropped and the
+    per-point model stands. What must hold: global loses nothing against phong. The 256 px
     figures (+7.2 dB on interpolation views, with the light refined on the mirror) are in the
     issue note."""
     ds = datasets["sharp_highlight"]
@@ -119,4 +120,5 @@ def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_pa
     # Measured: 4.75 dB both.
     assert glob["highlight_psnr"] >= phong["highlight_psnr"] - 0.1, (phong, glob)
     assert glob["psnr"] >= phong["psnr"] - 0.1
-    assert all(np.isfinite(l.get("position", l.get("direction"))).all() for l in info["lights"])
+    # A light no specular material sees is not reported.
+    assert not any(m["specular"] for m in info["materials"]) and info["lights"] == [], info
