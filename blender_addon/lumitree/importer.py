@@ -92,7 +92,8 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_ICOSPHERES,
         obj["lumitree_method"] = ply.method
         obj["lumitree_voxel_m"] = voxel_m
         obj["lumitree_source"] = os.path.abspath(path)
-        mat = nodes.build_live_material(f"{name} live highlights", min(ply.lobe_slots(), 3))
+        mat = nodes.build_live_material(f"{name} live highlights", min(ply.lobe_slots(), 3),
+                                        flat_tops=_has_flat_tops(ply))
         created.append(mat)
         mesh.materials.append(mat)
         group = nodes.build_display_group(f"{name} display", mat, 0.5 * voxel_m * size_scale,
@@ -125,6 +126,12 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndar
         for k in range(min(slots, 3)):
             exps[:, k] = ply.columns[f"lobe{k}_exponent"]
         _vector_attribute(mesh, nodes.PACKED_EXPONENTS, exps)
+    if slots and _has_flat_tops(ply):
+        tops = np.zeros((ply.count, 3), np.float32)
+        for k in range(min(slots, 3)):
+            if f"lobe{k}_flat_top" in ply.columns:
+                tops[:, k] = ply.columns[f"lobe{k}_flat_top"]
+        _vector_attribute(mesh, nodes.PACKED_FLAT_TOPS, tops)
     srgb = np.stack([ply.columns[c] for c in ("red", "green", "blue")], axis=1) / 255.0
     rgba = np.concatenate([srgb, np.ones((ply.count, 1))], axis=1).astype(np.float32)
     col = mesh.attributes.new("background_srgb", "BYTE_COLOR", "POINT")
@@ -132,6 +139,11 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndar
     # `color_srgb` and make `color` linear.
     key = "color_srgb" if hasattr(col.data[0], "color_srgb") else "color"
     col.data.foreach_set(key, rgba.ravel())
+
+
+def _has_flat_tops(ply: LumitreePly) -> bool:
+    """Some lobe has a flat top (a global model whose light has a size)."""
+    return any(np.any(ply.columns[c] > 0.0) for c in ply.columns if c.endswith("_flat_top"))
 
 
 def _vector_attribute(mesh, name: str, values: np.ndarray) -> None:

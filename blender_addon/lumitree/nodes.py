@@ -2,7 +2,13 @@
 
 The material evaluates the same model as `lumitree render` (native/appearance/phong_lobe.h):
 
-    colour(view) = background + sum_k lobe_k.rgb * max(dot(lobe_k.dir, v), 0) ^ lobe_k.exponent
+    colour(view) = background + sum_k lobe_k.rgb * max(cos(max(theta_k - flat_k, 0)), 0) ^ lobe_k.exponent,
+    theta_k = acos(dot(lobe_k.dir, v))
+
+flat_k is a lobe's flat top (the PLY's `lobe{k}_flat_top`, radians; native/appearance/
+specular_lobe.h): where a global model's light has a size, a sharp lobe shows its disc, flat at
+the peak. Without flat tops (every per-point model) the material skips the acos and evaluates
+max(dot(lobe_k.dir, v), 0) ^ lobe_k.exponent directly.
 
 where v is the unit direction from the point's centre (not the shaded spot on its sphere) towards
 the viewer, as the native renderer takes it per leaf: the camera sits at P + Incoming * View
@@ -11,7 +17,8 @@ centre), with the centre stored as the `centre` attribute. With the shading poin
 a lobe of exponent 10^3 would already dim by 20% across one point. It is an Emission shader of strength 1, so a render
 with the Standard view transform reproduces the model's linear colour. The parameters are read
 per point with Attribute nodes from packed vector attributes the importer stores beside the
-PLY's columns (`lt_bg`, `lt_lobe{k}_dir`, `lt_lobe{k}_rgb`, `lt_exponents` and `centre`): Eevee
+PLY's columns (`lt_bg`, `lt_lobe{k}_dir`, `lt_lobe{k}_rgb`, `lt_exponents`, `lt_flat_tops` and
+`centre`): Eevee
 compiles at most 16 attributes into one material, and the single-float columns of a two-lobe
 model would need 17.
 
@@ -30,6 +37,7 @@ DISPLAY_POINTS = "POINTS"
 
 PACKED_BACKGROUND = "lt_bg"
 PACKED_EXPONENTS = "lt_exponents"  # x, y, z: the exponents of lobe slots 0, 1, 2
+PACKED_FLAT_TOPS = "lt_flat_tops"  # x, y, z: the flat tops of lobe slots 0, 1, 2 (radians)
 
 
 def packed_lobe_dir(k: int) -> str:
@@ -48,7 +56,19 @@ def _attribute(nodes, name, x, y):
     return node
 
 
-def build_live_material(name: str, lobe_slots: int) -> bpy.types.Material:
+def _math(nodes, links, operation, a, b=None, x=0, y=0, b_value=None):
+    node = nodes.new("ShaderNodeMath")
+    node.operation = operation
+    node.location = (x, y)
+    links.new(a, node.inputs[0])
+    if b is not None:
+        links.new(b, node.inputs[1])
+    elif b_value is not None:
+        node.inputs[1].default_value = b_value
+    return node.outputs["Value"]
+
+
+def build_live_material(name: str, lobe_slots: int, flat_tops: bool = False) -> bpy.types.Material:
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     tree = mat.node_tree
@@ -93,6 +113,10 @@ def build_live_material(name: str, lobe_slots: int) -> bpy.types.Material:
         exponents.location = (-400, -300)
         links.new(_attribute(nodes, PACKED_EXPONENTS, -600, -300).outputs["Vector"],
                   exponents.inputs[0])
+    if lobe_slots and flat_tops:
+        tops = nodes.new("ShaderNodeSeparateXYZ")
+        tops.location = (-400, -150)
+        links.new(_attribute(nodes, PACKED_FLAT_TOPS, -600, -150).outputs["Vector"], tops.inputs[0])
     for k in range(lobe_slots):
         y = -500 - 700 * k
         direction = _attribute(nodes, packed_lobe_dir(k), -600, y)
@@ -102,15 +126,20 @@ def build_live_material(name: str, lobe_slots: int) -> bpy.types.Material:
         dot.location = (0, y)
         links.new(direction.outputs["Vector"], dot.inputs[0])
         links.new(view.outputs["Vector"], dot.inputs[1])
-        clamp = nodes.new("ShaderNodeMath")
-        clamp.operation = "MAXIMUM"
-        clamp.location = (200, y)
-        links.new(dot.outputs["Value"], clamp.inputs[0])
-        clamp.inputs[1].default_value = 0.0
+        cosine = dot.outputs["Value"]
+        if flat_tops:
+            # cos(max(acos(c) - flat, 0)), with c clamped into acos's domain first.
+            c = _math(nodes, links, "MINIMUM", _math(nodes, links, "MAXIMUM", cosine, x=0, y=y - 120,
+                                                     b_value=-1.0), x=0, y=y - 240, b_value=1.0)
+            theta = _math(nodes, links, "ARCCOSINE", c, x=100, y=y - 240)
+            off = _math(nodes, links, "SUBTRACT", theta, tops.outputs[k], x=200, y=y - 240)
+            off = _math(nodes, links, "MAXIMUM", off, x=300, y=y - 240, b_value=0.0)
+            cosine = _math(nodes, links, "COSINE", off, x=400, y=y - 240)
+        clamp = _math(nodes, links, "MAXIMUM", cosine, x=200, y=y, b_value=0.0)
         power = nodes.new("ShaderNodeMath")
         power.operation = "POWER"
         power.location = (400, y)
-        links.new(clamp.outputs["Value"], power.inputs[0])
+        links.new(clamp, power.inputs[0])
         links.new(exponents.outputs[k], power.inputs[1])
         scale = nodes.new("ShaderNodeVectorMath")
         scale.operation = "SCALE"

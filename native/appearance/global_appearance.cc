@@ -25,12 +25,14 @@ bool GlobalAppearance::UsesGlobalLobes(size_t leaf) const {
   return has_leaf_data() && UsesGlobalLobesFor(material_[leaf]);
 }
 
-std::vector<PhongLobe> GlobalAppearance::EffectiveLobes(size_t leaf) const {
+std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf, std::vector<float>* flat_top_rad) const {
   std::vector<PhongLobe> out;
+  if (flat_top_rad) flat_top_rad->clear();
   if (!UsesGlobalLobes(leaf)) {
     if (fallback_) {
       for (size_t k = 0; k < fallback_->LobeCount(leaf); ++k) out.push_back(fallback_->lobe(leaf, k));
     }
+    if (flat_top_rad) flat_top_rad->assign(out.size(), 0.0f);
     return out;
   }
   const SceneMaterial& m = materials_[material_[leaf]];
@@ -43,15 +45,26 @@ std::vector<PhongLobe> GlobalAppearance::EffectiveLobes(size_t leaf) const {
     PhongLobe lobe;
     lobe.centre_dir = Reflect(l, n).normalized();
     lobe.rgb = m.specular_rgb;
-    double n_phong = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
-    const double beta = lights_[k].AngularRadiusFrom(p);
-    if (beta > 0.0) {
-      // The bell with the disc lobe's half-width: beta plus the bell's own, acos(0.5^(1/n)).
-      const double half_rad = std::min(1.5, beta + std::acos(std::pow(0.5, 1.0 / n_phong)));
-      n_phong = std::max(1.0, std::log(0.5) / std::log(std::cos(half_rad)));
-    }
-    lobe.exponent = static_cast<float>(n_phong);
+    // Blinn-Phong as Phong: a quarter of the exponent. The flat top then comes out the same as
+    // the half-vector lobe's (FlatTopRad(beta, n / 4) = 2 FlatTopRad(beta / 2, n)).
+    lobe.exponent = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
     out.push_back(lobe);
+    if (flat_top_rad) {
+      const double beta = lights_[k].AngularRadiusFrom(p);
+      flat_top_rad->push_back(beta > 0.0 ? static_cast<float>(FlatTopRad(beta, static_cast<double>(lobe.exponent))) : 0.0f);
+    }
+  }
+  return out;
+}
+
+std::vector<PhongLobe> GlobalAppearance::EffectiveLobes(size_t leaf) const {
+  std::vector<float> flat_top;
+  std::vector<PhongLobe> out = DisplayLobes(leaf, &flat_top);
+  for (size_t k = 0; k < out.size(); ++k) {
+    if (!(flat_top[k] > 0.0f)) continue;
+    // The bell with the flat-topped lobe's half-width: the flat top plus acos(0.5^(1/n)).
+    const double half_rad = std::min(1.5, flat_top[k] + std::acos(std::pow(0.5, 1.0 / out[k].exponent)));
+    out[k].exponent = static_cast<float>(std::max(1.0, std::log(0.5) / std::log(std::cos(half_rad))));
   }
   return out;
 }
@@ -173,11 +186,18 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
 std::vector<std::string> GlobalAppearance::PlyFloatNames() const {
   std::vector<std::string> names = LobeAppearance::PlyLobeColumnNames();
   for (const char* f : {"normal_x", "normal_y", "normal_z", "material"}) names.push_back(f);
+  for (int k = 0; k < LobeAppearance::kPlyLobes; ++k) names.push_back("lobe" + std::to_string(k) + "_flat_top");
   return names;
 }
 
 void GlobalAppearance::PlyFloats(size_t leaf, float* out) const {
-  LobeAppearance::WritePlyLobes(EffectiveLobes(leaf), out);
+  std::vector<float> flat_top;
+  const std::vector<PhongLobe> lobes = DisplayLobes(leaf, &flat_top);
+  LobeAppearance::WritePlyLobes(lobes, out);
+  float* tops = out + LobeAppearance::kPlyLobeColumns + 4;
+  for (int k = 0; k < LobeAppearance::kPlyLobes; ++k) {
+    tops[k] = static_cast<size_t>(k) < flat_top.size() ? flat_top[k] : 0.0f;
+  }
   float* rest = out + LobeAppearance::kPlyLobeColumns;
   const Eigen::Vector3f n = has_leaf_data() ? normal(leaf) : Eigen::Vector3f::Zero();
   for (int c = 0; c < 3; ++c) rest[c] = n[c];

@@ -79,45 +79,92 @@ def _render(scene, path):
     return exr_image.rgba(path)
 
 
-@pytest.mark.parametrize("display", [nodes.DISPLAY_POINTS, nodes.DISPLAY_ICOSPHERES])
-def test_live_material_evaluates_background_plus_lobes_exactly(addon, tmp_path, display):
-    """Three points in a row seen from +Z: a lobe aimed at the camera (n = 1), a very sharp lobe
-    aimed at the camera (n = 1000: the direction must be the centre's, not the shaded spot's) and
-    one aimed away. Each point's pixels must show exactly bg + rgb * max(cos, 0)^n."""
+ROW = np.array([[-0.5, 0, 0], [0, 0, 0], [0.5, 0, 0]], np.float32)  # three points, seen from +Z
+ROW_CAMERA = np.array([0.0, 0.0, 5.0])
+
+
+def _render_row(tmp_path, floats, display, name="row"):
+    """Imports the three ROW points (background 0.1) with `floats` and renders them from
+    ROW_CAMERA; returns each point's pixel at its centre."""
     from mathutils import Vector
-    pos = np.array([[-0.5, 0, 0], [0, 0, 0], [0.5, 0, 0]], np.float32)
-    cam = np.array([0.0, 0.0, 5.0])
-    to_cam = (cam - pos) / np.linalg.norm(cam - pos, axis=1, keepdims=True)
-    tilt = np.array([np.sin(0.3), 0, np.cos(0.3)])  # 0.3 rad off the first point's view
-    dirs = np.stack([tilt, to_cam[1], [0, 0, -1]])
-    rgb = np.array([0.5, 0.3, 0.9], np.float32)
-    expo = np.array([3.0, 1000.0, 5.0], np.float32)
+    bg = np.full((3, 3), 0.1, np.float32)
+    path = str(tmp_path / f"{name}.ply")
+    plyfile.write(path, ROW, bg, floats, voxel_m=0.2)
+    assert bpy.ops.lumitree.import_model(filepath=path, display=display) == {"FINISHED"}
+    scene = bpy.context.scene
+    cam_obj = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+    scene.collection.objects.link(cam_obj)
+    cam_obj.location = Vector(ROW_CAMERA)
+    scene.camera = cam_obj
+    _render_setup(scene, 64, 16)
+    img = _render(scene, str(tmp_path / f"{name}.exr"))
+    focal_px = cam_obj.data.lens / cam_obj.data.sensor_width * 64
+    out = []
+    for k, x in enumerate(ROW[:, 0]):
+        col = int(32 + x / 5.0 * focal_px)  # the column of the point's centre
+        assert img[8, col, 3] > 0.99, f"point {k} not drawn at column {col}"
+        out.append(img[8, col, :3])
+    return np.array(out)
+
+
+def _one_lobe(dirs, rgb, expo, flat_top=None):
     floats = {"lobe_count": np.ones(3, np.float32)}
     for i, a in enumerate("xyz"):
         floats[f"lobe0_dir_{a}"] = dirs[:, i].astype(np.float32)
     for c in "rgb":
         floats[f"lobe0_{c}"] = rgb
     floats["lobe0_exponent"] = expo
-    bg = np.full((3, 3), 0.1, np.float32)
-    path = str(tmp_path / "row.ply")
-    plyfile.write(path, pos, bg, floats, voxel_m=0.2)
-    assert bpy.ops.lumitree.import_model(filepath=path, display=display) == {"FINISHED"}
-    scene = bpy.context.scene
-    cam_obj = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
-    scene.collection.objects.link(cam_obj)
-    cam_obj.location = Vector(cam)
-    scene.camera = cam_obj
-    _render_setup(scene, 64, 16)
-    img = _render(scene, str(tmp_path / "row.exr"))
-    expect = bg[:, 0] + rgb * np.maximum((dirs * to_cam).sum(axis=1), 0) ** expo
+    if flat_top is not None:
+        floats["lobe0_flat_top"] = flat_top
+    return floats
+
+
+def _row_to_camera():
+    return (ROW_CAMERA - ROW) / np.linalg.norm(ROW_CAMERA - ROW, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("display", [nodes.DISPLAY_POINTS, nodes.DISPLAY_ICOSPHERES])
+def test_live_material_evaluates_background_plus_lobes_exactly(addon, tmp_path, display):
+    """Three points in a row seen from +Z: a lobe aimed at the camera (n = 1), a very sharp lobe
+    aimed at the camera (n = 1000: the direction must be the centre's, not the shaded spot's) and
+    one aimed away. Each point's pixels must show exactly bg + rgb * max(cos, 0)^n."""
+    to_cam = _row_to_camera()
+    tilt = np.array([np.sin(0.3), 0, np.cos(0.3)])  # 0.3 rad off the first point's view
+    dirs = np.stack([tilt, to_cam[1], [0, 0, -1]])
+    rgb = np.array([0.5, 0.3, 0.9], np.float32)
+    expo = np.array([3.0, 1000.0, 5.0], np.float32)
+    got = _render_row(tmp_path, _one_lobe(dirs, rgb, expo), display)
+    expect = 0.1 + rgb * np.maximum((dirs * to_cam).sum(axis=1), 0) ** expo
     assert 0.2 < expect[0] < 0.59 and expect[1] > 0.39 and abs(expect[2] - 0.1) < 1e-6
-    row = img[8, :, 0]
-    focal_px = cam_obj.data.lens / cam_obj.data.sensor_width * 64
-    for k, x in enumerate((-0.5, 0.0, 0.5)):
-        col = int(32 + x / 5.0 * focal_px)  # the column of the point's centre
-        assert img[8, col, 3] > 0.99, f"point {k} not drawn at column {col}"
+    tree = bpy.data.objects["row"].data.materials[0].node_tree
+    assert "ARCCOSINE" not in {n.operation for n in tree.nodes if n.bl_idname == "ShaderNodeMath"}
+    for k in range(3):
         # Emission through the Standard view is exact to float rounding (measured: at most 8e-8).
-        assert row[col] == pytest.approx(expect[k], abs=1e-4), f"point {k}"
+        assert got[k, 0] == pytest.approx(expect[k], abs=1e-4), f"point {k}"
+
+
+def test_live_material_shows_a_flat_top(addon, tmp_path):
+    """A global model's lobe from a light with a size is flat over its disc: 0.1 rad off the
+    peak with a flat top of 0.15 rad, the full colour; 0.3 rad off, cos(0.15)^n; and a lobe with
+    no flat top (0) in the same material is the plain bell."""
+    to_cam = _row_to_camera()
+    dirs = []
+    for v, angle in zip(to_cam, (0.1, 0.3, 0.3)):
+        side = np.cross(v, [0.0, 1.0, 0.0])
+        side /= np.linalg.norm(side)
+        dirs.append(np.cos(angle) * v + np.sin(angle) * side)
+    dirs = np.array(dirs)
+    rgb = np.array([0.5, 0.3, 0.9], np.float32)
+    expo = np.array([200.0, 50.0, 5.0], np.float32)
+    flat = np.array([0.15, 0.15, 0.0], np.float32)
+    got = _render_row(tmp_path, _one_lobe(dirs, rgb, expo, flat), nodes.DISPLAY_POINTS, "flat")
+    expect = 0.1 + rgb * np.array([1.0, np.cos(0.15) ** 50, np.cos(0.3) ** 5])  # rgb: per point
+    for k in range(3):
+        # float acos and cos in the shader: measured within 1e-6 of the float64 value.
+        assert got[k, 0] == pytest.approx(expect[k], abs=1e-4), f"point {k}"
+    tree = bpy.data.objects["flat"].data.materials[0].node_tree
+    assert nodes.PACKED_FLAT_TOPS in {n.attribute_name for n in tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
+    assert "ARCCOSINE" in {n.operation for n in tree.nodes if n.bl_idname == "ShaderNodeMath"}
 
 
 def _bad_input_leaves_nothing(path, match):
@@ -191,4 +238,8 @@ def test_the_live_material_reads_few_enough_attributes_for_eevee(addon, fixtures
     mat = bpy.data.objects["global"].data.materials[0]
     names = {n.attribute_name for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
     assert len(names) <= 16, sorted(names)
-    assert len(names) == 7  # bg, centre, exponents, 2 x (direction, colour)
+    from lumitree.core.ply import read_lumitree_ply
+    ply = read_lumitree_ply(os.path.join(fixtures, "global.ply"))
+    flat = any((ply.columns[c] > 0).any() for c in ply.columns if c.endswith("_flat_top"))
+    # bg, centre, exponents, 2 x (direction, colour), and the flat tops where the light has a size.
+    assert len(names) == 7 + flat

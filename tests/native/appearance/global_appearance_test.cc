@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+
 namespace lumitree {
 namespace {
 
@@ -102,10 +105,22 @@ TEST_F(GlobalAppearanceTest, ASizedLightGivesAFlatToppedHighlight) {
   EXPECT_NEAR(at(5.0), 1.0f, 1e-5);  // inside the disc: the full colour
   // A point light's lobe is 1e-8 there: cos(5 deg)^5000.
   EXPECT_NEAR(at(b_deg + 1.0), std::pow(std::cos(1.0 * M_PI / 180), 5000.0), 1e-4);  // 0.47
-  // For display, the bell of the same half-width: beta + acos(0.5^(1/n)).
+  // As a bell (EffectiveLobes), the one of the same half-width: flat top + acos(0.5^(1/n)).
   const float n_eq = a.EffectiveLobes(0)[0].exponent;
-  const double half_deg = std::asin(0.1) * 180 / M_PI + std::acos(std::pow(0.5, 1.0 / 5000.0)) * 180 / M_PI;
+  const double half_deg = b_deg + std::acos(std::pow(0.5, 1.0 / 5000.0)) * 180 / M_PI;
   EXPECT_NEAR(std::pow(std::cos(half_deg * M_PI / 180), n_eq), 0.5, 0.02);
+  // The PLY carries the true exponent and the flat top, for the Blender material.
+  const std::vector<std::string> names = a.PlyFloatNames();
+  std::vector<float> row(names.size());
+  a.PlyFloats(0, row.data());
+  auto column = [&](const std::string& name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    EXPECT_NE(it, names.end()) << name;
+    return it == names.end() ? -1.0f : row[it - names.begin()];
+  };
+  EXPECT_EQ(column("lobe0_exponent"), 5000.0f);
+  EXPECT_NEAR(column("lobe0_flat_top"), b_deg * M_PI / 180, 1e-6);
+  EXPECT_EQ(column("lobe1_flat_top"), 0.0f);  // an absent lobe
 }
 
 TEST(OctahedralNormals, RoundTripWithinATenthOfAMilliradian) {
