@@ -1,11 +1,14 @@
 #include "scene/light_refine.h"
 
+#include <cmath>
 #include <numeric>
 #include <random>
 
 #include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include "scene/specular_cost.h"
 
@@ -177,13 +180,72 @@ TEST(LightRefine, RecoversThePositionAndSizeOfASphereLight) {
     const double error = (r.light.position_m - s.truth.position_m).norm() / distance;
     std::printf("noise %.2f, normals %.3f rad: position error %.4f of the distance, radius %.4f m (truth 0.3), n %.0f\n",
                 noise, c.normal_noise_rad, error, r.light.radius_m, r.materials[0].exponent);
-    // Measured (seed 5): position error 0.0000, 0.0001 and 0.0164 of the distance; radius 0.300,
-    // 0.300 and 0.289 m. The normals' error dominates, as on the rendered scene.
+    // Measured (seed 5): position error 0.0000, 0.0001 and 0.0097 of the distance; radius 0.300,
+    // 0.300 and 0.296 m. The normals' error dominates, as on the rendered scene.
     EXPECT_LT(error, c.normal_noise_rad > 0 ? 0.025 : 0.001) << noise;
     EXPECT_NEAR(r.light.radius_m, 0.3, c.normal_noise_rad > 0 ? 0.03 : 0.002) << noise;
     EXPECT_TRUE(r.light.position_m.allFinite());
     EXPECT_LT(r.cost_after, r.cost_before);
   }
+}
+
+TEST(LightRefine, ADirectionalLightKeepsAUnitDirectionAndFindsItsAngularSize) {
+  // The same cap under a sun-like light: direction (2, -3, 4) normalised, angular radius 0.05
+  // rad; the start is 3 deg off with no size.
+  RefineScene s(0.0, 7);
+  SceneLight sun;
+  sun.type = LightType::kDirectional;
+  sun.direction = s.truth.position_m.normalized();
+  sun.angular_radius_rad = 0.05f;
+  // Re-render the samples under the sun.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (size_t i = 0; i < s.pos.size(); ++i) {
+    const Eigen::Vector3d n = s.normal[i].cast<double>(), l = sun.direction.cast<double>();
+    const Eigen::Vector3d mirror = 2.0 * n.dot(l) * n - l;
+    for (size_t j = s.lf.leaf_offset[i]; j < s.lf.leaf_offset[i + 1]; ++j) {
+      const Eigen::Vector3d v = (mirror + 0.08 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+      const double f = SpecularFalloff(LobeShape::kPhong, n.data(), l.data(), v.data(), 3000.0, 0.05);
+      s.lf.samples[j].dir_to_camera = v.cast<float>();
+      s.lf.samples[j].rgb = (Eigen::Vector3d(0.05, 0.05, 0.06) + 6.0 * Eigen::Vector3d::Ones() * f).cast<float>();
+    }
+  }
+  SceneLight start = sun;
+  start.angular_radius_rad = 0.0f;
+  const Eigen::Vector3f axis = sun.direction.unitOrthogonal();
+  start.direction = Eigen::AngleAxisf(3.0f * static_cast<float>(M_PI) / 180, axis) * sun.direction;
+  s.lights = {start};
+  Eigen::AlignedBox3d box(Eigen::Vector3d::Constant(-0.7), Eigen::Vector3d::Constant(0.7));
+  const std::vector<RefineMaterial> m = {{s.leaves, s.material}};
+  const LightRefineResult r = RefineLight(s.lf, s.Input(), 0, m, box, {});
+  ASSERT_TRUE(r.refined);
+  EXPECT_EQ(r.light.type, LightType::kDirectional);
+  EXPECT_NEAR(r.light.direction.norm(), 1.0f, 1e-6f);
+  const double angle_deg = std::acos(std::min(1.0f, r.light.direction.dot(sun.direction))) * 180 / M_PI;
+  std::printf("directional: %.4f deg off, angular radius %.4f rad (truth 0.05)\n", angle_deg, r.light.angular_radius_rad);
+  // Measured: 0.0000 deg, 0.0500 rad (noise-free samples).
+  EXPECT_LT(angle_deg, 0.05);
+  EXPECT_NEAR(r.light.angular_radius_rad, 0.05, 0.002);
+}
+
+TEST(LightRefine, ASingleSampleGivesAFiniteLightWithinItsBounds) {
+  // One sample and eight parameters (light 3, size 1, log n 1, colour 3): a rank-deficient
+  // problem. Levenberg-Marquardt's damping keeps the step finite, and the bounds hold.
+  RefineScene s(0.0, 5);
+  s.lf.samples.resize(1);
+  s.lf.leaf_offset.assign(s.pos.size() + 1, 1);
+  s.lf.leaf_offset[0] = 0;
+  Eigen::AlignedBox3d box(Eigen::Vector3d::Constant(-0.7), Eigen::Vector3d::Constant(0.7));
+  const std::vector<RefineMaterial> m = {{s.leaves, s.material}};
+  const LightRefineResult r = RefineLight(s.lf, s.Input(), 0, m, box, {});
+  EXPECT_EQ(r.samples, 1u);
+  EXPECT_TRUE(r.light.position_m.allFinite());
+  EXPECT_TRUE(std::isfinite(r.light.radius_m) && r.light.radius_m >= 0.0f);
+  const double distance = s.lights[0].position_m.norm();
+  EXPECT_LE((r.light.position_m - s.lights[0].position_m).lpNorm<Eigen::Infinity>(), 0.5 * distance + 1e-4);
+  ASSERT_EQ(r.materials.size(), 1u);
+  EXPECT_TRUE(std::isfinite(r.materials[0].exponent) && r.materials[0].exponent >= 1.0f);
+  EXPECT_TRUE(r.materials[0].specular_rgb.allFinite());
 }
 
 TEST(LightRefine, NoLitSampleLeavesTheLightAsItWas) {
