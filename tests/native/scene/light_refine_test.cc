@@ -83,6 +83,29 @@ TEST(LightSampleCost, GradientChecks) {
       }
     }
   }
+  // Grazing: the light 3 deg above the surface's horizon, the viewer near its mirror direction.
+  {
+    const Eigen::Vector3d nz = Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d l(std::cos(3.0 * M_PI / 180), 0.0, std::sin(3.0 * M_PI / 180));
+    double light[3];
+    for (int c = 0; c < 3; ++c) light[c] = 5.0 * l[c];
+    const Eigen::Vector3d v = Eigen::Vector3d(-std::cos(4.0 * M_PI / 180), 0.01, std::sin(4.0 * M_PI / 180)).normalized();
+    for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
+      ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3> cost(new LightSampleCost(
+          shape, LightType::kPoint, Eigen::Vector3d::Zero(), nz, {}, v, Eigen::Vector3d(0.1, 0.1, 0.1),
+          Eigen::Vector3d(0.4, 0.3, 0.2)));
+      const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
+      ceres::GradientChecker checker(&cost, no_manifolds, nd);
+      double size = 0.05, log_n = std::log(200.0), ks[3] = {0.5, 0.4, 0.3};
+      double* params[] = {light, &size, &log_n, ks};
+      ceres::GradientChecker::ProbeResults results;
+      EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << "grazing, shape " << int(shape) << ": " << results.error_log;
+      double r[3];
+      ASSERT_TRUE(cost.Evaluate(params, r, nullptr));
+      EXPECT_TRUE(std::isfinite(r[0]) && std::isfinite(r[1]) && std::isfinite(r[2]));
+      ++checked;
+    }
+  }
   EXPECT_GT(checked, 20);
   std::printf("%d LightSampleCost cases checked\n", checked);
 }
