@@ -60,9 +60,9 @@ int main(int argc, char** argv) {
                     "global/auto: at most this many lights (1 to 8)")
       ->capture_default_str()->check(CLI::Range(1, 8));
   c_rec->add_option("--refine-lights-min-exponent", rec.global.light_refine.min_exponent,
-                    "global/auto: refine each light's position and size on the sharpest material "
-                    "that sees it, if its exponent is at least this (above 1e4, the exponent's "
-                    "bound: never)")
+                    "global/auto: refine each light's position and size (metres) on the samples "
+                    "of the specular materials that see it, when the sharpest of them has at "
+                    "least this Phong exponent (above 1e4, the exponent's bound: never)")
       ->capture_default_str()->check(CLI::PositiveNumber);
 
   RenderCommandOptions ren;
