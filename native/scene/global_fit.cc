@@ -212,25 +212,10 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
     if (m == kNoMaterialIndex || !materials[m].specular()) continue;
     for (size_t k = 0; k < lights.size(); ++k) used[k] = used[k] || ((visible[i] >> k) & 1u);
   }
-  std::vector<SceneLight> kept;
-  std::vector<int> new_index(lights.size(), -1);
-  for (size_t k = 0; k < lights.size(); ++k) {
-    if (!used[k]) continue;
-    new_index[k] = static_cast<int>(kept.size());
-    kept.push_back(lights[k]);
-  }
+  std::vector<SceneLight> kept = KeepLights(lights, used, &visible);
   gr->lights_dropped = lights.size() - kept.size();
   if (kept.empty()) return per_point_only();
-  if (kept.size() < lights.size()) {
-    for (uint8_t& mask : visible) {
-      uint8_t remapped = 0;
-      for (size_t k = 0; k < lights.size(); ++k) {
-        if (new_index[k] >= 0 && ((mask >> k) & 1u)) remapped |= static_cast<uint8_t>(1u << new_index[k]);
-      }
-      mask = remapped;
-    }
-    lights = std::move(kept);
-  }
+  lights = std::move(kept);
   for (const auto& m : materials) gr->specular_materials += m.specular();
 
   auto a = std::make_unique<GlobalAppearance>(method, lights, materials, method == Method::kAuto);

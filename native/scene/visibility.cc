@@ -63,4 +63,23 @@ std::vector<uint8_t> LightVisibility(const Octree& octree, std::span<const Eigen
   return mask;
 }
 
+std::vector<SceneLight> KeepLights(std::span<const SceneLight> lights, const std::vector<bool>& keep,
+                                   std::vector<uint8_t>* masks) {
+  std::vector<SceneLight> kept;
+  std::vector<int> new_index(lights.size(), -1);
+  for (size_t k = 0; k < lights.size(); ++k) {
+    if (!keep[k]) continue;
+    new_index[k] = static_cast<int>(kept.size());
+    kept.push_back(lights[k]);
+  }
+  for (uint8_t& mask : *masks) {
+    uint8_t remapped = 0;
+    for (size_t k = 0; k < lights.size(); ++k) {
+      if (new_index[k] >= 0 && ((mask >> k) & 1u)) remapped |= static_cast<uint8_t>(1u << new_index[k]);
+    }
+    mask = remapped;
+  }
+  return kept;
+}
+
 }  // namespace lumitree

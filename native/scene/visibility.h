@@ -31,4 +31,9 @@ std::vector<uint8_t> LightVisibility(const Octree& octree,
                                      const VisibilityOptions& options,
                                      const std::vector<bool>& wanted = {});
 
+// Keeps the lights with `keep[k]` and renumbers the visibility bits to match: bit k of each mask
+// moves to the kept light's new index, and the bits of dropped lights go. Returns the kept lights.
+std::vector<SceneLight> KeepLights(std::span<const SceneLight> lights, const std::vector<bool>& keep,
+                                   std::vector<uint8_t>* masks);
+
 }  // namespace lumitree

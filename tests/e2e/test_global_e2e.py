@@ -1,11 +1,13 @@
 """--method global end to end: lights, materials and consistent highlights (64 px, 8 spp)."""
 import json
+import os
+import subprocess
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from e2e_cli import lumitree
+from e2e_cli import RENDER_DATASET, ROOT, lumitree
 from test_fit_e2e import run
 
 
@@ -122,3 +124,31 @@ def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_pa
     assert glob["psnr"] >= phong["psnr"] - 0.1
     # A light no specular material sees is not reported.
     assert not any(m["specular"] for m in info["materials"]) and info["lights"] == [], info
+
+
+@pytest.fixture(scope="module")
+def sharp_128(tmp_path_factory):
+    """sharp_highlight at 128 px and 32 spp: the smallest capture where the mirror's highlight
+    shows enough leaves to place the light (at 64 px: 3 leaves; at 8 spp Cycles' noise makes
+    stray peaks)."""
+    path = tmp_path_factory.mktemp("sharp128") / "ds"
+    subprocess.run([RENDER_DATASET, os.path.join(ROOT, "example_scenes", "sharp_highlight.py"),
+                    "-o", str(path), "--resolution", "128", "--samples", "32"],
+                   check=True, capture_output=True, timeout=900)
+    return path
+
+
+def test_sharp_highlight_at_128_px_refines_the_light_on_the_mirror(sharp_128, tmp_path):
+    phong, _ = run(tmp_path, sharp_128, "phong")
+    glob, info = run(tmp_path, sharp_128, "global")
+    timings = json.loads((tmp_path / "global.timings.json").read_text())["global"]
+    # The mirror is sharp enough (n >= 300) for the light to be refined on its samples, with a size.
+    assert len(timings["refinements"]) == 1, timings["refinements"]
+    assert len(info["lights"]) == 1 and info["lights"][0]["radius_m"] > 0.0, info["lights"]
+    _, truth = _truth_lights(sharp_128)
+    error = _relative_errors(info["lights"], truth, np.array([0.0, 0.0, 0.7]))[0]
+    # Measured: 4.6% of the light's distance (the rays alone: 4.3%; at 256 px 9.4% -> 1.5%),
+    # radius 0.23 m (truth 0.3); highlight PSNR phong 5.84 dB, global 9.36 dB.
+    assert error < 0.07, error
+    assert glob["highlight_psnr"] > phong["highlight_psnr"] + 2.5, (phong, glob)
+    assert glob["psnr"] >= phong["psnr"] - 0.1

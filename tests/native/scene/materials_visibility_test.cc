@@ -84,5 +84,15 @@ TEST(Visibility, ABlockerCastsAShadowAndBackFacesSeeNoLight) {
   EXPECT_EQ(some[g.Index({6, 5, 5})], 0);    // not traced
 }
 
+TEST(Visibility, KeepLightsRenumbersTheMaskBits) {
+  std::vector<SceneLight> lights(3);
+  for (int k = 0; k < 3; ++k) lights[k].position_m = Eigen::Vector3f(float(k), 0.0f, 5.0f);
+  std::vector<uint8_t> masks = {0b111, 0b010, 0b100, 0b001, 0b000};
+  const std::vector<SceneLight> kept = KeepLights(lights, {true, false, true}, &masks);
+  ASSERT_EQ(kept.size(), 2u);
+  EXPECT_EQ(kept[1].position_m.x(), 2.0f);  // light 2 is now light 1
+  EXPECT_EQ(masks, (std::vector<uint8_t>{0b11, 0b00, 0b10, 0b01, 0b00}));
+}
+
 }  // namespace
 }  // namespace lumitree
