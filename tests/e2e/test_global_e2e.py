@@ -50,27 +50,30 @@ def test_global_beats_phong_on_highlights_in_test_views(two_lights):
     assert glob["psnr"] >= phong["psnr"] - 0.1
 
 
+def _worst_bright_patch_share(dataset, out, method):
+    """The largest share of surface pixels, over the extrapolation views, where the render of
+    `method` (in out/method) is brighter than the truth by a quarter of the range."""
+    doc, _ = _truth_lights(dataset)
+    over = []
+    for f in doc["frames"]:
+        if f.get("kind") != "extrapolation":
+            continue
+        stem = f["file_path"].rsplit(".", 1)[0]
+        r = oiio.ImageBuf(str(out / method / (stem + ".exr"))).get_pixels(oiio.FLOAT)[..., :3]
+        t = oiio.ImageBuf(str(dataset / f["file_path"]))
+        names = t.spec().channelnames
+        idx = [next(i for i, n in enumerate(names) if n.endswith("Combined." + c)) for c in "RGBA"]
+        t = t.get_pixels(oiio.FLOAT)[..., idx]
+        surface = t[..., 3] >= 0.5
+        bright = np.clip(r, 0, 1).max(axis=2) > np.clip(t[..., :3], 0, 1).max(axis=2) + 0.25
+        over.append(np.mean(bright[surface]))
+    return max(over)
+
+
 def test_extrapolation_views_show_no_bright_patches(two_lights, datasets):
     runs, out = two_lights
-    doc, _ = _truth_lights(datasets["two_lights"])
-    worst = {}
-    for m in ("diffuse", "phong", "global"):
-        over = []
-        for f in doc["frames"]:
-            if f.get("kind") != "extrapolation":
-                continue
-            stem = f["file_path"].rsplit(".", 1)[0]
-            r = oiio.ImageBuf(str(out / m / (stem + ".exr"))).get_pixels(oiio.FLOAT)[..., :3]
-            t = oiio.ImageBuf(str(datasets["two_lights"] / f["file_path"]))
-            names = t.spec().channelnames
-            idx = [next(i for i, n in enumerate(names) if n.endswith("Combined." + c)) for c in "RGBA"]
-            t = t.get_pixels(oiio.FLOAT)[..., idx]
-            surface = t[..., 3] >= 0.5
-            # A bright patch: on the surface, the render brighter than the truth by a quarter of
-            # the range.
-            bright = np.clip(r, 0, 1).max(axis=2) > np.clip(t[..., :3], 0, 1).max(axis=2) + 0.25
-            over.append(np.mean(bright[surface]))
-        worst[m] = max(over)
+    worst = {m: _worst_bright_patch_share(datasets["two_lights"], out, m)
+             for m in ("diffuse", "phong", "global")}
     # Measured (worst extrapolation view): diffuse 0%, phong 0.13%, global 0% of the
     # surface pixels. Predicted highlights add no bright patches beyond what the per-point
     # models already show.
@@ -152,3 +155,7 @@ def test_sharp_highlight_at_128_px_refines_the_light_on_the_mirror(sharp_128, tm
     assert error < 0.07, error
     assert glob["highlight_psnr"] > phong["highlight_psnr"] + 2.5, (phong, glob)
     assert glob["psnr"] >= phong["psnr"] - 0.1
+    # The disc lobes add no bright patches on the extrapolation views. Measured: phong 0.006%,
+    # global 0.033% of the surface pixels in the worst view.
+    bp = {m: _worst_bright_patch_share(sharp_128, tmp_path, m) for m in ("phong", "global")}
+    assert bp["global"] <= bp["phong"] + 0.002, bp
