@@ -84,16 +84,17 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_ICOSPHERES,
     with _undo_on_failure(created):
         coll = lumitree_collection(context, created)
         positions = ply.positions()
+        flat_tops = _has_flat_tops(ply)
         mesh = _points_mesh(name, positions)
         created.append(mesh)
-        _store_attributes(mesh, ply, positions)
+        _store_attributes(mesh, ply, positions, flat_tops)
         obj = bpy.data.objects.new(name, mesh)
         created.append(obj)
         obj["lumitree_method"] = ply.method
         obj["lumitree_voxel_m"] = voxel_m
         obj["lumitree_source"] = os.path.abspath(path)
         mat = nodes.build_live_material(f"{name} live highlights", min(ply.lobe_slots(), 3),
-                                        flat_tops=_has_flat_tops(ply))
+                                        flat_tops=flat_tops)
         created.append(mat)
         mesh.materials.append(mat)
         group = nodes.build_display_group(f"{name} display", mat, 0.5 * voxel_m * size_scale,
@@ -105,7 +106,8 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_ICOSPHERES,
     return obj
 
 
-def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndarray) -> None:
+def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndarray,
+                      flat_tops: bool) -> None:
     for column, values in ply.columns.items():
         if column in _NOT_ATTRIBUTES:
             continue
@@ -126,7 +128,7 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndar
         for k in range(min(slots, 3)):
             exps[:, k] = ply.columns[f"lobe{k}_exponent"]
         _vector_attribute(mesh, nodes.PACKED_EXPONENTS, exps)
-    if slots and _has_flat_tops(ply):
+    if slots and flat_tops:
         tops = np.zeros((ply.count, 3), np.float32)
         for k in range(min(slots, 3)):
             if f"lobe{k}_flat_top" in ply.columns:

@@ -136,16 +136,12 @@ def build_live_material(name: str, lobe_slots: int, flat_tops: bool = False) -> 
             off = _math(nodes, links, "MAXIMUM", off, x=300, y=y - 240, b_value=0.0)
             cosine = _math(nodes, links, "COSINE", off, x=400, y=y - 240)
         clamp = _math(nodes, links, "MAXIMUM", cosine, x=200, y=y, b_value=0.0)
-        power = nodes.new("ShaderNodeMath")
-        power.operation = "POWER"
-        power.location = (400, y)
-        links.new(clamp, power.inputs[0])
-        links.new(exponents.outputs[k], power.inputs[1])
+        power = _math(nodes, links, "POWER", clamp, exponents.outputs[k], x=400, y=y)
         scale = nodes.new("ShaderNodeVectorMath")
         scale.operation = "SCALE"
         scale.location = (600, y)
         links.new(rgb.outputs["Vector"], scale.inputs[0])
-        links.new(power.outputs["Value"], scale.inputs["Scale"])
+        links.new(power, scale.inputs["Scale"])
         add = nodes.new("ShaderNodeVectorMath")
         add.operation = "ADD"
         add.location = (800, y)

@@ -37,7 +37,7 @@ std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf, std::vector<f
   }
   const SceneMaterial& m = materials_[material_[leaf]];
   const Eigen::Vector3f n = normal(leaf);
-  const Eigen::Vector3f p = leaf < position_m_.size() ? position_m_[leaf] : Eigen::Vector3f::Zero();
+  const Eigen::Vector3f p = PositionOf(leaf);
   for (size_t k = 0; k < lights_.size(); ++k) {
     if (!(visible_[leaf] & (1u << k))) continue;
     const Eigen::Vector3f l = lights_[k].DirectionFrom(p);
@@ -69,14 +69,14 @@ std::vector<PhongLobe> GlobalAppearance::EffectiveLobes(size_t leaf) const {
   return out;
 }
 
-size_t GlobalAppearance::LobeCount(size_t leaf) const { return EffectiveLobes(leaf).size(); }
+size_t GlobalAppearance::LobeCount(size_t leaf) const { return DisplayLobes(leaf, nullptr).size(); }
 
 Eigen::Vector3f GlobalAppearance::Radiance(size_t leaf, const Eigen::Vector3f& bg,
                                            const Eigen::Vector3d& dir) const {
   if (!UsesGlobalLobes(leaf)) return fallback_ ? fallback_->Radiance(leaf, bg, dir) : bg;
   const SceneMaterial& m = materials_[material_[leaf]];
   const Eigen::Vector3d n = normal(leaf).cast<double>();
-  const Eigen::Vector3f p = leaf < position_m_.size() ? position_m_[leaf] : Eigen::Vector3f::Zero();
+  const Eigen::Vector3f p = PositionOf(leaf);
   Eigen::Vector3f out = bg;
   for (size_t k = 0; k < lights_.size(); ++k) {
     if (!(visible_[leaf] & (1u << k))) continue;
@@ -90,7 +90,7 @@ Eigen::Vector3f GlobalAppearance::Radiance(size_t leaf, const Eigen::Vector3f& b
 }
 
 size_t GlobalAppearance::PayloadBytes() const {
-  size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * 33 + materials_.size() * 29;
+  size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * kBytesPerLight + materials_.size() * kBytesPerMaterial;
   b += normal_.size() * kBytesPerLeaf;
   if (fallback_) b += fallback_->PayloadBytes();
   return b;

@@ -67,6 +67,9 @@ class GlobalAppearance final : public Appearance {
   static constexpr int kMaxLights = 8;
   static constexpr uint16_t kNoMaterial = 0xFFFF;
   static constexpr size_t kBytesPerLeaf = 2 * sizeof(int16_t) + sizeof(uint16_t) + sizeof(uint8_t);
+  // Type, position, direction, radius, angular radius; specular colour, exponent, shape, diffuse.
+  static constexpr size_t kBytesPerLight = sizeof(uint8_t) + 8 * sizeof(float);
+  static constexpr size_t kBytesPerMaterial = 7 * sizeof(float) + sizeof(uint8_t);
 
   GlobalAppearance(Method method, std::vector<SceneLight> lights,
                    std::vector<SceneMaterial> materials, bool with_fallback);
@@ -105,6 +108,10 @@ class GlobalAppearance final : public Appearance {
   bool UsesGlobalLobes(size_t leaf) const;
 
  private:
+  // The leaf's position (the origin before AttachPositions).
+  Eigen::Vector3f PositionOf(size_t leaf) const {
+    return leaf < position_m_.size() ? position_m_[leaf] : Eigen::Vector3f::Zero();
+  }
   bool UsesGlobalLobesFor(uint16_t material) const {
     return material != kNoMaterial && material < materials_.size() && materials_[material].specular();
   }

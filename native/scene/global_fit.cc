@@ -166,7 +166,6 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   // specular material that sees it (scene/light_refine.h). Then shadows again (the lights
   // moved), and every other candidate material again with the refined lights.
   t0 = std::chrono::steady_clock::now();
-  const Eigen::AlignedBox3d scene_box = box;
   std::vector<bool> refined_material(members.size(), false);
   for (size_t k = 0; k < lights.size(); ++k) {
     std::vector<size_t> seeing;
@@ -183,7 +182,7 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
     for (size_t m : seeing) refine.push_back({members[m], materials[m]});
     LightRefineOptions ro = g.light_refine;
     ro.threads = options.threads;
-    const LightRefineResult r = RefineLight(lf, in, k, refine, scene_box, ro);
+    const LightRefineResult r = RefineLight(lf, in, k, refine, box, ro);
     if (!r.refined) continue;
     lights[k] = r.light;
     for (size_t j = 0; j < seeing.size(); ++j) {

@@ -37,14 +37,8 @@ std::vector<size_t> Inliers(std::span<const LightRay> rays, const std::vector<bo
 constexpr double kPreciseSigma = 2.0 * kDegToRad;
 double RayWeight(const LightRay& ray) { return std::min(1.0, std::pow(kPreciseSigma / ray.sigma_rad, 2)); }
 
-double Support(std::span<const LightRay> rays, const std::vector<size_t>& in) {
-  double s = 0.0;
-  for (size_t i : in) s += RayWeight(rays[i]);
-  return s;
-}
-
-// The support of a hypothesis: Support over its inliers, without building the list (the search
-// scores thousands of hypotheses a round).
+// The support of a hypothesis: the summed weight of its inliers (those Inliers() lists), without
+// building the list (the search scores thousands of hypotheses a round).
 double SupportOf(std::span<const LightRay> rays, const std::vector<bool>& taken,
                  const EstimatedLight& light, double sigmas) {
   double s = 0.0;
@@ -170,7 +164,7 @@ LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::Aligne
     std::vector<size_t> in = Inliers(rays, taken, light, max_angle);
     Refine(rays, in, loss_sigmas, &light);
     in = Inliers(rays, taken, light, max_angle);
-    const double support = Support(rays, in);
+    const double support = SupportOf(rays, taken, light, max_angle);
     const double needed = out.lights.empty()
         ? static_cast<double>(o.min_rays)
         : std::max<double>(o.min_rays, o.min_share_of_first * first_support);

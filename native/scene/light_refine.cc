@@ -9,8 +9,6 @@
 namespace lumitree {
 namespace {
 
-// The material fit's Huber threshold on log(1 + radiance) (scene/material_fit.cc).
-constexpr double kHuberScale = 0.05;
 // The size starts here, not at 0: on the flat top (theta <= beta) every derivative is 0, and at
 // beta = 0 exactly the lobe is the point light's, which has no derivative in the size.
 constexpr double kStartAngularRadiusRad = 0.01;
@@ -52,16 +50,10 @@ LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, 
               in.normal[p.leaf].cast<double>(), LitDirections(in, p.leaf, static_cast<int>(light)),
               p.sample->dir_to_camera.cast<double>(), in.background_rgb[p.leaf].cast<double>(),
               p.sample->rgb.cast<double>())),
-          new ceres::HuberLoss(kHuberScale), x, size, &lobe[m][0], &lobe[m][1]);
+          new ceres::HuberLoss(kSpecularHuberScale), x, size, &lobe[m][0], &lobe[m][1]);
     }
     out.samples += picks.size();
-    if (picks.empty()) continue;
-    problem.SetParameterLowerBound(&lobe[m][0], 0, 0.0);
-    problem.SetParameterUpperBound(&lobe[m][0], 0, std::log(1e4));
-    for (int c = 0; c < 3; ++c) {
-      problem.SetParameterLowerBound(&lobe[m][1], c, 0.0);
-      problem.SetParameterUpperBound(&lobe[m][1], c, 100.0);
-    }
+    if (!picks.empty()) BoundSpecularLobe(&problem, &lobe[m][0], &lobe[m][1]);
   }
   if (out.samples == 0) return out;
   if (point) {

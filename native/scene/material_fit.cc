@@ -10,9 +10,6 @@
 namespace lumitree {
 namespace {
 
-// Huber's threshold on log(1 + radiance), about 5% relative: a sample further off than this is a
-// shadow edge, a neighbour's colour or an inter-reflection, not the lobe.
-constexpr double kHuberScale = 0.05;
 // A sample this far above its background is a highlight candidate: always kept.
 constexpr double kCandidateExcess = 0.02;
 
@@ -22,6 +19,15 @@ double Median(std::vector<double> v) {
 }
 
 }  // namespace
+
+void BoundSpecularLobe(ceres::Problem* problem, double* log_exponent, double* specular_rgb) {
+  problem->SetParameterLowerBound(log_exponent, 0, 0.0);
+  problem->SetParameterUpperBound(log_exponent, 0, std::log(1e4));
+  for (int c = 0; c < 3; ++c) {
+    problem->SetParameterLowerBound(specular_rgb, c, 0.0);
+    problem->SetParameterUpperBound(specular_rgb, c, 100.0);
+  }
+}
 
 std::vector<MaterialSample> PickMaterialSamples(const LightField& lf, const MaterialFitInput& in,
                                                 std::span<const size_t> leaves, size_t max_samples) {
@@ -82,27 +88,23 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
   ceres::Problem::Options po;
   ceres::Problem problem(po);
   double cost_without = 0.0;
-  ceres::HuberLoss without_loss(kHuberScale);
+  ceres::HuberLoss without_loss(kSpecularHuberScale);
+  const double no_colour[3] = {0.0, 0.0, 0.0};
   for (const MaterialSample& p : picks) {
     const Eigen::Vector3d bg = in.background_rgb[p.leaf].cast<double>();
     const Eigen::Vector3d obs = p.sample->rgb.cast<double>();
+    Eigen::Vector3d without;  // the residual with no lobe
+    CompressedResidual(obs, bg, no_colour, 0.0, without.data());
     double rho[3];
-    const Eigen::Vector3d compressed = obs.cwiseMax(0.0).array().log1p().matrix() -
-                                       bg.cwiseMax(0.0).array().log1p().matrix();
-    without_loss.Evaluate(compressed.squaredNorm(), rho);
+    without_loss.Evaluate(without.squaredNorm(), rho);
     cost_without += 0.5 * rho[0];
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(new SpecularSampleCost(
             o.shape, in.normal[p.leaf].cast<double>(), LitDirections(in, p.leaf),
             p.sample->dir_to_camera.cast<double>(), bg, obs)),
-        new ceres::HuberLoss(kHuberScale), &log_n, ks);
+        new ceres::HuberLoss(kSpecularHuberScale), &log_n, ks);
   }
-  problem.SetParameterLowerBound(&log_n, 0, 0.0);
-  problem.SetParameterUpperBound(&log_n, 0, std::log(1e4));
-  for (int c = 0; c < 3; ++c) {
-    problem.SetParameterLowerBound(ks, c, 0.0);
-    problem.SetParameterUpperBound(ks, c, 100.0);
-  }
+  BoundSpecularLobe(&problem, &log_n, ks);
   log_n = std::clamp(log_n, 0.0, std::log(1e4));
   ceres::Solver::Options so;
   so.max_num_iterations = o.max_iterations;

@@ -14,6 +14,10 @@
 #include "lightfield/light_field.h"
 #include "scene/specular_cost.h"
 
+namespace ceres {
+class Problem;
+}
+
 namespace lumitree {
 
 struct MaterialFitOptions {
@@ -24,6 +28,15 @@ struct MaterialFitOptions {
 };
 
 inline constexpr double kMinGain = 0.05;  // relative cost reduction for a material to be specular
+
+// Huber's threshold on the log(1 + radiance) residuals (scene/specular_cost.h), about 5%
+// relative: a sample further off than this is a shadow edge, a neighbour's colour or an
+// inter-reflection, not the lobe. The material fit and the light refinement both use it.
+inline constexpr double kSpecularHuberScale = 0.05;
+
+// The bounds of a specular lobe's parameters, in the material fit and the light refinement:
+// log n in [0, ln 10^4], each colour channel in [0, 100]. Both blocks must be in the problem.
+void BoundSpecularLobe(ceres::Problem* problem, double* log_exponent, double* specular_rgb);
 
 struct MaterialFitInput {
   std::span<const Eigen::Vector3f> position_m, normal, background_rgb;
