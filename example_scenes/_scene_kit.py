@@ -83,3 +83,31 @@ def roughness_for_exponent(n):
     """Principled roughness whose GGX lobe has the half-maximum width of a Phong cos^n lobe:
     n ~ 0.84 / alpha^2 with alpha = roughness^2 (DESIGN section 4)."""
     return math.sqrt(math.sqrt(0.84 / n))
+
+
+def _checker(mat, color_a, color_b, scale):
+    """A Checker Texture node on the object's generated coordinates, returned for linking."""
+    nodes = mat.node_tree.nodes
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Color1"].default_value = (*color_a, 1.0)
+    checker.inputs["Color2"].default_value = (*color_b, 1.0)
+    checker.inputs["Scale"].default_value = scale
+    return checker
+
+
+def checker_matte(name, color_a, color_b, scale):
+    """A Lambertian material whose colour is a checker of two colours."""
+    mat = matte(name, color_a)
+    diffuse = next(n for n in mat.node_tree.nodes if n.type == "BSDF_DIFFUSE")
+    checker = _checker(mat, color_a, color_b, scale)
+    mat.node_tree.links.new(checker.outputs["Color"], diffuse.inputs["Color"])
+    return mat
+
+
+def checker_principled(name, color_a, color_b, roughness, scale, specular=0.5):
+    """A Principled BSDF whose base colour is a checker of two colours."""
+    mat = principled(name, color_a, roughness, specular)
+    node = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    checker = _checker(mat, color_a, color_b, scale)
+    mat.node_tree.links.new(checker.outputs["Color"], node.inputs["Base Color"])
+    return mat

@@ -14,6 +14,7 @@ lumitree_library(io
   PRIVATE_DEPS PkgConfig::OIIO)
 lumitree_library(lightfield
   SOURCES lightfield/octree.cc lightfield/direction_quadtree.cc lightfield/light_field.cc
+          lightfield/leaf_surface.cc
           lightfield/leaf_normals.cc
   DEPS lumitree_io)
 lumitree_library(appearance
@@ -21,18 +22,18 @@ lumitree_library(appearance
           appearance/diffuse_appearance.cc appearance/lobe_appearance.cc
           appearance/intuitive_appearance.cc appearance/sh_appearance.cc appearance/model.cc
           appearance/global_appearance.cc
-          appearance/model_file.cc
+          appearance/model_file.cc appearance/surfels.cc
   DEPS lumitree_lightfield)
 lumitree_library(fit
   SOURCES fit/observations.cc fit/highlight_graph.cc fit/phong_fit.cc fit/intuitive_fit.cc
-          fit/sh_fit.cc fit/fit_model.cc
+          fit/sh_fit.cc fit/fit_model.cc fit/colour_term.cc
   DEPS lumitree_appearance Ceres::ceres nlohmann_json::nlohmann_json)
 lumitree_library(scene
   SOURCES scene/light_rays.cc scene/light_estimate.cc scene/materials.cc scene/visibility.cc
           scene/material_fit.cc scene/light_refine.cc scene/global_fit.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)
 lumitree_library(render
-  SOURCES render/splat_renderer.cc
+  SOURCES render/surfel_renderer.cc
   DEPS lumitree_appearance)
 lumitree_library(metrics
   SOURCES metrics/image_metrics.cc metrics/yee.cc

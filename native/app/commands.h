@@ -7,10 +7,11 @@
 #include <vector>
 
 #include "appearance/model.h"
+#include "fit/colour_term.h"
 #include "fit/fit_model.h"
 #include "scene/global_fit.h"
 #include "lightfield/light_field.h"
-#include "render/splat_renderer.h"
+#include "render/surfel_renderer.h"
 #include "util/status.h"
 
 namespace lumitree {
@@ -22,6 +23,7 @@ struct ReconstructOptions {
   LightFieldOptions light_field;
   FitOptions fit;
   GlobalFitOptions global;  // global and auto
+  ColourTermOptions colour_terms;
 };
 Status RunReconstruct(const ReconstructOptions& options);
 

@@ -11,17 +11,26 @@ Status RunExport(const ExportOptions& o) {
   PlyPoints ply;
   ply.position = m.position_m;
   ply.background_rgb = m.background_rgb;
-  ply.float_names = {"bg_r", "bg_g", "bg_b"};  // linear background colour
+  // The surfel (nx ny nz: the names MeshLab, CloudCompare, Open3D and 3DGS files read; radius:
+  // the disc about the point that covers the surfel's rectangle, metres) and the linear
+  // background colour.
+  ply.float_names = {"nx", "ny", "nz", "radius", "bg_r", "bg_g", "bg_b"};
+  constexpr size_t kCommon = 7;
   const auto extra = m.appearance->PlyFloatNames();
   ply.float_names.insert(ply.float_names.end(), extra.begin(), extra.end());
   const size_t nf = ply.float_names.size();
   ply.float_values.resize(m.leaf_count() * nf);
   for (size_t i = 0; i < m.leaf_count(); ++i) {
     float* row = ply.float_values.data() + i * nf;
-    row[0] = m.background_rgb[i].x();
-    row[1] = m.background_rgb[i].y();
-    row[2] = m.background_rgb[i].z();
-    m.appearance->PlyFloats(i, row + 3);
+    const Eigen::Vector3f& n = m.surfels.normal(i);
+    row[0] = n.x();
+    row[1] = n.y();
+    row[2] = n.z();
+    row[3] = m.surfels.DiscRadius(i);
+    row[4] = m.background_rgb[i].x();
+    row[5] = m.background_rgb[i].y();
+    row[6] = m.background_rgb[i].z();
+    m.appearance->PlyFloats(i, row + kCommon);
   }
   ply.comments = {"lumitree model export",
                   "lumitree method " + std::string(MethodName(m.method)),

@@ -65,6 +65,19 @@ int main(int argc, char** argv) {
                     "least this Phong exponent (above 1e4, the exponent's bound: never)")
       ->capture_default_str()->check(CLI::PositiveNumber);
 
+  bool no_colour_terms = false;
+  c_rec->add_flag("--no-colour-terms", no_colour_terms,
+                  "no linear colour term across any leaf's surfel (by default a leaf gets one "
+                  "where its samples show a texture or shadow edge, by the information criterion)");
+  c_rec->add_option("--surfel-margin", rec.light_field.surface.margin_voxels,
+                    "each surfel's rectangle reaches this fraction of a voxel past its outermost "
+                    "sample")
+      ->capture_default_str()->check(CLI::Range(0.0, 0.5));
+  c_rec->add_option("--surfel-reach", rec.light_field.surface.max_reach_voxels,
+                    "a surfel's rectangle grows halfway towards the next leaf of its surface "
+                    "within this many voxels; none within it: the surface ends there")
+      ->capture_default_str()->check(CLI::Range(0.5, 16.0));
+
   RenderCommandOptions ren;
   auto* c_ren = app.add_subcommand("render", "render dataset cameras from a model");
   c_ren->add_option("model", ren.model, "model file")->required();
@@ -72,7 +85,7 @@ int main(int argc, char** argv) {
   c_ren->add_option("--split", ren.split, "train, test or all")->capture_default_str();
   c_ren->add_option("--frame", ren.frames, "frame index in transforms.json (repeatable; overrides --split)");
   c_ren->add_option("-o,--output", ren.output, "OUTDIR: writes OUTDIR/<split>/NNN.exr (linear) and .png (sRGB)")->required();
-  c_ren->add_option("--splat-scale", ren.render.splat_scale, "splat size relative to the voxel footprint")->capture_default_str();
+  c_ren->add_option("--splat-scale", ren.render.splat_scale, "scales every surfel's rectangle about its centre (1: as reconstructed)")->capture_default_str();
   bool no_fill = false, no_png = false;
   c_ren->add_flag("--no-fill", no_fill, "do not fill pinholes");
   c_ren->add_flag("--no-png", no_png, "write only the EXR");
@@ -128,7 +141,8 @@ int main(int argc, char** argv) {
         status = Status::Error("--lobe: unknown shape " + lobe_shape + " (phong, blinn-phong)");
       }
       rec.fit.background = *b;
-      rec.fit.threads = rec.light_field.threads = threads;
+      rec.fit.threads = rec.light_field.threads = rec.colour_terms.threads = threads;
+      rec.colour_terms.enabled = !no_colour_terms;
       rec.fit.progress = rec.light_field.progress = !quiet;
       if (status.ok()) status = RunReconstruct(rec);
     }

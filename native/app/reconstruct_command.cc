@@ -28,6 +28,9 @@ Status RunReconstruct(const ReconstructOptions& o) {
                           : FitModel(lf.value(), o.fit, &report);
   if (!model.ok()) return model.status();
   const double fit_s = std::chrono::duration<double>(Clock::now() - t_fit).count();
+  const auto t_terms = Clock::now();
+  const size_t colour_terms = FitColourTerms(lf.value(), o.colour_terms, &model.value());
+  const double colour_terms_s = std::chrono::duration<double>(Clock::now() - t_terms).count();
   const auto t_write = Clock::now();
   if (Status s = WriteModel(o.output, model.value()); !s.ok()) return s;
   const double write_s = std::chrono::duration<double>(Clock::now() - t_write).count();
@@ -69,12 +72,14 @@ Status RunReconstruct(const ReconstructOptions& o) {
   }
   std::fprintf(stderr,
                "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
-               "load %.2f s, octree %.2f s, fit %.2f s, write %.2f s\n",
+               "%zu leaves with a colour term; load %.2f s, octree %.2f s, fit %.2f s, colour terms "
+               "%.2f s, write %.2f s\n",
                model->leaf_count(), lf->samples.size(), lf->views, lf->voxel_m,
-               std::string(MethodName(o.fit.method)).c_str(), lt.load_s, lt.octree_s, fit_s,
-               write_s);
+               std::string(MethodName(o.fit.method)).c_str(), colour_terms, lt.load_s, lt.octree_s,
+               fit_s, colour_terms_s, write_s);
   if (!o.timings_json.empty()) {
     nlohmann::json j = {{"load_s", lt.load_s},   {"octree_s", lt.octree_s}, {"fit_s", fit_s},
+                        {"colour_terms_s", colour_terms_s}, {"colour_terms", colour_terms},
                         {"write_s", write_s},    {"total_s", total_s},
                         {"leaves", model->leaf_count()}, {"samples", lf->samples.size()},
                         {"voxel_m", lf->voxel_m}, {"method", MethodName(o.fit.method)},

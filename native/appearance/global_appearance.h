@@ -21,7 +21,7 @@
 
 #include "appearance/appearance.h"
 #include "appearance/lobe_appearance.h"
-#include "appearance/octahedral.h"
+#include "geometry/octahedral.h"
 #include "appearance/specular_lobe.h"
 
 namespace lumitree {

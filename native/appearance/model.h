@@ -11,6 +11,7 @@
 
 #include "appearance/appearance.h"
 #include "appearance/background.h"
+#include "appearance/surfels.h"
 
 namespace lumitree {
 
@@ -23,11 +24,18 @@ struct Model {
   uint64_t raw_bytes = 0;        // file size of the raw model of the same light field
   std::vector<Eigen::Vector3f> position_m;
   std::vector<Eigen::Vector3f> background_rgb;
+  Surfels surfels;  // one per leaf
   std::unique_ptr<Appearance> appearance;
 
   size_t leaf_count() const { return position_m.size(); }
+  // At the leaf's position.
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3d& dir_to_camera_in_world) const {
     return appearance->Radiance(leaf, background_rgb[leaf], dir_to_camera_in_world);
+  }
+  // At tangent offset `uv_m` on the leaf's surfel: the appearance plus the surfel's colour term.
+  Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector2f& uv_m,
+                           const Eigen::Vector3d& dir_to_camera_in_world) const {
+    return Radiance(leaf, dir_to_camera_in_world) + surfels.ColourDetail(leaf, uv_m);
   }
 };
 

@@ -25,6 +25,7 @@ std::string Payload(const Model& m) {
     w.PutBytes(m.position_m[i].data(), 3 * sizeof(float));
     w.PutBytes(m.background_rgb[i].data(), 3 * sizeof(float));
   }
+  m.surfels.Serialize(w);
   m.appearance->Serialize(w);
   return std::move(w.bytes());
 }
@@ -34,10 +35,15 @@ std::string Payload(const Model& m) {
 size_t ModelFileBytes(const Model& m) {
   static_assert(kModelFixedBytes == kModelHeaderBytes + 2 * sizeof(uint32_t) + sizeof(double) +
                                         3 * sizeof(uint64_t));
-  return kModelFixedBytes + m.leaf_count() * kCommonBytesPerLeaf + m.appearance->PayloadBytes();
+  return kModelFixedBytes + m.leaf_count() * kCommonBytesPerLeaf + m.surfels.PayloadBytes() +
+         m.appearance->PayloadBytes();
 }
 
 Status WriteModel(const std::filesystem::path& path, const Model& model) {
+  if (model.surfels.size() != model.leaf_count()) {
+    return Status::Error(path.string() + ": internal error: " + std::to_string(model.surfels.size()) +
+                         " surfels for " + std::to_string(model.leaf_count()) + " leaves");
+  }
   const std::string payload = Payload(model);
   ByteWriter w;
   w.PutBytes(kMagic, sizeof(kMagic));
@@ -89,9 +95,12 @@ Result<Model> ReadModel(const std::filesystem::path& path) {
       !p.Get(&m.raw_bytes) || !p.Get(&leaves)) {
     return Status::Error(name + ": truncated payload");
   }
+  if (!(std::isfinite(m.voxel_m) && m.voxel_m > 0.0 && m.voxel_m < 1e6)) {
+    return Status::Error(name + ": voxel_m: expected a size in (0, 1e6) m");
+  }
   m.background_estimator = static_cast<BackgroundEstimator>(estimator);
   m.quadtree_edge = static_cast<int>(edge);
-  if (leaves * kCommonBytesPerLeaf > p.remaining()) return Status::Error(name + ": truncated leaves");
+  if (leaves > p.remaining() / kCommonBytesPerLeaf) return Status::Error(name + ": truncated leaves");
   m.position_m.resize(leaves);
   m.background_rgb.resize(leaves);
   for (uint64_t i = 0; i < leaves; ++i) {
@@ -103,6 +112,9 @@ Result<Model> ReadModel(const std::filesystem::path& path) {
       return Status::Error(name + ": leaf " + std::to_string(i) + ": non-finite value");
     }
   }
+  auto surfels = Surfels::Deserialize(p, leaves, m.voxel_m);
+  if (!surfels.ok()) return Status::Error(name + ": " + surfels.message());
+  m.surfels = std::move(surfels.value());
   auto appearance = DeserializeAppearance(m.method, p, leaves);
   if (!appearance.ok()) return Status::Error(name + ": " + appearance.message());
   if (p.remaining() != 0) return Status::Error(name + ": trailing bytes after the payload");

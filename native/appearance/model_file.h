@@ -10,6 +10,10 @@
 //                   u32 background estimator, u32 quadtree edge,
 //                   f64 voxel edge (m), u64 sample count, u64 raw-model bytes, u64 leaf count,
 //                   leaf count x (f32 x, y, z position (m, world); f32 r, g, b background, linear)
+//                   leaf count x surfel (i16 x 2 octahedral normal; i8 u_min, u_max, v_min, v_max
+//                   in voxel / 32), ceil(leaf count / 8) bytes of colour-term bits (leaf i: byte
+//                   i / 8, bit i % 8), then per set bit 6 x f16 colour term (r, g, b per voxel
+//                   along u, then along v); appearance/surfels.h
 //                   then the method's own payload (Appearance::Serialize), e.g. for raw:
 //                   i32 quadtree edge, leaf count x u32 element count,
 //                   elements x (u16 x, u16 y, f32 r, g, b)
@@ -22,7 +26,7 @@
 namespace lumitree {
 
 // 2: auto models store the global appearance (appearance/global_appearance.h); global added.
-inline constexpr uint32_t kModelFormatVersion = 3;  // 3: lights have a size
+inline constexpr uint32_t kModelFormatVersion = 4;  // 3: lights have a size; 4: surfels
 inline constexpr size_t kModelHeaderBytes = 32;
 
 // The file's size for this model, without writing it.

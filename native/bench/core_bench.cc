@@ -15,7 +15,7 @@
 #include "io/dataset.h"
 #include "io/exr_view.h"
 #include "lightfield/light_field.h"
-#include "render/splat_renderer.h"
+#include "render/surfel_renderer.h"
 #include "util/allocator.h"
 #include "util/parallel.h"
 #include "util/progress.h"

@@ -64,6 +64,8 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
   model.sample_count = lf.samples.size();
   model.position_m = lf.leaf_position_m;
   model.background_rgb.resize(leaves);
+  model.surfels = Surfels(lf.voxel_m);
+  for (const LeafSurface& surface : lf.leaf_surface) model.surfels.Add(surface);
 
   // Per-leaf results in slots, filled in parallel, then assembled in leaf order.
   std::vector<DirectionQuadtree> quadtrees(method == Method::kRaw ? leaves : 0);

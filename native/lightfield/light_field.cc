@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "io/exr_view.h"
+#include "lightfield/leaf_normals.h"
 #include "util/parallel.h"
 #include "util/progress.h"
 
@@ -56,6 +57,46 @@ ViewPoints UnprojectView(const Dataset& ds, const DatasetFrame& frame) {
     }
   }
   return out;
+}
+
+// A sample's place in the sort: its leaf key and where it sits in its view's arrays.
+struct Keyed {
+  uint64_t key;
+  uint32_t view;
+  uint32_t k;
+};
+
+// Leaf `leaf` (samples [begin, end) of the sorted order): its samples in order, the mean of
+// their points, and the sum of their directions towards the cameras.
+void GatherLeaf(const std::vector<ViewPoints>& views, const std::vector<Keyed>& keyed, size_t leaf,
+                LightField* lf, Eigen::Vector3f* towards_cameras) {
+  const uint64_t begin = lf->leaf_offset[leaf], end = lf->leaf_offset[leaf + 1];
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  *towards_cameras = Eigen::Vector3f::Zero();
+  for (uint64_t i = begin; i < end; ++i) {
+    const ViewPoints& v = views[keyed[i].view];
+    lf->samples[i] = v.sample[keyed[i].k];
+    sum += v.point_m[keyed[i].k].cast<double>();
+    *towards_cameras += lf->samples[i].dir_to_camera;
+  }
+  lf->leaf_position_m[leaf] = (sum / static_cast<double>(end - begin)).cast<float>();
+}
+
+// The surfel through leaf `leaf`'s points, and each sample's place on it.
+void FitSurfel(const std::vector<ViewPoints>& views, const std::vector<Keyed>& keyed, size_t leaf,
+               const Eigen::Vector3f& towards_cameras, const Eigen::Vector3f& neighbourhood_normal,
+               const LeafSurfaceOptions& options, std::vector<Eigen::Vector3f>* points,
+               LightField* lf) {
+  const uint64_t begin = lf->leaf_offset[leaf], end = lf->leaf_offset[leaf + 1];
+  points->clear();
+  for (uint64_t i = begin; i < end; ++i) points->push_back(views[keyed[i].view].point_m[keyed[i].k]);
+  const Eigen::Vector3f& mean = lf->leaf_position_m[leaf];
+  lf->leaf_surface[leaf] = FitLeafSurface(*points, mean, towards_cameras, neighbourhood_normal,
+                                          lf->voxel_m, options);
+  const TangentBasis basis = TangentBasisOf(lf->leaf_surface[leaf].normal);
+  for (uint64_t i = begin; i < end; ++i) {
+    lf->samples[i].uv_m = TangentOffset(basis, mean, (*points)[i - begin]);
+  }
 }
 
 }  // namespace
@@ -123,11 +164,6 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   // Key every sample, then order by (leaf key, view, pixel): deterministic leaves and sample
   // order. Each view is keyed and sorted on its own (in parallel), then the sorted views are
   // merged pairwise, lower views first; std::merge is stable, so ties keep view order.
-  struct Keyed {
-    uint64_t key;
-    uint32_t view;
-    uint32_t k;
-  };
   const auto by_key = [](const Keyed& a, const Keyed& b) { return a.key < b.key; };
   // Runs live side by side in one buffer and merge into a second one, round by round: two
   // allocations in all, which matters at millions of samples (page faults dominated otherwise).
@@ -159,7 +195,7 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   }
   scratch = {};
 
-  // Leaf boundaries, then the samples and mean points gathered per leaf in parallel.
+  // Leaf boundaries, then the samples, mean points and surfels gathered per leaf in parallel.
   std::vector<uint64_t> keys;
   for (size_t i = 0; i < keyed.size(); ++i) {
     if (i == 0 || keyed[i].key != keyed[i - 1].key) {
@@ -170,17 +206,29 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   lf.leaf_offset.push_back(keyed.size());
   lf.samples.resize(keyed.size());
   lf.leaf_position_m.resize(keys.size());
+  lf.leaf_surface.resize(keys.size());
+  std::vector<Eigen::Vector3f> towards_cameras(keys.size());
   ParallelFor(keys.size(), options.threads, [&](size_t leaf) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (uint64_t i = lf.leaf_offset[leaf]; i < lf.leaf_offset[leaf + 1]; ++i) {
-      const ViewPoints& v = views[keyed[i].view];
-      lf.samples[i] = v.sample[keyed[i].k];
-      sum += v.point_m[keyed[i].k].cast<double>();
-    }
-    const double count = static_cast<double>(lf.leaf_offset[leaf + 1] - lf.leaf_offset[leaf]);
-    lf.leaf_position_m[leaf] = (sum / count).cast<float>();
+    GatherLeaf(views, keyed, leaf, &lf, &towards_cameras[leaf]);
   });
   lf.octree = Octree(grid.value(), std::move(keys));
+  NormalOptions normal_options;
+  normal_options.threads = options.threads;
+  const LeafNormals neighbourhood =
+      EstimateLeafNormals(lf.octree, lf.leaf_position_m, towards_cameras, normal_options);
+  ParallelRanges(lf.leaf_count(), options.threads, [&](size_t begin, size_t end, int) {
+    std::vector<Eigen::Vector3f> points;
+    for (size_t leaf = begin; leaf < end; ++leaf) {
+      FitSurfel(views, keyed, leaf, towards_cameras[leaf], neighbourhood.normal[leaf],
+                options.surface, &points, &lf);
+    }
+  });
+  std::vector<Eigen::Vector4f> extent(lf.leaf_count());
+  ParallelFor(lf.leaf_count(), options.threads, [&](size_t leaf) {
+    extent[leaf] = ExtendTowardsNeighbours(lf.octree, lf.leaf_position_m, lf.leaf_surface, leaf,
+                                           options.surface);
+  });
+  for (size_t leaf = 0; leaf < lf.leaf_count(); ++leaf) lf.leaf_surface[leaf].extent_m = extent[leaf];
   if (timings) timings->octree_s = Seconds(t_octree);
   return lf;
 }

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "io/dataset.h"
+#include "lightfield/leaf_surface.h"
 #include "lightfield/octree.h"
 #include "lightfield/sample.h"
 #include "util/status.h"
@@ -22,6 +23,7 @@ struct LightFieldOptions {
   double voxel_scale = 1.0;
   int threads = 0;  // 0 = every core
   bool progress = true;
+  LeafSurfaceOptions surface;
 
   Status Check() const;
 };
@@ -34,6 +36,7 @@ struct LightFieldTimings {
 struct LightField {
   Octree octree{OctreeGrid(Eigen::Vector3d::Zero(), 1.0, 0), {}};
   std::vector<Eigen::Vector3f> leaf_position_m;  // mean of the unprojected points in each leaf
+  std::vector<LeafSurface> leaf_surface;         // the surfel those points lie on
   std::vector<uint64_t> leaf_offset;             // leaf i owns samples [offset[i], offset[i + 1])
   std::vector<LightFieldSample> samples;
   double voxel_m = 0.0;

@@ -17,7 +17,7 @@ lumitree_test(appearance_test
           appearance/global_appearance_test.cc
   DEPS lumitree_appearance)
 lumitree_test(render_test
-  SOURCES render/splat_renderer_test.cc
+  SOURCES render/surfel_renderer_test.cc
   DEPS lumitree_render)
 lumitree_test(metrics_test
   SOURCES metrics/image_metrics_test.cc

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "appearance/diffuse_appearance.h"
@@ -28,8 +29,19 @@ Model MakeRawModel() {
   m.voxel_m = 0.02;
   m.quadtree_edge = 16;
   auto raw = std::make_unique<RawAppearance>(16, DirectionFrame());
+  m.surfels = Surfels(m.voxel_m);
   for (int leaf = 0; leaf < 5; ++leaf) {
     m.position_m.emplace_back(g(rng), g(rng), g(rng));
+    LeafSurface surface;
+    surface.normal = Eigen::Vector3f(g(rng), g(rng), g(rng)).normalized();
+    surface.extent_m = Eigen::Vector4f(-0.01f, 0.012f, -0.003f * leaf, 0.02f);
+    m.surfels.Add(surface);
+    // Leaves 1 and 3 carry a colour term (one bit each in the mask, then 6 half floats).
+    if (leaf % 2 == 1) {
+      Eigen::Matrix<float, 3, 2> term;
+      term << 10.0f, -3.0f, 0.5f * leaf, 7.0f, -20.0f, 1.0f;
+      m.surfels.SetColourTerm(leaf, term);
+    }
     m.background_rgb.emplace_back(0.1f * leaf, 0.2f, 0.3f);
     std::vector<LightFieldSample> s;
     for (int k = 0; k < leaf * 3; ++k) {
@@ -67,6 +79,11 @@ TEST(ModelFile, RawRoundTripRendersIdentically) {
   for (size_t i = 0; i < m.leaf_count(); ++i) {
     EXPECT_EQ(back->position_m[i], m.position_m[i]);
     for (const auto& d : dirs) EXPECT_EQ(back->Radiance(i, d.normalized()), m.Radiance(i, d.normalized()));
+    EXPECT_EQ(back->surfels.normal(i), m.surfels.normal(i));
+    EXPECT_EQ(back->surfels.extent_m(i), m.surfels.extent_m(i));
+    EXPECT_EQ(back->surfels.has_colour_term(i), i % 2 == 1);
+    const Eigen::Vector2f uv(0.004f, -0.002f);
+    EXPECT_EQ(back->surfels.ColourDetail(i, uv), m.surfels.ColourDetail(i, uv));
   }
   std::filesystem::remove(path);
 }
@@ -80,7 +97,9 @@ TEST(ModelFile, DiffuseRoundTrip) {
   auto back = ReadModel(path);
   ASSERT_TRUE(back.ok()) << back.message();
   EXPECT_EQ(back->Radiance(3, Eigen::Vector3d::UnitZ()), m.background_rgb[3]);
-  EXPECT_EQ(std::filesystem::file_size(path), kModelFixedBytes + 5 * kCommonBytesPerLeaf);
+  // Per leaf the common 24 bytes and an 8-byte surfel; one byte of colour-term bits; two
+  // 12-byte colour terms.
+  EXPECT_EQ(std::filesystem::file_size(path), kModelFixedBytes + 5 * (kCommonBytesPerLeaf + 8) + 1 + 2 * 12);
   std::filesystem::remove(path);
 }
 
@@ -184,6 +203,26 @@ TEST(ModelFile, TruncationCorruptionAndForeignFilesAreErrorsNamingTheFile) {
   EXPECT_NE(ReadModel(path).message().find("magic"), std::string::npos);
   std::filesystem::remove(path);
   EXPECT_FALSE(ReadModel(path).ok());
+}
+
+// The surfel's stored form: the extent rounds outwards to 1/32 voxel, the colour term to half
+// floats per voxel, and a model whose voxel is not a positive size is refused.
+TEST(ModelFile, SurfelsRoundOutwardsAndBadVoxelIsAnError) {
+  Model m = MakeRawModel();
+  const float step = static_cast<float>(m.voxel_m) / Surfels::kExtentSteps;
+  for (size_t i = 0; i < m.leaf_count(); ++i) {
+    const Eigen::Vector4f e = m.surfels.extent_m(i);
+    EXPECT_LE(e(0), -0.01f + 1e-7f);
+    EXPECT_GE(e(1), 0.012f - 1e-7f);
+    EXPECT_LE(e(1), 0.012f + step + 1e-7f);
+  }
+  m.voxel_m = std::numeric_limits<double>::quiet_NaN();
+  const auto path = TempPath("nan_voxel.lumitree");
+  ASSERT_TRUE(WriteModel(path, m).ok());
+  const auto r = ReadModel(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("voxel_m"), std::string::npos) << r.message();
+  std::filesystem::remove(path);
 }
 
 TEST(ModelFile, FailedWriteLeavesNothing) {

@@ -1,4 +1,4 @@
-#include "render/splat_renderer.h"
+#include "render/surfel_renderer.h"
 
 #include <gtest/gtest.h>
 
@@ -18,16 +18,22 @@ PinholeCamera Camera() {
   return c;
 }
 
+// Leaves whose surfels face the camera (+Z) and cover their voxel's square.
 Model Diffuse(std::vector<Eigen::Vector3f> pos, std::vector<Eigen::Vector3f> rgb, double voxel) {
   Model m;
   m.voxel_m = voxel;
+  m.surfels = Surfels(voxel);
+  const float half = static_cast<float>(voxel / 2);
+  for (size_t i = 0; i < pos.size(); ++i) {
+    m.surfels.Add({Eigen::Vector3f::UnitZ(), Eigen::Vector4f(-half, half, -half, half)});
+  }
   m.position_m = std::move(pos);
   m.background_rgb = std::move(rgb);
   m.appearance = std::make_unique<DiffuseAppearance>();
   return m;
 }
 
-TEST(SplatRenderer, LeafLandsOnItsProjectedPixelWithItsFootprint) {
+TEST(SurfelRenderer, LeafLandsOnItsProjectedPixelWithItsFootprint) {
   // A leaf at camera (x, y, z) = (0.1875, 0.0625, -1) projects to (4 + 1.5, 4 - 0.5) = (5.5, 3.5):
   // the centre of pixel (5, 3). Voxel 0.125 m at 1 m with f = 8: 1 px wide.
   const Model m = Diffuse({{0.1875f, 0.0625f, -1.0f}}, {{1, 0, 0}}, 0.125);
@@ -47,7 +53,7 @@ TEST(SplatRenderer, LeafLandsOnItsProjectedPixelWithItsFootprint) {
   EXPECT_EQ(covered, 9);
 }
 
-TEST(SplatRenderer, NearerLeafWinsAndBehindCameraIsSkipped) {
+TEST(SurfelRenderer, NearerLeafWinsAndBehindCameraIsSkipped) {
   const Model m = Diffuse({{0, 0, -2}, {0, 0, -1}, {0, 0, 1}}, {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, 0.5);
   const RenderedView v = RenderView(m, Camera(), {});
   const size_t p = 4 * 8 + 4;
@@ -55,7 +61,7 @@ TEST(SplatRenderer, NearerLeafWinsAndBehindCameraIsSkipped) {
   EXPECT_FLOAT_EQ(v.depth_m[p], 1.0f);
 }
 
-TEST(SplatRenderer, FillsAPinholeButNotTheBackground) {
+TEST(SurfelRenderer, FillsAPinholeButNotTheBackground) {
   // A 5 x 5 wall of 1-px leaves at 1 m with its centre leaf missing.
   std::vector<Eigen::Vector3f> pos, rgb;
   for (int j = 0; j < 5; ++j) {
@@ -77,7 +83,7 @@ TEST(SplatRenderer, FillsAPinholeButNotTheBackground) {
   EXPECT_EQ(filled.image.rgba[4 * (7 * 8 + 7) + 3], 0.0f);  // the corner stays background
 }
 
-TEST(SplatRenderer, OutputDoesNotDependOnThreadCount) {
+TEST(SurfelRenderer, OutputDoesNotDependOnThreadCount) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   std::vector<Eigen::Vector3f> pos, rgb;

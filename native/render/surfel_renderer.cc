@@ -1,0 +1,263 @@
+#include "render/surfel_renderer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "util/parallel.h"
+
+namespace lumitree {
+namespace {
+
+constexpr uint32_t kNoLeaf = RenderedView::kNoLeaf;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+// Surfels closer to the eye than this (planar depth, metres) are not drawn.
+constexpr float kNearM = 1e-6f;
+
+// The chosen hit per pixel, and where on its surfel it lies.
+struct HitBuffer {
+  std::vector<float> depth;
+  std::vector<uint32_t> leaf;
+  std::vector<Eigen::Vector2f> uv_m;
+  explicit HitBuffer(size_t n) : depth(n, kInf), leaf(n, kNoLeaf), uv_m(n, Eigen::Vector2f::Zero()) {}
+  // The smaller key wins (depth, or distance from the leaf's centre); at equal keys the lower
+  // leaf index, which makes merging order-free.
+  void Offer(size_t p, float key, uint32_t l, const Eigen::Vector2f& uv) {
+    if (key < depth[p] || (key == depth[p] && l < leaf[p])) {
+      depth[p] = key;
+      leaf[p] = l;
+      uv_m[p] = uv;
+    }
+  }
+};
+
+// The camera in single precision: positions are float32 already, and float keeps
+// sub-millimetre accuracy at the depths of a capture.
+struct CameraFrame {
+  Eigen::Matrix3f rotation;     // camera from world
+  Eigen::Vector3f translation;
+  float fx, fy, cx, cy;
+  int w, h;
+
+  explicit CameraFrame(const PinholeCamera& cam) {
+    const Eigen::Isometry3d cam_from_world = cam.world_from_cam.inverse();
+    rotation = cam_from_world.linear().cast<float>();
+    translation = cam_from_world.translation().cast<float>();
+    fx = static_cast<float>(cam.fl_x_px);
+    fy = static_cast<float>(cam.fl_y_px);
+    cx = static_cast<float>(cam.cx_px);
+    cy = static_cast<float>(cam.cy_px);
+    w = cam.width_px;
+    h = cam.height_px;
+  }
+  // The ray through the centre of pixel (i, j) in camera axes, scaled to planar depth 1.
+  Eigen::Vector3f Ray(int i, int j) const {
+    return {(i + 0.5f - cx) / fx, -(j + 0.5f - cy) / fy, -1.0f};
+  }
+};
+
+// A surfel in camera axes, its covered rectangle scaled about its centre.
+struct CameraSurfel {
+  Eigen::Vector3f centre, normal, u, v;
+  Eigen::Vector4f extent_m;
+};
+
+CameraSurfel ToCamera(const Model& model, const CameraFrame& cf, size_t l, float scale) {
+  const TangentBasis& b = model.surfels.basis(l);
+  return {cf.rotation * model.position_m[l] + cf.translation, cf.rotation * model.surfels.normal(l),
+          cf.rotation * b.u, cf.rotation * b.v, scale * model.surfels.extent_m(l)};
+}
+
+// Where the ray (camera axes, planar depth 1) meets the surfel's plane: planar depth and tangent
+// offset, or nothing when the ray runs along the plane or meets it behind the eye.
+bool IntersectPlane(const CameraSurfel& s, const Eigen::Vector3f& ray, float* depth, Eigen::Vector2f* uv) {
+  const float along = s.normal.dot(ray);
+  if (!(std::abs(along) > 1e-7f * ray.norm())) return false;
+  const float t = s.normal.dot(s.centre) / along;  // planar depth, since ray.z = -1
+  if (!(t > kNearM) || !std::isfinite(t)) return false;
+  const Eigen::Vector3f d = t * ray - s.centre;
+  *depth = t;
+  *uv = Eigen::Vector2f(d.dot(s.u), d.dot(s.v));
+  return true;
+}
+
+bool Covers(const Eigen::Vector4f& e, const Eigen::Vector2f& uv) {
+  return uv.x() >= e(0) && uv.x() <= e(1) && uv.y() >= e(2) && uv.y() <= e(3);
+}
+
+// The pixels whose centres may see the surfel: the bounding box of its rectangle's projection.
+// False when the surfel is off screen or reaches behind the eye.
+bool PixelBounds(const CameraSurfel& s, const CameraFrame& cf, std::array<int, 4>* box) {
+  float u0 = kInf, u1 = -kInf, v0 = kInf, v1 = -kInf;
+  for (int c = 0; c < 4; ++c) {
+    const Eigen::Vector3f p = s.centre + s.u * s.extent_m(c & 1) + s.v * s.extent_m(2 + (c >> 1));
+    const float depth = -p.z();
+    if (!(depth > kNearM)) return false;
+    const float x = cf.cx + cf.fx * p.x() / depth, y = cf.cy - cf.fy * p.y() / depth;
+    u0 = std::min(u0, x);
+    u1 = std::max(u1, x);
+    v0 = std::min(v0, y);
+    v1 = std::max(v1, y);
+  }
+  if (!(u1 >= 0.0f && v1 >= 0.0f && u0 <= cf.w && v0 <= cf.h)) return false;  // also rejects NaN
+  // Pixel centres i + 0.5 inside [u0, u1].
+  (*box)[0] = std::max(0, static_cast<int>(std::ceil(u0 - 0.5f)));
+  (*box)[1] = std::min(cf.w - 1, static_cast<int>(std::floor(u1 - 0.5f)));
+  (*box)[2] = std::max(0, static_cast<int>(std::ceil(v0 - 0.5f)));
+  (*box)[3] = std::min(cf.h - 1, static_cast<int>(std::floor(v1 - 0.5f)));
+  return true;
+}
+
+// Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle.
+template <typename Fn>
+void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale, Fn&& fn) {
+  const CameraSurfel s = ToCamera(model, cf, l, scale);
+  std::array<int, 4> box;
+  if (!PixelBounds(s, cf, &box)) return;
+  for (int j = box[2]; j <= box[3]; ++j) {
+    for (int i = box[0]; i <= box[1]; ++i) {
+      float depth;
+      Eigen::Vector2f uv;
+      if (IntersectPlane(s, cf.Ray(i, j), &depth, &uv) && Covers(s.extent_m, uv)) {
+        fn(static_cast<size_t>(j) * cf.w + i, depth, uv);
+      }
+    }
+  }
+}
+
+// Runs cast(begin, end, worker) over contiguous ranges of leaves, one buffer per worker, and
+// merges the workers' buffers pixel by pixel with merge(p, from).
+template <typename Buffer, typename Cast, typename Merge>
+Buffer CastParallel(size_t leaves, int threads, const Buffer& empty, Cast&& cast, Merge&& merge) {
+  const int workers = WorkerCount(leaves, threads);
+  std::vector<Buffer> buffers(workers, empty);
+  ParallelRanges(leaves, threads, [&](size_t begin, size_t end, int worker) {
+    cast(begin, end, &buffers[worker]);
+  });
+  for (int k = 1; k < workers; ++k) merge(&buffers[0], buffers[k]);
+  return std::move(buffers[0]);
+}
+
+// Two passes. The first finds each pixel's nearest hit. The second chooses, among the hits
+// within a voxel behind it (the same surface: neighbouring surfels overlap by their margins),
+// the one nearest to its leaf's mean point, so each point of the surface takes the leaf that
+// saw it; ties go to the lower leaf index. Both passes are order-free, so the result does not
+// depend on the thread count.
+HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions& opt) {
+  const size_t n = static_cast<size_t>(cf.w) * cf.h, leaves = model.leaf_count();
+  const float scale = static_cast<float>(opt.splat_scale);
+  const float same_surface_m = static_cast<float>(model.voxel_m);
+  std::vector<float> nearest = CastParallel(
+      leaves, opt.threads, std::vector<float>(n, kInf),
+      [&](size_t begin, size_t end, std::vector<float>* d) {
+        for (size_t l = begin; l < end; ++l) {
+          ForEachHit(model, cf, l, scale, [&](size_t p, float depth, const Eigen::Vector2f&) {
+            (*d)[p] = std::min((*d)[p], depth);
+          });
+        }
+      },
+      [&](std::vector<float>* a, const std::vector<float>& b) {
+        for (size_t p = 0; p < n; ++p) (*a)[p] = std::min((*a)[p], b[p]);
+      });
+  // In the second pass HitBuffer::depth holds the squared distance to the leaf's mean point.
+  HitBuffer hits = CastParallel(
+      leaves, opt.threads, HitBuffer(n),
+      [&](size_t begin, size_t end, HitBuffer* h) {
+        for (size_t l = begin; l < end; ++l) {
+          ForEachHit(model, cf, l, scale, [&](size_t p, float depth, const Eigen::Vector2f& uv) {
+            if (depth <= nearest[p] + same_surface_m) h->Offer(p, uv.squaredNorm(), static_cast<uint32_t>(l), uv);
+          });
+        }
+      },
+      [&](HitBuffer* a, const HitBuffer& b) {
+        for (size_t p = 0; p < n; ++p) a->Offer(p, b.depth[p], b.leaf[p], b.uv_m[p]);
+      });
+  hits.depth = std::move(nearest);
+  return hits;
+}
+
+// Pinholes: an empty pixel mostly surrounded by surface, or a pixel showing a far surface through
+// a gap in a near one, takes the nearest surrounding leaf, hit where its plane meets this pixel's
+// ray (clamped to its rectangle). 5 of 8 neighbours marks a hole rather than a silhouette edge
+// (where at most 5 neighbours lie on the near side, and usually 3); "far" means 3 voxels behind
+// the neighbour.
+void FillPinholes(const Model& model, const CameraFrame& cf, int threads, HitBuffer* z) {
+  const float behind_m = static_cast<float>(3.0 * model.voxel_m);
+  HitBuffer out = *z;
+  ParallelFor(static_cast<size_t>(cf.h), threads, [&](size_t jj) {
+    const int j = static_cast<int>(jj);
+    for (int i = 0; i < cf.w; ++i) {
+      const size_t p = static_cast<size_t>(j) * cf.w + i;
+      int front = 0;
+      float best_d = kInf;
+      uint32_t best_l = kNoLeaf;
+      for (int dj = -1; dj <= 1; ++dj) {
+        for (int di = -1; di <= 1; ++di) {
+          const int x = i + di, y = j + dj;
+          if ((!di && !dj) || x < 0 || y < 0 || x >= cf.w || y >= cf.h) continue;
+          const size_t q = static_cast<size_t>(y) * cf.w + x;
+          if (z->leaf[q] == kNoLeaf || !(z->depth[q] + behind_m < z->depth[p])) continue;
+          ++front;
+          if (z->depth[q] < best_d || (z->depth[q] == best_d && z->leaf[q] < best_l)) {
+            best_d = z->depth[q];
+            best_l = z->leaf[q];
+          }
+        }
+      }
+      if (front < 5) continue;
+      const CameraSurfel s = ToCamera(model, cf, best_l, 1.0f);
+      float depth = best_d;
+      Eigen::Vector2f uv = Eigen::Vector2f::Zero();
+      if (IntersectPlane(s, cf.Ray(i, j), &depth, &uv)) {
+        uv = uv.cwiseMax(Eigen::Vector2f(s.extent_m(0), s.extent_m(2)))
+                 .cwiseMin(Eigen::Vector2f(s.extent_m(1), s.extent_m(3)));
+      }
+      out.depth[p] = depth;
+      out.leaf[p] = best_l;
+      out.uv_m[p] = uv;
+    }
+  });
+  *z = std::move(out);
+}
+
+}  // namespace
+
+Status RenderOptions::Check() const {
+  if (!(splat_scale > 0.0 && splat_scale <= 16.0)) {
+    return Status::Error("--splat-scale: expected a factor in (0, 16]");
+  }
+  return Status::Ok();
+}
+
+RenderedView RenderView(const Model& model, const PinholeCamera& cam, const RenderOptions& opt) {
+  const CameraFrame cf(cam);
+  const size_t n = static_cast<size_t>(cf.w) * cf.h;
+  HitBuffer z = CastAll(model, cf, opt);
+  if (opt.fill_pinholes) FillPinholes(model, cf, opt.threads, &z);
+
+  RenderedView out;
+  out.image.width = cf.w;
+  out.image.height = cf.h;
+  out.image.rgba.assign(4 * n, 0.0f);
+  const Eigen::Matrix3d world_from_cam = cam.world_from_cam.linear();
+  ParallelFor(n, opt.threads, [&](size_t p) {
+    const uint32_t l = z.leaf[p];
+    if (l == kNoLeaf) return;
+    const int i = static_cast<int>(p % cf.w), j = static_cast<int>(p / cf.w);
+    // This pixel's own direction towards the camera: the reverse of its ray.
+    const Eigen::Vector3d dir = -(world_from_cam * cf.Ray(i, j).cast<double>()).normalized();
+    Eigen::Vector3f rgb = model.Radiance(l, z.uv_m[p], dir);
+    if (!rgb.allFinite()) rgb.setZero();  // a model bug must not reach the image as NaN
+    rgb = rgb.cwiseMax(0.0f);             // a colour term may overshoot below black
+    out.image.rgba[4 * p] = rgb.x();
+    out.image.rgba[4 * p + 1] = rgb.y();
+    out.image.rgba[4 * p + 2] = rgb.z();
+    out.image.rgba[4 * p + 3] = 1.0f;
+  });
+  out.depth_m = std::move(z.depth);
+  out.leaf = std::move(z.leaf);
+  return out;
+}
+
+}  // namespace lumitree
