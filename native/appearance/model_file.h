@@ -10,7 +10,8 @@
 //                   u32 background estimator, u32 quadtree edge,
 //                   f64 voxel edge (m), u64 sample count, u64 raw-model bytes, u64 leaf count,
 //                   leaf count x (f32 x, y, z position (m, world); f32 r, g, b background, linear)
-//                   leaf count x surfel (i16 x 2 octahedral normal; i8 u_min, u_max, v_min, v_max
+//                   leaf count x surfel (i16 x 2 octahedral normal; u8 turn of the rectangle in
+//                   1/256 of 90 degrees; i8 u_min, u_max, v_min, v_max
 //                   in voxel / 32), ceil(leaf count / 8) bytes of colour-term bits (leaf i: byte
 //                   i / 8, bit i % 8), then per set bit 6 x f16 colour term (r, g, b per voxel
 //                   along u, then along v); appearance/surfels.h

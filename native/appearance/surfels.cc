@@ -18,6 +18,7 @@ constexpr float kHalfMax = 65504.0f;
 
 void Surfels::Add(const LeafSurface& surface) {
   normal_oct_.push_back(EncodeOctahedral(surface.normal));
+  angle_steps_.push_back(surface.angle_steps);
   const Eigen::Vector4f steps = surface.extent_m * (kExtentSteps / voxel_m_);
   extent_steps_.push_back({StepsDown(steps(0)), StepsUp(steps(1)), StepsDown(steps(2)), StepsUp(steps(3))});
   term_index_.push_back(kNoTerm);
@@ -31,7 +32,7 @@ void Surfels::Decode(size_t leaf) {
     extent_m_.resize(leaf + 1);
   }
   normal_[leaf] = DecodeOctahedral(normal_oct_[leaf]);
-  basis_[leaf] = TangentBasisOf(normal_[leaf]);
+  basis_[leaf] = LeafSurface::SurfelBasis(normal_[leaf], angle_steps_[leaf]);
   extent_m_[leaf] = extent_steps_[leaf].cast<float>() * (voxel_m_ / kExtentSteps);
 }
 
@@ -69,6 +70,7 @@ void Surfels::Serialize(ByteWriter& out) const {
   for (size_t i = 0; i < size(); ++i) {
     out.Put<int16_t>(normal_oct_[i].x());
     out.Put<int16_t>(normal_oct_[i].y());
+    out.Put<uint8_t>(angle_steps_[i]);
     out.PutBytes(extent_steps_[i].data(), 4);
   }
   for (size_t byte = 0; byte < (size() + 7) / 8; ++byte) {
@@ -89,11 +91,12 @@ Result<Surfels> Surfels::Deserialize(ByteReader& in, size_t leaves, double voxel
   if (leaves > in.remaining() / kBytesPerLeaf) return Status::Error("surfels: truncated");
   Surfels s(voxel_m);
   s.normal_oct_.resize(leaves);
+  s.angle_steps_.resize(leaves);
   s.extent_steps_.resize(leaves);
   s.term_index_.assign(leaves, kNoTerm);
   for (size_t i = 0; i < leaves; ++i) {
     if (!in.Get(&s.normal_oct_[i].x()) || !in.Get(&s.normal_oct_[i].y()) ||
-        !in.GetBytes(s.extent_steps_[i].data(), 4)) {
+        !in.Get(&s.angle_steps_[i]) || !in.GetBytes(s.extent_steps_[i].data(), 4)) {
       return Status::Error("surfels: truncated");
     }
     const auto& e = s.extent_steps_[i];

@@ -1,6 +1,6 @@
 // Every model's geometry (native/README.md, "Geometry"): per leaf, the surfel its samples lie on
 // (lightfield/leaf_surface.h) and, where the samples call for it, a linear colour term across the
-// surfel that keeps texture and shadow edges inside a leaf. Stored in 8 bytes per leaf plus 12
+// surfel that keeps texture and shadow edges inside a leaf. Stored in 9 bytes per leaf plus 12
 // bytes per leaf with a colour term and one bit per leaf saying which have one.
 #pragma once
 
@@ -22,7 +22,7 @@ class Surfels {
   // voxels, which covers the bounds of the plane's section of the voxel grown by its margin (at
   // most √3 (1 + 2 margin) voxels from a point inside it).
   static constexpr float kExtentSteps = 32.0f;
-  static constexpr size_t kBytesPerLeaf = 2 * sizeof(int16_t) + 4 * sizeof(int8_t);
+  static constexpr size_t kBytesPerLeaf = 2 * sizeof(int16_t) + sizeof(uint8_t) + 4 * sizeof(int8_t);
   static constexpr size_t kBytesPerColourTerm = 6 * sizeof(uint16_t);  // 3 x 2 half floats
 
   Surfels() = default;
@@ -60,6 +60,7 @@ class Surfels {
   float voxel_m_ = 0.0f;
   // Stored form.
   std::vector<Eigen::Matrix<int16_t, 2, 1>> normal_oct_;
+  std::vector<uint8_t> angle_steps_;
   std::vector<Eigen::Matrix<int8_t, 4, 1>> extent_steps_;
   // Decoded form, for rendering.
   std::vector<Eigen::Vector3f> normal_;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
+#include <vector>
 #include <optional>
 
 #include <Eigen/Eigenvalues>
@@ -73,7 +75,8 @@ Eigen::Vector4f SectionBounds(const Eigen::AlignedBox3d& box, const Eigen::Vecto
 // of its mean point along `dir`): the first leaf met by probes stepping away from the mean, on the
 // plane, half a voxel to either side of it along the normal (a curved surface) and half a voxel
 // aside (sparse leaves off the probe's line). Same surface: a normal within 45 degrees and a mean
-// within half a voxel plus the probe's distance / 4 of the plane (a curved surface's sag).
+// within half a voxel plus the probe's distance / 4 of the plane (a curved surface's sag); and
+// beyond: its mean at least half a voxel further along `dir`.
 std::optional<float> NeighbourDistance(const Octree& octree, std::span<const Eigen::Vector3f> leaf_position_m,
                                        std::span<const LeafSurface> surfaces, size_t leaf,
                                        const Eigen::Vector3f& dir, const Eigen::Vector3f& aside,
@@ -94,14 +97,53 @@ std::optional<float> NeighbourDistance(const Octree& octree, std::span<const Eig
         const Eigen::Vector3f d = leaf_position_m[*j] - mean;
         const bool same_surface = surfaces[*j].normal.dot(surfaces[leaf].normal) > 0.7071f &&
                                   std::abs(d.dot(surfaces[leaf].normal)) <= (0.5 + reach / 4) * voxel;
-        if (same_surface) return d.dot(dir);
+        // A leaf beside this one (along an edge of the surface) is not beyond this side.
+        const bool beyond = d.dot(dir) >= 0.5 * voxel;
+        if (same_surface && beyond) return d.dot(dir);
       }
     }
   }
   return std::nullopt;
 }
 
+// The turn of the rectangle (in LeafSurface::kAngleSteps) whose bounding box of the points has
+// the least area, searched in steps of 8; ties keep the smaller turn.
+uint8_t TightestTurn(std::span<const Eigen::Vector3f> points_m, const Eigen::Vector3f& mean_m,
+                     const Eigen::Vector3f& normal) {
+  if (points_m.size() < 3) return 0;
+  const TangentBasis basis = TangentBasisOf(normal);
+  std::vector<Eigen::Vector2f> uv;
+  uv.reserve(points_m.size());
+  for (const auto& p : points_m) uv.push_back(TangentOffset(basis, mean_m, p));
+  int best = 0;
+  float best_area = std::numeric_limits<float>::infinity();
+  for (int steps = 0; steps < LeafSurface::kAngleSteps; steps += 8) {
+    const float a = steps * static_cast<float>(std::numbers::pi / 2 / LeafSurface::kAngleSteps);
+    const float c = std::cos(a), s = std::sin(a);
+    Eigen::Vector2f lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
+    for (const auto& q : uv) {
+      const Eigen::Vector2f r(c * q.x() + s * q.y(), -s * q.x() + c * q.y());
+      lo = lo.cwiseMin(r);
+      hi = hi.cwiseMax(r);
+    }
+    const float area = (hi - lo).prod();
+    if (area < best_area) {
+      best_area = area;
+      best = steps;
+    }
+  }
+  return static_cast<uint8_t>(best);
+}
+
 }  // namespace
+
+TangentBasis LeafSurface::SurfelBasis(const Eigen::Vector3f& normal, uint8_t angle_steps) {
+  const TangentBasis b = TangentBasisOf(normal);
+  if (angle_steps == 0) return b;
+  const float a = angle_steps * static_cast<float>(std::numbers::pi / 2 / kAngleSteps);
+  const float c = std::cos(a), s = std::sin(a);
+  return {c * b.u + s * b.v, -s * b.u + c * b.v};
+}
 
 Eigen::Vector4f ExtendTowardsNeighbours(const Octree& octree,
                                         std::span<const Eigen::Vector3f> leaf_position_m,
@@ -109,7 +151,7 @@ Eigen::Vector4f ExtendTowardsNeighbours(const Octree& octree,
                                         const LeafSurfaceOptions& options) {
   const double voxel = octree.grid().voxel_m();
   const float margin = static_cast<float>(options.margin_voxels * voxel);
-  const TangentBasis basis = TangentBasisOf(surfaces[leaf].normal);
+  const TangentBasis basis = surfaces[leaf].Basis();
   const Eigen::Vector3f dirs[4] = {-basis.u, basis.u, -basis.v, basis.v};
   Eigen::Vector4f extent = surfaces[leaf].extent_m;
   Eigen::AlignedBox3d cell = octree.grid().CellBox(octree.keys()[leaf]);
@@ -137,7 +179,8 @@ LeafSurface FitLeafSurface(std::span<const Eigen::Vector3f> points_m, const Eige
   s.normal = PlaneNormal(points_m, mean_m, neighbourhood_normal, voxel_m, options);
   if (s.normal.dot(towards_cameras) < 0.0f) s.normal = -s.normal;
   s.normal = DecodeOctahedral(EncodeOctahedral(s.normal));  // as the model will store it
-  const TangentBasis basis = TangentBasisOf(s.normal);
+  s.angle_steps = TightestTurn(points_m, mean_m, s.normal);
+  const TangentBasis basis = s.Basis();
   float u0 = 0.0f, u1 = 0.0f, v0 = 0.0f, v1 = 0.0f;
   for (const auto& p : points_m) {
     const Eigen::Vector2f uv = TangentOffset(basis, mean_m, p);
@@ -146,11 +189,10 @@ LeafSurface FitLeafSurface(std::span<const Eigen::Vector3f> points_m, const Eige
     v0 = std::min(v0, uv.y());
     v1 = std::max(v1, uv.y());
   }
-  const float margin = static_cast<float>(options.margin_voxels * voxel_m);
   const float min_width = static_cast<float>(options.min_width_voxels * voxel_m);
   Widen(&u0, &u1, min_width);
   Widen(&v0, &v1, min_width);
-  s.extent_m = Eigen::Vector4f(u0 - margin, u1 + margin, v0 - margin, v1 + margin);
+  s.extent_m = Eigen::Vector4f(u0, u1, v0, v1);
   return s;
 }
 

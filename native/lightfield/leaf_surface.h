@@ -5,6 +5,7 @@
 // voxel-sized squares.
 #pragma once
 
+#include <cstdint>
 #include <span>
 
 #include <Eigen/Core>
@@ -15,15 +16,24 @@
 namespace lumitree {
 
 struct LeafSurface {
+  // The rectangle turns in its plane in steps of 90 / kAngleSteps degrees (a rectangle turned by
+  // 90 degrees is a rectangle again), so that it can follow an edge of the surface that crosses
+  // the voxel at any angle rather than overshoot it at its corners.
+  static constexpr int kAngleSteps = 256;
+
   Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  // unit, world, on the cameras' side
-  // Covered rectangle in the tangent basis of `normal` (geometry/tangent_basis.h), metres from
-  // the leaf's mean point: u_min, u_max, v_min, v_max.
+  uint8_t angle_steps = 0;  // turn of the rectangle's axes about the normal
+  // Covered rectangle in Basis(), metres from the leaf's mean point: u_min, u_max, v_min, v_max.
   Eigen::Vector4f extent_m = Eigen::Vector4f::Zero();
+
+  TangentBasis Basis() const { return SurfelBasis(normal, angle_steps); }
+  // The tangent basis of `normal` (geometry/tangent_basis.h) turned by `angle_steps`.
+  static TangentBasis SurfelBasis(const Eigen::Vector3f& normal, uint8_t angle_steps);
 };
 
 struct LeafSurfaceOptions {
-  // Each side of the covered rectangle grows by this fraction of the voxel edge: the points are
-  // pixel-centre hits, so the surface reaches a little past the outermost of them.
+  // A side that meets a neighbouring surfel overlaps it by this fraction of the voxel edge, so
+  // no crack opens between them. A side at an edge of the surface ends at the outermost point.
   double margin_voxels = 0.1;
   // A side narrower than this fraction of the voxel (one point, or a line of points from a
   // single view) is widened to it about its centre.

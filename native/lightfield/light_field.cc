@@ -93,7 +93,7 @@ void FitSurfel(const std::vector<ViewPoints>& views, const std::vector<Keyed>& k
   const Eigen::Vector3f& mean = lf->leaf_position_m[leaf];
   lf->leaf_surface[leaf] = FitLeafSurface(*points, mean, towards_cameras, neighbourhood_normal,
                                           lf->voxel_m, options);
-  const TangentBasis basis = TangentBasisOf(lf->leaf_surface[leaf].normal);
+  const TangentBasis basis = lf->leaf_surface[leaf].Basis();
   for (uint64_t i = begin; i < end; ++i) {
     lf->samples[i].uv_m = TangentOffset(basis, mean, (*points)[i - begin]);
   }

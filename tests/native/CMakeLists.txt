@@ -30,3 +30,7 @@ lumitree_test(scene_test
   SOURCES scene/light_estimate_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
           scene/light_refine_test.cc
   DEPS lumitree_scene)
+# The whole native pipeline on synthetic datasets written on the fly.
+lumitree_test(pipeline_test
+  SOURCES pipeline/edges_test.cc
+  DEPS lumitree_fit lumitree_render PkgConfig::OIIO)

@@ -35,6 +35,7 @@ Model MakeRawModel() {
     LeafSurface surface;
     surface.normal = Eigen::Vector3f(g(rng), g(rng), g(rng)).normalized();
     surface.extent_m = Eigen::Vector4f(-0.01f, 0.012f, -0.003f * leaf, 0.02f);
+    surface.angle_steps = static_cast<uint8_t>(50 * leaf);
     m.surfels.Add(surface);
     // Leaves 1 and 3 carry a colour term (one bit each in the mask, then 6 half floats).
     if (leaf % 2 == 1) {
@@ -81,6 +82,7 @@ TEST(ModelFile, RawRoundTripRendersIdentically) {
     for (const auto& d : dirs) EXPECT_EQ(back->Radiance(i, d.normalized()), m.Radiance(i, d.normalized()));
     EXPECT_EQ(back->surfels.normal(i), m.surfels.normal(i));
     EXPECT_EQ(back->surfels.extent_m(i), m.surfels.extent_m(i));
+    EXPECT_EQ(back->surfels.basis(i).u, m.surfels.basis(i).u);
     EXPECT_EQ(back->surfels.has_colour_term(i), i % 2 == 1);
     const Eigen::Vector2f uv(0.004f, -0.002f);
     EXPECT_EQ(back->surfels.ColourDetail(i, uv), m.surfels.ColourDetail(i, uv));
@@ -97,9 +99,9 @@ TEST(ModelFile, DiffuseRoundTrip) {
   auto back = ReadModel(path);
   ASSERT_TRUE(back.ok()) << back.message();
   EXPECT_EQ(back->Radiance(3, Eigen::Vector3d::UnitZ()), m.background_rgb[3]);
-  // Per leaf the common 24 bytes and an 8-byte surfel; one byte of colour-term bits; two
+  // Per leaf the common 24 bytes and a 9-byte surfel; one byte of colour-term bits; two
   // 12-byte colour terms.
-  EXPECT_EQ(std::filesystem::file_size(path), kModelFixedBytes + 5 * (kCommonBytesPerLeaf + 8) + 1 + 2 * 12);
+  EXPECT_EQ(std::filesystem::file_size(path), kModelFixedBytes + 5 * (kCommonBytesPerLeaf + 9) + 1 + 2 * 12);
   std::filesystem::remove(path);
 }
 

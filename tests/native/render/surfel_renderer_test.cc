@@ -25,7 +25,7 @@ Model Diffuse(std::vector<Eigen::Vector3f> pos, std::vector<Eigen::Vector3f> rgb
   m.surfels = Surfels(voxel);
   const float half = static_cast<float>(voxel / 2);
   for (size_t i = 0; i < pos.size(); ++i) {
-    m.surfels.Add({Eigen::Vector3f::UnitZ(), Eigen::Vector4f(-half, half, -half, half)});
+    m.surfels.Add({Eigen::Vector3f::UnitZ(), 0, Eigen::Vector4f(-half, half, -half, half)});
   }
   m.position_m = std::move(pos);
   m.background_rgb = std::move(rgb);
