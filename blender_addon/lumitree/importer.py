@@ -67,7 +67,7 @@ def _points_mesh(name: str, positions: np.ndarray) -> bpy.types.Mesh:
     return mesh
 
 
-def import_model(context, path: str, *, display: str = nodes.DISPLAY_ICOSPHERES,
+def import_model(context, path: str, *, display: str = nodes.DISPLAY_DISCS,
                  size_scale: float = 1.0, name: Optional[str] = None) -> bpy.types.Object:
     """A point object with every model parameter as a named attribute and the live material."""
     try:
@@ -98,7 +98,7 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_ICOSPHERES,
         created.append(mat)
         mesh.materials.append(mat)
         group = nodes.build_display_group(f"{name} display", mat, 0.5 * voxel_m * size_scale,
-                                          display)
+                                          display, size_scale)
         created.append(group)
         mod = obj.modifiers.new("lumitree display", "NODES")
         mod.node_group = group
@@ -119,6 +119,7 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndar
     # The live material reads packed vectors: Eevee compiles at most 16 attributes into a
     # material, and bg + 2 lobes as single floats would be 17.
     _vector_attribute(mesh, nodes.PACKED_BACKGROUND, ply.vector("bg_", ("r", "g", "b")))
+    _vector_attribute(mesh, nodes.PACKED_DISC, ply.discs())
     slots = ply.lobe_slots()
     for k in range(slots):
         _vector_attribute(mesh, nodes.packed_lobe_dir(k), ply.vector(f"lobe{k}_dir_"))

@@ -22,9 +22,12 @@ PLY's columns (`lt_bg`, `lt_lobe{k}_dir`, `lt_lobe{k}_rgb`, `lt_exponents`, `lt_
 compiles at most 16 attributes into one material, and the single-float columns of a two-lobe
 model would need 17.
 
-Display: Eevee in Blender 3.4 does not draw point-cloud geometry, so the node group can instance
-a small icosphere (radius half the voxel) on each point and realise it; for Cycles it can turn the
-vertices into real points (Mesh to Points). The node-group socket API moved in Blender 4.0
+Display: Eevee in Blender 3.4 does not draw point-cloud geometry, so the node group instances
+a mesh on each point and realises it. The default is the surfel itself (native/README.md,
+"Geometry"): a disc turned to the point's normal with the radius that covers the surfel's
+rectangle, read from the packed `lt_disc` attribute (normal times radius), so neighbouring discs
+overlap and the surface shows no holes, in Eevee and in Cycles. Icospheres (radius half the
+voxel) and, for Cycles, real points (Mesh to Points) remain for models without surfels. The node-group socket API moved in Blender 4.0
 (`interface.new_socket` instead of `inputs.new`), handled in `_new_socket`.
 """
 
@@ -32,8 +35,14 @@ from __future__ import annotations
 
 import bpy
 
+DISPLAY_DISCS = "DISCS"
 DISPLAY_ICOSPHERES = "ICOSPHERES"
 DISPLAY_POINTS = "POINTS"
+
+PACKED_DISC = "lt_disc"  # the surfel's unit normal times its disc radius (metres)
+# Sides of the polygon that stands for each disc. Its edges lie inside the circle, at cos(pi / n)
+# of the radius, so the polygon's circumradius is the disc's radius over that.
+DISC_SIDES = 8
 
 PACKED_BACKGROUND = "lt_bg"
 PACKED_EXPONENTS = "lt_exponents"  # x, y, z: the exponents of lobe slots 0, 1, 2
@@ -159,8 +168,46 @@ def _new_socket(group, name, in_out, socket_type):
     return sockets.new(socket_type, name)
 
 
+def _discs(nodes, links, points, size_scale: float):
+    """An 8-sided disc per point, turned so that its +Z is the point's normal and scaled to its
+    radius (both from `lt_disc`), realised so that the material reads the point attributes."""
+    import math
+    disc = nodes.new("GeometryNodeMeshCircle")
+    disc.location = (0, -300)
+    disc.fill_type = "NGON"
+    disc.inputs["Vertices"].default_value = DISC_SIDES
+    disc.inputs["Radius"].default_value = size_scale / math.cos(math.pi / DISC_SIDES)
+    attr = nodes.new("GeometryNodeInputNamedAttribute")
+    attr.location = (-200, -150)
+    attr.data_type = "FLOAT_VECTOR"
+    attr.inputs["Name"].default_value = PACKED_DISC
+    # Blender 3.x has one output per data type, all named "Attribute"; the vector one is enabled.
+    vector = next(o for o in attr.outputs if o.enabled and o.type == "VECTOR")
+    # Align Rotation to Vector replaced Align Euler to Vector in Blender 4.2.
+    kind = "FunctionNodeAlignRotationToVector" if bpy.app.version >= (4, 2, 0) \
+        else "FunctionNodeAlignEulerToVector"
+    align = nodes.new(kind)
+    align.location = (0, -150)
+    align.axis = "Z"
+    links.new(vector, align.inputs["Vector"])
+    length = nodes.new("ShaderNodeVectorMath")
+    length.location = (0, 0)
+    length.operation = "LENGTH"
+    links.new(vector, length.inputs[0])
+    inst = nodes.new("GeometryNodeInstanceOnPoints")
+    inst.location = (200, 0)
+    links.new(points, inst.inputs["Points"])
+    links.new(disc.outputs["Mesh"], inst.inputs["Instance"])
+    links.new(align.outputs["Rotation"], inst.inputs["Rotation"])
+    links.new(length.outputs["Value"], inst.inputs["Scale"])
+    real = nodes.new("GeometryNodeRealizeInstances")
+    real.location = (400, 0)
+    links.new(inst.outputs["Instances"], real.inputs["Geometry"])
+    return real.outputs["Geometry"]
+
+
 def build_display_group(name: str, material: bpy.types.Material, radius_m: float,
-                        display: str) -> bpy.types.NodeTree:
+                        display: str, size_scale: float = 1.0) -> bpy.types.NodeTree:
     group = bpy.data.node_groups.new(name, "GeometryNodeTree")
     _new_socket(group, "Geometry", "INPUT", "NodeSocketGeometry")
     _new_socket(group, "Geometry", "OUTPUT", "NodeSocketGeometry")
@@ -174,6 +221,8 @@ def build_display_group(name: str, material: bpy.types.Material, radius_m: float
         to_points.inputs["Radius"].default_value = radius_m
         links.new(gin.outputs[0], to_points.inputs["Mesh"])
         shaped = to_points.outputs["Points"]
+    elif display == DISPLAY_DISCS:
+        shaped = _discs(nodes, links, gin.outputs[0], size_scale)
     elif display == DISPLAY_ICOSPHERES:
         ico = nodes.new("GeometryNodeMeshIcoSphere")
         ico.location = (0, -200)

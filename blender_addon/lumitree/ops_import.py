@@ -10,6 +10,8 @@ from bpy_extras.io_utils import ImportHelper
 from . import importer, nodes
 
 _DISPLAYS = [
+    (nodes.DISPLAY_DISCS, "Discs", "Each point's surfel as a disc along its normal: Eevee and "
+                                   "Cycles, no holes"),
     (nodes.DISPLAY_ICOSPHERES, "Icospheres", "Small icospheres per point: Eevee and Cycles"),
     (nodes.DISPLAY_POINTS, "Points", "Real points (Mesh to Points): Cycles only, lighter"),
 ]
@@ -23,9 +25,10 @@ class LUMITREE_OT_import_model(bpy.types.Operator, ImportHelper):
 
     filename_ext = ".ply"
     filter_glob: StringProperty(default="*.ply", options={"HIDDEN"})
-    display: EnumProperty(name="Display", items=_DISPLAYS, default=nodes.DISPLAY_ICOSPHERES)
+    display: EnumProperty(name="Display", items=_DISPLAYS, default=nodes.DISPLAY_DISCS)
     size_scale: FloatProperty(name="Point Size", default=1.0, min=0.01, max=10.0,
-                              description="Point diameter relative to the voxel")
+                              description="Disc radius relative to the surfel's, or icosphere "
+                                          "and point diameter relative to the voxel")
 
     def execute(self, context):
         start = time.perf_counter()

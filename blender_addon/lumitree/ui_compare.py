@@ -16,8 +16,9 @@ class LUMITREE_PG_compare(bpy.types.PropertyGroup):
                                            "metrics.json")
     method: EnumProperty(name="Method", items=METHODS, default="auto")
     display: EnumProperty(name="Display", items=[
+        (nodes.DISPLAY_DISCS, "Discs", "Surfels as discs: Eevee and Cycles"),
         (nodes.DISPLAY_ICOSPHERES, "Icospheres", "Eevee and Cycles"),
-        (nodes.DISPLAY_POINTS, "Points", "Cycles only")], default=nodes.DISPLAY_ICOSPHERES)
+        (nodes.DISPLAY_POINTS, "Points", "Cycles only")], default=nodes.DISPLAY_DISCS)
     test_view: IntProperty(name="Test View", default=0, min=0)
     # The last comparison's metrics, shown in the panel (negative: not known).
     shown_view: StringProperty(name="View", default="")

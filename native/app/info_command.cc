@@ -36,6 +36,8 @@ Status RunInfo(const InfoOptions& o) {
       {"bytes_total", bytes},
       {"bytes_per_leaf", static_cast<double>(bytes) / leaves},
       {"raw_bytes_total", m.raw_bytes},
+      {"surfel_bytes_per_leaf", static_cast<double>(m.surfels.PayloadBytes()) / leaves},
+      {"leaves_with_colour_term", m.surfels.colour_terms()},
       {"compression_vs_raw", static_cast<double>(m.raw_bytes) / static_cast<double>(bytes)},
   };
   if (const auto* g = dynamic_cast<const GlobalAppearance*>(m.appearance.get())) {

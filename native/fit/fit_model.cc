@@ -114,7 +114,8 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
   }
   uint64_t elements = 0;
   for (uint32_t c : element_count) elements += c;
-  model.raw_bytes = kModelFixedBytes + leaves * kCommonBytesPerLeaf +
+  // The raw model of the same light field, before any colour term (fit/colour_term.h).
+  model.raw_bytes = kModelFixedBytes + leaves * kCommonBytesPerLeaf + model.surfels.PayloadBytes() +
                     RawAppearance::PayloadBytesFor(leaves, elements);
   switch (method) {
     case Method::kRaw: {

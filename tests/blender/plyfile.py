@@ -9,11 +9,12 @@ def lobe_columns(slots):
 
 
 def write(path, positions, background, floats=None, *, method="phong", voxel_m=0.05,
-          truncate_bytes=0):
-    """floats: {name: (N,) array} after bg_r/g/b, in insertion order."""
+          truncate_bytes=0, normals=None, radius=None):
+    """floats: {name: (N,) array} after bg_r/g/b, in insertion order. Surfels face +Z with half
+    the voxel as radius unless `normals` (N, 3) or `radius` (N,) say otherwise."""
     n = len(positions)
     floats = dict(floats or {})
-    names = ["bg_r", "bg_g", "bg_b"] + list(floats)
+    names = ["nx", "ny", "nz", "radius", "bg_r", "bg_g", "bg_b"] + list(floats)
     cols = [("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("red", "u1"), ("green", "u1"),
             ("blue", "u1")] + [(c, "<f4") for c in names]
     table = np.zeros(n, dtype=np.dtype(cols))
@@ -22,6 +23,10 @@ def write(path, positions, background, floats=None, *, method="phong", voxel_m=0
     srgb = np.clip(background, 0, 1) ** (1 / 2.2) * 255
     for i, a in enumerate(("red", "green", "blue")):
         table[a] = srgb[:, i].round()
+    normals = np.tile([0.0, 0.0, 1.0], (n, 1)) if normals is None else normals
+    for i, a in enumerate(("nx", "ny", "nz")):
+        table[a] = normals[:, i]
+    table["radius"] = 0.5 * voxel_m if radius is None else radius
     for i, a in enumerate(("bg_r", "bg_g", "bg_b")):
         table[a] = background[:, i]
     for name, values in floats.items():

@@ -80,11 +80,11 @@ def test_out_of_range_view_is_reported(addon, fixtures):
 
 
 def test_cycles_render_of_the_imported_cloud_matches_lumitree_render(addon, fixtures, tmp_path):
-    """Every test view, rendered by Cycles from the imported points (Mesh to Points, live
+    """Every test view, rendered by Cycles from the imported points (their surfels as discs, live
     material) and by `lumitree render`, compared over the pixels both cover fully."""
     doc = _doc(fixtures)
     assert bpy.ops.lumitree.import_model(filepath=os.path.join(fixtures, "model.ply"),
-                                         display=nodes.DISPLAY_POINTS) == {"FINISHED"}
+                                         display=nodes.DISPLAY_DISCS) == {"FINISHED"}
     bpy.ops.lumitree.import_cameras(dataset=os.path.join(fixtures, "dataset"))
     scene = bpy.context.scene
     _render_setup(scene, doc["w"], doc["h"], samples=4)
@@ -96,15 +96,16 @@ def test_cycles_render_of_the_imported_cloud_matches_lumitree_render(addon, fixt
         ref = exr_image.rgba(os.path.join(fixtures, "render",
                                           os.path.splitext(frame["file_path"])[0] + ".exr"))
         both = (cyc[..., 3] > 0.99) & (ref[..., 3] > 0.99)
-        # The two draw different shapes (spheres of the voxel's diameter against squares of its
-        # footprint), yet cover nearly the same pixels.
+        # Both draw the surfels, as discs and as rectangles, so they cover nearly the same pixels.
         assert both.sum() > 0.8 * (ref[..., 3] > 0).sum(), obj.name
         psnrs.append(compare.psnr_db(cyc[..., :3], ref[..., :3], both))
     assert len(psnrs) == 8
     print(f"Cycles vs lumitree render, PSNR per test view: {[float(round(p, 2)) for p in psnrs]}, "
           f"mean {np.mean(psnrs):.2f} dB")
-    # Measured at 64 px, 4 samples: 22.8 to 31.7 dB per view, 28.7 dB on average; what differs
-    # is which leaf is nearest at a pixel (sphere against square), not the shading, which
-    # test_live_material_evaluates_background_plus_lobes_exactly pins to 1e-4.
-    assert min(psnrs) > 20.0, psnrs
+    # Measured at 64 px, 4 samples: 23.8 to 28.7 dB per view, 27.5 dB on average (Mesh to Points
+    # spheres gave 23.9 on average). What differs is the shape (discs against rectangles), the
+    # colour term across a surfel, which the material leaves out, and the direction the highlight
+    # is evaluated for (the centre's against the pixel's); test_live_material_evaluates_
+    # background_plus_lobes_exactly pins the shading itself to 1e-4.
+    assert min(psnrs) > 21.0, psnrs
     assert np.mean(psnrs) > 26.0, psnrs

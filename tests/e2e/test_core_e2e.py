@@ -59,8 +59,12 @@ def test_info_and_export(datasets, tmp_path):
                 "compression_vs_raw"):
         assert key in raw and key in diffuse
     assert raw["leaves"] == diffuse["leaves"] and raw["samples"] == diffuse["samples"]
-    assert raw["compression_vs_raw"] == pytest.approx(1.0)
-    assert diffuse["bytes_per_leaf"] < 25  # 24 bytes per leaf plus the fixed header
+    # The raw model is the reference, except for its colour terms (12 bytes each).
+    assert raw["bytes_total"] == raw["raw_bytes_total"] + 12 * raw["leaves_with_colour_term"]
+    # 24 bytes per leaf, a 9-byte surfel and a bit, 12 bytes per colour term, the fixed header.
+    assert diffuse["surfel_bytes_per_leaf"] == pytest.approx(
+        9 + 1 / 8 + 12 * diffuse["leaves_with_colour_term"] / diffuse["leaves"], abs=1e-3)
+    assert diffuse["bytes_per_leaf"] < 24.1 + diffuse["surfel_bytes_per_leaf"]
     assert diffuse["compression_vs_raw"] > 5
     assert os.path.getsize(tmp_path / "diffuse.lt") == diffuse["bytes_total"]
 
@@ -71,8 +75,9 @@ def test_info_and_export(datasets, tmp_path):
     assert lines[:2] == ["ply", "format binary_little_endian 1.0"]
     assert f"element vertex {diffuse['leaves']}" in lines
     props = [l.split()[-1] for l in lines if l.startswith("property")]
-    assert props == ["x", "y", "z", "red", "green", "blue", "bg_r", "bg_g", "bg_b"]
-    row = 3 * 4 + 3 + 3 * 4
+    assert props == ["x", "y", "z", "red", "green", "blue", "nx", "ny", "nz", "radius", "bg_r",
+                     "bg_g", "bg_b"]
+    row = 3 * 4 + 3 + 7 * 4
     assert len(body) == row * diffuse["leaves"]
     x, y, z = struct.unpack_from("<3f", body, 0)
     assert all(np.isfinite((x, y, z)))

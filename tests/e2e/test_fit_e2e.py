@@ -44,8 +44,9 @@ def test_every_method_renders_finite_metrics_and_sizes(glossy):
         for k in ("psnr", "ssim", "yee_fail_fraction", "highlight_psnr"):
             assert mean[k] is not None and mean[k] == mean[k], (m, k)
         assert info["method"] == m
-    # Storage: a lobe model of this scene is close to diffuse size; SH pays 9 / 16 coefficients.
-    b = {m: glossy[m][1]["bytes_per_leaf"] for m in METHODS}
+    # Storage: a lobe model of this scene is close to diffuse size; SH pays 9 / 16 coefficients
+    # on top of the common 24 bytes and the surfel.
+    b = {m: glossy[m][1]["bytes_per_leaf"] - glossy[m][1]["surfel_bytes_per_leaf"] for m in METHODS}
     assert b["diffuse"] < b["auto"] < 1.5 * b["diffuse"]
     assert b["sh2"] == pytest.approx(24 + 9 * 12, abs=0.1)
     assert b["sh3"] == pytest.approx(24 + 16 * 12, abs=0.1)
@@ -67,8 +68,9 @@ def test_lobe_export_carries_every_parameter(datasets, tmp_path):
     lumitree("export", model, "-o", tmp_path / "auto.ply")
     header = (tmp_path / "auto.ply").read_bytes().split(b"end_header\n", 1)[0].decode()
     props = [l.split()[-1] for l in header.splitlines() if l.startswith("property")]
-    assert props[:9] == ["x", "y", "z", "red", "green", "blue", "bg_r", "bg_g", "bg_b"]
-    assert props[9] == "lobe_count"
+    assert props[:13] == ["x", "y", "z", "red", "green", "blue", "nx", "ny", "nz", "radius",
+                          "bg_r", "bg_g", "bg_b"]
+    assert props[13] == "lobe_count"
     for k in (0, 1):
         for f in ("dir_x", "dir_y", "dir_z", "r", "g", "b", "exponent"):
             assert f"lobe{k}_{f}" in props

@@ -23,7 +23,10 @@ _TYPES = {
 }
 
 # A lumitree export always carries these, in this order, before its model parameters.
-REQUIRED = ("x", "y", "z", "red", "green", "blue", "bg_r", "bg_g", "bg_b")
+# The surfel (nx ny nz: its unit normal, radius: the disc that covers it, metres) and the linear
+# background colour follow the position and the sRGB colour in every export.
+REQUIRED = ("x", "y", "z", "red", "green", "blue", "nx", "ny", "nz", "radius", "bg_r", "bg_g",
+            "bg_b")
 
 _MAX_HEADER_BYTES = 1 << 16
 
@@ -62,6 +65,10 @@ class LumitreePly:
         while f"lobe{k}_exponent" in self.columns:
             k += 1
         return k
+
+    def discs(self) -> np.ndarray:
+        """(N, 3): each surfel's unit normal times its disc radius (metres)."""
+        return self.vector("n") * self.columns["radius"][:, None]
 
     def positions(self) -> np.ndarray:
         return np.stack([self.columns[a] for a in ("x", "y", "z")], axis=1).astype(np.float32)
@@ -108,7 +115,7 @@ def read_header(path: str, f) -> tuple:
     for i, req in enumerate(REQUIRED):
         if i >= len(names) or names[i] != req:
             raise PlyError(f"{path}: property '{req}' missing or out of place: not a lumitree "
-                           f"export (properties: {' '.join(names[:12])})")
+                           f"export (properties: {' '.join(names[:16])})")
     if len(set(names)) != len(names):
         raise PlyError(f"{path}: duplicate property names")
     return props, count, comments, header_len
