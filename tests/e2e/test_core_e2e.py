@@ -23,9 +23,9 @@ def metrics(tmp_path, dataset, method, split, name):
 def test_raw_model_rerenders_the_train_views(datasets, tmp_path):
     doc, model = metrics(tmp_path, datasets["glossy_spheres"], "raw", "train", "raw_train")
     assert len(doc["views"]) == 64
-    # Measured at 64 px / 8 spp: mean PSNR 25.1 dB, SSIM 0.90, Yee 1.9%. At this size most of the
-    # error sits on silhouettes and shadow edges one voxel (one pixel) wide; see the issue note for
-    # 256 px. Bounds leave ~1 dB margin.
+    # Measured at 64 px / 8 spp with square splats: mean PSNR 25.1 dB, SSIM 0.90, Yee 1.9%; the
+    # surfels (native/README.md, "Geometry") raise the PSNR, which test_geometry_e2e.py bounds.
+    # Bounds leave ~1 dB margin.
     assert doc["mean"]["psnr"] > 24.0
     assert doc["mean"]["ssim"] > 0.88
     assert doc["mean"]["yee_fail_fraction"] < 0.03
