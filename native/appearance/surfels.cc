@@ -8,7 +8,9 @@
 namespace lumitree {
 namespace {
 
-int8_t StepsDown(float x) { return static_cast<int8_t>(std::clamp(std::floor(x), -128.0f, 127.0f)); }
+int8_t StepsDown(float x) {
+  return static_cast<int8_t>(std::clamp(std::floor(x), -128.0f, 127.0f));
+}
 int8_t StepsUp(float x) { return static_cast<int8_t>(std::clamp(std::ceil(x), -128.0f, 127.0f)); }
 
 // Half floats hold up to 65504; a colour term past that (radiance per voxel) is no colour term.
@@ -20,7 +22,8 @@ void Surfels::Add(const LeafSurface& surface) {
   normal_oct_.push_back(EncodeOctahedral(surface.normal));
   angle_steps_.push_back(surface.angle_steps);
   const Eigen::Vector4f steps = surface.extent_m * (kExtentSteps / voxel_m_);
-  extent_steps_.push_back({StepsDown(steps(0)), StepsUp(steps(1)), StepsDown(steps(2)), StepsUp(steps(3))});
+  extent_steps_.push_back(
+      {StepsDown(steps(0)), StepsUp(steps(1)), StepsDown(steps(2)), StepsUp(steps(3))});
   term_index_.push_back(kNoTerm);
   Decode(normal_oct_.size() - 1);
 }
@@ -83,7 +86,8 @@ void Surfels::Serialize(ByteWriter& out) const {
   for (size_t i = 0; i < size(); ++i) {
     if (!has_colour_term(i)) continue;
     const Eigen::Matrix<float, 3, 2> per_voxel = term_[term_index_[i]] * voxel_m_;
-    for (int k = 0; k < 6; ++k) out.Put<uint16_t>(Eigen::numext::bit_cast<uint16_t>(Eigen::half(per_voxel(k))));
+    for (int k = 0; k < 6; ++k)
+      out.Put<uint16_t>(Eigen::numext::bit_cast<uint16_t>(Eigen::half(per_voxel(k))));
   }
 }
 
@@ -100,11 +104,13 @@ Result<Surfels> Surfels::Deserialize(ByteReader& in, size_t leaves, double voxel
       return Status::Error("surfels: truncated");
     }
     const auto& e = s.extent_steps_[i];
-    if (e(0) > e(1) || e(2) > e(3)) return Status::Error("surfels: leaf " + std::to_string(i) + ": empty extent");
+    if (e(0) > e(1) || e(2) > e(3))
+      return Status::Error("surfels: leaf " + std::to_string(i) + ": empty extent");
     s.Decode(i);
   }
   std::vector<uint8_t> bits((leaves + 7) / 8);
-  if (!in.GetBytes(bits.data(), bits.size())) return Status::Error("surfels: truncated colour-term mask");
+  if (!in.GetBytes(bits.data(), bits.size()))
+    return Status::Error("surfels: truncated colour-term mask");
   for (size_t i = 0; i < leaves; ++i) {
     if (!(bits[i / 8] >> (i % 8) & 1u)) continue;
     Eigen::Matrix<float, 3, 2> per_voxel;

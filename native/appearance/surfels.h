@@ -4,10 +4,9 @@
 // bytes per leaf with a colour term and one bit per leaf saying which have one.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "geometry/tangent_basis.h"
 #include "lightfield/leaf_surface.h"
@@ -22,7 +21,8 @@ class Surfels {
   // voxels, which covers the bounds of the plane's section of the voxel grown by its margin (at
   // most √3 (1 + 2 margin) voxels from a point inside it).
   static constexpr float kExtentSteps = 32.0f;
-  static constexpr size_t kBytesPerLeaf = 2 * sizeof(int16_t) + sizeof(uint8_t) + 4 * sizeof(int8_t);
+  static constexpr size_t kBytesPerLeaf =
+      2 * sizeof(int16_t) + sizeof(uint8_t) + 4 * sizeof(int8_t);
   static constexpr size_t kBytesPerColourTerm = 6 * sizeof(uint16_t);  // 3 x 2 half floats
 
   Surfels() = default;
@@ -66,8 +66,8 @@ class Surfels {
   std::vector<Eigen::Vector3f> normal_;
   std::vector<TangentBasis> basis_;
   std::vector<Eigen::Vector4f> extent_m_;
-  std::vector<uint32_t> term_index_;                // per leaf, into term_, or kNoTerm
-  std::vector<Eigen::Matrix<float, 3, 2>> term_;    // per metre, as read back from half floats
+  std::vector<uint32_t> term_index_;              // per leaf, into term_, or kNoTerm
+  std::vector<Eigen::Matrix<float, 3, 2>> term_;  // per metre, as read back from half floats
 };
 
 }  // namespace lumitree

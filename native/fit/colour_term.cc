@@ -1,10 +1,9 @@
 #include "fit/colour_term.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <vector>
-
-#include <Eigen/Eigenvalues>
 
 #include "util/parallel.h"
 
@@ -59,7 +58,8 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
     for (size_t s = 0; s < n; ++s) e[s] = (r[s].cast<double>() - g * uv[s].cast<double>()).norm();
     // The median residual norm of a 3-D Gaussian is 1.538 sigma.
     const double sigma = std::max(Median(e) / 1.538, o.min_sigma);
-    for (size_t s = 0; s < n; ++s) w[s] = e[s] <= o.huber_k * sigma ? 1.0 : o.huber_k * sigma / e[s];
+    for (size_t s = 0; s < n; ++s)
+      w[s] = e[s] <= o.huber_k * sigma ? 1.0 : o.huber_k * sigma / e[s];
   };
   update_weights();
   for (int it = 0; it < o.reweightings; ++it) {

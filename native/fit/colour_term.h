@@ -5,9 +5,8 @@
 // Every method gets it the same way, after its own fit.
 #pragma once
 
-#include <span>
-
 #include <Eigen/Core>
+#include <span>
 
 #include "appearance/model.h"
 #include "lightfield/light_field.h"
@@ -39,6 +38,7 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> residual_rgb,
 
 // Every leaf of the fitted model, in parallel; identical for any thread count. Returns the
 // number of leaves that got a term.
-size_t FitColourTerms(const LightField& light_field, const ColourTermOptions& options, Model* model);
+size_t FitColourTerms(const LightField& light_field, const ColourTermOptions& options,
+                      Model* model);
 
 }  // namespace lumitree

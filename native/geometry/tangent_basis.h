@@ -3,9 +3,8 @@
 // reader rebuilds the same in-plane axes as the writer.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 namespace lumitree {
 

@@ -1,25 +1,24 @@
 #include "lightfield/leaf_surface.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <vector>
 #include <optional>
-
-#include <Eigen/Eigenvalues>
+#include <vector>
 
 #include "geometry/octahedral.h"
 
 namespace lumitree {
 namespace {
 
-
 // The best-fit plane's normal: the covariance's least principal axis, when the points spread
 // over the plane in both directions. Points along a line (one camera's pixels), a handful of
 // points, or points bunched in a corner of the voxel do not fix a plane; then the neighbourhood's
 // normal stands in.
-Eigen::Vector3f PlaneNormal(std::span<const Eigen::Vector3f> points_m, const Eigen::Vector3f& mean_m,
+Eigen::Vector3f PlaneNormal(std::span<const Eigen::Vector3f> points_m,
+                            const Eigen::Vector3f& mean_m,
                             const Eigen::Vector3f& neighbourhood_normal, double voxel_m,
                             const LeafSurfaceOptions& options) {
   if (points_m.size() < static_cast<size_t>(options.min_points)) return neighbourhood_normal;
@@ -77,7 +76,8 @@ Eigen::Vector4f SectionBounds(const Eigen::AlignedBox3d& box, const Eigen::Vecto
 // aside (sparse leaves off the probe's line). Same surface: a normal within 45 degrees and a mean
 // within half a voxel plus the probe's distance / 4 of the plane (a curved surface's sag); and
 // beyond: its mean at least half a voxel further along `dir`.
-std::optional<float> NeighbourDistance(const Octree& octree, std::span<const Eigen::Vector3f> leaf_position_m,
+std::optional<float> NeighbourDistance(const Octree& octree,
+                                       std::span<const Eigen::Vector3f> leaf_position_m,
                                        std::span<const LeafSurface> surfaces, size_t leaf,
                                        const Eigen::Vector3f& dir, const Eigen::Vector3f& aside,
                                        const LeafSurfaceOptions& options) {
@@ -95,8 +95,9 @@ std::optional<float> NeighbourDistance(const Octree& octree, std::span<const Eig
         const auto j = octree.FindKey(*k);
         if (!j) continue;
         const Eigen::Vector3f d = leaf_position_m[*j] - mean;
-        const bool same_surface = surfaces[*j].normal.dot(surfaces[leaf].normal) > 0.7071f &&
-                                  std::abs(d.dot(surfaces[leaf].normal)) <= (0.5 + reach / 4) * voxel;
+        const bool same_surface =
+            surfaces[*j].normal.dot(surfaces[leaf].normal) > 0.7071f &&
+            std::abs(d.dot(surfaces[leaf].normal)) <= (0.5 + reach / 4) * voxel;
         // A leaf beside this one (along an edge of the surface) is not beyond this side.
         const bool beyond = d.dot(dir) >= 0.5 * voxel;
         if (same_surface && beyond) return d.dot(dir);
@@ -120,7 +121,8 @@ uint8_t TightestTurn(std::span<const Eigen::Vector3f> points_m, const Eigen::Vec
   for (int steps = 0; steps < LeafSurface::kAngleSteps; steps += 8) {
     const float a = steps * static_cast<float>(std::numbers::pi / 2 / LeafSurface::kAngleSteps);
     const float c = std::cos(a), s = std::sin(a);
-    Eigen::Vector2f lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
+    Eigen::Vector2f lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::infinity()),
+                    hi = -lo;
     for (const auto& q : uv) {
       const Eigen::Vector2f r(c * q.x() + s * q.y(), -s * q.x() + c * q.y());
       lo = lo.cwiseMin(r);
@@ -157,15 +159,18 @@ Eigen::Vector4f ExtendTowardsNeighbours(const Octree& octree,
   Eigen::AlignedBox3d cell = octree.grid().CellBox(octree.keys()[leaf]);
   cell.min().array() -= options.margin_voxels * voxel;
   cell.max().array() += options.margin_voxels * voxel;
-  const Eigen::Vector4f section = SectionBounds(cell, leaf_position_m[leaf], surfaces[leaf].normal, basis);
+  const Eigen::Vector4f section =
+      SectionBounds(cell, leaf_position_m[leaf], surfaces[leaf].normal, basis);
   for (int side = 0; side < 4; ++side) {
     const Eigen::Vector3f& aside = side < 2 ? basis.v : basis.u;
-    const auto d = NeighbourDistance(octree, leaf_position_m, surfaces, leaf, dirs[side], aside, options);
+    const auto d =
+        NeighbourDistance(octree, leaf_position_m, surfaces, leaf, dirs[side], aside, options);
     if (!d || !(*d > 0.0f)) continue;
     // To the voxel's own boundary, or halfway to a neighbour further off; only ever growing, as
     // the points may already reach further.
     float reach = 0.5f * *d + margin;
-    if (section(0) <= section(1)) reach = std::max(reach, side % 2 == 0 ? -section(side) : section(side));
+    if (section(0) <= section(1))
+      reach = std::max(reach, side % 2 == 0 ? -section(side) : section(side));
     extent(side) = side % 2 == 0 ? std::min(extent(side), -reach) : std::max(extent(side), reach);
   }
   return extent;

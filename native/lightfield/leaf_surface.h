@@ -5,10 +5,9 @@
 // voxel-sized squares.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <span>
-
-#include <Eigen/Core>
 
 #include "geometry/tangent_basis.h"
 #include "lightfield/octree.h"

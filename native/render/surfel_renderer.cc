@@ -20,7 +20,8 @@ struct HitBuffer {
   std::vector<float> depth;
   std::vector<uint32_t> leaf;
   std::vector<Eigen::Vector2f> uv_m;
-  explicit HitBuffer(size_t n) : depth(n, kInf), leaf(n, kNoLeaf), uv_m(n, Eigen::Vector2f::Zero()) {}
+  explicit HitBuffer(size_t n)
+      : depth(n, kInf), leaf(n, kNoLeaf), uv_m(n, Eigen::Vector2f::Zero()) {}
   // The smaller key wins (depth, or distance from the leaf's centre); at equal keys the lower
   // leaf index, which makes merging order-free.
   void Offer(size_t p, float key, uint32_t l, const Eigen::Vector2f& uv) {
@@ -35,7 +36,7 @@ struct HitBuffer {
 // The camera in single precision: positions are float32 already, and float keeps
 // sub-millimetre accuracy at the depths of a capture.
 struct CameraFrame {
-  Eigen::Matrix3f rotation;     // camera from world
+  Eigen::Matrix3f rotation;  // camera from world
   Eigen::Vector3f translation;
   float fx, fy, cx, cy;
   int w, h;
@@ -71,7 +72,8 @@ CameraSurfel ToCamera(const Model& model, const CameraFrame& cf, size_t l, float
 
 // Where the ray (camera axes, planar depth 1) meets the surfel's plane: planar depth and tangent
 // offset, or nothing when the ray runs along the plane or meets it behind the eye.
-bool IntersectPlane(const CameraSurfel& s, const Eigen::Vector3f& ray, float* depth, Eigen::Vector2f* uv) {
+bool IntersectPlane(const CameraSurfel& s, const Eigen::Vector3f& ray, float* depth,
+                    Eigen::Vector2f* uv) {
   const float along = s.normal.dot(ray);
   if (!(std::abs(along) > 1e-7f * ray.norm())) return false;
   const float t = s.normal.dot(s.centre) / along;  // planar depth, since ray.z = -1
@@ -132,9 +134,8 @@ template <typename Buffer, typename Cast, typename Merge>
 Buffer CastParallel(size_t leaves, int threads, const Buffer& empty, Cast&& cast, Merge&& merge) {
   const int workers = WorkerCount(leaves, threads);
   std::vector<Buffer> buffers(workers, empty);
-  ParallelRanges(leaves, threads, [&](size_t begin, size_t end, int worker) {
-    cast(begin, end, &buffers[worker]);
-  });
+  ParallelRanges(leaves, threads,
+                 [&](size_t begin, size_t end, int worker) { cast(begin, end, &buffers[worker]); });
   for (int k = 1; k < workers; ++k) merge(&buffers[0], buffers[k]);
   return std::move(buffers[0]);
 }
@@ -166,7 +167,8 @@ HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions
       [&](size_t begin, size_t end, HitBuffer* h) {
         for (size_t l = begin; l < end; ++l) {
           ForEachHit(model, cf, l, scale, [&](size_t p, float depth, const Eigen::Vector2f& uv) {
-            if (depth <= nearest[p] + same_surface_m) h->Offer(p, uv.squaredNorm(), static_cast<uint32_t>(l), uv);
+            if (depth <= nearest[p] + same_surface_m)
+              h->Offer(p, uv.squaredNorm(), static_cast<uint32_t>(l), uv);
           });
         }
       },

@@ -23,9 +23,9 @@ struct RenderOptions {
 };
 
 struct RenderedView {
-  RgbaImage image;              // linear RGB, alpha 1 where a leaf is visible, else 0
-  std::vector<float> depth_m;   // planar depth of the visible hit, +Inf where none
-  std::vector<uint32_t> leaf;   // the visible leaf, kNoLeaf where none
+  RgbaImage image;             // linear RGB, alpha 1 where a leaf is visible, else 0
+  std::vector<float> depth_m;  // planar depth of the visible hit, +Inf where none
+  std::vector<uint32_t> leaf;  // the visible leaf, kNoLeaf where none
   static constexpr uint32_t kNoLeaf = 0xffffffffu;
 };
 

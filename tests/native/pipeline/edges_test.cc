@@ -45,7 +45,8 @@ Hit Trace(const Eigen::Vector3d& eye, const Eigen::Vector3d& ray, const Eigen::V
   if (t_plate > 0) {
     const Eigen::Vector3d p = eye + t_plate * ray;
     const double c = std::cos(0.349), s = std::sin(0.349);
-    const double u = c * (p.x() - 0.2) + s * (p.y() - 0.25), v = -s * (p.x() - 0.2) + c * (p.y() - 0.25);
+    const double u = c * (p.x() - 0.2) + s * (p.y() - 0.25),
+                 v = -s * (p.x() - 0.2) + c * (p.y() - 0.25);
     if (std::abs(u) < 0.22 && std::abs(v) < 0.22) {
       h.region = Region::kPlate;
       h.rgb = Eigen::Vector3f(0.1f, 0.5f, 0.2f);
@@ -74,9 +75,9 @@ PinholeCamera RingCamera(double azimuth, double elevation) {
   c.fl_x_px = c.fl_y_px = kFocalPx;
   c.cx_px = c.cy_px = kPx / 2.0;
   const Eigen::Vector3d target(0.0, 0.0, 0.1);
-  const Eigen::Vector3d eye = target + 2.6 * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
-                                                             std::cos(elevation) * std::sin(azimuth),
-                                                             std::sin(elevation));
+  const Eigen::Vector3d eye =
+      target + 2.6 * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
+                                     std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
   const Eigen::Vector3d back = (eye - target).normalized();  // camera +Z
   const Eigen::Vector3d right = Eigen::Vector3d::UnitZ().cross(back).normalized();
   Eigen::Matrix3d r;
@@ -135,7 +136,8 @@ const Scene& EdgeScene() {
         const Eigen::Matrix4d m = c.world_from_cam.matrix();
         nlohmann::json rows;
         for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-        doc["frames"].push_back({{"file_path", file}, {"split", "train"}, {"transform_matrix", rows}});
+        doc["frames"].push_back(
+            {{"file_path", file}, {"split", "train"}, {"transform_matrix", rows}});
       }
     }
     testing::WriteJson(dir / "transforms.json", doc);
@@ -182,7 +184,8 @@ double EdgeOffsetPx(const std::function<std::optional<bool>(int)>& side,
       const auto r = side(p);
       wrong += !r || *r != *t;
       if (i + 1 < kPx && in_band(p + 1) && truth_side(p + 1) && *truth_side(p + 1) != *t) ++cross_h;
-      if (j + 1 < kPx && in_band(p + kPx) && truth_side(p + kPx) && *truth_side(p + kPx) != *t) ++cross_v;
+      if (j + 1 < kPx && in_band(p + kPx) && truth_side(p + kPx) && *truth_side(p + kPx) != *t)
+        ++cross_v;
     }
   }
   const double length = std::hypot(cross_h, cross_v);
@@ -191,7 +194,8 @@ double EdgeOffsetPx(const std::function<std::optional<bool>(int)>& side,
 }
 
 // Pixels whose 5 x 5 neighbourhood in the truth satisfies `pred` everywhere.
-std::function<bool(int)> Around(const std::vector<Hit>& truth, std::function<bool(const Hit&)> pred) {
+std::function<bool(int)> Around(const std::vector<Hit>& truth,
+                                std::function<bool(const Hit&)> pred) {
   return [&truth, pred](int p) {
     const int i = p % kPx, j = p / kPx;
     for (int dj = -2; dj <= 2; ++dj) {
@@ -211,7 +215,9 @@ class EdgesTest : public ::testing::Test {
     view_ = RenderView(*model_, EdgeScene().test_camera, {});
     truth_ = TraceView(EdgeScene().test_camera);
   }
-  Eigen::Vector3f Rendered(int p) const { return Eigen::Map<const Eigen::Vector3f>(&view_.image.rgba[4 * p]); }
+  Eigen::Vector3f Rendered(int p) const {
+    return Eigen::Map<const Eigen::Vector3f>(&view_.image.rgba[4 * p]);
+  }
   bool Covered(int p) const { return view_.image.rgba[4 * p + 3] > 0.5f; }
   // The floor colour of the given sides nearest to the rendered pixel.
   std::optional<bool> NearestFloorSide(int p, bool texture_axis) const {
@@ -220,7 +226,8 @@ class EdgesTest : public ::testing::Test {
     bool side = false;
     for (bool b : {false, true}) {
       for (bool s : {false, true}) {
-        Eigen::Vector3f c = b ? Eigen::Vector3f(0.2f, 0.3f, 0.7f) : Eigen::Vector3f(0.7f, 0.6f, 0.3f);
+        Eigen::Vector3f c =
+            b ? Eigen::Vector3f(0.2f, 0.3f, 0.7f) : Eigen::Vector3f(0.7f, 0.6f, 0.3f);
         if (s) c *= 0.25f;
         const float d = (Rendered(p) - c).squaredNorm();
         if (d < best) {
@@ -251,14 +258,16 @@ TEST_F(EdgesTest, TextureAndShadowEdgesLieWhereTheCamerasSawThem) {
       [&](int p) { return NearestFloorSide(p, true); },
       [&](int p) { return std::optional<bool>(truth_[p].texture_b); },
       [&](int p) {
-        return floor_only(p) && Around(truth_, [&](const Hit& h) { return h.shadowed == truth_[p].shadowed; })(p);
+        return floor_only(p) &&
+               Around(truth_, [&](const Hit& h) { return h.shadowed == truth_[p].shadowed; })(p);
       });
-  const double shadow = EdgeOffsetPx(
-      [&](int p) { return NearestFloorSide(p, false); },
-      [&](int p) { return std::optional<bool>(truth_[p].shadowed); },
-      [&](int p) {
-        return floor_only(p) && Around(truth_, [&](const Hit& h) { return h.texture_b == truth_[p].texture_b; })(p);
-      });
+  const double shadow = EdgeOffsetPx([&](int p) { return NearestFloorSide(p, false); },
+                                     [&](int p) { return std::optional<bool>(truth_[p].shadowed); },
+                                     [&](int p) {
+                                       return floor_only(p) && Around(truth_, [&](const Hit& h) {
+                                                return h.texture_b == truth_[p].texture_b;
+                                              })(p);
+                                     });
   std::printf("edge offset: texture %.3f px, shadow %.3f px\n", texture, shadow);
   EXPECT_LE(texture, kMaxTextureOffsetPx);
   EXPECT_LE(shadow, kMaxShadowOffsetPx);
@@ -310,7 +319,8 @@ TEST_F(EdgesTest, ModelAndRenderDoNotDependOnThreadCount) {
   for (size_t i = 0; i < one.leaf_count(); ++i) {
     ASSERT_EQ(one.surfels.extent_m(i), model_->surfels.extent_m(i)) << i;
     ASSERT_EQ(one.surfels.ColourDetail(i, Eigen::Vector2f(1e-3f, 2e-3f)),
-              model_->surfels.ColourDetail(i, Eigen::Vector2f(1e-3f, 2e-3f))) << i;
+              model_->surfels.ColourDetail(i, Eigen::Vector2f(1e-3f, 2e-3f)))
+        << i;
   }
 }
 

@@ -54,7 +54,8 @@ TEST(SurfelRenderer, LeafLandsOnItsProjectedPixelWithItsFootprint) {
 }
 
 TEST(SurfelRenderer, NearerLeafWinsAndBehindCameraIsSkipped) {
-  const Model m = Diffuse({{0, 0, -2}, {0, 0, -1}, {0, 0, 1}}, {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, 0.5);
+  const Model m =
+      Diffuse({{0, 0, -2}, {0, 0, -1}, {0, 0, 1}}, {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, 0.5);
   const RenderedView v = RenderView(m, Camera(), {});
   const size_t p = 4 * 8 + 4;
   EXPECT_EQ(v.image.rgba[4 * p + 1], 1.0f);  // green: the leaf at 1 m
