@@ -1,5 +1,7 @@
 #include "lightfield/leaf_normals.h"
 
+#include "lightfield/light_field.h"
+
 #include <Eigen/Eigenvalues>
 
 #include "util/parallel.h"

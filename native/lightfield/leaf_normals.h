@@ -8,10 +8,11 @@
 
 #include <Eigen/Core>
 
-#include "lightfield/light_field.h"
 #include "lightfield/octree.h"
 
 namespace lumitree {
+
+struct LightField;
 
 struct NormalOptions {
   // Neighbours are the leaves within this many cells along each axis (2: a 5 x 5 x 5 block).

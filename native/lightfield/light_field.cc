@@ -214,8 +214,9 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   lf.octree = Octree(grid.value(), std::move(keys));
   NormalOptions normal_options;
   normal_options.threads = options.threads;
-  const LeafNormals neighbourhood =
+  lf.neighbourhood_normals =
       EstimateLeafNormals(lf.octree, lf.leaf_position_m, towards_cameras, normal_options);
+  const LeafNormals& neighbourhood = lf.neighbourhood_normals;
   ParallelRanges(lf.leaf_count(), options.threads, [&](size_t begin, size_t end, int) {
     std::vector<Eigen::Vector3f> points;
     for (size_t leaf = begin; leaf < end; ++leaf) {

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "io/dataset.h"
+#include "lightfield/leaf_normals.h"
 #include "lightfield/leaf_surface.h"
 #include "lightfield/octree.h"
 #include "lightfield/sample.h"
@@ -37,6 +38,9 @@ struct LightField {
   Octree octree{OctreeGrid(Eigen::Vector3d::Zero(), 1.0, 0), {}};
   std::vector<Eigen::Vector3f> leaf_position_m;  // mean of the unprojected points in each leaf
   std::vector<LeafSurface> leaf_surface;         // the surfel those points lie on
+  // The neighbourhood planes' normals (lightfield/leaf_normals.h) with the default
+  // NormalOptions, which the surfels fall back on and scene/global_fit.h reuses.
+  LeafNormals neighbourhood_normals;
   std::vector<uint64_t> leaf_offset;             // leaf i owns samples [offset[i], offset[i + 1])
   std::vector<LightFieldSample> samples;
   double voxel_m = 0.0;

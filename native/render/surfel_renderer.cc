@@ -128,53 +128,53 @@ void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale
   }
 }
 
-// Runs cast(begin, end, worker) over contiguous ranges of leaves, one buffer per worker, and
-// merges the workers' buffers pixel by pixel with merge(p, from).
-template <typename Buffer, typename Cast, typename Merge>
-Buffer CastParallel(size_t leaves, int threads, const Buffer& empty, Cast&& cast, Merge&& merge) {
-  const int workers = WorkerCount(leaves, threads);
-  std::vector<Buffer> buffers(workers, empty);
-  ParallelRanges(leaves, threads,
-                 [&](size_t begin, size_t end, int worker) { cast(begin, end, &buffers[worker]); });
-  for (int k = 1; k < workers; ++k) merge(&buffers[0], buffers[k]);
-  return std::move(buffers[0]);
-}
+// One ray-surfel hit.
+struct Fragment {
+  uint32_t pixel;
+  uint32_t leaf;
+  float depth_m;
+  Eigen::Vector2f uv_m;
+};
 
-// Two passes. The first finds each pixel's nearest hit. The second chooses, among the hits
-// within a voxel behind it (the same surface: neighbouring surfels overlap by their margins),
-// the one nearest to its leaf's mean point, so each point of the surface takes the leaf that
-// saw it; ties go to the lower leaf index. Both passes are order-free, so the result does not
-// depend on the thread count.
+// What one worker's leaves produce: every hit, and the nearest hit depth per pixel.
+struct WorkerHits {
+  std::vector<Fragment> fragments;
+  std::vector<float> nearest_m;
+};
+
+// Two steps. The first casts every leaf once, keeping each hit and the nearest depth per pixel.
+// The second chooses, among the hits within a voxel behind that depth (the same surface:
+// neighbouring surfels overlap by their margins), the one nearest to its leaf's mean point, so
+// each point of the surface takes the leaf that saw it; ties go to the lower leaf index. Both
+// are order-free, so the result does not depend on the thread count.
 HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions& opt) {
   const size_t n = static_cast<size_t>(cf.w) * cf.h, leaves = model.leaf_count();
   const float scale = static_cast<float>(opt.splat_scale);
   const float same_surface_m = static_cast<float>(model.voxel_m);
-  std::vector<float> nearest = CastParallel(
-      leaves, opt.threads, std::vector<float>(n, kInf),
-      [&](size_t begin, size_t end, std::vector<float>* d) {
-        for (size_t l = begin; l < end; ++l) {
-          ForEachHit(model, cf, l, scale, [&](size_t p, float depth, const Eigen::Vector2f&) {
-            (*d)[p] = std::min((*d)[p], depth);
-          });
-        }
-      },
-      [&](std::vector<float>* a, const std::vector<float>& b) {
-        for (size_t p = 0; p < n; ++p) (*a)[p] = std::min((*a)[p], b[p]);
+  std::vector<WorkerHits> workers(WorkerCount(leaves, opt.threads));
+  ParallelRanges(leaves, opt.threads, [&](size_t begin, size_t end, int worker) {
+    WorkerHits& w = workers[worker];
+    w.nearest_m.assign(n, kInf);
+    for (size_t l = begin; l < end; ++l) {
+      ForEachHit(model, cf, l, scale, [&](size_t p, float depth, const Eigen::Vector2f& uv) {
+        w.nearest_m[p] = std::min(w.nearest_m[p], depth);
+        w.fragments.push_back({static_cast<uint32_t>(p), static_cast<uint32_t>(l), depth, uv});
       });
-  // In the second pass HitBuffer::depth holds the squared distance to the leaf's mean point.
-  HitBuffer hits = CastParallel(
-      leaves, opt.threads, HitBuffer(n),
-      [&](size_t begin, size_t end, HitBuffer* h) {
-        for (size_t l = begin; l < end; ++l) {
-          ForEachHit(model, cf, l, scale, [&](size_t p, float depth, const Eigen::Vector2f& uv) {
-            if (depth <= nearest[p] + same_surface_m)
-              h->Offer(p, uv.squaredNorm(), static_cast<uint32_t>(l), uv);
-          });
-        }
-      },
-      [&](HitBuffer* a, const HitBuffer& b) {
-        for (size_t p = 0; p < n; ++p) a->Offer(p, b.depth[p], b.leaf[p], b.uv_m[p]);
-      });
+    }
+  });
+  std::vector<float> nearest = std::move(workers[0].nearest_m);
+  for (size_t k = 1; k < workers.size(); ++k) {
+    for (size_t p = 0; p < n; ++p) nearest[p] = std::min(nearest[p], workers[k].nearest_m[p]);
+  }
+  // In this step HitBuffer::depth holds the squared distance to the leaf's mean point.
+  HitBuffer hits(n);
+  for (const WorkerHits& w : workers) {
+    for (const Fragment& f : w.fragments) {
+      if (f.depth_m <= nearest[f.pixel] + same_surface_m) {
+        hits.Offer(f.pixel, f.uv_m.squaredNorm(), f.leaf, f.uv_m);
+      }
+    }
+  }
   hits.depth = std::move(nearest);
   return hits;
 }

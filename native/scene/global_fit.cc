@@ -84,7 +84,11 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   auto t0 = std::chrono::steady_clock::now();
   NormalOptions no = g.normals;
   no.threads = options.threads;
-  const LeafNormals normals = EstimateLeafNormals(lf, no);
+  // The light field's own neighbourhood normals, unless other options were asked for.
+  const bool reuse = no.radius_cells == NormalOptions{}.radius_cells &&
+                     no.min_leaves == NormalOptions{}.min_leaves &&
+                     lf.neighbourhood_normals.normal.size() == lf.leaf_count();
+  const LeafNormals normals = reuse ? lf.neighbourhood_normals : EstimateLeafNormals(lf, no);
   gr->normal_fallbacks = normals.fallbacks;
   gr->normals_s = Since(t0);
 
