@@ -41,10 +41,14 @@ class Surfels {
   // u_min, u_max, v_min, v_max, metres from the leaf's position in its tangent basis.
   const Eigen::Vector4f& extent_m(size_t leaf) const { return extent_m_[leaf]; }
   bool has_colour_term(size_t leaf) const { return term_index_[leaf] != kNoTerm; }
-  // Radiance to add at tangent offset `uv_m` (zero for a leaf without a colour term).
+  // Radiance to add at tangent offset `uv_m` (zero for a leaf without a colour term). The term
+  // is linear within half a voxel of the leaf's position along each axis and constant beyond,
+  // where a rectangle grown towards its neighbours has no samples of its own.
   Eigen::Vector3f ColourDetail(size_t leaf, const Eigen::Vector2f& uv_m) const {
     const uint32_t t = term_index_[leaf];
-    return t == kNoTerm ? Eigen::Vector3f::Zero() : Eigen::Vector3f(term_[t] * uv_m);
+    if (t == kNoTerm) return Eigen::Vector3f::Zero();
+    const float half = 0.5f * voxel_m_;
+    return term_[t] * uv_m.cwiseMax(-half).cwiseMin(half);
   }
   // Radius of the disc about the leaf's position that covers its extent.
   float DiscRadius(size_t leaf) const;

@@ -11,8 +11,9 @@ namespace lumitree {
 namespace {
 
 constexpr int kTermParameters = 6;  // 3 channels x 2 tangent axes
-// A point spread below this fraction of the voxel along an axis fixes no slope along it.
-constexpr double kMinSpreadVoxels = 1e-2;
+// A point spread (standard deviation) below this fraction of the voxel along an axis fixes no
+// slope along it, as for the surfel's own plane (lightfield/leaf_surface.h).
+constexpr double kMinSpreadVoxels = 0.1;
 
 double Median(std::vector<double> v) {
   auto mid = v.begin() + v.size() / 2;
@@ -59,7 +60,9 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
     // The median residual norm of a 3-D Gaussian is 1.538 sigma.
     const double sigma = std::max(Median(e) / 1.538, o.min_sigma);
     for (size_t s = 0; s < n; ++s)
-      w[s] = e[s] <= o.huber_k * sigma ? 1.0 : o.huber_k * sigma / e[s];
+      w[s] = e[s] <= o.huber_k * sigma ? 1.0
+             : e[s] <= o.reject_k * sigma ? o.huber_k * sigma / e[s]
+                                          : 0.0;
   };
   update_weights();
   for (int it = 0; it < o.reweightings; ++it) {

@@ -18,6 +18,9 @@ struct ColourTermOptions {
   int reweightings = 3;  // iteratively reweighted least squares passes (Huber weights)
   // Huber threshold in robust standard deviations of the residuals (the usual 95% efficiency).
   double huber_k = 1.345;
+  // Residuals past this many robust standard deviations get no weight: they are highlights the
+  // method left unexplained (diffuse keeps every one), not colour across the surfel.
+  double reject_k = 3.0;
   // The robust scale never falls below this radiance: Cycles noise at a few samples per pixel
   // is well above it, and an exact fit must not divide by zero.
   double min_sigma = 1e-4;
