@@ -111,19 +111,26 @@ bool PixelBounds(const CameraSurfel& s, const CameraFrame& cf, std::array<int, 4
   return true;
 }
 
-// Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle.
+// Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle. Along
+// a row the ray (planar depth 1) moves by (1 / fx, 0, 0), so its dot products with the normal and
+// the tangent axes are linear in the column: per pixel one division and two multiply-adds.
 template <typename Fn>
 void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale, Fn&& fn) {
   const CameraSurfel s = ToCamera(model, cf, l, scale);
   std::array<int, 4> box;
   if (!PixelBounds(s, cf, &box)) return;
+  const float nc = s.normal.dot(s.centre), uc = s.u.dot(s.centre), vc = s.v.dot(s.centre);
+  const Eigen::Vector3f step(s.normal.x() / cf.fx, s.u.x() / cf.fx, s.v.x() / cf.fx);
   for (int j = box[2]; j <= box[3]; ++j) {
+    const Eigen::Vector3f ray = cf.Ray(box[0], j);
+    const Eigen::Vector3f start(s.normal.dot(ray), s.u.dot(ray), s.v.dot(ray));
     for (int i = box[0]; i <= box[1]; ++i) {
-      float depth;
-      Eigen::Vector2f uv;
-      if (IntersectPlane(s, cf.Ray(i, j), &depth, &uv) && Covers(s.extent_m, uv)) {
-        fn(static_cast<size_t>(j) * cf.w + i, depth, uv);
-      }
+      const Eigen::Vector3f a = start + static_cast<float>(i - box[0]) * step;
+      if (!(std::abs(a.x()) > 1e-7f)) continue;  // the ray runs along the plane
+      const float t = nc / a.x();                // planar depth, since ray.z = -1
+      if (!(t > kNearM) || !(t < kInf)) continue;
+      const Eigen::Vector2f uv(t * a.y() - uc, t * a.z() - vc);
+      if (Covers(s.extent_m, uv)) fn(static_cast<size_t>(j) * cf.w + i, t, uv);
     }
   }
 }
@@ -155,6 +162,9 @@ HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions
   ParallelRanges(leaves, opt.threads, [&](size_t begin, size_t end, int worker) {
     WorkerHits& w = workers[worker];
     w.nearest_m.assign(n, kInf);
+    // Surfels overlap their neighbours, so a pixel gathers a few hits; reserving for four per
+    // pixel of this worker's share avoids most regrowth.
+    w.fragments.reserve(4 * n / workers.size());
     for (size_t l = begin; l < end; ++l) {
       ForEachHit(model, cf, l, scale, [&](size_t p, float depth, const Eigen::Vector2f& uv) {
         w.nearest_m[p] = std::min(w.nearest_m[p], depth);
