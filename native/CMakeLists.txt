@@ -3,7 +3,8 @@
 # Only io touches OpenEXR/OpenImageIO for files; metrics uses OpenImageIO's Yee metric only;
 # only fit touches Ceres.
 lumitree_library(util
-  SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/progress.cc
+  SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/output_guard.cc
+          util/progress.cc
   DEPS Eigen3::Eigen Threads::Threads)
 lumitree_library(geometry
   SOURCES geometry/camera.cc geometry/direction_map.cc

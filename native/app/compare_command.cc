@@ -9,6 +9,7 @@
 #include "io/image_write.h"
 #include "metrics/image_metrics.h"
 #include "util/atomic_file.h"
+#include "util/output_guard.h"
 
 namespace lumitree {
 namespace {
@@ -48,6 +49,15 @@ Status RunCompare(const CompareOptions& o) {
   if (!ds.ok()) return ds.status();
   auto frames = SelectFrames(ds.value(), o.split, {});
   if (!frames.ok()) return frames.status();
+  if (!o.json.empty()) {
+    std::vector<std::filesystem::path> inputs = ds->Files();
+    for (const DatasetFrame* f : frames.value()) {
+      std::filesystem::path r = o.renders / f->file_path;
+      r.replace_extension(".exr");
+      inputs.push_back(r);
+    }
+    if (Status s = CheckNotAnInput(o.json, inputs, "--json"); !s.ok()) return s;
+  }
   nlohmann::json views = nlohmann::json::array();
   std::vector<ViewMetrics> all;
   std::map<std::string, std::vector<ViewMetrics>> by_kind;

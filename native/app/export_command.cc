@@ -1,10 +1,13 @@
 #include "app/commands.h"
 #include "appearance/model_file.h"
 #include "io/ply_writer.h"
+#include "util/output_guard.h"
 
 namespace lumitree {
 
 Status RunExport(const ExportOptions& o) {
+  const std::filesystem::path inputs[] = {o.model};
+  if (Status s = CheckNotAnInput(o.output, inputs, "-o"); !s.ok()) return s;
   auto model = ReadModel(o.model);
   if (!model.ok()) return model.status();
   const Model& m = model.value();

@@ -2,12 +2,16 @@
 // Parses options into the structs of app/commands.h and calls Run*; nothing else lives here.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <exception>
+#include <new>
 
 #include "app/commands.h"
 #include "util/allocator.h"
 #include "util/progress.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int Run(int argc, char** argv) {
   using namespace lumitree;
   TuneAllocatorForLargeBuffers();
   CLI::App app{
@@ -166,4 +170,20 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+// Every failure is one line and a non-zero exit, even one that no check foresaw.
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "lumitree: error: out of memory\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lumitree: error: internal: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "lumitree: error: internal: unknown exception\n");
+  }
+  return 1;
 }

@@ -15,6 +15,7 @@
 #include "lightfield/leaf_normals.h"
 #include "lightfield/light_field.h"
 #include "util/atomic_file.h"
+#include "util/output_guard.h"
 #include "util/progress.h"
 
 namespace lumitree {
@@ -35,6 +36,9 @@ nlohmann::json Stats(std::vector<double> deg) {
 Status RunNormals(const NormalsOptions& o) {
   auto ds = LoadDataset(o.dataset);
   if (!ds.ok()) return ds.status();
+  if (!o.json.empty()) {
+    if (Status s = CheckNotAnInput(o.json, ds->Files(), "--json"); !s.ok()) return s;
+  }
   LightFieldOptions lfo;
   lfo.threads = o.threads;
   auto lf = BuildLightField(ds.value(), lfo);

@@ -7,6 +7,7 @@
 #include "appearance/model_file.h"
 #include "io/dataset.h"
 #include "util/atomic_file.h"
+#include "util/output_guard.h"
 
 namespace lumitree {
 
@@ -17,6 +18,12 @@ Status RunReconstruct(const ReconstructOptions& o) {
   const auto t0 = Clock::now();
   auto ds = LoadDataset(o.dataset);
   if (!ds.ok()) return ds.status();
+  const std::vector<std::filesystem::path> inputs = ds->Files();
+  if (Status s = CheckNotAnInput(o.output, inputs, "-o"); !s.ok()) return s;
+  if (!o.timings_json.empty()) {
+    if (Status s = CheckNotAnInput(o.timings_json, inputs, "--timings"); !s.ok()) return s;
+    if (SameFile(o.timings_json, o.output)) return Status::Error("--timings: is the model file -o");
+  }
   LightFieldTimings lt;
   auto lf = BuildLightField(ds.value(), o.light_field, &lt);
   if (!lf.ok()) return lf.status();

@@ -8,6 +8,7 @@
 #include "io/dataset.h"
 #include "io/image_write.h"
 #include "util/atomic_file.h"
+#include "util/output_guard.h"
 #include "util/progress.h"
 
 namespace lumitree {
@@ -44,6 +45,18 @@ Status RunRender(const RenderCommandOptions& o) {
   if (!ds.ok()) return ds.status();
   auto frames = SelectFrames(ds.value(), o.split, o.frames);
   if (!frames.ok()) return frames.status();
+  std::vector<std::filesystem::path> inputs = ds->Files();
+  inputs.push_back(o.model);
+  for (const DatasetFrame* f : frames.value()) {
+    for (const char* ext : {".exr", ".png"}) {
+      std::filesystem::path out = o.output / f->file_path;
+      out.replace_extension(ext);
+      if (Status s = CheckNotAnInput(out, inputs, "-o"); !s.ok()) return s;
+    }
+  }
+  if (!o.timings_json.empty()) {
+    if (Status s = CheckNotAnInput(o.timings_json, inputs, "--timings"); !s.ok()) return s;
+  }
   using Clock = std::chrono::steady_clock;
   double render_s = 0.0, write_s = 0.0;
   Progress progress("render: views", frames->size(), true);

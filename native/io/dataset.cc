@@ -51,6 +51,16 @@ std::vector<const DatasetFrame*> Dataset::Split(const std::string& split) const 
   return out;
 }
 
+std::vector<std::filesystem::path> Dataset::Files() const {
+  std::vector<std::filesystem::path> files = {root / "transforms.json"};
+  for (const auto& f : frames) {
+    std::filesystem::path p = PathOf(f);
+    if (!p.has_extension()) p += ".exr";
+    files.push_back(p);
+  }
+  return files;
+}
+
 Result<Dataset> LoadDataset(const std::filesystem::path& root) {
   const std::filesystem::path file = root / "transforms.json";
   const std::string name = file.string();
@@ -120,6 +130,15 @@ Result<Dataset> LoadDataset(const std::filesystem::path& root) {
       return Status::Error(name + ": " + where + ".file_path: missing");
     }
     f.file_path = fr["file_path"].get<std::string>();
+    // Renders are written to OUTDIR / file_path: a path that is absolute or climbs out with ".."
+    // would write outside OUTDIR, or onto this dataset's own views.
+    const std::filesystem::path fp(f.file_path);
+    bool climbs = false;
+    for (const auto& part : fp) climbs = climbs || part == "..";
+    if (f.file_path.empty() || fp.is_absolute() || fp.has_root_name() || climbs) {
+      return Status::Error(name + ": " + where + ".file_path: expected a relative path inside the "
+                           "dataset without \"..\" (got \"" + f.file_path + "\")");
+    }
     f.split = fr.value("split", std::string("train"));
     if (f.split != "train" && f.split != "test") {
       return Status::Error(name + ": " + where + ".split: expected \"train\" or \"test\"");

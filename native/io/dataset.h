@@ -31,6 +31,8 @@ struct Dataset {
 
   std::vector<const DatasetFrame*> Split(const std::string& split) const;
   std::filesystem::path PathOf(const DatasetFrame& frame) const { return root / frame.file_path; }
+  // transforms.json and every frame's EXR: what no command may write onto.
+  std::vector<std::filesystem::path> Files() const;
 };
 
 // Reads and validates DATASET/transforms.json. Fails with "file: field: problem".
