@@ -21,28 +21,38 @@ double Median(std::vector<double> v) {
   return *mid;
 }
 
-// Weighted least squares slope: min sum w |r - G uv|^2, through the pseudo-inverse of the 2 x 2
-// normal matrix (axes with too little spread are left at zero slope).
+// Weighted least squares slope: min sum w |r - G uv|^2, over the tangent axes along which the
+// samples spread (their weighted covariance about their own mean, so samples bunched off the
+// leaf's centre fix no slope); along other axes the slope stays zero.
 Eigen::Matrix<double, 3, 2> SolveSlope(std::span<const Eigen::Vector3f> r,
                                        std::span<const Eigen::Vector2f> uv,
                                        const std::vector<double>& w, double voxel_m) {
   Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
   Eigen::Matrix<double, 3, 2> b = Eigen::Matrix<double, 3, 2>::Zero();
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   double weight = 0.0;
   for (size_t s = 0; s < r.size(); ++s) {
     const Eigen::Vector2d x = uv[s].cast<double>();
     a += w[s] * x * x.transpose();
     b += w[s] * r[s].cast<double>() * x.transpose();
+    sum += w[s] * x;
     weight += w[s];
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(a);
-  const double floor = weight * (kMinSpreadVoxels * voxel_m) * (kMinSpreadVoxels * voxel_m);
-  Eigen::Matrix2d inv = Eigen::Matrix2d::Zero();
+  if (!(weight > 0.0)) return Eigen::Matrix<double, 3, 2>::Zero();
+  const Eigen::Vector2d mean = sum / weight;
+  const Eigen::Matrix2d spread = a / weight - mean * mean.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(spread);
+  const double floor = (kMinSpreadVoxels * voxel_m) * (kMinSpreadVoxels * voxel_m);
+  Eigen::Matrix<double, 2, Eigen::Dynamic> axes(2, 0);
   for (int k = 0; k < 2; ++k) {
-    const double l = eig.eigenvalues()(k);
-    if (l > floor) inv += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).transpose() / l;
+    if (eig.eigenvalues()(k) > floor) {
+      axes.conservativeResize(Eigen::NoChange, axes.cols() + 1);
+      axes.col(axes.cols() - 1) = eig.eigenvectors().col(k);
+    }
   }
-  return b * inv;
+  if (axes.cols() == 0) return Eigen::Matrix<double, 3, 2>::Zero();
+  const Eigen::MatrixXd reduced = axes.transpose() * a * axes;
+  return (b * axes) * reduced.inverse() * axes.transpose();
 }
 
 }  // namespace
@@ -60,7 +70,7 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
     // The median residual norm of a 3-D Gaussian is 1.538 sigma.
     const double sigma = std::max(Median(e) / 1.538, o.min_sigma);
     for (size_t s = 0; s < n; ++s)
-      w[s] = e[s] <= o.huber_k * sigma ? 1.0
+      w[s] = e[s] <= o.huber_k * sigma    ? 1.0
              : e[s] <= o.reject_k * sigma ? o.huber_k * sigma / e[s]
                                           : 0.0;
   };

@@ -24,7 +24,7 @@ lumitree_test(metrics_test
   DEPS lumitree_metrics)
 lumitree_test(fit_test
   SOURCES fit/phong_cost_test.cc fit/highlight_graph_test.cc fit/phong_fit_test.cc
-          fit/degenerate_test.cc
+          fit/degenerate_test.cc fit/colour_term_test.cc
   DEPS lumitree_fit)
 lumitree_test(scene_test
   SOURCES scene/light_estimate_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
