@@ -10,7 +10,7 @@ lumitree_test(io_test
   DEPS lumitree_io PkgConfig::OIIO)
 lumitree_test(lightfield_test
   SOURCES lightfield/octree_test.cc lightfield/direction_quadtree_test.cc
-          lightfield/leaf_normals_test.cc
+          lightfield/leaf_normals_test.cc lightfield/leaf_surface_test.cc
   DEPS lumitree_lightfield)
 lumitree_test(appearance_test
   SOURCES appearance/background_test.cc appearance/model_file_test.cc
