@@ -88,27 +88,54 @@ bool Covers(const Eigen::Vector4f& e, const Eigen::Vector2f& uv) {
   return uv.x() >= e(0) && uv.x() <= e(1) && uv.y() >= e(2) && uv.y() <= e(3);
 }
 
-// The pixels whose centres may see the surfel: the bounding box of its rectangle's projection.
+// The surfel's rectangle projected: a convex quadrilateral in pixel coordinates, its corners in
+// order around it, and the rows whose centres it may cover.
+struct Footprint {
+  std::array<Eigen::Vector2f, 4> corner_px;
+  int row0, row1;
+};
+
 // False when the surfel is off screen or reaches behind the eye.
-bool PixelBounds(const CameraSurfel& s, const CameraFrame& cf, std::array<int, 4>* box) {
+bool Project(const CameraSurfel& s, const CameraFrame& cf, Footprint* fp) {
   float u0 = kInf, u1 = -kInf, v0 = kInf, v1 = -kInf;
+  // (u_min, v_min), (u_max, v_min), (u_max, v_max), (u_min, v_max): around the rectangle.
+  constexpr int kU[4] = {0, 1, 1, 0}, kV[4] = {2, 2, 3, 3};
   for (int c = 0; c < 4; ++c) {
-    const Eigen::Vector3f p = s.centre + s.u * s.extent_m(c & 1) + s.v * s.extent_m(2 + (c >> 1));
+    const Eigen::Vector3f p = s.centre + s.u * s.extent_m(kU[c]) + s.v * s.extent_m(kV[c]);
     const float depth = -p.z();
     if (!(depth > kNearM)) return false;
-    const float x = cf.cx + cf.fx * p.x() / depth, y = cf.cy - cf.fy * p.y() / depth;
-    u0 = std::min(u0, x);
-    u1 = std::max(u1, x);
-    v0 = std::min(v0, y);
-    v1 = std::max(v1, y);
+    fp->corner_px[c] =
+        Eigen::Vector2f(cf.cx + cf.fx * p.x() / depth, cf.cy - cf.fy * p.y() / depth);
+    u0 = std::min(u0, fp->corner_px[c].x());
+    u1 = std::max(u1, fp->corner_px[c].x());
+    v0 = std::min(v0, fp->corner_px[c].y());
+    v1 = std::max(v1, fp->corner_px[c].y());
   }
   if (!(u1 >= 0.0f && v1 >= 0.0f && u0 <= cf.w && v0 <= cf.h)) return false;  // also rejects NaN
-  // Pixel centres i + 0.5 inside [u0, u1].
-  (*box)[0] = std::max(0, static_cast<int>(std::ceil(u0 - 0.5f)));
-  (*box)[1] = std::min(cf.w - 1, static_cast<int>(std::floor(u1 - 0.5f)));
-  (*box)[2] = std::max(0, static_cast<int>(std::ceil(v0 - 0.5f)));
-  (*box)[3] = std::min(cf.h - 1, static_cast<int>(std::floor(v1 - 0.5f)));
+  // Rows whose centres j + 0.5 lie inside [v0, v1].
+  fp->row0 = std::max(0, static_cast<int>(std::ceil(v0 - 0.5f)));
+  fp->row1 = std::min(cf.h - 1, static_cast<int>(std::floor(v1 - 0.5f)));
   return true;
+}
+
+// The columns whose centres on row j may lie inside the quadrilateral: where the row's centre
+// line crosses its edges, widened by a hundredth of a pixel (the ray-plane test decides).
+bool RowSpan(const Footprint& fp, int j, int width, int* i0, int* i1) {
+  const float y = j + 0.5f;
+  float x0 = kInf, x1 = -kInf;
+  for (int e = 0; e < 4; ++e) {
+    const Eigen::Vector2f& a = fp.corner_px[e];
+    const Eigen::Vector2f& b = fp.corner_px[(e + 1) % 4];
+    if ((y < a.y() && y < b.y()) || (y > a.y() && y > b.y())) continue;
+    const float dy = b.y() - a.y();
+    const float x = std::abs(dy) > 1e-12f ? a.x() + (y - a.y()) / dy * (b.x() - a.x()) : a.x();
+    x0 = std::min({x0, x, std::abs(dy) > 1e-12f ? x : b.x()});
+    x1 = std::max({x1, x, std::abs(dy) > 1e-12f ? x : b.x()});
+  }
+  if (!(x0 <= x1)) return false;
+  *i0 = std::max(0, static_cast<int>(std::ceil(x0 - 0.51f)));
+  *i1 = std::min(width - 1, static_cast<int>(std::floor(x1 - 0.49f)));
+  return *i0 <= *i1;
 }
 
 // Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle. Along
@@ -117,15 +144,17 @@ bool PixelBounds(const CameraSurfel& s, const CameraFrame& cf, std::array<int, 4
 template <typename Fn>
 void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale, Fn&& fn) {
   const CameraSurfel s = ToCamera(model, cf, l, scale);
-  std::array<int, 4> box;
-  if (!PixelBounds(s, cf, &box)) return;
+  Footprint fp;
+  if (!Project(s, cf, &fp)) return;
   const float nc = s.normal.dot(s.centre), uc = s.u.dot(s.centre), vc = s.v.dot(s.centre);
   const Eigen::Vector3f step(s.normal.x() / cf.fx, s.u.x() / cf.fx, s.v.x() / cf.fx);
-  for (int j = box[2]; j <= box[3]; ++j) {
-    const Eigen::Vector3f ray = cf.Ray(box[0], j);
+  for (int j = fp.row0; j <= fp.row1; ++j) {
+    int i0, i1;
+    if (!RowSpan(fp, j, cf.w, &i0, &i1)) continue;
+    const Eigen::Vector3f ray = cf.Ray(i0, j);
     const Eigen::Vector3f start(s.normal.dot(ray), s.u.dot(ray), s.v.dot(ray));
-    for (int i = box[0]; i <= box[1]; ++i) {
-      const Eigen::Vector3f a = start + static_cast<float>(i - box[0]) * step;
+    for (int i = i0; i <= i1; ++i) {
+      const Eigen::Vector3f a = start + static_cast<float>(i - i0) * step;
       if (!(std::abs(a.x()) > 1e-7f)) continue;  // the ray runs along the plane
       const float t = nc / a.x();                // planar depth, since ray.z = -1
       if (!(t > kNearM) || !(t < kInf)) continue;
