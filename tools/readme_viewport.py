@@ -20,7 +20,7 @@ def start():
     lumitree.register()
     for o in list(bpy.data.objects):
         bpy.data.objects.remove(o)
-    bpy.ops.lumitree.import_model(filepath=ply, display="ICOSPHERES", size_scale=1.4)
+    bpy.ops.lumitree.import_model(filepath=ply, display="DISCS")
     bpy.ops.lumitree.import_cameras(dataset=dataset)
     scene = bpy.context.scene
     world = bpy.data.worlds.new("black")
