@@ -99,6 +99,31 @@ void FitSurfel(const std::vector<ViewPoints>& views, const std::vector<Keyed>& k
   }
 }
 
+// Every leaf's surfel, once the octree exists: the neighbourhood normals they fall back on, each
+// leaf's own plane and rectangle, then the rectangles grown towards their neighbours (from the
+// fitted surfels of all leaves, so the growth does not depend on the order of the leaves).
+void FitSurfels(const std::vector<ViewPoints>& views, const std::vector<Keyed>& keyed,
+                const std::vector<Eigen::Vector3f>& towards_cameras,
+                const LightFieldOptions& options, LightField* lf) {
+  NormalOptions normal_options;
+  normal_options.threads = options.threads;
+  lf->neighbourhood_normals =
+      EstimateLeafNormals(lf->octree, lf->leaf_position_m, towards_cameras, normal_options);
+  ParallelRanges(lf->leaf_count(), options.threads, [&](size_t begin, size_t end, int) {
+    std::vector<Eigen::Vector3f> points;
+    for (size_t leaf = begin; leaf < end; ++leaf) {
+      FitSurfel(views, keyed, leaf, towards_cameras[leaf], lf->neighbourhood_normals.normal[leaf],
+                options.surface, &points, lf);
+    }
+  });
+  std::vector<Eigen::Vector4f> extent(lf->leaf_count());
+  ParallelFor(lf->leaf_count(), options.threads, [&](size_t leaf) {
+    extent[leaf] = ExtendTowardsNeighbours(lf->octree, lf->leaf_position_m, lf->leaf_surface, leaf,
+                                           options.surface);
+  });
+  for (size_t leaf = 0; leaf < lf->leaf_count(); ++leaf) lf->leaf_surface[leaf].extent_m = extent[leaf];
+}
+
 }  // namespace
 
 Status LightFieldOptions::Check() const {
@@ -212,24 +237,7 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
     GatherLeaf(views, keyed, leaf, &lf, &towards_cameras[leaf]);
   });
   lf.octree = Octree(grid.value(), std::move(keys));
-  NormalOptions normal_options;
-  normal_options.threads = options.threads;
-  lf.neighbourhood_normals =
-      EstimateLeafNormals(lf.octree, lf.leaf_position_m, towards_cameras, normal_options);
-  const LeafNormals& neighbourhood = lf.neighbourhood_normals;
-  ParallelRanges(lf.leaf_count(), options.threads, [&](size_t begin, size_t end, int) {
-    std::vector<Eigen::Vector3f> points;
-    for (size_t leaf = begin; leaf < end; ++leaf) {
-      FitSurfel(views, keyed, leaf, towards_cameras[leaf], neighbourhood.normal[leaf],
-                options.surface, &points, &lf);
-    }
-  });
-  std::vector<Eigen::Vector4f> extent(lf.leaf_count());
-  ParallelFor(lf.leaf_count(), options.threads, [&](size_t leaf) {
-    extent[leaf] = ExtendTowardsNeighbours(lf.octree, lf.leaf_position_m, lf.leaf_surface, leaf,
-                                           options.surface);
-  });
-  for (size_t leaf = 0; leaf < lf.leaf_count(); ++leaf) lf.leaf_surface[leaf].extent_m = extent[leaf];
+  FitSurfels(views, keyed, towards_cameras, options, &lf);
   if (timings) timings->octree_s = Seconds(t_octree);
   return lf;
 }
