@@ -9,9 +9,9 @@
 #include "appearance/model.h"
 #include "fit/colour_term.h"
 #include "fit/fit_model.h"
-#include "scene/global_fit.h"
 #include "lightfield/light_field.h"
 #include "render/surfel_renderer.h"
+#include "scene/global_fit.h"
 #include "util/status.h"
 
 namespace lumitree {
@@ -30,9 +30,9 @@ Status RunReconstruct(const ReconstructOptions& options);
 struct RenderCommandOptions {
   std::filesystem::path model;
   std::filesystem::path dataset;
-  std::string split = "test";     // "train", "test" or "all"
-  std::vector<int> frames;        // frame indices in transforms.json; overrides split
-  std::filesystem::path output;   // OUTDIR; views go to OUTDIR/<file_path> (+ .png)
+  std::string split = "test";    // "train", "test" or "all"
+  std::vector<int> frames;       // frame indices in transforms.json; overrides split
+  std::filesystem::path output;  // OUTDIR; views go to OUTDIR/<file_path> (+ .png)
   bool png = true;
   std::filesystem::path timings_json;  // optional: rendering vs writing time, per view
   RenderOptions render;
@@ -43,7 +43,7 @@ struct CompareOptions {
   std::filesystem::path renders;  // OUTDIR of `lumitree render`
   std::filesystem::path dataset;
   std::string split = "test";
-  std::filesystem::path json;     // optional
+  std::filesystem::path json;  // optional
 };
 Status RunCompare(const CompareOptions& options);
 

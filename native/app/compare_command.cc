@@ -1,6 +1,5 @@
 #include <cstdio>
 #include <map>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
@@ -17,7 +16,8 @@ namespace {
 nlohmann::json MetricsJson(const ViewMetrics& m) {
   return {{"psnr", m.psnr_db},
           {"ssim", m.ssim},
-          {"highlight_psnr", m.highlight_psnr_db ? nlohmann::json(*m.highlight_psnr_db) : nlohmann::json()},
+          {"highlight_psnr",
+           m.highlight_psnr_db ? nlohmann::json(*m.highlight_psnr_db) : nlohmann::json()},
           {"yee_fail_fraction", m.yee_fail_fraction}};
 }
 
@@ -95,15 +95,18 @@ Status RunCompare(const CompareOptions& o) {
     views.push_back(v);
     all.push_back(m.value());
     by_kind[f->kind.empty() ? "unknown" : f->kind].push_back(m.value());
-    std::printf("%-16s %-14s %8.2f %6.3f %8s %9.4f\n", f->file_path.c_str(), f->kind.c_str(),
-                m->psnr_db, m->ssim,
-                m->highlight_psnr_db ? std::to_string(*m->highlight_psnr_db).substr(0, 6).c_str() : "n/a",
-                m->yee_fail_fraction);
+    std::printf(
+        "%-16s %-14s %8.2f %6.3f %8s %9.4f\n", f->file_path.c_str(), f->kind.c_str(), m->psnr_db,
+        m->ssim,
+        m->highlight_psnr_db ? std::to_string(*m->highlight_psnr_db).substr(0, 6).c_str() : "n/a",
+        m->yee_fail_fraction);
   }
   nlohmann::json mean = MeanJson(all);
   std::printf("%-16s %-14s %8.2f %6.3f %8s %9.4f\n", "mean", "", mean["psnr"].get<double>(),
               mean["ssim"].get<double>(),
-              mean["highlight_psnr"].is_null() ? "n/a" : std::to_string(mean["highlight_psnr"].get<double>()).substr(0, 6).c_str(),
+              mean["highlight_psnr"].is_null()
+                  ? "n/a"
+                  : std::to_string(mean["highlight_psnr"].get<double>()).substr(0, 6).c_str(),
               mean["yee_fail_fraction"].get<double>());
   if (!o.json.empty()) {
     nlohmann::json doc = {{"views", views}, {"mean", mean}, {"split", o.split}};

@@ -35,8 +35,7 @@ Status RunExport(const ExportOptions& o) {
     row[6] = m.background_rgb[i].z();
     m.appearance->PlyFloats(i, row + kCommon);
   }
-  ply.comments = {"lumitree model export",
-                  "lumitree method " + std::string(MethodName(m.method)),
+  ply.comments = {"lumitree model export", "lumitree method " + std::string(MethodName(m.method)),
                   "lumitree voxel_m " + std::to_string(m.voxel_m),
                   "lumitree units: positions in metres (world, Z up); colours linear Rec.709"};
   return WritePly(o.output, ply);

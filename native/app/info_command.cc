@@ -1,6 +1,5 @@
 #include <cstdio>
 #include <map>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
@@ -62,13 +61,14 @@ Status RunInfo(const InfoOptions& o) {
     nlohmann::json materials = nlohmann::json::array();
     for (size_t k = 0; k < g->materials().size(); ++k) {
       const SceneMaterial& mat = g->materials()[k];
-      materials.push_back({{"index", k},
-                           {"leaves", members[k]},
-                           {"diffuse_rgb", {mat.diffuse_rgb.x(), mat.diffuse_rgb.y(), mat.diffuse_rgb.z()}},
-                           {"specular", mat.specular()},
-                           {"specular_rgb", {mat.specular_rgb.x(), mat.specular_rgb.y(), mat.specular_rgb.z()}},
-                           {"exponent", mat.exponent},
-                           {"shape", LobeShapeName(mat.shape)}});
+      materials.push_back(
+          {{"index", k},
+           {"leaves", members[k]},
+           {"diffuse_rgb", {mat.diffuse_rgb.x(), mat.diffuse_rgb.y(), mat.diffuse_rgb.z()}},
+           {"specular", mat.specular()},
+           {"specular_rgb", {mat.specular_rgb.x(), mat.specular_rgb.y(), mat.specular_rgb.z()}},
+           {"exponent", mat.exponent},
+           {"shape", LobeShapeName(mat.shape)}});
     }
     j["lights"] = lights;
     j["materials"] = materials;

@@ -30,66 +30,93 @@ int Run(int argc, char** argv) {
   auto* c_rec = app.add_subcommand("reconstruct", "build a model from a dataset's train views");
   c_rec->add_option("dataset", rec.dataset, "dataset folder (with transforms.json)")->required();
   c_rec->add_option("-o,--output", rec.output, "model file to write")->required();
-  c_rec->add_option("--method", method,
-                    "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
-                    "phong (seed 3.3: a lobe per detected highlight), intuitive (seed 3.2), "
-                    "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
-                    "raw (keep the direction quadtrees: the reference), global (lights, normals "
-                    "and materials shared across leaves; highlights where no view looked); auto "
-                    "also uses the global lobes where it finds lights")
+  c_rec
+      ->add_option("--method", method,
+                   "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
+                   "phong (seed 3.3: a lobe per detected highlight), intuitive (seed 3.2), "
+                   "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
+                   "raw (keep the direction quadtrees: the reference), global (lights, normals "
+                   "and materials shared across leaves; highlights where no view looked); auto "
+                   "also uses the global lobes where it finds lights")
       ->capture_default_str();
-  c_rec->add_option("--voxel", rec.light_field.voxel_m,
-                    "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
+  c_rec
+      ->add_option("--voxel", rec.light_field.voxel_m,
+                   "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
       ->capture_default_str();
-  c_rec->add_option("--voxel-scale", rec.light_field.voxel_scale,
-                    "multiplies the automatic voxel size")->capture_default_str();
-  c_rec->add_option("--quadtree-edge", rec.fit.quadtree_edge,
-                    "direction quadtree edge lq in elements (power of two)")->capture_default_str();
-  c_rec->add_option("--background", background,
-                    "background colour estimator: median-mad (robust) or seed-stddev (seed 3.2.1)")
+  c_rec
+      ->add_option("--voxel-scale", rec.light_field.voxel_scale,
+                   "multiplies the automatic voxel size")
       ->capture_default_str();
-  c_rec->add_option("--max-iterations", rec.fit.max_iterations,
-                    "cap on Ceres iterations per lobe fit")->capture_default_str();
+  c_rec
+      ->add_option("--quadtree-edge", rec.fit.quadtree_edge,
+                   "direction quadtree edge lq in elements (power of two)")
+      ->capture_default_str();
+  c_rec
+      ->add_option("--background", background,
+                   "background colour estimator: median-mad (robust) or seed-stddev (seed 3.2.1)")
+      ->capture_default_str();
+  c_rec
+      ->add_option("--max-iterations", rec.fit.max_iterations,
+                   "cap on Ceres iterations per lobe fit")
+      ->capture_default_str();
   c_rec->add_option("--timings", rec.timings_json, "write stage timings to this JSON file");
   std::string quadtree_axis = "z";
-  c_rec->add_option("--quadtree-axis", quadtree_axis,
-                    "axis of each leaf's direction quadtree: z (the seed's world +Z) or normal "
-                    "(the leaf's estimated normal; not for raw or intuitive)")
-      ->capture_default_str()->check(CLI::IsMember({"z", "normal"}));
+  c_rec
+      ->add_option("--quadtree-axis", quadtree_axis,
+                   "axis of each leaf's direction quadtree: z (the seed's world +Z) or normal "
+                   "(the leaf's estimated normal; not for raw or intuitive)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"z", "normal"}));
   std::string lobe_shape = "phong";
-  c_rec->add_option("--lobe", lobe_shape,
-                    "global/auto material lobe: phong (seed 3.3) or blinn-phong (half vector)")
+  c_rec
+      ->add_option("--lobe", lobe_shape,
+                   "global/auto material lobe: phong (seed 3.3) or blinn-phong (half vector)")
       ->capture_default_str();
-  c_rec->add_option("--max-lights", rec.global.lights.max_lights,
-                    "global/auto: at most this many lights (1 to 8)")
-      ->capture_default_str()->check(CLI::Range(1, 8));
-  c_rec->add_option("--refine-lights-min-exponent", rec.global.light_refine.min_exponent,
-                    "global/auto: refine each light's position and size (metres) on the samples "
-                    "of the specular materials that see it, when the sharpest of them has at "
-                    "least this Phong exponent (above 1e4, the exponent's bound: never)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+  c_rec
+      ->add_option("--max-lights", rec.global.lights.max_lights,
+                   "global/auto: at most this many lights (1 to 8)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
+  c_rec
+      ->add_option("--refine-lights-min-exponent", rec.global.light_refine.min_exponent,
+                   "global/auto: refine each light's position and size (metres) on the samples "
+                   "of the specular materials that see it, when the sharpest of them has at "
+                   "least this Phong exponent (above 1e4, the exponent's bound: never)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
 
   bool no_colour_terms = false;
   c_rec->add_flag("--no-colour-terms", no_colour_terms,
                   "no linear colour term across any leaf's surfel (by default a leaf gets one "
                   "where its samples show a texture or shadow edge, by the information criterion)");
-  c_rec->add_option("--surfel-margin", rec.light_field.surface.margin_voxels,
-                    "each surfel's rectangle reaches this fraction of a voxel past its outermost "
-                    "sample")
-      ->capture_default_str()->check(CLI::Range(0.0, 0.5));
-  c_rec->add_option("--surfel-reach", rec.light_field.surface.max_reach_voxels,
-                    "a surfel's rectangle grows halfway towards the next leaf of its surface "
-                    "within this many voxels; none within it: the surface ends there")
-      ->capture_default_str()->check(CLI::Range(0.5, 16.0));
+  c_rec
+      ->add_option("--surfel-margin", rec.light_field.surface.margin_voxels,
+                   "each surfel's rectangle reaches this fraction of a voxel past its outermost "
+                   "sample")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.5));
+  c_rec
+      ->add_option("--surfel-reach", rec.light_field.surface.max_reach_voxels,
+                   "a surfel's rectangle grows halfway towards the next leaf of its surface "
+                   "within this many voxels; none within it: the surface ends there")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 16.0));
 
   RenderCommandOptions ren;
   auto* c_ren = app.add_subcommand("render", "render dataset cameras from a model");
   c_ren->add_option("model", ren.model, "model file")->required();
   c_ren->add_option("--dataset", ren.dataset, "dataset whose cameras to render")->required();
   c_ren->add_option("--split", ren.split, "train, test or all")->capture_default_str();
-  c_ren->add_option("--frame", ren.frames, "frame index in transforms.json (repeatable; overrides --split)");
-  c_ren->add_option("-o,--output", ren.output, "OUTDIR: writes OUTDIR/<split>/NNN.exr (linear) and .png (sRGB)")->required();
-  c_ren->add_option("--splat-scale", ren.render.splat_scale, "scales every surfel's rectangle about its centre (1: as reconstructed)")->capture_default_str();
+  c_ren->add_option("--frame", ren.frames,
+                    "frame index in transforms.json (repeatable; overrides --split)");
+  c_ren
+      ->add_option("-o,--output", ren.output,
+                   "OUTDIR: writes OUTDIR/<split>/NNN.exr (linear) and .png (sRGB)")
+      ->required();
+  c_ren
+      ->add_option("--splat-scale", ren.render.splat_scale,
+                   "scales every surfel's rectangle about its centre (1: as reconstructed)")
+      ->capture_default_str();
   bool no_fill = false, no_png = false;
   c_ren->add_flag("--no-fill", no_fill, "do not fill pinholes");
   c_ren->add_flag("--no-png", no_png, "write only the EXR");
@@ -116,9 +143,11 @@ int Run(int argc, char** argv) {
   auto* c_nrm = app.add_subcommand(
       "normals", "estimate leaf normals and check them against the dataset's Normal pass (JSON)");
   c_nrm->add_option("dataset", nrm.dataset, "dataset folder with transforms.json")->required();
-  c_nrm->add_option("--radius-cells", nrm.radius_cells,
-                    "plane-fit neighbourhood: leaves within this many cells per axis")
-      ->capture_default_str()->check(CLI::Range(1, 8));
+  c_nrm
+      ->add_option("--radius-cells", nrm.radius_cells,
+                   "plane-fit neighbourhood: leaves within this many cells per axis")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
   c_nrm->add_option("--json", nrm.json, "also write the statistics to this file");
 
   int threads = 0;
@@ -138,7 +167,8 @@ int Run(int argc, char** argv) {
       status = Status::Error("--background: unknown estimator " + background);
     } else {
       rec.fit.method = *m;
-      rec.fit.quadtree_axis = quadtree_axis == "normal" ? QuadtreeAxis::kNormal : QuadtreeAxis::kWorldZ;
+      rec.fit.quadtree_axis =
+          quadtree_axis == "normal" ? QuadtreeAxis::kNormal : QuadtreeAxis::kWorldZ;
       if (auto shape = ParseLobeShape(lobe_shape)) {
         rec.global.material_fit.shape = *shape;
       } else {

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
@@ -91,7 +90,8 @@ Status RunNormals(const NormalsOptions& o) {
     bool is_curved = false;
     lf->octree.ForEachNeighbour(l, 1, [&](size_t j, const Eigen::Vector3i& offset) {
       const bool face = offset.cwiseAbs().sum() == 1;
-      if (face && truth_count[j] > 0 && truth_sum[j].normalized().dot(t) < curved_cos) is_curved = true;
+      if (face && truth_count[j] > 0 && truth_sum[j].normalized().dot(t) < curved_cos)
+        is_curved = true;
     });
     (is_curved ? curved : flat).push_back(deg);
   }

@@ -1,6 +1,5 @@
 #include <chrono>
 #include <cstdio>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
@@ -57,9 +56,8 @@ Status RunReconstruct(const ReconstructOptions& o) {
                  "%zu leaves with global lobes; normals %.2f s, lights %.2f s, materials %.2f s, "
                  "shadows %.2f s, material fit %.2f s\n",
                  global.rays, global.lights.size(), global.lights_dropped, global.materials,
-                 global.specular_materials,
-                 global.leaves_with_global_lobes, global.normals_s, global.lights_s,
-                 global.materials_s, global.visibility_s, global.material_fit_s);
+                 global.specular_materials, global.leaves_with_global_lobes, global.normals_s,
+                 global.lights_s, global.materials_s, global.visibility_s, global.material_fit_s);
     for (const auto& r : global.refinements) {
       const SceneLight& l = r.result;
       if (l.type == LightType::kPoint) {
@@ -69,27 +67,35 @@ Status RunReconstruct(const ReconstructOptions& o) {
                      r.light, r.samples, r.materials.size(), l.position_m.x(), l.position_m.y(),
                      l.position_m.z(), l.radius_m, global.light_refine_s);
       } else {
-        std::fprintf(stderr,
-                     "reconstruct: light %zu refined on %zu samples of %zu material(s): towards "
-                     "(%.3f, %.3f, %.3f), angular radius %.4f rad (%.2f s with shadows and refits)\n",
-                     r.light, r.samples, r.materials.size(), l.direction.x(), l.direction.y(),
-                     l.direction.z(), l.angular_radius_rad, global.light_refine_s);
+        std::fprintf(
+            stderr,
+            "reconstruct: light %zu refined on %zu samples of %zu material(s): towards "
+            "(%.3f, %.3f, %.3f), angular radius %.4f rad (%.2f s with shadows and refits)\n",
+            r.light, r.samples, r.materials.size(), l.direction.x(), l.direction.y(),
+            l.direction.z(), l.angular_radius_rad, global.light_refine_s);
       }
     }
   }
-  std::fprintf(stderr,
-               "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
-               "%zu leaves with a colour term; load %.2f s, octree %.2f s, fit %.2f s, colour terms "
-               "%.2f s, write %.2f s\n",
-               model->leaf_count(), lf->samples.size(), lf->views, lf->voxel_m,
-               std::string(MethodName(o.fit.method)).c_str(), colour_terms, lt.load_s, lt.octree_s,
-               fit_s, colour_terms_s, write_s);
+  std::fprintf(
+      stderr,
+      "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
+      "%zu leaves with a colour term; load %.2f s, octree %.2f s, fit %.2f s, colour terms "
+      "%.2f s, write %.2f s\n",
+      model->leaf_count(), lf->samples.size(), lf->views, lf->voxel_m,
+      std::string(MethodName(o.fit.method)).c_str(), colour_terms, lt.load_s, lt.octree_s, fit_s,
+      colour_terms_s, write_s);
   if (!o.timings_json.empty()) {
-    nlohmann::json j = {{"load_s", lt.load_s},   {"octree_s", lt.octree_s}, {"fit_s", fit_s},
-                        {"colour_terms_s", colour_terms_s}, {"colour_terms", colour_terms},
-                        {"write_s", write_s},    {"total_s", total_s},
-                        {"leaves", model->leaf_count()}, {"samples", lf->samples.size()},
-                        {"voxel_m", lf->voxel_m}, {"method", MethodName(o.fit.method)},
+    nlohmann::json j = {{"load_s", lt.load_s},
+                        {"octree_s", lt.octree_s},
+                        {"fit_s", fit_s},
+                        {"colour_terms_s", colour_terms_s},
+                        {"colour_terms", colour_terms},
+                        {"write_s", write_s},
+                        {"total_s", total_s},
+                        {"leaves", model->leaf_count()},
+                        {"samples", lf->samples.size()},
+                        {"voxel_m", lf->voxel_m},
+                        {"method", MethodName(o.fit.method)},
                         {"fit", report.ToJson()}};
     if (consistent) j["global"] = global.ToJson();
     if (Status s = WriteFileAtomically(o.timings_json, j.dump(1) + "\n"); !s.ok()) return s;

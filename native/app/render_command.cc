@@ -1,6 +1,5 @@
 #include <chrono>
 #include <cstdio>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
@@ -69,7 +68,8 @@ Status RunRender(const RenderCommandOptions& o) {
     exr.replace_extension(".exr");
     std::error_code ec;
     std::filesystem::create_directories(exr.parent_path(), ec);
-    if (ec) return Status::Error(exr.parent_path().string() + ": cannot create folder: " + ec.message());
+    if (ec)
+      return Status::Error(exr.parent_path().string() + ": cannot create folder: " + ec.message());
     if (Status s = WriteExr(exr, view.image); !s.ok()) return s;
     if (o.png) {
       std::filesystem::path png = exr;
@@ -81,7 +81,9 @@ Status RunRender(const RenderCommandOptions& o) {
   }
   if (!o.timings_json.empty()) {
     const double n = static_cast<double>(frames->size());
-    nlohmann::json j = {{"views", frames->size()}, {"render_s", render_s}, {"write_s", write_s},
+    nlohmann::json j = {{"views", frames->size()},
+                        {"render_s", render_s},
+                        {"write_s", write_s},
                         {"render_per_view_s", render_s / n}};
     if (Status s = WriteFileAtomically(o.timings_json, j.dump(1) + "\n"); !s.ok()) return s;
   }

@@ -3,12 +3,11 @@
 // and export all go through this interface, so a new method touches nothing else.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "appearance/method.h"
 #include "util/bytes.h"

@@ -12,11 +12,10 @@
 //   much more intense"). tests/native/appearance/background_test.cc measures the two.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <span>
 #include <string_view>
-
-#include <Eigen/Core>
 
 namespace lumitree {
 

@@ -18,19 +18,22 @@ void GlobalAppearance::AddLeaf(const Eigen::Vector3f& normal, uint16_t material,
     material_.push_back(material);
     visible_.push_back(visible_lights);
   }
-  if (fallback_) fallback_->AddLeaf(UsesGlobalLobesFor(material) ? std::vector<PhongLobe>{} : lobes);
+  if (fallback_)
+    fallback_->AddLeaf(UsesGlobalLobesFor(material) ? std::vector<PhongLobe>{} : lobes);
 }
 
 bool GlobalAppearance::UsesGlobalLobes(size_t leaf) const {
   return has_leaf_data() && UsesGlobalLobesFor(material_[leaf]);
 }
 
-std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf, std::vector<float>* flat_top_rad) const {
+std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf,
+                                                      std::vector<float>* flat_top_rad) const {
   std::vector<PhongLobe> out;
   if (flat_top_rad) flat_top_rad->clear();
   if (!UsesGlobalLobes(leaf)) {
     if (fallback_) {
-      for (size_t k = 0; k < fallback_->LobeCount(leaf); ++k) out.push_back(fallback_->lobe(leaf, k));
+      for (size_t k = 0; k < fallback_->LobeCount(leaf); ++k)
+        out.push_back(fallback_->lobe(leaf, k));
     }
     if (flat_top_rad) flat_top_rad->assign(out.size(), 0.0f);
     return out;
@@ -51,7 +54,9 @@ std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf, std::vector<f
     out.push_back(lobe);
     if (flat_top_rad) {
       const double beta = lights_[k].AngularRadiusFrom(p);
-      flat_top_rad->push_back(beta > 0.0 ? static_cast<float>(FlatTopRad(beta, static_cast<double>(lobe.exponent))) : 0.0f);
+      flat_top_rad->push_back(
+          beta > 0.0 ? static_cast<float>(FlatTopRad(beta, static_cast<double>(lobe.exponent)))
+                     : 0.0f);
     }
   }
   return out;
@@ -63,8 +68,10 @@ std::vector<PhongLobe> GlobalAppearance::EffectiveLobes(size_t leaf) const {
   for (size_t k = 0; k < out.size(); ++k) {
     if (!(flat_top[k] > 0.0f)) continue;
     // The bell with the flat-topped lobe's half-width: the flat top plus acos(0.5^(1/n)).
-    const double half_rad = std::min(1.5, flat_top[k] + std::acos(std::pow(0.5, 1.0 / out[k].exponent)));
-    out[k].exponent = static_cast<float>(std::max(1.0, std::log(0.5) / std::log(std::cos(half_rad))));
+    const double half_rad =
+        std::min(1.5, flat_top[k] + std::acos(std::pow(0.5, 1.0 / out[k].exponent)));
+    out[k].exponent =
+        static_cast<float>(std::max(1.0, std::log(0.5) / std::log(std::cos(half_rad))));
   }
   return out;
 }
@@ -81,16 +88,17 @@ Eigen::Vector3f GlobalAppearance::Radiance(size_t leaf, const Eigen::Vector3f& b
   for (size_t k = 0; k < lights_.size(); ++k) {
     if (!(visible_[leaf] & (1u << k))) continue;
     const Eigen::Vector3d l = lights_[k].DirectionFrom(p).cast<double>();
-    const double f = SpecularFalloff(m.shape, n.data(), l.data(), dir.data(),
-                                     static_cast<double>(m.exponent),
-                                     static_cast<double>(lights_[k].AngularRadiusFrom(p)));
+    const double f =
+        SpecularFalloff(m.shape, n.data(), l.data(), dir.data(), static_cast<double>(m.exponent),
+                        static_cast<double>(lights_[k].AngularRadiusFrom(p)));
     out += m.specular_rgb * static_cast<float>(f);
   }
   return out;
 }
 
 size_t GlobalAppearance::PayloadBytes() const {
-  size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * kBytesPerLight + materials_.size() * kBytesPerMaterial;
+  size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * kBytesPerLight +
+             materials_.size() * kBytesPerMaterial;
   b += normal_.size() * kBytesPerLeaf;
   if (fallback_) b += fallback_->PayloadBytes();
   return b;
@@ -126,9 +134,12 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
                                                                   size_t leaves) {
   uint8_t flags = 0, nl = 0;
   uint16_t nm = 0;
-  if (!in.Get(&flags) || !in.Get(&nl) || !in.Get(&nm)) return Status::Error("global payload: truncated header");
-  if (flags > 3 || nl > kMaxLights) return Status::Error("global payload: bad flags or light count");
-  if (((flags & 2) != 0) != (nl > 0)) return Status::Error("global payload: leaf data without lights");
+  if (!in.Get(&flags) || !in.Get(&nl) || !in.Get(&nm))
+    return Status::Error("global payload: truncated header");
+  if (flags > 3 || nl > kMaxLights)
+    return Status::Error("global payload: bad flags or light count");
+  if (((flags & 2) != 0) != (nl > 0))
+    return Status::Error("global payload: leaf data without lights");
   std::vector<SceneLight> lights(nl);
   for (SceneLight& l : lights) {
     uint8_t type = 0;
@@ -160,7 +171,8 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   auto a = std::make_unique<GlobalAppearance>(method, std::move(lights), std::move(materials),
                                               (flags & 1) != 0);
   if (flags & 2) {
-    if (leaves * kBytesPerLeaf > in.remaining()) return Status::Error("global payload: truncated leaves");
+    if (leaves * kBytesPerLeaf > in.remaining())
+      return Status::Error("global payload: truncated leaves");
     a->normal_.resize(leaves);
     a->material_.resize(leaves);
     a->visible_.resize(leaves);
@@ -171,7 +183,8 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
       in.Get(&a->visible_[i]);
       if ((a->material_[i] >= nm && a->material_[i] != kNoMaterial) ||
           (nl < 8 && a->visible_[i] >= (1u << nl))) {
-        return Status::Error("global payload: leaf " + std::to_string(i) + ": invalid material or lights");
+        return Status::Error("global payload: leaf " + std::to_string(i) +
+                             ": invalid material or lights");
       }
     }
   }
@@ -186,7 +199,8 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
 std::vector<std::string> GlobalAppearance::PlyFloatNames() const {
   std::vector<std::string> names = LobeAppearance::PlyLobeColumnNames();
   for (const char* f : {"normal_x", "normal_y", "normal_z", "material"}) names.push_back(f);
-  for (int k = 0; k < LobeAppearance::kPlyLobes; ++k) names.push_back("lobe" + std::to_string(k) + "_flat_top");
+  for (int k = 0; k < LobeAppearance::kPlyLobes; ++k)
+    names.push_back("lobe" + std::to_string(k) + "_flat_top");
   return names;
 }
 

@@ -21,8 +21,8 @@
 
 #include "appearance/appearance.h"
 #include "appearance/lobe_appearance.h"
-#include "geometry/octahedral.h"
 #include "appearance/specular_lobe.h"
+#include "geometry/octahedral.h"
 
 namespace lumitree {
 
@@ -57,7 +57,7 @@ struct SceneMaterial {
   Eigen::Vector3f specular_rgb = Eigen::Vector3f::Zero();  // linear, at the lobe's peak
   float exponent = 0.0f;                                   // 0: a diffuse material
   LobeShape shape = LobeShape::kPhong;
-  Eigen::Vector3f diffuse_rgb = Eigen::Vector3f::Zero();   // mean background, for reports
+  Eigen::Vector3f diffuse_rgb = Eigen::Vector3f::Zero();  // mean background, for reports
 
   bool specular() const { return exponent >= 1.0f && specular_rgb.maxCoeff() > 0.0f; }
 };
@@ -113,7 +113,8 @@ class GlobalAppearance final : public Appearance {
     return leaf < position_m_.size() ? position_m_[leaf] : Eigen::Vector3f::Zero();
   }
   bool UsesGlobalLobesFor(uint16_t material) const {
-    return material != kNoMaterial && material < materials_.size() && materials_[material].specular();
+    return material != kNoMaterial && material < materials_.size() &&
+           materials_[material].specular();
   }
 
   Method method_;

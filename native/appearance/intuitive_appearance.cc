@@ -34,7 +34,8 @@ void IntuitiveAppearance::Serialize(ByteWriter& out) const {
   }
 }
 
-Result<std::unique_ptr<Appearance>> IntuitiveAppearance::Deserialize(ByteReader& in, size_t leaves) {
+Result<std::unique_ptr<Appearance>> IntuitiveAppearance::Deserialize(ByteReader& in,
+                                                                     size_t leaves) {
   auto a = std::make_unique<IntuitiveAppearance>();
   int32_t next = 0;
   for (size_t i = 0; i < leaves; ++i) {
@@ -58,8 +59,8 @@ Result<std::unique_ptr<Appearance>> IntuitiveAppearance::Deserialize(ByteReader&
 }
 
 std::vector<std::string> IntuitiveAppearance::PlyFloatNames() const {
-  return {"hl_present", "hl_centre_u", "hl_centre_v", "hl_r", "hl_g", "hl_b",
-          "hl_plateau_radius", "hl_radius"};
+  return {"hl_present", "hl_centre_u", "hl_centre_v",       "hl_r",
+          "hl_g",       "hl_b",        "hl_plateau_radius", "hl_radius"};
 }
 
 void IntuitiveAppearance::PlyFloats(size_t leaf, float* out) const {

@@ -40,7 +40,7 @@ class IntuitiveAppearance final : public Appearance {
   void PlyFloats(size_t leaf, float* out) const override;
 
  private:
-  DirectionFrame frame_;  // the seed's +Z axis
+  DirectionFrame frame_;        // the seed's +Z axis
   std::vector<int32_t> index_;  // per leaf: index into highlights_, or -1
   std::vector<IntuitiveHighlight> highlights_;
 };

@@ -61,7 +61,8 @@ std::vector<std::string> LobeAppearance::PlyLobeColumnNames() {
   std::vector<std::string> names = {"lobe_count"};
   for (int k = 0; k < kPlyLobes; ++k) {
     const std::string p = "lobe" + std::to_string(k) + "_";
-    for (const char* f : {"dir_x", "dir_y", "dir_z", "r", "g", "b", "exponent"}) names.push_back(p + f);
+    for (const char* f : {"dir_x", "dir_y", "dir_z", "r", "g", "b", "exponent"})
+      names.push_back(p + f);
   }
   return names;
 }

@@ -15,8 +15,8 @@ namespace lumitree {
 class LobeAppearance final : public Appearance {
  public:
   static constexpr size_t kBytesPerLobe = 7 * sizeof(float);
-  static constexpr int kMaxLobes = 4;   // per leaf
-  static constexpr int kPlyLobes = 2;   // lobe slots in the PLY export (brightest first)
+  static constexpr int kMaxLobes = 4;  // per leaf
+  static constexpr int kPlyLobes = 2;  // lobe slots in the PLY export (brightest first)
   static constexpr size_t kPlyLobeColumns = 1 + 7 * kPlyLobes;  // lobe_count, then 7 a slot
   // The PLY lobe columns: their names, and one leaf's values from its lobes (brightest first).
   // Shared with the global model, whose predicted lobes take the same slots.

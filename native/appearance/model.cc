@@ -11,14 +11,22 @@ namespace lumitree {
 
 std::string_view MethodName(Method m) {
   switch (m) {
-    case Method::kRaw: return "raw";
-    case Method::kDiffuse: return "diffuse";
-    case Method::kIntuitive: return "intuitive";
-    case Method::kPhong: return "phong";
-    case Method::kSh2: return "sh2";
-    case Method::kSh3: return "sh3";
-    case Method::kGlobal: return "global";
-    case Method::kAuto: return "auto";
+    case Method::kRaw:
+      return "raw";
+    case Method::kDiffuse:
+      return "diffuse";
+    case Method::kIntuitive:
+      return "intuitive";
+    case Method::kPhong:
+      return "phong";
+    case Method::kSh2:
+      return "sh2";
+    case Method::kSh3:
+      return "sh3";
+    case Method::kGlobal:
+      return "global";
+    case Method::kAuto:
+      return "auto";
   }
   return "unknown";
 }
@@ -35,14 +43,21 @@ bool MethodImplemented(Method) { return true; }
 Result<std::unique_ptr<Appearance>> DeserializeAppearance(Method method, ByteReader& in,
                                                           size_t leaf_count) {
   switch (method) {
-    case Method::kRaw: return RawAppearance::Deserialize(in, leaf_count);
-    case Method::kDiffuse: return std::unique_ptr<Appearance>(new DiffuseAppearance());
-    case Method::kPhong: return LobeAppearance::Deserialize(method, in, leaf_count);
+    case Method::kRaw:
+      return RawAppearance::Deserialize(in, leaf_count);
+    case Method::kDiffuse:
+      return std::unique_ptr<Appearance>(new DiffuseAppearance());
+    case Method::kPhong:
+      return LobeAppearance::Deserialize(method, in, leaf_count);
     case Method::kGlobal:
-    case Method::kAuto: return GlobalAppearance::Deserialize(method, in, leaf_count);
-    case Method::kIntuitive: return IntuitiveAppearance::Deserialize(in, leaf_count);
-    case Method::kSh2: return ShAppearance::Deserialize(2, in, leaf_count);
-    case Method::kSh3: return ShAppearance::Deserialize(3, in, leaf_count);
+    case Method::kAuto:
+      return GlobalAppearance::Deserialize(method, in, leaf_count);
+    case Method::kIntuitive:
+      return IntuitiveAppearance::Deserialize(in, leaf_count);
+    case Method::kSh2:
+      return ShAppearance::Deserialize(2, in, leaf_count);
+    case Method::kSh3:
+      return ShAppearance::Deserialize(3, in, leaf_count);
     default:
       return Status::Error("method " + std::string(MethodName(method)) +
                            " is not readable by this version");

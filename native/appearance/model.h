@@ -3,11 +3,10 @@
 // except for --method raw, which keeps them as the reference.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "appearance/appearance.h"
 #include "appearance/background.h"
@@ -20,8 +19,8 @@ struct Model {
   BackgroundEstimator background_estimator = BackgroundEstimator::kMedianMad;
   double voxel_m = 0.0;
   int quadtree_edge = 0;
-  uint64_t sample_count = 0;     // light-field samples the model was fitted from
-  uint64_t raw_bytes = 0;        // file size of the raw model of the same light field
+  uint64_t sample_count = 0;  // light-field samples the model was fitted from
+  uint64_t raw_bytes = 0;     // file size of the raw model of the same light field
   std::vector<Eigen::Vector3f> position_m;
   std::vector<Eigen::Vector3f> background_rgb;
   Surfels surfels;  // one per leaf
@@ -43,6 +42,7 @@ struct Model {
 inline constexpr size_t kCommonBytesPerLeaf = 6 * sizeof(float);
 // Bytes of a model file before the per-leaf data: the 32-byte header and the fixed fields of the
 // payload (appearance/model_file.h).
-inline constexpr size_t kModelFixedBytes = 32 + 2 * sizeof(uint32_t) + sizeof(double) + 3 * sizeof(uint64_t);
+inline constexpr size_t kModelFixedBytes =
+    32 + 2 * sizeof(uint32_t) + sizeof(double) + 3 * sizeof(uint64_t);
 
 }  // namespace lumitree

@@ -33,15 +33,16 @@ std::string Payload(const Model& m) {
 }  // namespace
 
 size_t ModelFileBytes(const Model& m) {
-  static_assert(kModelFixedBytes == kModelHeaderBytes + 2 * sizeof(uint32_t) + sizeof(double) +
-                                        3 * sizeof(uint64_t));
+  static_assert(kModelFixedBytes ==
+                kModelHeaderBytes + 2 * sizeof(uint32_t) + sizeof(double) + 3 * sizeof(uint64_t));
   return kModelFixedBytes + m.leaf_count() * kCommonBytesPerLeaf + m.surfels.PayloadBytes() +
          m.appearance->PayloadBytes();
 }
 
 Status WriteModel(const std::filesystem::path& path, const Model& model) {
   if (model.surfels.size() != model.leaf_count()) {
-    return Status::Error(path.string() + ": internal error: " + std::to_string(model.surfels.size()) +
+    return Status::Error(path.string() +
+                         ": internal error: " + std::to_string(model.surfels.size()) +
                          " surfels for " + std::to_string(model.leaf_count()) + " leaves");
   }
   const std::string payload = Payload(model);
@@ -100,7 +101,8 @@ Result<Model> ReadModel(const std::filesystem::path& path) {
   }
   m.background_estimator = static_cast<BackgroundEstimator>(estimator);
   m.quadtree_edge = static_cast<int>(edge);
-  if (leaves > p.remaining() / kCommonBytesPerLeaf) return Status::Error(name + ": truncated leaves");
+  if (leaves > p.remaining() / kCommonBytesPerLeaf)
+    return Status::Error(name + ": truncated leaves");
   m.position_m.resize(leaves);
   m.background_rgb.resize(leaves);
   for (uint64_t i = 0; i < leaves; ++i) {

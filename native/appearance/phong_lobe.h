@@ -4,9 +4,8 @@
 // same expression.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 namespace lumitree {
 

@@ -8,7 +8,9 @@ namespace lumitree {
 
 ShAppearance::ShAppearance(int degree) : degree_(degree), per_leaf_(3 * ShCoefficients(degree)) {}
 
-void ShAppearance::AddLeaf(const float* c) { coefficients_.insert(coefficients_.end(), c, c + per_leaf_); }
+void ShAppearance::AddLeaf(const float* c) {
+  coefficients_.insert(coefficients_.end(), c, c + per_leaf_);
+}
 
 Eigen::Vector3f ShAppearance::Radiance(size_t leaf, const Eigen::Vector3f&,
                                        const Eigen::Vector3d& dir) const {

@@ -15,16 +15,15 @@
 // is therefore flat over the disc and falls off from its edge: cos^n(max(0, theta - beta)), theta
 // the angle the point light's lobe uses (for broad lobes a smaller flat top, FlatTopRad). This is
 // the "representative point" approximation of Karis (Real Shading in Unreal Engine 4, 2013),
-// which takes the light direction closest to the reflected ray; for Blinn-Phong the half vector turns half as far, so beta / 2. beta = 0 is the
-// point light exactly.
+// which takes the light direction closest to the reflected ray; for Blinn-Phong the half vector
+// turns half as far, so beta / 2. beta = 0 is the point light exactly.
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string_view>
-
-#include <Eigen/Core>
 
 #include "appearance/phong_lobe.h"
 

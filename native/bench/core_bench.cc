@@ -6,9 +6,8 @@
 //   lumitree_bench_core DATASET [REPEATS]
 #include <chrono>
 #include <cstdio>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "appearance/model.h"
 #include "fit/fit_model.h"
@@ -58,7 +57,8 @@ int main(int argc, char** argv) {
     ParallelFor(train.size(), 0, [&](size_t v) { (void)DecodeExrOnly(ds->PathOf(*train[v])); });
     decode_s.push_back(Seconds(t0));
     t0 = std::chrono::steady_clock::now();
-    ParallelFor(train.size(), 0, [&](size_t v) { (void)DecodeExrOnly(ds->PathOf(*train[v]), true); });
+    ParallelFor(train.size(), 0,
+                [&](size_t v) { (void)DecodeExrOnly(ds->PathOf(*train[v]), true); });
     decode_needed_s.push_back(Seconds(t0));
     t0 = std::chrono::steady_clock::now();
     LightFieldTimings timings;

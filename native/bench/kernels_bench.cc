@@ -28,7 +28,8 @@ void BM_DirectionToDisk(benchmark::State& state) {
   const auto samples = RandomSamples(1024, 1);
   const DirectionFrame frame;
   for (auto _ : state) {
-    for (const auto& s : samples) benchmark::DoNotOptimize(frame.ToDisk(s.dir_to_camera.cast<double>()));
+    for (const auto& s : samples)
+      benchmark::DoNotOptimize(frame.ToDisk(s.dir_to_camera.cast<double>()));
   }
   state.SetItemsProcessed(state.iterations() * samples.size());
 }
@@ -77,7 +78,9 @@ LeafObservations OneLobeLeaf(int count) {
   for (int k = 0; k < count; ++k) {
     Observation o;
     const double spread = k < 12 ? 0.15 : 1.5;
-    o.dir = (lobe.centre_dir.cast<double>() + spread * Eigen::Vector3d(g(rng), g(rng), 0.3 * g(rng))).normalized();
+    o.dir =
+        (lobe.centre_dir.cast<double>() + spread * Eigen::Vector3d(g(rng), g(rng), 0.3 * g(rng)))
+            .normalized();
     o.disk = frame.ToDisk(o.dir);
     o.rgb = Eigen::Vector3d(0.2, 0.15, 0.1) + lobe.Radiance(o.dir).cast<double>() +
             0.003 * Eigen::Vector3d(g(rng), g(rng), g(rng));
@@ -100,7 +103,11 @@ void BM_PhongLeafFit(benchmark::State& state) {
   }
   state.counters["lobes"] = static_cast<double>(lobes);
 }
-BENCHMARK(BM_PhongLeafFit)->Args({50, 50})->Args({50, 10})->Args({50, 5})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PhongLeafFit)
+    ->Args({50, 50})
+    ->Args({50, 10})
+    ->Args({50, 5})
+    ->Unit(benchmark::kMicrosecond);
 
 // A flat leaf: what auto pays for a diffuse leaf (the cheap skip).
 void BM_AutoFlatLeaf(benchmark::State& state) {

@@ -8,8 +8,8 @@
 #include "appearance/sh_appearance.h"
 #include "appearance/sh_basis.h"
 #include "fit/intuitive_fit.h"
-#include "lightfield/leaf_normals.h"
 #include "fit/sh_fit.h"
+#include "lightfield/leaf_normals.h"
 #include "util/parallel.h"
 #include "util/progress.h"
 
@@ -23,15 +23,16 @@ Status FitOptions::Check() const {
   if (max_iterations < 1) return Status::Error("--max-iterations: expected at least 1");
   if (quadtree_axis == QuadtreeAxis::kNormal &&
       (method == Method::kRaw || method == Method::kIntuitive)) {
-    return Status::Error("--quadtree-axis normal: not for --method raw or intuitive (they store "
-                         "disk coordinates in the one +Z frame)");
+    return Status::Error(
+        "--quadtree-axis normal: not for --method raw or intuitive (they store "
+        "disk coordinates in the one +Z frame)");
   }
   return Status::Ok();
 }
 
 nlohmann::json FitReport::ToJson() const {
-  return {{"leaves", leaves}, {"skipped_flat", skipped_flat}, {"solves", solves},
-          {"bounded_solves", bounded_solves},
+  return {{"leaves", leaves},       {"skipped_flat", skipped_flat},
+          {"solves", solves},       {"bounded_solves", bounded_solves},
           {"fallbacks", fallbacks}, {"rejected_by_bic", rejected_by_bic}};
 }
 
@@ -42,7 +43,7 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
     return Status::Error("--method global is fitted by FitGlobalModel (scene/global_fit.h)");
   }
   const size_t leaves = lf.leaf_count();
-  const DirectionFrame frame;  // the seed's axis, world +Z
+  const DirectionFrame frame;             // the seed's axis, world +Z
   std::span<const Eigen::Vector3f> axis;  // per leaf, with QuadtreeAxis::kNormal
   std::vector<Eigen::Vector3f> estimated;
   if (options.quadtree_axis == QuadtreeAxis::kNormal) {
@@ -69,8 +70,10 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
 
   // Per-leaf results in slots, filled in parallel, then assembled in leaf order.
   std::vector<DirectionQuadtree> quadtrees(method == Method::kRaw ? leaves : 0);
-  std::vector<std::vector<PhongLobe>> lobes(method == Method::kPhong || method == Method::kAuto ? leaves : 0);
-  std::vector<std::optional<IntuitiveHighlight>> highlights(method == Method::kIntuitive ? leaves : 0);
+  std::vector<std::vector<PhongLobe>> lobes(
+      method == Method::kPhong || method == Method::kAuto ? leaves : 0);
+  std::vector<std::optional<IntuitiveHighlight>> highlights(method == Method::kIntuitive ? leaves
+                                                                                         : 0);
   const int sh_degree = method == Method::kSh2 ? 2 : 3;
   const bool sh = method == Method::kSh2 || method == Method::kSh3;
   std::vector<float> sh_coefficients(sh ? leaves * 3 * ShCoefficients(sh_degree) : 0);
@@ -85,12 +88,15 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
       for (size_t i = begin; i < end; ++i) {
         const DirectionFrame leaf_frame =
             axis.empty() ? frame : DirectionFrame::AboutAxis(axis[i].cast<double>());
-        DirectionQuadtree q = DirectionQuadtree::Build(lf.SamplesOf(i), leaf_frame, options.quadtree_edge);
+        DirectionQuadtree q =
+            DirectionQuadtree::Build(lf.SamplesOf(i), leaf_frame, options.quadtree_edge);
         element_count[i] = static_cast<uint32_t>(q.elements().size());
         const LeafObservations obs = MakeObservations(q, leaf_frame, options.background);
         Eigen::Vector3d background = obs.background;
         switch (method) {
-          case Method::kRaw: quadtrees[i] = std::move(q); break;
+          case Method::kRaw:
+            quadtrees[i] = std::move(q);
+            break;
           case Method::kPhong:
           case Method::kAuto: {
             PhongFitResult r = FitPhongLeaf(obs, phong, &counters);
@@ -98,14 +104,17 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
             lobes[i] = std::move(r.lobes);
             break;
           }
-          case Method::kIntuitive: highlights[i] = FitIntuitiveLeaf(obs); break;
+          case Method::kIntuitive:
+            highlights[i] = FitIntuitiveLeaf(obs);
+            break;
           case Method::kSh2:
           case Method::kSh3: {
             const auto c = FitShLeaf(obs, sh_degree);
             std::copy(c.begin(), c.end(), sh_coefficients.begin() + i * c.size());
             break;
           }
-          default: break;
+          default:
+            break;
         }
         model.background_rgb[i] = background.cast<float>();
         if ((i - begin) % 1024 == 0) progress.Advance(std::min<size_t>(1024, end - i));
@@ -135,7 +144,8 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
       // scene/global_fit.h adds lights and materials when it finds them.
       auto a = std::make_unique<GlobalAppearance>(method, std::vector<SceneLight>{},
                                                   std::vector<SceneMaterial>{}, true);
-      for (const auto& l : lobes) a->AddLeaf(Eigen::Vector3f::UnitZ(), GlobalAppearance::kNoMaterial, 0, l);
+      for (const auto& l : lobes)
+        a->AddLeaf(Eigen::Vector3f::UnitZ(), GlobalAppearance::kNoMaterial, 0, l);
       model.appearance = std::move(a);
       break;
     }
@@ -153,7 +163,9 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
       model.appearance = std::move(a);
       break;
     }
-    default: model.appearance = std::make_unique<DiffuseAppearance>(); break;
+    default:
+      model.appearance = std::make_unique<DiffuseAppearance>();
+      break;
   }
   if (report) {
     report->leaves = leaves;

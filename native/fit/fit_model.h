@@ -2,10 +2,9 @@
 // its direction quadtree, in parallel over leaves (output identical for any thread count).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "appearance/model.h"
 #include "fit/phong_fit.h"
@@ -22,7 +21,7 @@ enum class QuadtreeAxis { kWorldZ, kNormal };
 struct FitOptions {
   Method method = Method::kAuto;
   BackgroundEstimator background = BackgroundEstimator::kMedianMad;
-  int quadtree_edge = 64;   // direction quadtree edge lq, in elements (a power of two)
+  int quadtree_edge = 64;  // direction quadtree edge lq, in elements (a power of two)
   QuadtreeAxis quadtree_axis = QuadtreeAxis::kWorldZ;
   int max_iterations = 50;  // Ceres iterations per lobe solve (phong, auto)
   int threads = 0;

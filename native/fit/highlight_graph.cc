@@ -26,7 +26,8 @@ NeighbourGraph BuildNeighbourGraph(const std::vector<Eigen::Vector2d>& p) {
       if (d2 == 0.0) continue;  // coincident elements carry no direction
       nearest2 = std::min(nearest2, d2);
       // Regions split by the diagonals; ties on a diagonal go north/south.
-      const int region = std::abs(d.y()) >= std::abs(d.x()) ? (d.y() > 0 ? 0 : 2) : (d.x() > 0 ? 1 : 3);
+      const int region =
+          std::abs(d.y()) >= std::abs(d.x()) ? (d.y() > 0 ? 0 : 2) : (d.x() > 0 ? 1 : 3);
       if (d2 < best[region]) {
         best[region] = d2;
         g.neighbours[v][region] = u;
@@ -74,7 +75,8 @@ std::vector<int> GroupByFallingGradients(const NeighbourGraph& g, const std::vec
   std::vector<int> group(b.size(), -1);
   std::vector<int> order(peaks.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return b[peaks[x]] > b[peaks[y]]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int x, int y) { return b[peaks[x]] > b[peaks[y]]; });
   for (int k : order) {
     if (group[peaks[k]] >= 0) continue;  // a plateau member already taken by its plateau's group
     std::vector<int> stack = {peaks[k]};

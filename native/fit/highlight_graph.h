@@ -7,10 +7,9 @@
 // along the edges.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace lumitree {
 

@@ -9,9 +9,11 @@ namespace lumitree {
 
 std::optional<IntuitiveHighlight> FitIntuitiveLeaf(const LeafObservations& leaf) {
   if (leaf.obs.empty()) return std::nullopt;
-  const auto peak = std::max_element(leaf.obs.begin(), leaf.obs.end(),
-                                     [](const auto& a, const auto& b) { return a.brightness < b.brightness; });
-  if (peak->brightness <= leaf.background_brightness + kPeakSigmas * leaf.sigma) return std::nullopt;
+  const auto peak =
+      std::max_element(leaf.obs.begin(), leaf.obs.end(),
+                       [](const auto& a, const auto& b) { return a.brightness < b.brightness; });
+  if (peak->brightness <= leaf.background_brightness + kPeakSigmas * leaf.sigma)
+    return std::nullopt;
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector2d hi = -lo;
   Eigen::Vector2d centre = Eigen::Vector2d::Zero();

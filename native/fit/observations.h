@@ -2,9 +2,8 @@
 // the quadtree elements are the supporting points), with the noise level and clipping of the leaf.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "appearance/background.h"
 #include "lightfield/direction_quadtree.h"
@@ -22,7 +21,8 @@ struct Observation {
 
 struct LeafObservations {
   std::vector<Observation> obs;
-  Eigen::Vector3d background = Eigen::Vector3d::Zero();  // robust estimate (appearance/background.h)
+  Eigen::Vector3d background =
+      Eigen::Vector3d::Zero();  // robust estimate (appearance/background.h)
   double background_brightness = 0.0;
   // Noise of one observation's brightness: 1.4826 MAD about the background, floored (see .cc).
   double sigma = 0.0;

@@ -20,11 +20,10 @@
 #include <ceres/cost_function.h>
 #include <ceres/jet.h>
 
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "appearance/phong_lobe.h"
 
@@ -76,7 +75,7 @@ struct PhongObservation {
 template <int kLobes>
 struct LeafResiduals {
   static constexpr int kParameters = 3 + 6 * kLobes;
-  static constexpr int NUM_PARAMETERS = kParameters;   // TinySolver's names
+  static constexpr int NUM_PARAMETERS = kParameters;  // TinySolver's names
   static constexpr int NUM_RESIDUALS = Eigen::Dynamic;
   using Scalar = double;
 
@@ -122,7 +121,9 @@ struct LeafResiduals {
       lobe[k].b = p[1];
       lobe[k].n = std::exp(p[2]);
     }
-    auto J = [&](int row, int p) -> double& { return jacobian[row * row_stride + p * column_stride]; };
+    auto J = [&](int row, int p) -> double& {
+      return jacobian[row * row_stride + p * column_stride];
+    };
     for (size_t i = 0; i < observations->size(); ++i) {
       const PhongObservation& o = (*observations)[i];
       const double s = o.sqrt_weight * (irls_weight ? std::sqrt((*irls_weight)[i]) : 1.0);

@@ -1,16 +1,15 @@
 #include "fit/phong_fit.h"
 
+#include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-#include <Eigen/Dense>
-
 #include "fit/highlight_graph.h"
 #include "fit/phong_cost.h"
-
-#include <ceres/ceres.h>
-#include <ceres/tiny_solver.h>
 #include "geometry/direction_map.h"
 
 namespace lumitree {
@@ -25,7 +24,8 @@ constexpr double kMaxCentreShiftRad = 0.6;
 // Colour of a lobe with known centre and exponent, per channel by linear least squares over the
 // non-clipped observations (weighted), clamped at 0.
 Eigen::Vector3d FitColour(const LeafObservations& leaf, const std::vector<int>& members,
-                          const Eigen::Vector3d& centre, double n, const Eigen::Vector3d& fallback) {
+                          const Eigen::Vector3d& centre, double n,
+                          const Eigen::Vector3d& fallback) {
   Eigen::Vector3d num = Eigen::Vector3d::Zero();
   double den = 0.0;
   for (int i : members) {
@@ -106,15 +106,18 @@ PhongLobe EstimateLobe(const LeafObservations& leaf, const std::vector<int>& mem
       const Observation& o = leaf.obs[i];
       const double excess = o.brightness - leaf.background_brightness;
       const double c = axis.dot(o.dir);
-      if (i == peak || o.clipped || excess <= 0.0 || excess >= peak_excess || c <= 0.0 || c >= 1.0) continue;
+      if (i == peak || o.clipped || excess <= 0.0 || excess >= peak_excess || c <= 0.0 || c >= 1.0)
+        continue;
       n = std::max(n, std::log(excess / peak_excess) / std::log(c));
     }
     if (!(n > 0.0)) n = 10.0;  // one lit element only: a moderate lobe, refined by the solve
   }
   n = std::clamp(n, kMinExponent, kMaxExponent);
   Eigen::Vector3d chroma = (leaf.obs[peak].rgb - leaf.background).cwiseMax(0.0);
-  if (chroma.mean() > 0.0) chroma /= chroma.mean();
-  else chroma = Eigen::Vector3d::Ones();
+  if (chroma.mean() > 0.0)
+    chroma /= chroma.mean();
+  else
+    chroma = Eigen::Vector3d::Ones();
   const Eigen::Vector3d from_log = std::exp(std::min(log_c, 10.0)) * chroma;
   const Eigen::Vector3d colour = FitColour(leaf, members, centre, n, from_log);
   lobe.centre_dir = centre.cast<float>();
@@ -174,7 +177,8 @@ bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongL
     const auto before = x;
     x.template head<3>() = x.template head<3>().cwiseMax(0.0);
     for (int k = 0; k < K; ++k) {
-      x[3 + 6 * k + 2] = std::clamp(x[3 + 6 * k + 2], std::log(kMinExponent), std::log(kMaxExponent));
+      x[3 + 6 * k + 2] =
+          std::clamp(x[3 + 6 * k + 2], std::log(kMinExponent), std::log(kMaxExponent));
       x.template segment<3>(3 + 6 * k + 3) = x.template segment<3>(3 + 6 * k + 3).cwiseMax(0.0);
       for (int c = 0; c < 2; ++c) x[3 + 6 * k + c] = std::clamp(x[3 + 6 * k + c], -2.0, 2.0);
     }
@@ -237,9 +241,12 @@ bool SolveAny(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<Pho
               int max_iterations, FitCounters* counters) {
   std::atomic<uint64_t>* bounded = counters ? &counters->bounded_solves : nullptr;
   switch (lobes->size()) {
-    case 1: return Solve<1>(leaf, bg, lobes, max_iterations, bounded);
-    case 2: return Solve<2>(leaf, bg, lobes, max_iterations, bounded);
-    default: return false;
+    case 1:
+      return Solve<1>(leaf, bg, lobes, max_iterations, bounded);
+    case 2:
+      return Solve<2>(leaf, bg, lobes, max_iterations, bounded);
+    default:
+      return false;
   }
 }
 
@@ -295,7 +302,8 @@ PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions&
     if (significant < 2) continue;
     groups.emplace_back(top, std::move(members));
   }
-  std::sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::sort(groups.begin(), groups.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
   if (groups.size() > static_cast<size_t>(options.max_lobes)) groups.resize(options.max_lobes);
 
   std::vector<PhongLobe> lobes;
@@ -315,14 +323,17 @@ PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions&
   }
   // Brightest first; lobes that ended below the significance level carry nothing we can tell
   // from noise.
-  std::erase_if(lobes, [&](const PhongLobe& l) { return !(l.rgb.mean() > kPeakSigmas * leaf.sigma); });
-  std::sort(lobes.begin(), lobes.end(), [](const PhongLobe& a, const PhongLobe& b) { return a.rgb.sum() > b.rgb.sum(); });
+  std::erase_if(lobes,
+                [&](const PhongLobe& l) { return !(l.rgb.mean() > kPeakSigmas * leaf.sigma); });
+  std::sort(lobes.begin(), lobes.end(),
+            [](const PhongLobe& a, const PhongLobe& b) { return a.rgb.sum() > b.rgb.sum(); });
   // One highlight found twice (two local maxima on one broad or noisy lobe): centres closer than
   // the broader lobe's half-width are one lobe. Merge (colours add) and refit.
   if (lobes.size() == 2) {
     const double broad_n = std::min(lobes[0].exponent, lobes[1].exponent);
     const double half_width = std::acos(std::pow(0.5, 1.0 / broad_n));
-    const Eigen::Vector3d c0 = lobes[0].centre_dir.cast<double>(), c1 = lobes[1].centre_dir.cast<double>();
+    const Eigen::Vector3d c0 = lobes[0].centre_dir.cast<double>(),
+                          c1 = lobes[1].centre_dir.cast<double>();
     if (std::atan2(c0.cross(c1).norm(), c0.dot(c1)) < half_width) {
       std::vector<PhongLobe> merged = {lobes[0]};
       merged[0].rgb += lobes[1].rgb;

@@ -27,18 +27,18 @@ inline constexpr double kPeakSigmas = 5.0;
 inline constexpr int kMaxFittedLobes = 2;
 
 struct PhongFitOptions {
-  bool select_by_bic = false;   // auto
-  int max_iterations = 50;      // Ceres LM iterations per solve
+  bool select_by_bic = false;  // auto
+  int max_iterations = 50;     // Ceres LM iterations per solve
   int max_lobes = kMaxFittedLobes;
 };
 
 struct FitCounters {
   std::atomic<uint64_t> leaves{0};
-  std::atomic<uint64_t> skipped_flat{0};      // no observation off the background: no fit at all
+  std::atomic<uint64_t> skipped_flat{0};  // no observation off the background: no fit at all
   std::atomic<uint64_t> solves{0};
-  std::atomic<uint64_t> bounded_solves{0};    // TinySolver hit a bound; finished by ceres::Solve
-  std::atomic<uint64_t> fallbacks{0};         // a solve failed; fewer lobes were tried
-  std::atomic<uint64_t> rejected_by_bic{0};   // lobes fitted but not worth their parameters
+  std::atomic<uint64_t> bounded_solves{0};   // TinySolver hit a bound; finished by ceres::Solve
+  std::atomic<uint64_t> fallbacks{0};        // a solve failed; fewer lobes were tried
+  std::atomic<uint64_t> rejected_by_bic{0};  // lobes fitted but not worth their parameters
 };
 
 struct PhongFitResult {

@@ -26,7 +26,8 @@ std::vector<float> FitShLeaf(const LeafObservations& leaf, int degree) {
   ata(0, 0) += 1e-12 * ata(0, 0) + 1e-12;
   const Eigen::MatrixXd x = ata.ldlt().solve(atb);
   for (int i = 0; i < k; ++i) {
-    for (int c = 0; c < 3; ++c) out[3 * i + c] = std::isfinite(x(i, c)) ? static_cast<float>(x(i, c)) : 0.0f;
+    for (int c = 0; c < 3; ++c)
+      out[3 * i + c] = std::isfinite(x(i, c)) ? static_cast<float>(x(i, c)) : 0.0f;
   }
   return out;
 }

@@ -13,9 +13,9 @@ std::optional<PinholeCamera::Projection> PinholeCamera::Project(
   const Eigen::Vector3d p = world_from_cam.inverse() * point_in_world;
   const double depth_m = -p.z();
   if (!(depth_m > 0.0)) return std::nullopt;
-  return Projection{Eigen::Vector2d(cx_px + fl_x_px * p.x() / depth_m,
-                                    cy_px - fl_y_px * p.y() / depth_m),
-                    depth_m};
+  return Projection{
+      Eigen::Vector2d(cx_px + fl_x_px * p.x() / depth_m, cy_px - fl_y_px * p.y() / depth_m),
+      depth_m};
 }
 
 bool PoseFromMatrix(const Eigen::Matrix4d& cam_to_world, Eigen::Isometry3d* world_from_cam) {

@@ -8,8 +8,8 @@ namespace lumitree {
 DirectionFrame DirectionFrame::AboutAxis(const Eigen::Vector3d& axis_in_world) {
   const Eigen::Vector3d z = axis_in_world.normalized();
   // Any tangent works; pick the world axis least aligned with z so the cross product is large.
-  Eigen::Vector3d helper = std::abs(z.x()) < 0.9 ? Eigen::Vector3d::UnitX()
-                                                 : Eigen::Vector3d::UnitY();
+  Eigen::Vector3d helper =
+      std::abs(z.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   const Eigen::Vector3d x = helper.cross(z).normalized();
   const Eigen::Vector3d y = z.cross(x);
   Eigen::Matrix3d local_from_world;

@@ -3,10 +3,9 @@
 // error is about 0.005 degrees, far below the normals' own error.
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 namespace lumitree {
 

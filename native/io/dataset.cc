@@ -98,14 +98,16 @@ Result<Dataset> LoadDataset(const std::filesystem::path& root) {
     if (depth.contains("semantics") && depth["semantics"] != "planar") {
       return Status::Error(name + ": lumitree.depth.semantics: only \"planar\" is supported");
     }
-    ds.depth_background_sentinel = r.Number(depth, "background_sentinel",
-                                            "lumitree.depth.background_sentinel", 1e10);
+    ds.depth_background_sentinel =
+        r.Number(depth, "background_sentinel", "lumitree.depth.background_sentinel", 1e10);
   }
   ds.alpha_threshold = r.Number(lt, "alpha_threshold", "lumitree.alpha_threshold", 0.5);
 
   const json w = doc.value("w", json()), h = doc.value("h", json());
-  if (!w.is_number_integer() || w.get<int>() <= 0) return Status::Error(name + ": w: expected a positive integer");
-  if (!h.is_number_integer() || h.get<int>() <= 0) return Status::Error(name + ": h: expected a positive integer");
+  if (!w.is_number_integer() || w.get<int>() <= 0)
+    return Status::Error(name + ": w: expected a positive integer");
+  if (!h.is_number_integer() || h.get<int>() <= 0)
+    return Status::Error(name + ": h: expected a positive integer");
   PinholeCamera shared;
   shared.width_px = w.get<int>();
   shared.height_px = h.get<int>();
@@ -114,7 +116,8 @@ Result<Dataset> LoadDataset(const std::filesystem::path& root) {
   shared.cx_px = r.Number(doc, "cx", "cx", shared.width_px / 2.0);
   shared.cy_px = r.Number(doc, "cy", "cy", shared.height_px / 2.0);
   if (r.failed()) return r.status();
-  if (!(shared.fl_x_px > 0 && shared.fl_y_px > 0)) return Status::Error(name + ": fl_x: must be positive");
+  if (!(shared.fl_x_px > 0 && shared.fl_y_px > 0))
+    return Status::Error(name + ": fl_x: must be positive");
 
   if (!doc.contains("frames") || !doc["frames"].is_array() || doc["frames"].empty()) {
     return Status::Error(name + ": frames: expected a non-empty list");
@@ -136,8 +139,10 @@ Result<Dataset> LoadDataset(const std::filesystem::path& root) {
     bool climbs = false;
     for (const auto& part : fp) climbs = climbs || part == "..";
     if (f.file_path.empty() || fp.is_absolute() || fp.has_root_name() || climbs) {
-      return Status::Error(name + ": " + where + ".file_path: expected a relative path inside the "
-                           "dataset without \"..\" (got \"" + f.file_path + "\")");
+      return Status::Error(name + ": " + where +
+                           ".file_path: expected a relative path inside the "
+                           "dataset without \"..\" (got \"" +
+                           f.file_path + "\")");
     }
     f.split = fr.value("split", std::string("train"));
     if (f.split != "train" && f.split != "test") {

@@ -2,10 +2,9 @@
 #pragma once
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "geometry/camera.h"
 #include "util/status.h"
@@ -15,10 +14,10 @@ namespace lumitree {
 inline constexpr int kDatasetFormatVersion = 1;
 
 struct DatasetFrame {
-  int index = 0;               // position in transforms.json's frames
-  std::string file_path;       // as written, relative to the dataset folder
-  std::string split;           // "train" or "test"
-  std::string kind;            // "ring", "interpolation", "extrapolation" (may be empty)
+  int index = 0;          // position in transforms.json's frames
+  std::string file_path;  // as written, relative to the dataset folder
+  std::string split;      // "train" or "test"
+  std::string kind;       // "ring", "interpolation", "extrapolation" (may be empty)
   PinholeCamera camera;
 };
 

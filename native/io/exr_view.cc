@@ -10,7 +10,8 @@ namespace lumitree {
 namespace {
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // Index of the channel named `suffix` after a layer prefix (or exactly `flat`), if any.
@@ -130,8 +131,8 @@ Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadO
     for (size_t p = 0; p < n; ++p) {
       const float v = px[p * nch + (channel - first)];
       if (std::isnan(v) || (std::isinf(v) && !(allow_pos_inf && v > 0))) {
-        return Status::Error(Where(path, label) + (std::isnan(v) ? "NaN" : "Inf") +
-                             " at pixel (" + std::to_string(p % view.width) + ", " +
+        return Status::Error(Where(path, label) + (std::isnan(v) ? "NaN" : "Inf") + " at pixel (" +
+                             std::to_string(p % view.width) + ", " +
                              std::to_string(p / view.width) + ")");
       }
       dst[p * stride + offset] = v;

@@ -3,10 +3,9 @@
 // prefix ("ViewLayer.", "View Layer.") is ignored, and a flat file with R, G, B, A, Z also works.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "util/status.h"
 
@@ -15,11 +14,11 @@ namespace lumitree {
 struct ViewImage {
   int width = 0;
   int height = 0;
-  std::vector<float> rgb;     // linear radiance, 3 per pixel, row-major from the top-left
-  std::vector<float> alpha;   // empty when not requested
-  std::vector<float> depth_m; // planar depth; empty when not requested
-  std::vector<float> glossy;  // GlossDir + GlossInd, 3 per pixel; empty when absent/not requested
-  std::vector<float> normal;  // Normal pass, 3 per pixel, world frame; empty when not requested
+  std::vector<float> rgb;      // linear radiance, 3 per pixel, row-major from the top-left
+  std::vector<float> alpha;    // empty when not requested
+  std::vector<float> depth_m;  // planar depth; empty when not requested
+  std::vector<float> glossy;   // GlossDir + GlossInd, 3 per pixel; empty when absent/not requested
+  std::vector<float> normal;   // Normal pass, 3 per pixel, world frame; empty when not requested
 
   size_t pixels() const { return static_cast<size_t>(width) * height; }
   Eigen::Vector3f Rgb(size_t p) const { return {rgb[3 * p], rgb[3 * p + 1], rgb[3 * p + 2]}; }

@@ -12,13 +12,15 @@ Status Write(const std::filesystem::path& path, const OIIO::ImageSpec& spec, OII
              const void* data) {
   AtomicFile file(path);
   auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) return Status::Error(path.string() + ": cannot create writer (" + OIIO::geterror() + ")");
+  if (!out)
+    return Status::Error(path.string() + ": cannot create writer (" + OIIO::geterror() + ")");
   if (!out->open(file.temp_path().string(), spec)) {
     return Status::Error(path.string() + ": cannot write (" + out->geterror() + ")");
   }
   const bool ok = out->write_image(type, data);
   const bool closed = out->close();
-  if (!ok || !closed) return Status::Error(path.string() + ": write failed (" + out->geterror() + ")");
+  if (!ok || !closed)
+    return Status::Error(path.string() + ": write failed (" + out->geterror() + ")");
   return file.Commit();
 }
 
@@ -34,7 +36,8 @@ Status WriteExr(const std::filesystem::path& path, const RgbaImage& image) {
 Status WritePng(const std::filesystem::path& path, const RgbaImage& image) {
   std::vector<unsigned char> bytes(image.rgba.size());
   for (size_t i = 0; i < image.rgba.size(); ++i) {
-    const float v = (i % 4 == 3) ? std::clamp(image.rgba[i], 0.0f, 1.0f) : LinearToSrgb(image.rgba[i]);
+    const float v =
+        (i % 4 == 3) ? std::clamp(image.rgba[i], 0.0f, 1.0f) : LinearToSrgb(image.rgba[i]);
     bytes[i] = static_cast<unsigned char>(std::lround(v * 255.0f));
   }
   OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
@@ -50,8 +53,8 @@ Result<RgbaImage> ReadRgba(const std::filesystem::path& path) {
   img.height = spec.height;
   img.rgba.assign(static_cast<size_t>(spec.width) * spec.height * 4, 1.0f);
   const int channels = std::min(spec.nchannels, 4);
-  const bool ok = in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, img.rgba.data(),
-                                 4 * sizeof(float));
+  const bool ok =
+      in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, img.rgba.data(), 4 * sizeof(float));
   in->close();
   if (!ok) return Status::Error(path.string() + ": corrupt or truncated image");
   return img;

@@ -9,7 +9,8 @@
 
 namespace lumitree {
 
-static_assert(std::endian::native == std::endian::little, "PLY writer assumes a little-endian host");
+static_assert(std::endian::native == std::endian::little,
+              "PLY writer assumes a little-endian host");
 
 Status WritePly(const std::filesystem::path& path, const PlyPoints& points) {
   const size_t n = points.position.size();

@@ -3,11 +3,10 @@
 // parameter, named by the appearance model (documented in README.md, "Point export").
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "util/status.h"
 

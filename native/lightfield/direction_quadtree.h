@@ -5,11 +5,10 @@
 // overwrote them, which keeps an arbitrary one.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "geometry/direction_map.h"
 #include "lightfield/sample.h"

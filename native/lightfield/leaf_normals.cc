@@ -1,9 +1,8 @@
 #include "lightfield/leaf_normals.h"
 
-#include "lightfield/light_field.h"
-
 #include <Eigen/Eigenvalues>
 
+#include "lightfield/light_field.h"
 #include "util/parallel.h"
 
 namespace lumitree {

@@ -3,10 +3,9 @@
 // saw it. The octree's own leaf keys give the neighbourhood, so no other spatial index is built.
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "lightfield/octree.h"
 
@@ -23,8 +22,8 @@ struct NormalOptions {
 };
 
 enum class NormalSource : uint8_t {
-  kPlane = 0,      // the plane fit
-  kViewFallback,   // too few or collinear neighbours: the mean direction towards the cameras
+  kPlane = 0,     // the plane fit
+  kViewFallback,  // too few or collinear neighbours: the mean direction towards the cameras
 };
 
 struct LeafNormals {

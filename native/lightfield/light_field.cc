@@ -51,8 +51,8 @@ ViewPoints UnprojectView(const Dataset& ds, const DatasetFrame& frame) {
       // fractional alpha (an edge) is un-premultiplied so it carries the surface's colour.
       const float a = view->alpha[p];
       out.point_m.push_back(x.cast<float>());
-      out.sample.push_back({view->Rgb(p) / a, (to_cam / dist).cast<float>(),
-                            static_cast<uint32_t>(frame.index)});
+      out.sample.push_back(
+          {view->Rgb(p) / a, (to_cam / dist).cast<float>(), static_cast<uint32_t>(frame.index)});
       out.footprint_m.push_back(static_cast<float>(depth_m / focal_px));
     }
   }
@@ -89,10 +89,11 @@ void FitSurfel(const std::vector<ViewPoints>& views, const std::vector<Keyed>& k
                LightField* lf) {
   const uint64_t begin = lf->leaf_offset[leaf], end = lf->leaf_offset[leaf + 1];
   points->clear();
-  for (uint64_t i = begin; i < end; ++i) points->push_back(views[keyed[i].view].point_m[keyed[i].k]);
+  for (uint64_t i = begin; i < end; ++i)
+    points->push_back(views[keyed[i].view].point_m[keyed[i].k]);
   const Eigen::Vector3f& mean = lf->leaf_position_m[leaf];
-  lf->leaf_surface[leaf] = FitLeafSurface(*points, mean, towards_cameras, neighbourhood_normal,
-                                          lf->voxel_m, options);
+  lf->leaf_surface[leaf] =
+      FitLeafSurface(*points, mean, towards_cameras, neighbourhood_normal, lf->voxel_m, options);
   const TangentBasis basis = lf->leaf_surface[leaf].Basis();
   for (uint64_t i = begin; i < end; ++i) {
     lf->samples[i].uv_m = TangentOffset(basis, mean, (*points)[i - begin]);
@@ -121,7 +122,8 @@ void FitSurfels(const std::vector<ViewPoints>& views, const std::vector<Keyed>& 
     extent[leaf] = ExtendTowardsNeighbours(lf->octree, lf->leaf_position_m, lf->leaf_surface, leaf,
                                            options.surface);
   });
-  for (size_t leaf = 0; leaf < lf->leaf_count(); ++leaf) lf->leaf_surface[leaf].extent_m = extent[leaf];
+  for (size_t leaf = 0; leaf < lf->leaf_count(); ++leaf)
+    lf->leaf_surface[leaf].extent_m = extent[leaf];
 }
 
 }  // namespace
@@ -174,7 +176,8 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   } else {
     std::vector<float> footprints;
     footprints.reserve(total);
-    for (const auto& v : views) footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
+    for (const auto& v : views)
+      footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
     auto mid = footprints.begin() + footprints.size() / 2;
     std::nth_element(footprints.begin(), mid, footprints.end());
     lf.voxel_m = options.voxel_scale * static_cast<double>(*mid);
@@ -193,7 +196,8 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   // Runs live side by side in one buffer and merge into a second one, round by round: two
   // allocations in all, which matters at millions of samples (page faults dominated otherwise).
   std::vector<uint64_t> run_start(views.size() + 1, 0);
-  for (size_t v = 0; v < views.size(); ++v) run_start[v + 1] = run_start[v] + views[v].point_m.size();
+  for (size_t v = 0; v < views.size(); ++v)
+    run_start[v + 1] = run_start[v] + views[v].point_m.size();
   std::vector<Keyed> keyed(total), scratch(total);
   ParallelFor(views.size(), options.threads, [&](size_t v) {
     Keyed* run = keyed.data() + run_start[v];
@@ -233,9 +237,8 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   lf.leaf_position_m.resize(keys.size());
   lf.leaf_surface.resize(keys.size());
   std::vector<Eigen::Vector3f> towards_cameras(keys.size());
-  ParallelFor(keys.size(), options.threads, [&](size_t leaf) {
-    GatherLeaf(views, keyed, leaf, &lf, &towards_cameras[leaf]);
-  });
+  ParallelFor(keys.size(), options.threads,
+              [&](size_t leaf) { GatherLeaf(views, keyed, leaf, &lf, &towards_cameras[leaf]); });
   lf.octree = Octree(grid.value(), std::move(keys));
   FitSurfels(views, keyed, towards_cameras, options, &lf);
   if (timings) timings->octree_s = Seconds(t_octree);

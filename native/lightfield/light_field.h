@@ -3,10 +3,9 @@
 // Each leaf keeps the mean of its points and all of its samples (colour + direction to camera).
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "io/dataset.h"
 #include "lightfield/leaf_normals.h"
@@ -30,8 +29,8 @@ struct LightFieldOptions {
 };
 
 struct LightFieldTimings {
-  double load_s = 0.0;       // decode and validate the EXRs, unproject
-  double octree_s = 0.0;     // voxel size, keys, sort, leaves
+  double load_s = 0.0;    // decode and validate the EXRs, unproject
+  double octree_s = 0.0;  // voxel size, keys, sort, leaves
 };
 
 struct LightField {
@@ -41,7 +40,7 @@ struct LightField {
   // The neighbourhood planes' normals (lightfield/leaf_normals.h) with the default
   // NormalOptions, which the surfels fall back on and scene/global_fit.h reuses.
   LeafNormals neighbourhood_normals;
-  std::vector<uint64_t> leaf_offset;             // leaf i owns samples [offset[i], offset[i + 1])
+  std::vector<uint64_t> leaf_offset;  // leaf i owns samples [offset[i], offset[i + 1])
   std::vector<LightFieldSample> samples;
   double voxel_m = 0.0;
   size_t views = 0;

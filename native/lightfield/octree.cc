@@ -50,8 +50,9 @@ Result<OctreeGrid> OctreeGrid::Covering(const Eigen::AlignedBox3d& bounds, doubl
   int levels = 0;
   while (levels <= kMaxLevels && std::ldexp(1.0, levels) < cells) ++levels;
   if (levels > kMaxLevels) {
-    return Status::Error("octree: voxel " + std::to_string(voxel_m) + " m is too small for a scene " +
-                         std::to_string(extent) + " m across (more than 2^21 cells per axis)");
+    return Status::Error("octree: voxel " + std::to_string(voxel_m) +
+                         " m is too small for a scene " + std::to_string(extent) +
+                         " m across (more than 2^21 cells per axis)");
   }
   return OctreeGrid(bounds.min(), voxel_m, levels);
 }

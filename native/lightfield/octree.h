@@ -4,12 +4,11 @@
 // octree are all implicit, at 8 bytes per leaf and no per-node pointers.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 #include "util/status.h"
 

@@ -19,20 +19,23 @@ std::vector<double> Blur(const std::vector<double>& src, int w, int h) {
   constexpr double kSigma = 1.5;
   double kernel[2 * kRadius + 1];
   double sum = 0.0;
-  for (int k = -kRadius; k <= kRadius; ++k) sum += kernel[k + kRadius] = std::exp(-k * k / (2 * kSigma * kSigma));
+  for (int k = -kRadius; k <= kRadius; ++k)
+    sum += kernel[k + kRadius] = std::exp(-k * k / (2 * kSigma * kSigma));
   for (double& k : kernel) k /= sum;
   std::vector<double> tmp(src.size()), out(src.size());
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       double acc = 0.0;
-      for (int k = -kRadius; k <= kRadius; ++k) acc += kernel[k + kRadius] * src[y * w + std::clamp(x + k, 0, w - 1)];
+      for (int k = -kRadius; k <= kRadius; ++k)
+        acc += kernel[k + kRadius] * src[y * w + std::clamp(x + k, 0, w - 1)];
       tmp[y * w + x] = acc;
     }
   }
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       double acc = 0.0;
-      for (int k = -kRadius; k <= kRadius; ++k) acc += kernel[k + kRadius] * tmp[std::clamp(y + k, 0, h - 1) * w + x];
+      for (int k = -kRadius; k <= kRadius; ++k)
+        acc += kernel[k + kRadius] * tmp[std::clamp(y + k, 0, h - 1) * w + x];
       out[y * w + x] = acc;
     }
   }
@@ -99,7 +102,8 @@ Result<ViewMetrics> CompareImages(const ImageView& truth, const ImageView& rende
     covered[p] = truth.alpha[p] >= 0.5f || render.alpha[p] > 0.0f;
     m.covered_pixels += covered[p];
     if (!truth_glossy.empty() && covered[p]) {
-      const Eigen::Vector3f g(truth_glossy[3 * p], truth_glossy[3 * p + 1], truth_glossy[3 * p + 2]);
+      const Eigen::Vector3f g(truth_glossy[3 * p], truth_glossy[3 * p + 1],
+                              truth_glossy[3 * p + 2]);
       const Eigen::Vector3f t(truth.rgb[3 * p], truth.rgb[3 * p + 1], truth.rgb[3 * p + 2]);
       const float lum = Rec709Luminance(t);
       // 1e-4: below this the pixel is black to 8-bit sRGB (code value < 1) and its share is noise.
@@ -118,7 +122,8 @@ Result<ViewMetrics> CompareImages(const ImageView& truth, const ImageView& rende
   m.ssim = m.covered_pixels ? sum / static_cast<double>(m.covered_pixels) : 1.0;
   auto fails = YeeFailingPixels(truth, render);
   if (!fails.ok()) return fails.status();
-  m.yee_fail_fraction = m.covered_pixels ? static_cast<double>(fails.value()) / m.covered_pixels : 0.0;
+  m.yee_fail_fraction =
+      m.covered_pixels ? static_cast<double>(fails.value()) / m.covered_pixels : 0.0;
   return m;
 }
 

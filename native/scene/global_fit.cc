@@ -51,8 +51,11 @@ nlohmann::json GlobalFitReport::ToJson() const {
   }
   nlohmann::json rj = nlohmann::json::array();
   for (const auto& r : refinements) {
-    nlohmann::json j = {{"light", r.light}, {"materials", r.materials}, {"samples", r.samples},
-                        {"cost_before", r.cost_before}, {"cost_after", r.cost_after}};
+    nlohmann::json j = {{"light", r.light},
+                        {"materials", r.materials},
+                        {"samples", r.samples},
+                        {"cost_before", r.cost_before},
+                        {"cost_after", r.cost_after}};
     if (r.result.type == LightType::kPoint) {
       j["position"] = {r.result.position_m.x(), r.result.position_m.y(), r.result.position_m.z()};
       j["radius_m"] = r.result.radius_m;
@@ -62,18 +65,26 @@ nlohmann::json GlobalFitReport::ToJson() const {
     }
     rj.push_back(j);
   }
-  return {{"seconds", {{"per_point_fit", per_point_s}, {"normals", normals_s}, {"lights", lights_s},
-                       {"materials", materials_s}, {"visibility", visibility_s},
-                       {"material_fit", material_fit_s}, {"light_refine", light_refine_s}}},
-          {"rays", rays}, {"normal_fallbacks", normal_fallbacks}, {"lights", lj},
-          {"materials", materials}, {"specular_materials", specular_materials},
-          {"leaves_with_global_lobes", leaves_with_global_lobes}, {"refinements", rj},
+  return {{"seconds",
+           {{"per_point_fit", per_point_s},
+            {"normals", normals_s},
+            {"lights", lights_s},
+            {"materials", materials_s},
+            {"visibility", visibility_s},
+            {"material_fit", material_fit_s},
+            {"light_refine", light_refine_s}}},
+          {"rays", rays},
+          {"normal_fallbacks", normal_fallbacks},
+          {"lights", lj},
+          {"materials", materials},
+          {"specular_materials", specular_materials},
+          {"leaves_with_global_lobes", leaves_with_global_lobes},
+          {"refinements", rj},
           {"lights_dropped", lights_dropped}};
 }
 
 Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
-                             const GlobalFitOptions& g, FitReport* report,
-                             GlobalFitReport* gr) {
+                             const GlobalFitOptions& g, FitReport* report, GlobalFitReport* gr) {
   GlobalFitReport local;
   if (!gr) gr = &local;
   const Method method = options.method;
@@ -119,7 +130,8 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   auto per_point_only = [&]() {
     auto a = std::make_unique<GlobalAppearance>(method, std::vector<SceneLight>{},
                                                 std::vector<SceneMaterial>{}, true);
-    for (size_t i = 0; i < leaves; ++i) a->AddLeaf(normals.normal[i], GlobalAppearance::kNoMaterial, 0, lobes[i]);
+    for (size_t i = 0; i < leaves; ++i)
+      a->AddLeaf(normals.normal[i], GlobalAppearance::kNoMaterial, 0, lobes[i]);
     model.method = method;
     model.appearance = std::move(a);
     model.appearance->AttachPositions(model.position_m);
@@ -136,7 +148,8 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   // (scene/material_fit.h). Only their leaves need shadow rays.
   std::vector<std::vector<size_t>> members(clusters.mean_rgb.size());
   for (size_t i = 0; i < leaves; ++i) {
-    if (clusters.leaf_material[i] != kNoMaterialIndex) members[clusters.leaf_material[i]].push_back(i);
+    if (clusters.leaf_material[i] != kNoMaterialIndex)
+      members[clusters.leaf_material[i]].push_back(i);
   }
   std::vector<bool> candidate(members.size(), false), wanted(leaves, false);
   for (size_t m = 0; m < members.size(); ++m) {
@@ -154,7 +167,8 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   gr->visibility_s = Since(t0);
 
   t0 = std::chrono::steady_clock::now();
-  MaterialFitInput in{model.position_m, normals.normal, model.background_rgb, visible, lobes, lights};
+  MaterialFitInput in{model.position_m, normals.normal, model.background_rgb,
+                      visible,          lobes,          lights};
   std::vector<SceneMaterial> materials(members.size());
   ParallelFor(members.size(), options.threads, [&](size_t m) {
     if (!candidate[m]) {
@@ -176,7 +190,8 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
     float sharpest = 0.0f;
     for (size_t m = 0; m < members.size(); ++m) {
       if (!materials[m].specular()) continue;
-      if (std::any_of(members[m].begin(), members[m].end(), [&](size_t i) { return (visible[i] >> k) & 1u; })) {
+      if (std::any_of(members[m].begin(), members[m].end(),
+                      [&](size_t i) { return (visible[i] >> k) & 1u; })) {
         seeing.push_back(m);
         sharpest = std::max(sharpest, materials[m].exponent);
       }
@@ -200,7 +215,8 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
     in.visible_lights = visible;
     ParallelFor(members.size(), options.threads, [&](size_t m) {
       if (candidate[m] && !refined_material[m]) {
-        materials[m] = FitMaterial(lf, in, members[m], clusters.mean_rgb[m], g.material_fit).material;
+        materials[m] =
+            FitMaterial(lf, in, members[m], clusters.mean_rgb[m], g.material_fit).material;
       }
     });
   }

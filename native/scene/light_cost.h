@@ -5,9 +5,8 @@
 // depend on the light's distance (so near and far rays count alike), and it has no acos.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 namespace lumitree {
 
@@ -20,7 +19,8 @@ inline constexpr double kMinLightDistanceSq = 1e-18;
 
 // Point light at x (3 parameters, metres, world).
 struct PointLightRayCost {
-  PointLightRayCost(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& dir, double weight = 1.0)
+  PointLightRayCost(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& dir,
+                    double weight = 1.0)
       : origin_m(origin_m), dir(dir), weight(weight) {}
 
   template <typename T>

@@ -1,11 +1,11 @@
 #include "scene/light_estimate.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <cmath>
 #include <optional>
 #include <random>
-
-#include <ceres/ceres.h>
 
 #include "scene/light_cost.h"
 
@@ -35,7 +35,9 @@ std::vector<size_t> Inliers(std::span<const LightRay> rays, const std::vector<bo
 // one (sigma / kPreciseSigma)^-2, as its information does: a handful of vague peaks on a shadow
 // edge cannot outvote three sharp highlights.
 constexpr double kPreciseSigma = 2.0 * kDegToRad;
-double RayWeight(const LightRay& ray) { return std::min(1.0, std::pow(kPreciseSigma / ray.sigma_rad, 2)); }
+double RayWeight(const LightRay& ray) {
+  return std::min(1.0, std::pow(kPreciseSigma / ray.sigma_rad, 2));
+}
 
 // The support of a hypothesis: the summed weight of its inliers (those Inliers() lists), without
 // building the list (the search scores thousands of hypotheses a round).
@@ -77,8 +79,8 @@ void Refine(std::span<const LightRay> rays, const std::vector<size_t>& inliers, 
   for (size_t i : inliers) {
     ceres::CostFunction* cost =
         point ? static_cast<ceres::CostFunction*>(
-                    new ceres::AutoDiffCostFunction<PointLightRayCost, 3, 3>(
-                        new PointLightRayCost(rays[i].origin_m, rays[i].dir, 1.0 / rays[i].sigma_rad)))
+                    new ceres::AutoDiffCostFunction<PointLightRayCost, 3, 3>(new PointLightRayCost(
+                        rays[i].origin_m, rays[i].dir, 1.0 / rays[i].sigma_rad)))
               : new ceres::AutoDiffCostFunction<DirectionalLightRayCost, 3, 3>(
                     new DirectionalLightRayCost(rays[i].dir, 1.0 / rays[i].sigma_rad));
     // Residuals in units of the ray's sigma (the chord is the angle, for small angles).
@@ -166,11 +168,12 @@ LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::Aligne
     in = Inliers(rays, taken, light, max_angle);
     const double support = SupportOf(rays, taken, light, max_angle);
     const double needed = out.lights.empty()
-        ? static_cast<double>(o.min_rays)
-        : std::max<double>(o.min_rays, o.min_share_of_first * first_support);
+                              ? static_cast<double>(o.min_rays)
+                              : std::max<double>(o.min_rays, o.min_share_of_first * first_support);
     if (support < needed) break;
     if (out.lights.empty()) first_support = support;
-    if (light.type == LightType::kPoint && !scene.isEmpty() && scene.contains(light.position_m)) break;
+    if (light.type == LightType::kPoint && !scene.isEmpty() && scene.contains(light.position_m))
+      break;
     std::vector<double> angles;
     for (size_t i : in) angles.push_back(AngleTo(rays[i], light) / kDegToRad);
     // The light's noisy tail (rays within kTailFactor times the inlier angle) is its own too:

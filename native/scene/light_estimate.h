@@ -14,10 +14,9 @@
 // chance alignment and ends the search.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <span>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "appearance/global_appearance.h"  // LightType
 #include "scene/light_rays.h"
@@ -47,14 +46,15 @@ struct LightEstimateOptions {
   // A further light needs at least this share of the first light's support: a second real light
   // lights a comparable part of the scene, a chance alignment of stray peaks does not.
   double min_share_of_first = 0.3;
-  int hypotheses = 2048;        // ray pairs tried per light (all of them, when fewer)
+  int hypotheses = 2048;               // ray pairs tried per light (all of them, when fewer)
   double directional_distance = 20.0;  // in scene radii
-  uint32_t seed = 1;            // deterministic
+  uint32_t seed = 1;                   // deterministic
 };
 
 struct LightEstimate {
   std::vector<EstimatedLight> lights;
-  std::vector<int> ray_light;   // per ray: the light whose cone (3 x the inlier bound) holds it, or -1
+  std::vector<int>
+      ray_light;  // per ray: the light whose cone (3 x the inlier bound) holds it, or -1
 };
 
 LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::AlignedBox3d& scene,

@@ -3,11 +3,10 @@
 // reflecting it back about the leaf's normal points from the leaf towards the light.
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "appearance/phong_lobe.h"
 #include "appearance/specular_lobe.h"  // Reflect
@@ -39,7 +38,6 @@ inline constexpr double kMinPeakCosToNormal = 0.05;
 // The share of the off-specular shift (tan(theta) / n) taken back before reflecting a peak; see
 // light_rays.cc for the measurement that chose it.
 inline constexpr double kOffSpecularShare = 0.5;
-
 
 // One ray per fitted lobe whose centre lies on the normal's side (and whose reflection does too)
 // and whose peak stands at least `min_peak` (linear radiance) above the background.

@@ -1,10 +1,10 @@
 #include "scene/light_refine.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
-
-#include <ceres/ceres.h>
 
 namespace lumitree {
 namespace {
@@ -27,7 +27,8 @@ LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, 
   double x[3], size[1];
   for (int c = 0; c < 3; ++c) x[c] = point ? start.position_m[c] : start.direction[c];
   if (point) {
-    size[0] = start.radius_m > 0.0f ? start.radius_m : std::sin(kStartAngularRadiusRad) * distance_m;
+    size[0] =
+        start.radius_m > 0.0f ? start.radius_m : std::sin(kStartAngularRadiusRad) * distance_m;
   } else {
     size[0] = start.angular_radius_rad > 0.0f ? start.angular_radius_rad : kStartAngularRadiusRad;
   }
@@ -81,7 +82,8 @@ LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, 
   for (const auto& l : lobe) {
     for (double v : l) finite = finite && std::isfinite(v);
   }
-  if (!finite || !summary.IsSolutionUsable() || !(summary.final_cost < summary.initial_cost)) return out;
+  if (!finite || !summary.IsSolutionUsable() || !(summary.final_cost < summary.initial_cost))
+    return out;
   out.refined = true;
   if (point) {
     out.light.position_m = Eigen::Vector3f(x[0], x[1], x[2]);

@@ -17,17 +17,16 @@
 // not call for it.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <span>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "scene/material_fit.h"
 
 namespace lumitree {
 
 struct LightRefineOptions {
-  double min_exponent = 300.0;   // Phong half-width 3.9 deg and less
+  double min_exponent = 300.0;  // Phong half-width 3.9 deg and less
   size_t max_samples = 5000;
   int max_iterations = 100;
   // The position may move at most this share of the light's distance to the scene, and the

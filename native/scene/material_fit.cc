@@ -1,9 +1,9 @@
 #include "scene/material_fit.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <ceres/ceres.h>
 
 #include "scene/specular_cost.h"
 
@@ -30,7 +30,8 @@ void BoundSpecularLobe(ceres::Problem* problem, double* log_exponent, double* sp
 }
 
 std::vector<MaterialSample> PickMaterialSamples(const LightField& lf, const MaterialFitInput& in,
-                                                std::span<const size_t> leaves, size_t max_samples) {
+                                                std::span<const size_t> leaves,
+                                                size_t max_samples) {
   std::vector<MaterialSample> candidates, others;
   for (size_t i : leaves) {
     if (in.visible_lights[i] == 0) continue;
@@ -42,7 +43,8 @@ std::vector<MaterialSample> PickMaterialSamples(const LightField& lf, const Mate
   std::vector<MaterialSample> picks = candidates;
   if (picks.size() > max_samples) {
     std::vector<MaterialSample> thinned;
-    for (size_t k = 0; k < max_samples; ++k) thinned.push_back(picks[k * picks.size() / max_samples]);
+    for (size_t k = 0; k < max_samples; ++k)
+      thinned.push_back(picks[k * picks.size() / max_samples]);
     picks = std::move(thinned);
   }
   const size_t room = max_samples > picks.size() ? max_samples - picks.size() : 0;
@@ -56,7 +58,8 @@ std::vector<LitDirection> LitDirections(const MaterialFitInput& in, size_t leaf,
   for (size_t k = 0; k < in.lights.size(); ++k) {
     if (static_cast<int>(k) == except || !(in.visible_lights[leaf] & (1u << k))) continue;
     const Eigen::Vector3f p = in.position_m[leaf];
-    out.push_back({in.lights[k].DirectionFrom(p).cast<double>(), in.lights[k].AngularRadiusFrom(p)});
+    out.push_back(
+        {in.lights[k].DirectionFrom(p).cast<double>(), in.lights[k].AngularRadiusFrom(p)});
   }
   return out;
 }

@@ -22,8 +22,8 @@ namespace lumitree {
 
 struct MaterialFitOptions {
   LobeShape shape = LobeShape::kPhong;
-  size_t max_samples = 20000;     // per material: all highlight candidates, then a stride of the rest
-  size_t min_lobe_leaves = 3;     // leaves with a per-point lobe needed to try a fit
+  size_t max_samples = 20000;  // per material: all highlight candidates, then a stride of the rest
+  size_t min_lobe_leaves = 3;  // leaves with a per-point lobe needed to try a fit
   int max_iterations = 100;
 };
 

@@ -29,7 +29,8 @@ MaterialClusters ClusterMaterials(const Octree& octree, std::span<const Eigen::V
   const size_t n = octree.leaf_count();
   UnionFind uf(n);
   std::vector<bool> usable(n);
-  for (size_t i = 0; i < n; ++i) usable[i] = rgb[i].allFinite() && Brightness(rgb[i]) >= o.min_brightness;
+  for (size_t i = 0; i < n; ++i)
+    usable[i] = rgb[i].allFinite() && Brightness(rgb[i]) >= o.min_brightness;
   auto agree = [&](size_t a, size_t b) {
     const double ba = Brightness(rgb[a]), bb = Brightness(rgb[b]);
     if (std::max(ba, bb) > o.max_brightness_ratio * std::min(ba, bb)) return false;

@@ -6,10 +6,9 @@
 // at the edge of an object its colour jumps, and the union stops.
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "appearance/global_appearance.h"
 #include "lightfield/octree.h"
@@ -27,12 +26,13 @@ struct MaterialOptions {
 inline constexpr uint16_t kNoMaterialIndex = GlobalAppearance::kNoMaterial;
 
 struct MaterialClusters {
-  std::vector<uint16_t> leaf_material;  // index, or kNoMaterialIndex
+  std::vector<uint16_t> leaf_material;    // index, or kNoMaterialIndex
   std::vector<Eigen::Vector3f> mean_rgb;  // per material
   std::vector<size_t> leaves;             // per material
 };
 
-MaterialClusters ClusterMaterials(const Octree& octree, std::span<const Eigen::Vector3f> diffuse_rgb,
+MaterialClusters ClusterMaterials(const Octree& octree,
+                                  std::span<const Eigen::Vector3f> diffuse_rgb,
                                   const MaterialOptions& options);
 
 }  // namespace lumitree

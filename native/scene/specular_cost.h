@@ -10,12 +10,11 @@
 // adds one light's position or direction and its size.
 #pragma once
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "appearance/global_appearance.h"
 #include "appearance/specular_lobe.h"
@@ -41,8 +40,8 @@ void CompressedResidual(const Eigen::Vector3d& observed, const Eigen::Vector3d& 
 
 // The summed falloff of lights held fixed.
 template <typename T>
-T FixedLightsFalloff(LobeShape shape, const T* n, const T* v, const std::vector<LitDirection>& lights,
-                     const T& exponent) {
+T FixedLightsFalloff(LobeShape shape, const T* n, const T* v,
+                     const std::vector<LitDirection>& lights, const T& exponent) {
   T falloff(0.0);
   for (const LitDirection& l : lights) {
     const T lt[3] = {T(l.to_light.x()), T(l.to_light.y()), T(l.to_light.z())};
@@ -52,11 +51,15 @@ T FixedLightsFalloff(LobeShape shape, const T* n, const T* v, const std::vector<
 }
 
 struct SpecularSampleCost {
-  SpecularSampleCost(LobeShape shape, const Eigen::Vector3d& normal, std::vector<LitDirection> lights,
-                     const Eigen::Vector3d& to_camera, const Eigen::Vector3d& background,
-                     const Eigen::Vector3d& observed)
-      : shape(shape), normal(normal), lights(std::move(lights)), to_camera(to_camera),
-        background(background), observed(observed) {}
+  SpecularSampleCost(LobeShape shape, const Eigen::Vector3d& normal,
+                     std::vector<LitDirection> lights, const Eigen::Vector3d& to_camera,
+                     const Eigen::Vector3d& background, const Eigen::Vector3d& observed)
+      : shape(shape),
+        normal(normal),
+        lights(std::move(lights)),
+        to_camera(to_camera),
+        background(background),
+        observed(observed) {}
 
   template <typename T>
   bool operator()(const T* log_exponent, const T* specular_rgb, T* r) const {
@@ -82,8 +85,13 @@ struct LightSampleCost {
                   const Eigen::Vector3d& normal, std::vector<LitDirection> other_lights,
                   const Eigen::Vector3d& to_camera, const Eigen::Vector3d& background,
                   const Eigen::Vector3d& observed)
-      : shape(shape), type(type), position_m(position_m), normal(normal),
-        other_lights(std::move(other_lights)), to_camera(to_camera), background(background),
+      : shape(shape),
+        type(type),
+        position_m(position_m),
+        normal(normal),
+        other_lights(std::move(other_lights)),
+        to_camera(to_camera),
+        background(background),
         observed(observed) {}
 
   template <typename T>
@@ -93,7 +101,8 @@ struct LightSampleCost {
     using std::exp;
     using std::sqrt;
     T d[3];
-    for (int c = 0; c < 3; ++c) d[c] = type == LightType::kPoint ? light[c] - T(position_m[c]) : light[c];
+    for (int c = 0; c < 3; ++c)
+      d[c] = type == LightType::kPoint ? light[c] - T(position_m[c]) : light[c];
     const T len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     if (!(len > T(1e-9))) return false;
     const T l[3] = {d[0] / len, d[1] / len, d[2] / len};
@@ -104,8 +113,8 @@ struct LightSampleCost {
     const T n[3] = {T(normal.x()), T(normal.y()), T(normal.z())};
     const T v[3] = {T(to_camera.x()), T(to_camera.y()), T(to_camera.z())};
     const T exponent = exp(log_exponent[0]);
-    const T falloff =
-        SpecularFalloff(shape, n, l, v, exponent, beta) + FixedLightsFalloff(shape, n, v, other_lights, exponent);
+    const T falloff = SpecularFalloff(shape, n, l, v, exponent, beta) +
+                      FixedLightsFalloff(shape, n, v, other_lights, exponent);
     CompressedResidual(observed, background, specular_rgb, falloff, r);
     return true;
   }

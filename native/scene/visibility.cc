@@ -1,8 +1,7 @@
 #include "scene/visibility.h"
 
-#include <algorithm>
-
 #include <Eigen/Geometry>
+#include <algorithm>
 
 #include "util/parallel.h"
 
@@ -10,8 +9,7 @@ namespace lumitree {
 
 std::vector<uint8_t> LightVisibility(const Octree& octree, std::span<const Eigen::Vector3f> pos,
                                      std::span<const Eigen::Vector3f> normal,
-                                     std::span<const SceneLight> lights,
-                                     const VisibilityOptions& o,
+                                     std::span<const SceneLight> lights, const VisibilityOptions& o,
                                      const std::vector<bool>& wanted) {
   std::vector<uint8_t> mask(pos.size(), 0);
   Eigen::AlignedBox3d occupied;
@@ -63,8 +61,8 @@ std::vector<uint8_t> LightVisibility(const Octree& octree, std::span<const Eigen
   return mask;
 }
 
-std::vector<SceneLight> KeepLights(std::span<const SceneLight> lights, const std::vector<bool>& keep,
-                                   std::vector<uint8_t>* masks) {
+std::vector<SceneLight> KeepLights(std::span<const SceneLight> lights,
+                                   const std::vector<bool>& keep, std::vector<uint8_t>* masks) {
   std::vector<SceneLight> kept;
   std::vector<int> new_index(lights.size(), -1);
   for (size_t k = 0; k < lights.size(); ++k) {
@@ -75,7 +73,8 @@ std::vector<SceneLight> KeepLights(std::span<const SceneLight> lights, const std
   for (uint8_t& mask : *masks) {
     uint8_t remapped = 0;
     for (size_t k = 0; k < lights.size(); ++k) {
-      if (new_index[k] >= 0 && ((mask >> k) & 1u)) remapped |= static_cast<uint8_t>(1u << new_index[k]);
+      if (new_index[k] >= 0 && ((mask >> k) & 1u))
+        remapped |= static_cast<uint8_t>(1u << new_index[k]);
     }
     mask = remapped;
   }

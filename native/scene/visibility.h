@@ -5,10 +5,9 @@
 // 8-leaf blocks it steps 4 leaves at a time, which can clip a block's corner.
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "appearance/global_appearance.h"
 #include "lightfield/octree.h"
@@ -33,7 +32,7 @@ std::vector<uint8_t> LightVisibility(const Octree& octree,
 
 // Keeps the lights with `keep[k]` and renumbers the visibility bits to match: bit k of each mask
 // moves to the kept light's new index, and the bits of dropped lights go. Returns the kept lights.
-std::vector<SceneLight> KeepLights(std::span<const SceneLight> lights, const std::vector<bool>& keep,
-                                   std::vector<uint8_t>* masks);
+std::vector<SceneLight> KeepLights(std::span<const SceneLight> lights,
+                                   const std::vector<bool>& keep, std::vector<uint8_t>* masks);
 
 }  // namespace lumitree

@@ -14,7 +14,9 @@ void Progress::SetEnabled(bool enabled) { g_enabled = enabled; }
 bool Progress::Enabled() { return g_enabled; }
 
 Progress::Progress(std::string label, size_t total, bool enabled)
-    : label_(std::move(label)), total_(total), enabled_(enabled && g_enabled),
+    : label_(std::move(label)),
+      total_(total),
+      enabled_(enabled && g_enabled),
       tty_(::isatty(STDERR_FILENO) != 0) {}
 
 Progress::~Progress() { Done(); }

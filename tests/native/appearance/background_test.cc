@@ -75,10 +75,11 @@ TEST(Background, RobustEstimatorWinsOnAntiAliasingOutliersAndHighlights) {
   EXPECT_NEAR(clean.robust_error, clean.seed_error, 0.001);
   RecordProperty("seed_error_aa", std::to_string(aa.seed_error));
   RecordProperty("robust_error_aa", std::to_string(aa.robust_error));
-  std::printf("background error, 10%% AA: seed %.4f robust %.4f; +20%% highlight: seed %.4f "
-              "robust %.4f; clean: seed %.4f robust %.4f\n",
-              aa.seed_error, aa.robust_error, both.seed_error, both.robust_error,
-              clean.seed_error, clean.robust_error);
+  std::printf(
+      "background error, 10%% AA: seed %.4f robust %.4f; +20%% highlight: seed %.4f "
+      "robust %.4f; clean: seed %.4f robust %.4f\n",
+      aa.seed_error, aa.robust_error, both.seed_error, both.robust_error, clean.seed_error,
+      clean.robust_error);
 }
 
 }  // namespace

@@ -65,7 +65,8 @@ TEST(DiscFalloff, FlatOverTheDiscThenThePhongBellFromItsEdge) {
   }
   for (double theta : {b + 0.001, b + 0.01, 1.0, 2.0}) {
     // n = 1e4 turns rounding in the cosine into ~1e-12 (n x 1e-16).
-    EXPECT_NEAR(DiscFalloff(std::cos(theta), n, beta), PhongFalloff(std::cos(theta - b), n), 1e-10) << theta;
+    EXPECT_NEAR(DiscFalloff(std::cos(theta), n, beta), PhongFalloff(std::cos(theta - b), n), 1e-10)
+        << theta;
   }
   // Continuous at the edge, the point light at beta = 0, and finite at the poles of c.
   EXPECT_NEAR(DiscFalloff(std::cos(b + 1e-9), n, beta), 1.0, 1e-6);
@@ -82,7 +83,8 @@ TEST(DiscFalloff, ABroadLobeStaysABell) {
   const double beta = 0.05, n = 10.0;
   EXPECT_LT(FlatTopRad(beta, n), 0.03 * beta);
   for (double theta : {0.0, 0.1, 0.5, 1.0}) {
-    EXPECT_NEAR(DiscFalloff(std::cos(theta), n, beta), PhongFalloff(std::cos(theta), n), 3e-3) << theta;
+    EXPECT_NEAR(DiscFalloff(std::cos(theta), n, beta), PhongFalloff(std::cos(theta), n), 3e-3)
+        << theta;
   }
 }
 
@@ -127,7 +129,8 @@ TEST(OctahedralNormals, RoundTripWithinATenthOfAMilliradian) {
   double worst = 0.0;
   for (int i = 0; i < 2000; ++i) {
     const double z = -1.0 + 2.0 * (i + 0.5) / 2000, phi = 2.399963 * i;
-    const Eigen::Vector3f v(std::sqrt(1 - z * z) * std::cos(phi), std::sqrt(1 - z * z) * std::sin(phi), z);
+    const Eigen::Vector3f v(std::sqrt(1 - z * z) * std::cos(phi),
+                            std::sqrt(1 - z * z) * std::sin(phi), z);
     const Eigen::Vector3f back = DecodeOctahedral(EncodeOctahedral(v));
     worst = std::max(worst, static_cast<double>((back - v.normalized()).norm()));  // ~ the angle
   }

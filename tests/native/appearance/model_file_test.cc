@@ -10,8 +10,8 @@
 #include "appearance/global_appearance.h"
 #include "appearance/intuitive_appearance.h"
 #include "appearance/lobe_appearance.h"
-#include "appearance/sh_appearance.h"
 #include "appearance/raw_appearance.h"
+#include "appearance/sh_appearance.h"
 
 namespace lumitree {
 namespace {
@@ -63,7 +63,8 @@ std::string ReadAll(const std::filesystem::path& p) {
 }
 
 void WriteAll(const std::filesystem::path& p, const std::string& bytes) {
-  std::ofstream(p, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(p, std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 TEST(ModelFile, RawRoundTripRendersIdentically) {
@@ -79,7 +80,8 @@ TEST(ModelFile, RawRoundTripRendersIdentically) {
   const Eigen::Vector3d dirs[] = {{0, 0, 1}, {1, 0, 0.2}, {-0.3, 0.5, 0.8}};
   for (size_t i = 0; i < m.leaf_count(); ++i) {
     EXPECT_EQ(back->position_m[i], m.position_m[i]);
-    for (const auto& d : dirs) EXPECT_EQ(back->Radiance(i, d.normalized()), m.Radiance(i, d.normalized()));
+    for (const auto& d : dirs)
+      EXPECT_EQ(back->Radiance(i, d.normalized()), m.Radiance(i, d.normalized()));
     EXPECT_EQ(back->surfels.normal(i), m.surfels.normal(i));
     EXPECT_EQ(back->surfels.extent_m(i), m.surfels.extent_m(i));
     EXPECT_EQ(back->surfels.basis(i).u, m.surfels.basis(i).u);
@@ -101,7 +103,8 @@ TEST(ModelFile, DiffuseRoundTrip) {
   EXPECT_EQ(back->Radiance(3, Eigen::Vector3d::UnitZ()), m.background_rgb[3]);
   // Per leaf the common 24 bytes and a 9-byte surfel; one byte of colour-term bits; two
   // 12-byte colour terms.
-  EXPECT_EQ(std::filesystem::file_size(path), kModelFixedBytes + 5 * (kCommonBytesPerLeaf + 9) + 1 + 2 * 12);
+  EXPECT_EQ(std::filesystem::file_size(path),
+            kModelFixedBytes + 5 * (kCommonBytesPerLeaf + 9) + 1 + 2 * 12);
   std::filesystem::remove(path);
 }
 
@@ -115,7 +118,7 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
   point.position_m = Eigen::Vector3f(2.0f, -3.0f, 4.0f);
   sun.type = LightType::kDirectional;
   sun.direction = Eigen::Vector3f(0.0f, 0.6f, 0.8f);
-  point.radius_m = 0.3f;             // lights with a size: the flat-topped lobe
+  point.radius_m = 0.3f;  // lights with a size: the flat-topped lobe
   sun.angular_radius_rad = 0.0047f;
   SceneMaterial phong, blinn;
   phong.specular_rgb = Eigen::Vector3f(0.5f, 0.4f, 0.3f);
@@ -123,10 +126,12 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
   blinn.specular_rgb = Eigen::Vector3f(0.2f, 0.2f, 0.9f);
   blinn.exponent = 4000.0f;
   blinn.shape = LobeShape::kBlinnPhong;
-  auto global = std::make_unique<GlobalAppearance>(Method::kGlobal, std::vector<SceneLight>{point, sun},
-                                                   std::vector<SceneMaterial>{phong, blinn}, false);
-  auto hybrid = std::make_unique<GlobalAppearance>(Method::kAuto, std::vector<SceneLight>{point},
-                                                   std::vector<SceneMaterial>{phong, SceneMaterial{}}, true);
+  auto global =
+      std::make_unique<GlobalAppearance>(Method::kGlobal, std::vector<SceneLight>{point, sun},
+                                         std::vector<SceneMaterial>{phong, blinn}, false);
+  auto hybrid =
+      std::make_unique<GlobalAppearance>(Method::kAuto, std::vector<SceneLight>{point},
+                                         std::vector<SceneMaterial>{phong, SceneMaterial{}}, true);
   auto intuitive = std::make_unique<IntuitiveAppearance>();
   auto sh = std::make_unique<ShAppearance>(3);
   for (int leaf = 0; leaf < 5; ++leaf) {
@@ -141,7 +146,8 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
     lobes->AddLeaf(l);
     per_point_auto->AddLeaf(Eigen::Vector3f::UnitZ(), GlobalAppearance::kNoMaterial, 0, l);
     const Eigen::Vector3f normal = Eigen::Vector3f(0.3f * leaf - 0.5f, 0.1f, 1.0f).normalized();
-    global->AddLeaf(normal, leaf == 4 ? GlobalAppearance::kNoMaterial : static_cast<uint16_t>(leaf % 2),
+    global->AddLeaf(normal,
+                    leaf == 4 ? GlobalAppearance::kNoMaterial : static_cast<uint16_t>(leaf % 2),
                     static_cast<uint8_t>(leaf % 4), l);
     hybrid->AddLeaf(normal, static_cast<uint16_t>(leaf % 2), 1, l);
     if (leaf % 2) {
@@ -164,7 +170,8 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
     m.method = a->method();
     m.appearance = std::move(a);
     m.appearance->AttachPositions(m.position_m);
-    const auto path = TempPath(std::string(MethodName(m.method)) + std::to_string(m.appearance->PayloadBytes()) + ".lumitree");
+    const auto path = TempPath(std::string(MethodName(m.method)) +
+                               std::to_string(m.appearance->PayloadBytes()) + ".lumitree");
     ASSERT_TRUE(WriteModel(path, m).ok());
     EXPECT_EQ(std::filesystem::file_size(path), ModelFileBytes(m));
     auto back = ReadModel(path);

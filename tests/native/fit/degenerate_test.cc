@@ -4,10 +4,10 @@
 #include <cmath>
 #include <random>
 
+#include "appearance/sh_basis.h"
 #include "fit/intuitive_fit.h"
 #include "fit/phong_fit.h"
 #include "fit/sh_fit.h"
-#include "appearance/sh_basis.h"
 #include "synthetic_leaf.h"
 
 namespace lumitree {
@@ -17,7 +17,8 @@ using testing::Lobe;
 using testing::Polar;
 using testing::SyntheticLeaf;
 
-LeafObservations FromColours(const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& dir_rgb) {
+LeafObservations FromColours(
+    const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& dir_rgb) {
   LeafObservations leaf;
   leaf.element_size = 2.0 / 64;
   const DirectionFrame frame;
@@ -41,7 +42,8 @@ void ExpectSane(const LeafObservations& leaf, const char* what) {
     EXPECT_GE(r.background.minCoeff(), 0.0) << what;
     EXPECT_LE(r.lobes.size(), 2u) << what;
     for (const auto& l : r.lobes) {
-      EXPECT_TRUE(l.rgb.allFinite() && l.centre_dir.allFinite() && std::isfinite(l.exponent)) << what;
+      EXPECT_TRUE(l.rgb.allFinite() && l.centre_dir.allFinite() && std::isfinite(l.exponent))
+          << what;
       EXPECT_NEAR(l.centre_dir.norm(), 1.0f, 1e-4f) << what;
       // Every test direction renders finite.
       for (const auto& o : leaf.obs) EXPECT_TRUE(l.Radiance(o.dir).allFinite()) << what;
@@ -81,7 +83,8 @@ TEST(DegenerateLeaves, AllSamplesEqualAndDuplicateDirections) {
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> same, dup;
   for (int k = 0; k < 30; ++k) {
     same.push_back({Polar(0.1 * k, 0.7 * k), {0.3, 0.3, 0.3}});
-    dup.push_back({Eigen::Vector3d::UnitX(), Eigen::Vector3d::Constant(0.1 + 0.02 * k)});  // one direction, many colours
+    dup.push_back({Eigen::Vector3d::UnitX(),
+                   Eigen::Vector3d::Constant(0.1 + 0.02 * k)});  // one direction, many colours
   }
   ExpectSane(FromColours(same), "all equal");
   EXPECT_TRUE(FitPhongLeaf(FromColours(same), {}, nullptr).lobes.empty());
@@ -94,7 +97,8 @@ TEST(DegenerateLeaves, LobeTheColourOfTheBackgroundAndGrazingCentre) {
   ExpectSane(s.Make(), "lobe colour = background");
   const PhongFitResult r = FitPhongLeaf(s.Make(), {}, nullptr);
   ASSERT_EQ(r.lobes.size(), 1u);
-  EXPECT_LT((r.lobes[0].rgb.cast<double>() - s.background).norm(), 0.02 * s.background.norm() + 0.01);
+  EXPECT_LT((r.lobes[0].rgb.cast<double>() - s.background).norm(),
+            0.02 * s.background.norm() + 0.01);
   SyntheticLeaf grazing;
   grazing.lobes.push_back(Lobe(Polar(M_PI / 2 - 0.01, 0.0), {0.5, 0.5, 0.5}, 200.0));
   ExpectSane(grazing.Make(), "centre at grazing");
@@ -126,7 +130,8 @@ TEST(AutoCriterion, DiffuseNoisyLeavesGetNoLobe) {
     with_lobes += !r.lobes.empty();
   }
   skipped = static_cast<int>(counters.skipped_flat.load());
-  std::printf("diffuse leaves with a lobe: %d / %d (fitted at all: %d)\n", with_lobes, leaves, leaves - skipped);
+  std::printf("diffuse leaves with a lobe: %d / %d (fitted at all: %d)\n", with_lobes, leaves,
+              leaves - skipped);
   EXPECT_LE(with_lobes, leaves / 100);
   // Most of them never reach Ceres: the cheap skip.
   EXPECT_GT(skipped, leaves * 9 / 10);

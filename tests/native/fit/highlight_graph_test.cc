@@ -17,11 +17,11 @@ std::vector<Eigen::Vector2d> Grid() {
 TEST(NeighbourGraph, NearestPerDiagonalRegion) {
   const auto g = BuildNeighbourGraph(Grid());
   const auto& centre = g.neighbours[12];  // (2, 2)
-  EXPECT_EQ(centre[0], 17);  // north (2, 3)
-  EXPECT_EQ(centre[1], 13);  // east
-  EXPECT_EQ(centre[2], 7);   // south
-  EXPECT_EQ(centre[3], 11);  // west
-  EXPECT_EQ(g.neighbours[0][2], -1);  // the corner has no south or west neighbour
+  EXPECT_EQ(centre[0], 17);               // north (2, 3)
+  EXPECT_EQ(centre[1], 13);               // east
+  EXPECT_EQ(centre[2], 7);                // south
+  EXPECT_EQ(centre[3], 11);               // west
+  EXPECT_EQ(g.neighbours[0][2], -1);      // the corner has no south or west neighbour
   EXPECT_EQ(g.neighbours[0][3], -1);
   // Off-grid points (the seed's fig. 2.5 elements are "a few pixels off"): still one per region.
   const auto h = BuildNeighbourGraph({{0, 0}, {0.2, 1.0}, {1.1, -0.3}, {-0.1, -0.9}, {-1.0, 0.4}});
@@ -33,7 +33,8 @@ TEST(FindPeaks, SinglePeakTwoPeaksAndPlateaus) {
   const auto g = BuildNeighbourGraph(grid);
   auto bump = [&](double cx, double cy) {
     std::vector<double> b;
-    for (const auto& p : grid) b.push_back(std::exp(-((p - Eigen::Vector2d(cx, cy)).squaredNorm())));
+    for (const auto& p : grid)
+      b.push_back(std::exp(-((p - Eigen::Vector2d(cx, cy)).squaredNorm())));
     return b;
   };
   EXPECT_EQ(FindPeaks(g, bump(2, 2), 1e-12), std::vector<int>{12});
@@ -57,7 +58,9 @@ TEST(FindPeaks, SinglePeakTwoPeaksAndPlateaus) {
   for (const auto& p : grid) slope.push_back(p.x() == 2 ? 1.0 : p.x() + 0.0 * p.y());
   slope[12] = slope[17] = slope[7] = 2.0;  // x = 2 column is a ridge of 1; make 3 members 2
   const auto ridge = FindPeaks(g, slope, 1e-12);
-  for (int v : ridge) EXPECT_TRUE(v == 7 || v == 12 || v == 17 || v == 24 || v == 19 || v == 14 || v == 9 || v == 4) << v;
+  for (int v : ridge)
+    EXPECT_TRUE(v == 7 || v == 12 || v == 17 || v == 24 || v == 19 || v == 14 || v == 9 || v == 4)
+        << v;
 }
 
 }  // namespace

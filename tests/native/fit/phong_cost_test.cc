@@ -73,7 +73,9 @@ template <int K>
 struct AsCost {
   LeafResiduals<K> f;
   template <typename T>
-  bool operator()(T const* const* p, T* r) const { return f(p[0], r); }
+  bool operator()(T const* const* p, T* r) const {
+    return f(p[0], r);
+  }
 };
 
 // Autodiff against numeric Jacobians: ceres::GradientChecker at relative precision 1e-6, and the
@@ -101,8 +103,8 @@ void ExpectGradientsMatch(const std::vector<PhongObservation>& obs,
   ceres::GradientChecker checker(&autodiff, no_manifolds, options);
   ceres::GradientChecker::ProbeResults results;
   EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << what << ": " << results.error_log;
-  ceres::DynamicNumericDiffCostFunction<AsCost<K>, ceres::RIDDERS> numeric(new AsCost<K>(adapter),
-                                                                          ceres::TAKE_OWNERSHIP, options);
+  ceres::DynamicNumericDiffCostFunction<AsCost<K>, ceres::RIDDERS> numeric(
+      new AsCost<K>(adapter), ceres::TAKE_OWNERSHIP, options);
   numeric.AddParameterBlock(LeafResiduals<K>::kParameters);
   numeric.SetNumResiduals(m);
   std::vector<double> ja(m * x.size()), jn(m * x.size()), ra(m), rn(m);
@@ -122,11 +124,13 @@ void ExpectGradientsMatch(const std::vector<PhongObservation>& obs,
   const double rel = 1e-15 * (1.0 + n_max);
   LeafCostFunction<K> analytic(adapter.f);
   ceres::GradientChecker analytic_checker(&analytic, no_manifolds, options);
-  EXPECT_TRUE(analytic_checker.Probe(params, 1e-6, &results)) << what << " (analytic): " << results.error_log;
+  EXPECT_TRUE(analytic_checker.Probe(params, 1e-6, &results))
+      << what << " (analytic): " << results.error_log;
   std::vector<double> jl(m * x.size()), rl(m);
   double* pl[1] = {jl.data()};
   ASSERT_TRUE(analytic.Evaluate(params, rl.data(), pl));
-  for (int k = 0; k < m; ++k) EXPECT_NEAR(rl[k], ra[k], rel * std::abs(ra[k]) + 1e-14) << what << ": residual " << k;
+  for (int k = 0; k < m; ++k)
+    EXPECT_NEAR(rl[k], ra[k], rel * std::abs(ra[k]) + 1e-14) << what << ": residual " << k;
   for (size_t k = 0; k < ja.size(); ++k) {
     EXPECT_NEAR(jl[k], ja[k], rel * std::abs(ja[k]) + 1e-14) << what << " (analytic): entry " << k;
   }

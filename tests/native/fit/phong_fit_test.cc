@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdio>
 
 #include "synthetic_leaf.h"
@@ -67,10 +67,9 @@ std::array<Category, 5> RunGrid(bool bic) {
   options.select_by_bic = bic;
   FitCounters counters;
   int cases = 0;
-  std::array<Category, 5> cats = {Category{"clean"}, Category{"noise 0.005"},
-                                  Category{"clipped at 70% of the peak"},
-                                  Category{"centre outside the samples"},
-                                  Category{"two lobes (all kinds)"}};
+  std::array<Category, 5> cats = {
+      Category{"clean"}, Category{"noise 0.005"}, Category{"clipped at 70% of the peak"},
+      Category{"centre outside the samples"}, Category{"two lobes (all kinds)"}};
   for (double n : {1.0, 10.0, 100.0, 1000.0, 10000.0}) {
     for (int where = 0; where < 3; ++where) {  // on the axis, near 90 deg, centre outside samples
       for (int lobes = 1; lobes <= 2; ++lobes) {
@@ -79,7 +78,8 @@ std::array<Category, 5> RunGrid(bool bic) {
             for (int clipped = 0; clipped < 2; ++clipped) {
               if (n == 1.0 && lobes == 2) continue;  // two cos^1 lobes are one broad lobe
               SyntheticLeaf s;
-              const Eigen::Vector3d rgb = colour ? Eigen::Vector3d(0.9, 0.3, 0.2) : Eigen::Vector3d(0.6, 0.6, 0.6);
+              const Eigen::Vector3d rgb =
+                  colour ? Eigen::Vector3d(0.9, 0.3, 0.2) : Eigen::Vector3d(0.6, 0.6, 0.6);
               const double polar = where == 1 ? 1.4 : 0.0;  // 80 deg
               s.lobes.push_back(Lobe(Polar(polar, 0.3), rgb, n));
               if (lobes == 2) s.lobes.push_back(Lobe(Polar(polar + 0.9, 2.5), 0.5 * rgb, n));
@@ -95,12 +95,17 @@ std::array<Category, 5> RunGrid(bool bic) {
                 EXPECT_GE(l.exponent, 1.0f);
                 EXPECT_LE(l.exponent, 2e4f);
               }
-              Category& c = lobes == 2 ? cats[4] : where == 2 ? cats[3] : clipped ? cats[2] : noisy ? cats[1] : cats[0];
+              Category& c = lobes == 2   ? cats[4]
+                            : where == 2 ? cats[3]
+                            : clipped    ? cats[2]
+                            : noisy      ? cats[1]
+                                         : cats[0];
               ++c.total;
               const Errors e = Compare(s.lobes, r);
               if (r.lobes.size() != s.lobes.size()) {  // a diagnostic line
-                std::printf("  miss: n %g where %d lobes %d colour %d noisy %d clipped %d: found %zu\n",
-                            n, where, lobes, colour, noisy, clipped, r.lobes.size());
+                std::printf(
+                    "  miss: n %g where %d lobes %d colour %d noisy %d clipped %d: found %zu\n", n,
+                    where, lobes, colour, noisy, clipped, r.lobes.size());
                 continue;
               }
               ++c.count_right;
@@ -114,11 +119,14 @@ std::array<Category, 5> RunGrid(bool bic) {
     }
   }
   std::printf("%s: %llu solves, %llu bounded, %llu fallbacks\n", bic ? "auto" : "phong",
-              (unsigned long long)counters.solves.load(), (unsigned long long)counters.bounded_solves.load(),
+              (unsigned long long)counters.solves.load(),
+              (unsigned long long)counters.bounded_solves.load(),
               (unsigned long long)counters.fallbacks.load());
   for (const Category& c : cats) {
-    std::printf("  %-28s lobe count right %d/%d; worst centre %.3f half-widths, |log n| %.3f, colour %.3f\n",
-                c.name, c.count_right, c.total, c.worst.angle_hw, c.worst.log_n, c.worst.colour_rel);
+    std::printf(
+        "  %-28s lobe count right %d/%d; worst centre %.3f half-widths, |log n| %.3f, colour "
+        "%.3f\n",
+        c.name, c.count_right, c.total, c.worst.angle_hw, c.worst.log_n, c.worst.colour_rel);
   }
   return cats;
 }

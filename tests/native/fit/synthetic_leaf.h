@@ -48,7 +48,8 @@ struct SyntheticLeaf {
         }
       }
     }
-    for (int k = 0; k < sparse; ++k) dirs.push_back(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized());
+    for (int k = 0; k < sparse; ++k)
+      dirs.push_back(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized());
     LeafObservations leaf;
     leaf.element_size = 2.0 / 64;
     const DirectionFrame seed_frame;

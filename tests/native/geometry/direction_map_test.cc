@@ -21,7 +21,8 @@ double AngleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 TEST(DirectionFrame, PoleMapsToCentreAndBack) {
   const DirectionFrame f;
   EXPECT_EQ(f.ToDisk(Eigen::Vector3d::UnitZ()), Eigen::Vector2d::Zero());
-  EXPECT_NEAR(AngleBetween(f.FromDisk(Eigen::Vector2d::Zero()), Eigen::Vector3d::UnitZ()), 0.0, 1e-15);
+  EXPECT_NEAR(AngleBetween(f.FromDisk(Eigen::Vector2d::Zero()), Eigen::Vector3d::UnitZ()), 0.0,
+              1e-15);
   // Just off the pole: no NaN, distance equals polar angle / pi.
   const Eigen::Vector3d tiny = Spherical(1e-12, 2.0);
   const Eigen::Vector2d d = f.ToDisk(tiny);

@@ -52,15 +52,20 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"version", [](nlohmann::json& d) { d["lumitree"]["format_version"] = 7; },
                 "lumitree.format_version"},
         BadCase{"nolumitree", [](nlohmann::json& d) { d.erase("lumitree"); }, "lumitree"},
-        BadCase{"notrain", [](nlohmann::json& d) { for (auto& f : d["frames"]) f["split"] = "test"; },
+        BadCase{"notrain",
+                [](nlohmann::json& d) {
+                  for (auto& f : d["frames"]) f["split"] = "test";
+                },
                 "no train views"},
-        BadCase{"nanmatrix", [](nlohmann::json& d) { d["frames"][1]["transform_matrix"][0][3] = nullptr; },
+        BadCase{"nanmatrix",
+                [](nlohmann::json& d) { d["frames"][1]["transform_matrix"][0][3] = nullptr; },
                 "frames[1].transform_matrix[0][3]"},
         BadCase{"scaled", [](nlohmann::json& d) { d["frames"][0]["transform_matrix"][0][0] = 2.0; },
                 "frames[0].transform_matrix"},
         BadCase{"nofocal", [](nlohmann::json& d) { d.erase("fl_x"); }, "fl_x"},
         BadCase{"width", [](nlohmann::json& d) { d["w"] = 0; }, "w:"},
-        BadCase{"split", [](nlohmann::json& d) { d["frames"][0]["split"] = "val"; }, "frames[0].split"}),
+        BadCase{"split", [](nlohmann::json& d) { d["frames"][0]["split"] = "val"; },
+                "frames[0].split"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(LoadDataset, MissingAndMalformedFiles) {
@@ -68,7 +73,7 @@ TEST(LoadDataset, MissingAndMalformedFiles) {
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.message().find("/nonexistent/lumitree/dataset"), std::string::npos);
   const auto dir = FreshDir("malformed");
-  EXPECT_FALSE(LoadDataset(dir).ok());  // folder without transforms.json
+  EXPECT_FALSE(LoadDataset(dir).ok());                       // folder without transforms.json
   std::ofstream(dir / "transforms.json") << "{\"w\": NaN}";  // Python's json writes NaN like this
   auto bad = LoadDataset(dir);
   ASSERT_FALSE(bad.ok());

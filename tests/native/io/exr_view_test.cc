@@ -34,11 +34,16 @@ TEST(ReadViewExr, FindsChannelsBySuffixWhateverTheLayerName) {
 TEST(ReadViewExr, ErrorsNameTheFileAndTheChannel) {
   const auto dir = FreshDir("exr_bad");
   // Missing depth / alpha.
-  WriteExr(dir / "nodepth.exr", 2, 2, {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B", "ViewLayer.Combined.A"});
+  WriteExr(dir / "nodepth.exr", 2, 2,
+           {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B",
+            "ViewLayer.Combined.A"});
   auto r = ReadViewExr(dir / "nodepth.exr", {}, 2, 2);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.message().find("nodepth.exr: channel Depth.Z: missing"), std::string::npos) << r.message();
-  WriteExr(dir / "noalpha.exr", 2, 2, {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B", "ViewLayer.Depth.Z"});
+  EXPECT_NE(r.message().find("nodepth.exr: channel Depth.Z: missing"), std::string::npos)
+      << r.message();
+  WriteExr(dir / "noalpha.exr", 2, 2,
+           {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B",
+            "ViewLayer.Depth.Z"});
   r = ReadViewExr(dir / "noalpha.exr", {}, 2, 2);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.message().find("Combined.A: missing"), std::string::npos) << r.message();
@@ -65,7 +70,8 @@ TEST(ReadViewExr, ErrorsNameTheFileAndTheChannel) {
   std::ifstream in(dir / "full.exr", std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), {});
   for (size_t cut : {size_t{10}, bytes.size() / 2, bytes.size() - 8}) {
-    std::ofstream(dir / "cut.exr", std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(cut));
+    std::ofstream(dir / "cut.exr", std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(cut));
     r = ReadViewExr(dir / "cut.exr", {}, 64, 64);
     ASSERT_FALSE(r.ok()) << cut;
     EXPECT_NE(r.message().find("cut.exr"), std::string::npos) << r.message();

@@ -6,10 +6,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace lumitree::testing {
 
@@ -55,11 +54,11 @@ inline void WriteExr(const std::filesystem::path& path, int w, int h,
 }
 
 inline const std::vector<std::string> kViewChannels = {
-    "ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B",
-    "ViewLayer.Combined.A", "ViewLayer.Depth.Z"};
+    "ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B", "ViewLayer.Combined.A",
+    "ViewLayer.Depth.Z"};
 
 inline nlohmann::json Transforms(int w, int h, int frames) {
-  nlohmann::json doc = {{"w", w}, {"h", h}, {"fl_x", 4.0}, {"fl_y", 4.0},
+  nlohmann::json doc = {{"w", w},        {"h", h},        {"fl_x", 4.0},          {"fl_y", 4.0},
                         {"cx", w / 2.0}, {"cy", h / 2.0}, {"camera_angle_x", 1.0}};
   doc["lumitree"] = {{"format_version", 1},
                      {"depth", {{"semantics", "planar"}, {"background_sentinel", 1e10}}},

@@ -11,10 +11,10 @@ LightFieldSample Sample(const Eigen::Vector3d& dir, float value) {
 
 TEST(DirectionQuadtree, AveragesSamplesOfOneElementAndSortsInZOrder) {
   const DirectionFrame frame;
-  std::vector<LightFieldSample> s = {
-      Sample({0.0, 0.0, 1.0}, 1.0f), Sample({1e-4, 0.0, 1.0}, 3.0f),  // same element (centre)
-      Sample({1.0, 0.0, 0.0}, 5.0f),                                  // horizon, azimuth 0
-      Sample({-1.0, 0.0, 0.0}, 7.0f)};                                // horizon, azimuth pi
+  std::vector<LightFieldSample> s = {Sample({0.0, 0.0, 1.0}, 1.0f),
+                                     Sample({1e-4, 0.0, 1.0}, 3.0f),   // same element (centre)
+                                     Sample({1.0, 0.0, 0.0}, 5.0f),    // horizon, azimuth 0
+                                     Sample({-1.0, 0.0, 0.0}, 7.0f)};  // horizon, azimuth pi
   const auto q = DirectionQuadtree::Build(s, frame, 8);
   ASSERT_EQ(q.elements().size(), 3u);
   size_t total = 0;

@@ -1,11 +1,11 @@
 #include "lightfield/leaf_normals.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace lumitree {
 namespace {
@@ -67,14 +67,14 @@ double Percentile(std::vector<double> v, double q) {
 Binned Sphere(double voxel_m, double depth_noise_m, double grazing) {
   std::mt19937 rng(7);
   std::normal_distribution<double> g(0.0, 1.0);
-  return Bin(voxel_m, 400000, [&](size_t, Eigen::Vector3d* p, Eigen::Vector3d* n,
-                                  Eigen::Vector3d* v) {
-    *n = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-    *p = *n * (1.0 + depth_noise_m * g(rng));
-    // The view direction: the normal tilted towards a tangent, down to `grazing` cosine.
-    const Eigen::Vector3d t = n->unitOrthogonal();
-    *v = (grazing * *n + std::sqrt(1.0 - grazing * grazing) * t).normalized();
-  });
+  return Bin(voxel_m, 400000,
+             [&](size_t, Eigen::Vector3d* p, Eigen::Vector3d* n, Eigen::Vector3d* v) {
+               *n = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+               *p = *n * (1.0 + depth_noise_m * g(rng));
+               // The view direction: the normal tilted towards a tangent, down to `grazing` cosine.
+               const Eigen::Vector3d t = n->unitOrthogonal();
+               *v = (grazing * *n + std::sqrt(1.0 - grazing * grazing) * t).normalized();
+             });
 }
 
 TEST(LeafNormals, SmoothSphereWithinTwoDegreesMedian) {
@@ -110,16 +110,16 @@ TEST(LeafNormals, EdgesOfACubeAreWorseButFinite) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::uniform_int_distribution<int> face(0, 5);
-  const Binned b = Bin(0.05, 300000, [&](size_t, Eigen::Vector3d* p, Eigen::Vector3d* n,
-                                          Eigen::Vector3d* v) {
-    const int f = face(rng), axis = f / 2;
-    const double sign = f % 2 ? 1.0 : -1.0;
-    *p = Eigen::Vector3d(u(rng), u(rng), u(rng));
-    (*p)(axis) = sign;
-    *n = Eigen::Vector3d::Zero();
-    (*n)(axis) = sign;
-    *v = *n;
-  });
+  const Binned b =
+      Bin(0.05, 300000, [&](size_t, Eigen::Vector3d* p, Eigen::Vector3d* n, Eigen::Vector3d* v) {
+        const int f = face(rng), axis = f / 2;
+        const double sign = f % 2 ? 1.0 : -1.0;
+        *p = Eigen::Vector3d(u(rng), u(rng), u(rng));
+        (*p)(axis) = sign;
+        *n = Eigen::Vector3d::Zero();
+        (*n)(axis) = sign;
+        *v = *n;
+      });
   const LeafNormals n = EstimateLeafNormals(b.octree, b.position, b.towards, {});
   std::vector<double> flat, edge;
   const auto e = AngleErrorsDeg(b, n);
@@ -137,12 +137,12 @@ TEST(LeafNormals, EdgesOfACubeAreWorseButFinite) {
 
 TEST(LeafNormals, CollinearAndLonelyLeavesFallBackToTheViewDirection) {
   // A line of leaves (rank-deficient scatter) and one isolated leaf.
-  const Binned b = Bin(0.05, 2000, [&](size_t i, Eigen::Vector3d* p, Eigen::Vector3d* n,
-                                        Eigen::Vector3d* v) {
-    *p = i < 1999 ? Eigen::Vector3d(0.001 * i, 0.01, 0.01) : Eigen::Vector3d(5.0, 5.0, 5.0);
-    *n = Eigen::Vector3d::UnitZ();
-    *v = Eigen::Vector3d(0.0, 0.6, 0.8);
-  });
+  const Binned b =
+      Bin(0.05, 2000, [&](size_t i, Eigen::Vector3d* p, Eigen::Vector3d* n, Eigen::Vector3d* v) {
+        *p = i < 1999 ? Eigen::Vector3d(0.001 * i, 0.01, 0.01) : Eigen::Vector3d(5.0, 5.0, 5.0);
+        *n = Eigen::Vector3d::UnitZ();
+        *v = Eigen::Vector3d(0.0, 0.6, 0.8);
+      });
   const LeafNormals n = EstimateLeafNormals(b.octree, b.position, b.towards, {});
   EXPECT_EQ(n.fallbacks, b.position.size());
   for (size_t i = 0; i < n.normal.size(); ++i) {
@@ -155,11 +155,11 @@ TEST(LeafNormals, FarFromTheOriginIsAsAccurate) {
   // A plane 1e4 m from the origin: float positions, double scatter centred on the leaf.
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-0.5, 0.5);
-  const Binned b = Bin(0.02, 100000, [&](size_t, Eigen::Vector3d* p, Eigen::Vector3d* n,
-                                          Eigen::Vector3d* v) {
-    *p = Eigen::Vector3d(1e4 + u(rng), 1e4 + u(rng), 1e4);
-    *n = *v = Eigen::Vector3d::UnitZ();
-  });
+  const Binned b =
+      Bin(0.02, 100000, [&](size_t, Eigen::Vector3d* p, Eigen::Vector3d* n, Eigen::Vector3d* v) {
+        *p = Eigen::Vector3d(1e4 + u(rng), 1e4 + u(rng), 1e4);
+        *n = *v = Eigen::Vector3d::UnitZ();
+      });
   const auto e = AngleErrorsDeg(b, EstimateLeafNormals(b.octree, b.position, b.towards, {}));
   // float32 at 1e4 m resolves 1 mm; leaves are 20 mm. Measured median 0.0 deg.
   EXPECT_LT(Percentile(e, 0.5), 0.5);

@@ -24,8 +24,10 @@ TEST(OctreeGrid, PointsOnCellFacesGoToTheUpperCell) {
   const OctreeGrid grid(Eigen::Vector3d(0, 0, 0), 0.5, 2);  // 4 cells per axis: [0, 2)
   // x = 1 is the face between cells 1 and 2 along x; the largest double below it is in cell 1.
   EXPECT_EQ(grid.CellOf(*grid.KeyOf({1.0, 0.0, 0.0})), Eigen::Vector3i(2, 0, 0));
-  EXPECT_EQ(grid.CellOf(*grid.KeyOf({std::nextafter(1.0, 0.0), 0.0, 0.0})), Eigen::Vector3i(1, 0, 0));
-  EXPECT_EQ(grid.CellOf(*grid.KeyOf({0.5, 1.5, std::nextafter(1.5, 0.0)})), Eigen::Vector3i(1, 3, 2));
+  EXPECT_EQ(grid.CellOf(*grid.KeyOf({std::nextafter(1.0, 0.0), 0.0, 0.0})),
+            Eigen::Vector3i(1, 0, 0));
+  EXPECT_EQ(grid.CellOf(*grid.KeyOf({0.5, 1.5, std::nextafter(1.5, 0.0)})),
+            Eigen::Vector3i(1, 3, 2));
   // The lower corner is inside, the upper faces are outside, NaN is outside.
   EXPECT_TRUE(grid.KeyOf({0.0, 0.0, 0.0}).has_value());
   EXPECT_FALSE(grid.KeyOf({2.0, 0.5, 0.5}).has_value());

@@ -1,11 +1,11 @@
 #include "scene/light_estimate.h"
 
-#include <cmath>
-#include <random>
-
 #include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
 
 #include "scene/light_cost.h"
 
@@ -56,10 +56,11 @@ Scene MakeScene(const std::vector<Eigen::Vector3d>& point_lights, double centre_
       const Eigen::Vector3d mirror = Reflect(l, n);
       const double cos_t = n.dot(mirror), theta = std::acos(cos_t);
       const Eigen::Vector3d tangent = (mirror - cos_t * n).normalized();
-      const double shifted = std::min(theta + kOffSpecularShare * std::tan(theta) / lobe.exponent,
-                                      M_PI / 2 - 0.01);
+      const double shifted =
+          std::min(theta + kOffSpecularShare * std::tan(theta) / lobe.exponent, M_PI / 2 - 0.01);
       const Eigen::Vector3d peak =
-          tangent.allFinite() ? Eigen::Vector3d(std::cos(shifted) * n + std::sin(shifted) * tangent) : mirror;
+          tangent.allFinite() ? Eigen::Vector3d(std::cos(shifted) * n + std::sin(shifted) * tangent)
+                              : mirror;
       lobe.centre_dir = Perturb(peak, centre_noise_deg, rng).cast<float>();
       lobe.rgb = Eigen::Vector3f(0.5f, 0.5f, 0.5f);
       lobes.push_back(lobe);
@@ -236,16 +237,14 @@ TEST(LightCost, GradientChecks) {
   const Eigen::Vector3d o(0.3, -0.2, 0.1), d = Eigen::Vector3d(0.2, 0.1, 1.0).normalized();
   using PointCost = ceres::AutoDiffCostFunction<PointLightRayCost, 3, 3>;
   // Near, at a right angle (grazing to the ray), far away, and behind the ray.
-  for (const std::vector<double>& x : {std::vector<double>{1.0, 2.0, 3.0},
-                                       std::vector<double>{5.0, 0.0, 0.1},
-                                       std::vector<double>{300.0, -200.0, 1e4},
-                                       std::vector<double>{0.1, 0.0, -3.0}}) {
+  for (const std::vector<double>& x :
+       {std::vector<double>{1.0, 2.0, 3.0}, std::vector<double>{5.0, 0.0, 0.1},
+        std::vector<double>{300.0, -200.0, 1e4}, std::vector<double>{0.1, 0.0, -3.0}}) {
     ExpectGradientsMatch<PointCost>(new PointLightRayCost(o, d), x, nullptr);
   }
   using DirCost = ceres::AutoDiffCostFunction<DirectionalLightRayCost, 3, 3>;
   ceres::SphereManifold<3> sphere;
-  ExpectGradientsMatch<DirCost>(new DirectionalLightRayCost(d),
-                                {0.0, 0.6, 0.8}, &sphere);
+  ExpectGradientsMatch<DirCost>(new DirectionalLightRayCost(d), {0.0, 0.6, 0.8}, &sphere);
 }
 
 }  // namespace

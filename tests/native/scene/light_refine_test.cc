@@ -1,14 +1,13 @@
 #include "scene/light_refine.h"
 
-#include <cmath>
-#include <numeric>
-#include <random>
-
 #include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
+#include <numeric>
+#include <random>
 
 #include "scene/specular_cost.h"
 
@@ -21,7 +20,8 @@ TEST(LightSampleCost, HandComputedResidual) {
   const Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
   const double base = std::atan2(0.8, -0.6), t = base + 3.0 * M_PI / 180;
   const Eigen::Vector3d v(std::cos(t), 0.0, std::sin(t)), bg(0.1, 0.1, 0.1), obs(0.6, 0.4, 0.3);
-  const LightSampleCost c(LobeShape::kPhong, LightType::kPoint, Eigen::Vector3d::Zero(), n, {}, v, bg, obs);
+  const LightSampleCost c(LobeShape::kPhong, LightType::kPoint, Eigen::Vector3d::Zero(), n, {}, v,
+                          bg, obs);
   double light[3] = {3, 0, 4}, size = 0.5, log_n = std::log(1e4), ks[3] = {0.5, 0.3, 0.1}, r[3];
   ASSERT_TRUE(c(light, &size, &log_n, ks, r));
   EXPECT_NEAR(r[0], 0.0, 1e-12);  // log(1.6) - log(1 + 0.1 + 0.5)
@@ -32,7 +32,8 @@ TEST(LightSampleCost, HandComputedResidual) {
   const double bell = std::pow(std::cos(3.0 * M_PI / 180), 1e4);  // 1.1e-6
   EXPECT_NEAR(r[0], std::log(1.6) - std::log(1.1 + 0.5 * bell), 1e-12);
   // The same light as a directional one of the same angular radius.
-  const LightSampleCost d(LobeShape::kPhong, LightType::kDirectional, Eigen::Vector3d::Zero(), n, {}, v, bg, obs);
+  const LightSampleCost d(LobeShape::kPhong, LightType::kDirectional, Eigen::Vector3d::Zero(), n,
+                          {}, v, bg, obs);
   double dir[3] = {0.6, 0, 0.8}, beta = std::asin(0.1);
   ASSERT_TRUE(d(dir, &beta, &log_n, ks, r));
   EXPECT_NEAR(r[0], 0.0, 1e-12);
@@ -51,8 +52,9 @@ TEST(LightSampleCost, GradientChecks) {
   for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
     for (LightType type : {LightType::kPoint, LightType::kDirectional}) {
       double light[3] = {2.0, -3.0, 4.0};
-      const Eigen::Vector3d l = type == LightType::kPoint ? (Eigen::Vector3d(2, -3, 4) - p).normalized()
-                                                          : Eigen::Vector3d(2, -3, 4).normalized();
+      const Eigen::Vector3d l = type == LightType::kPoint
+                                    ? (Eigen::Vector3d(2, -3, 4) - p).normalized()
+                                    : Eigen::Vector3d(2, -3, 4).normalized();
       if (type == LightType::kDirectional) {
         for (int c = 0; c < 3; ++c) light[c] = l[c];
       }
@@ -60,14 +62,18 @@ TEST(LightSampleCost, GradientChecks) {
       const Eigen::Vector3d side = mirror.cross(n).normalized();
       for (double off_rad : {0.03, 0.08, 0.3}) {
         for (double exponent : {50.0, 1e3, 1e4}) {
-          const Eigen::Vector3d v = (std::cos(off_rad) * mirror + std::sin(off_rad) * side).normalized();
+          const Eigen::Vector3d v =
+              (std::cos(off_rad) * mirror + std::sin(off_rad) * side).normalized();
           // Where the lobe is below 1e-6 its derivatives are ~1e-10 and Ridders' differences
           // carry an absolute error of ~1e-15 (measured), a relative 1e-5: nothing to check.
-          const double beta = type == LightType::kPoint ? std::asin(0.1 / (Eigen::Vector3d(2, -3, 4) - p).norm()) : 0.02;
+          const double beta = type == LightType::kPoint
+                                  ? std::asin(0.1 / (Eigen::Vector3d(2, -3, 4) - p).norm())
+                                  : 0.02;
           if (SpecularFalloff(shape, n.data(), l.data(), v.data(), exponent, beta) < 1e-6) continue;
           for (const auto& others : {std::vector<LitDirection>{}, other}) {
-            ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3> cost(new LightSampleCost(
-                shape, type, p, n, others, v, Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
+            ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3> cost(
+                new LightSampleCost(shape, type, p, n, others, v, Eigen::Vector3d(0.1, 0.1, 0.1),
+                                    Eigen::Vector3d(0.4, 0.3, 0.2)));
             const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
             ceres::GradientChecker checker(&cost, no_manifolds, nd);
             double size = type == LightType::kPoint ? 0.1 : 0.02;  // beta 1.1 deg
@@ -89,17 +95,19 @@ TEST(LightSampleCost, GradientChecks) {
     const Eigen::Vector3d l(std::cos(3.0 * M_PI / 180), 0.0, std::sin(3.0 * M_PI / 180));
     double light[3];
     for (int c = 0; c < 3; ++c) light[c] = 5.0 * l[c];
-    const Eigen::Vector3d v = Eigen::Vector3d(-std::cos(4.0 * M_PI / 180), 0.01, std::sin(4.0 * M_PI / 180)).normalized();
+    const Eigen::Vector3d v =
+        Eigen::Vector3d(-std::cos(4.0 * M_PI / 180), 0.01, std::sin(4.0 * M_PI / 180)).normalized();
     for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
-      ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3> cost(new LightSampleCost(
-          shape, LightType::kPoint, Eigen::Vector3d::Zero(), nz, {}, v, Eigen::Vector3d(0.1, 0.1, 0.1),
-          Eigen::Vector3d(0.4, 0.3, 0.2)));
+      ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3> cost(
+          new LightSampleCost(shape, LightType::kPoint, Eigen::Vector3d::Zero(), nz, {}, v,
+                              Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
       const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
       ceres::GradientChecker checker(&cost, no_manifolds, nd);
       double size = 0.05, log_n = std::log(200.0), ks[3] = {0.5, 0.4, 0.3};
       double* params[] = {light, &size, &log_n, ks};
       ceres::GradientChecker::ProbeResults results;
-      EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << "grazing, shape " << int(shape) << ": " << results.error_log;
+      EXPECT_TRUE(checker.Probe(params, 1e-6, &results))
+          << "grazing, shape " << int(shape) << ": " << results.error_log;
       double r[3];
       ASSERT_TRUE(cost.Evaluate(params, r, nullptr));
       EXPECT_TRUE(std::isfinite(r[0]) && std::isfinite(r[1]) && std::isfinite(r[2]));
@@ -119,8 +127,9 @@ TEST(SpecularCost, GradientChecksWithASizedLight) {
   nd.ridders_relative_initial_step_size = 1e-4;
   for (double off_rad : {0.06, 0.1, 0.2}) {  // 0.4 rad: the lobe is 1e-8 (see above)
     const Eigen::Vector3d v = (std::cos(off_rad) * mirror + std::sin(off_rad) * side).normalized();
-    ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3> cost(new SpecularSampleCost(
-        LobeShape::kPhong, n, {{l, 0.05}}, v, Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
+    ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3> cost(
+        new SpecularSampleCost(LobeShape::kPhong, n, {{l, 0.05}}, v, Eigen::Vector3d(0.1, 0.1, 0.1),
+                               Eigen::Vector3d(0.4, 0.3, 0.2)));
     const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
     ceres::GradientChecker checker(&cost, no_manifolds, nd);
     double log_n = std::log(300.0), ks[3] = {0.5, 0.4, 0.3};
@@ -156,25 +165,33 @@ struct RefineScene {
     lf.leaf_offset.push_back(0);
     for (int i = 0; i < 300; ++i) {
       // Normals within 20 deg of the half-way direction of light and ring (the highlight cap).
-      const Eigen::Vector3d axis = (to_light + Eigen::Vector3d(1, 0, 0.5).normalized()).normalized();
-      const Eigen::Vector3d nrm = (axis + 0.35 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+      const Eigen::Vector3d axis =
+          (to_light + Eigen::Vector3d(1, 0, 0.5).normalized()).normalized();
+      const Eigen::Vector3d nrm =
+          (axis + 0.35 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
       const Eigen::Vector3d p = 0.7 * nrm;
       const Eigen::Vector3d l = truth.DirectionFrom(p.cast<float>()).cast<double>();
       const double beta = truth.AngularRadiusFrom(p.cast<float>());
       const Eigen::Vector3d mirror = 2.0 * nrm.dot(l) * nrm - l;
       for (int view = 0; view < 40; ++view) {
-        const Eigen::Vector3d v = (mirror + 0.08 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
-        const double f = SpecularFalloff(LobeShape::kPhong, nrm.data(), l.data(), v.data(), exponent, beta);
+        const Eigen::Vector3d v =
+            (mirror + 0.08 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+        const double f =
+            SpecularFalloff(LobeShape::kPhong, nrm.data(), l.data(), v.data(), exponent, beta);
         LightFieldSample s;
-        s.rgb = (diffuse + ks * f + noise * Eigen::Vector3d(g(rng), g(rng), g(rng))).cwiseMax(0.0).cast<float>();
+        s.rgb = (diffuse + ks * f + noise * Eigen::Vector3d(g(rng), g(rng), g(rng)))
+                    .cwiseMax(0.0)
+                    .cast<float>();
         s.dir_to_camera = v.cast<float>();
         s.view = view;
         lf.samples.push_back(s);
       }
       lf.leaf_offset.push_back(lf.samples.size());
       pos.push_back(p.cast<float>());
-      normal.push_back((nrm + normal_noise_rad / std::sqrt(2.0) * Eigen::Vector3d(g(rng), g(rng), g(rng)))
-                           .normalized().cast<float>());
+      normal.push_back(
+          (nrm + normal_noise_rad / std::sqrt(2.0) * Eigen::Vector3d(g(rng), g(rng), g(rng)))
+              .normalized()
+              .cast<float>());
       bg.push_back(diffuse.cast<float>());
       leaves.push_back(i);
     }
@@ -191,7 +208,9 @@ struct RefineScene {
 };
 
 TEST(LightRefine, RecoversThePositionAndSizeOfASphereLight) {
-  struct Case { double noise, normal_noise_rad; };
+  struct Case {
+    double noise, normal_noise_rad;
+  };
   for (const Case c : {Case{0.0, 0.0}, Case{0.02, 0.0}, Case{0.02, 0.01}}) {
     const double noise = c.noise;
     const RefineScene s(noise, 5, c.normal_noise_rad);
@@ -201,8 +220,10 @@ TEST(LightRefine, RecoversThePositionAndSizeOfASphereLight) {
     ASSERT_TRUE(r.refined) << noise;
     const double distance = s.truth.position_m.norm();
     const double error = (r.light.position_m - s.truth.position_m).norm() / distance;
-    std::printf("noise %.2f, normals %.3f rad: position error %.4f of the distance, radius %.4f m (truth 0.3), n %.0f\n",
-                noise, c.normal_noise_rad, error, r.light.radius_m, r.materials[0].exponent);
+    std::printf(
+        "noise %.2f, normals %.3f rad: position error %.4f of the distance, radius %.4f m (truth "
+        "0.3), n %.0f\n",
+        noise, c.normal_noise_rad, error, r.light.radius_m, r.materials[0].exponent);
     // Measured (seed 5): position error 0.0000, 0.0001 and 0.0097 of the distance; radius 0.300,
     // 0.300 and 0.296 m. The normals' error dominates, as on the rendered scene.
     EXPECT_LT(error, c.normal_noise_rad > 0 ? 0.025 : 0.001) << noise;
@@ -227,10 +248,13 @@ TEST(LightRefine, ADirectionalLightKeepsAUnitDirectionAndFindsItsAngularSize) {
     const Eigen::Vector3d n = s.normal[i].cast<double>(), l = sun.direction.cast<double>();
     const Eigen::Vector3d mirror = 2.0 * n.dot(l) * n - l;
     for (size_t j = s.lf.leaf_offset[i]; j < s.lf.leaf_offset[i + 1]; ++j) {
-      const Eigen::Vector3d v = (mirror + 0.08 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
-      const double f = SpecularFalloff(LobeShape::kPhong, n.data(), l.data(), v.data(), 3000.0, 0.05);
+      const Eigen::Vector3d v =
+          (mirror + 0.08 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+      const double f =
+          SpecularFalloff(LobeShape::kPhong, n.data(), l.data(), v.data(), 3000.0, 0.05);
       s.lf.samples[j].dir_to_camera = v.cast<float>();
-      s.lf.samples[j].rgb = (Eigen::Vector3d(0.05, 0.05, 0.06) + 6.0 * Eigen::Vector3d::Ones() * f).cast<float>();
+      s.lf.samples[j].rgb =
+          (Eigen::Vector3d(0.05, 0.05, 0.06) + 6.0 * Eigen::Vector3d::Ones() * f).cast<float>();
     }
   }
   SceneLight start = sun;
@@ -244,8 +268,10 @@ TEST(LightRefine, ADirectionalLightKeepsAUnitDirectionAndFindsItsAngularSize) {
   ASSERT_TRUE(r.refined);
   EXPECT_EQ(r.light.type, LightType::kDirectional);
   EXPECT_NEAR(r.light.direction.norm(), 1.0f, 1e-6f);
-  const double angle_deg = std::acos(std::min(1.0f, r.light.direction.dot(sun.direction))) * 180 / M_PI;
-  std::printf("directional: %.4f deg off, angular radius %.4f rad (truth 0.05)\n", angle_deg, r.light.angular_radius_rad);
+  const double angle_deg =
+      std::acos(std::min(1.0f, r.light.direction.dot(sun.direction))) * 180 / M_PI;
+  std::printf("directional: %.4f deg off, angular radius %.4f rad (truth 0.05)\n", angle_deg,
+              r.light.angular_radius_rad);
   // Measured: 0.0000 deg, 0.0500 rad (noise-free samples).
   EXPECT_LT(angle_deg, 0.05);
   EXPECT_NEAR(r.light.angular_radius_rad, 0.05, 0.002);
@@ -265,7 +291,8 @@ TEST(LightRefine, ASingleSampleGivesAFiniteLightWithinItsBounds) {
   EXPECT_TRUE(r.light.position_m.allFinite());
   EXPECT_TRUE(std::isfinite(r.light.radius_m) && r.light.radius_m >= 0.0f);
   const double distance = s.lights[0].position_m.norm();
-  EXPECT_LE((r.light.position_m - s.lights[0].position_m).lpNorm<Eigen::Infinity>(), 0.5 * distance + 1e-4);
+  EXPECT_LE((r.light.position_m - s.lights[0].position_m).lpNorm<Eigen::Infinity>(),
+            0.5 * distance + 1e-4);
   ASSERT_EQ(r.materials.size(), 1u);
   EXPECT_TRUE(std::isfinite(r.materials[0].exponent) && r.materials[0].exponent >= 1.0f);
   EXPECT_TRUE(r.materials[0].specular_rgb.allFinite());
@@ -276,7 +303,7 @@ TEST(LightRefine, NoLitSampleLeavesTheLightAsItWas) {
   s.visible.assign(s.pos.size(), 0);  // all in shadow
   Eigen::AlignedBox3d box(Eigen::Vector3d::Constant(-0.7), Eigen::Vector3d::Constant(0.7));
   const std::vector<RefineMaterial> m = {{s.leaves, s.material}};
-    const LightRefineResult r = RefineLight(s.lf, s.Input(), 0, m, box, {});
+  const LightRefineResult r = RefineLight(s.lf, s.Input(), 0, m, box, {});
   EXPECT_FALSE(r.refined);
   EXPECT_EQ(r.light.position_m, s.lights[0].position_m);
   EXPECT_EQ(r.light.radius_m, 0.0f);

@@ -1,11 +1,11 @@
 #include "scene/material_fit.h"
 
-#include <numeric>
-#include <random>
-
 #include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
+
+#include <numeric>
+#include <random>
 
 #include "scene/specular_cost.h"
 
@@ -36,11 +36,13 @@ TEST(SpecularCost, GradientChecks) {
   nd.ridders_relative_initial_step_size = 1e-4;
   // Near the peak, 20 deg off it, grazing (viewer at 85 deg), and huge exponents.
   for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
-    for (const Eigen::Vector3d& v : {Eigen::Vector3d(-0.55, -0.1, 0.83), Eigen::Vector3d(-0.2, 0.1, 0.97),
-                                     Eigen::Vector3d(-0.99, 0.0, 0.087)}) {
+    for (const Eigen::Vector3d& v :
+         {Eigen::Vector3d(-0.55, -0.1, 0.83), Eigen::Vector3d(-0.2, 0.1, 0.97),
+          Eigen::Vector3d(-0.99, 0.0, 0.087)}) {
       for (double exponent : {2.0, 100.0, 1e4}) {
-        ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3> cost(new SpecularSampleCost(
-            shape, n, {{l, 0.0}}, v.normalized(), Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
+        ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3> cost(
+            new SpecularSampleCost(shape, n, {{l, 0.0}}, v.normalized(),
+                                   Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
         const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
         ceres::GradientChecker checker(&cost, no_manifolds, nd);
         double log_n = std::log(exponent), ks[3] = {0.5, 0.4, 0.3};
@@ -75,7 +77,8 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
     const Eigen::Vector3d mirror = 2.0 * n.dot(l) * n - l;
     for (int view = 0; view < 64; ++view) {
       // Views scattered around the mirror direction, some near the peak.
-      const Eigen::Vector3d v = (mirror + 0.6 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+      const Eigen::Vector3d v =
+          (mirror + 0.6 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
       const double f = SpecularFalloff(shape, n.data(), l.data(), v.data(), exponent, 0.0);
       LightFieldSample s;
       s.rgb = (Eigen::Vector3d(0.2, 0.1, 0.05) + ks * f).cast<float>();
@@ -102,12 +105,14 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
   const MaterialFitResult r = FitMaterial(lf, in, leaves, Eigen::Vector3f(0.2f, 0.1f, 0.05f), o);
   ASSERT_TRUE(r.fitted);
   EXPECT_NEAR(std::log(r.material.exponent), std::log(exponent), 0.02);
-  EXPECT_TRUE(r.material.specular_rgb.isApprox(ks.cast<float>(), 0.02f)) << r.material.specular_rgb.transpose();
+  EXPECT_TRUE(r.material.specular_rgb.isApprox(ks.cast<float>(), 0.02f))
+      << r.material.specular_rgb.transpose();
   EXPECT_LT(r.cost_after, 1e-6 * r.cost_before);
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, MaterialFitTest,
-                         ::testing::Combine(::testing::Values(LobeShape::kPhong, LobeShape::kBlinnPhong),
+                         ::testing::Combine(::testing::Values(LobeShape::kPhong,
+                                                              LobeShape::kBlinnPhong),
                                             ::testing::Values(5.0, 100.0, 3000.0)));
 
 TEST(MaterialFit, NoPerPointLobesMeansADiffuseMaterial) {

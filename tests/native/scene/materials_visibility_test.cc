@@ -1,6 +1,6 @@
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "scene/materials.h"
 #include "scene/visibility.h"
@@ -17,10 +17,13 @@ struct Grid {
     keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
     octree = Octree(OctreeGrid(Eigen::Vector3d::Zero(), 0.1, 8), keys);
     for (uint64_t k : octree.keys()) {
-      position.push_back(((MortonDecode(k).cast<double>().array() + 0.5) * 0.1).matrix().cast<float>());
+      position.push_back(
+          ((MortonDecode(k).cast<double>().array() + 0.5) * 0.1).matrix().cast<float>());
     }
   }
-  size_t Index(const Eigen::Vector3i& c) const { return *octree.FindKey(MortonEncode(c.x(), c.y(), c.z())); }
+  size_t Index(const Eigen::Vector3i& c) const {
+    return *octree.FindKey(MortonEncode(c.x(), c.y(), c.z()));
+  }
   Octree octree{OctreeGrid(Eigen::Vector3d::Zero(), 1.0, 0), {}};
   std::vector<Eigen::Vector3f> position;
 };
@@ -40,7 +43,8 @@ TEST(Materials, TwoTouchingColoursAreTwoAndShadingIsOne) {
     const float x = g.position[i].x();
     // Red on the left, grey on the right; brightness falls by 4x across each half (shading).
     const float shade = 1.0f - 0.75f * std::fmod(x - 1.0f, 2.0f) / 2.0f;
-    rgb[i] = (x < 3.0f ? Eigen::Vector3f(0.8f, 0.1f, 0.1f) : Eigen::Vector3f(0.5f, 0.5f, 0.5f)) * shade;
+    rgb[i] =
+        (x < 3.0f ? Eigen::Vector3f(0.8f, 0.1f, 0.1f) : Eigen::Vector3f(0.5f, 0.5f, 0.5f)) * shade;
   }
   const MaterialClusters m = ClusterMaterials(g.octree, rgb, {});
   ASSERT_EQ(m.mean_rgb.size(), 2u);
@@ -49,7 +53,7 @@ TEST(Materials, TwoTouchingColoursAreTwoAndShadingIsOne) {
 }
 
 TEST(Materials, DarkLeavesAndSmallClustersHaveNoMaterial) {
-  auto cells = Plane(10, 20, 10, 20, 5);          // 100 leaves, one colour
+  auto cells = Plane(10, 20, 10, 20, 5);                       // 100 leaves, one colour
   for (auto c : Plane(40, 43, 40, 43, 5)) cells.push_back(c);  // 9 leaves: too few
   const Grid g(cells);
   std::vector<Eigen::Vector3f> rgb(g.position.size(), Eigen::Vector3f(0.2f, 0.3f, 0.4f));
@@ -74,14 +78,14 @@ TEST(Visibility, ABlockerCastsAShadowAndBackFacesSeeNoLight) {
   below.direction = -Eigen::Vector3f::UnitZ();
   const std::vector<SceneLight> lights = {overhead, below};
   const auto mask = LightVisibility(g.octree, g.position, normal, lights, {});
-  EXPECT_EQ(mask[g.Index({30, 30, 5})], 0);  // under the roof
-  EXPECT_EQ(mask[g.Index({5, 5, 5})], 1);    // open floor: the overhead light only
-  EXPECT_EQ(mask[g.Index({30, 30, 15})], 1); // the roof itself
+  EXPECT_EQ(mask[g.Index({30, 30, 5})], 0);   // under the roof
+  EXPECT_EQ(mask[g.Index({5, 5, 5})], 1);     // open floor: the overhead light only
+  EXPECT_EQ(mask[g.Index({30, 30, 15})], 1);  // the roof itself
   std::vector<bool> wanted(g.position.size(), false);
   wanted[g.Index({5, 5, 5})] = true;
   const auto some = LightVisibility(g.octree, g.position, normal, lights, {}, wanted);
   EXPECT_EQ(some[g.Index({5, 5, 5})], 1);
-  EXPECT_EQ(some[g.Index({6, 5, 5})], 0);    // not traced
+  EXPECT_EQ(some[g.Index({6, 5, 5})], 0);  // not traced
 }
 
 TEST(Visibility, KeepLightsRenumbersTheMaskBits) {
