@@ -81,7 +81,7 @@ def black_world():
 
 def roughness_for_exponent(n):
     """Principled roughness whose GGX lobe has the half-maximum width of a Phong cos^n lobe:
-    n ~ 0.84 / alpha^2 with alpha = roughness^2 (DESIGN section 4)."""
+    n ~ 0.84 / alpha^2 with alpha = roughness^2 (native/README.md, "Numerics")."""
     return math.sqrt(math.sqrt(0.84 / n))
 
 

@@ -1,6 +1,6 @@
 """A near-mirror sphere (roughness 0.05, Phong-equivalent exponent ~1e5): its highlight is far
 narrower than the spacing of the ring cameras, which only a model consistent across points can
-predict in a test view (issue: consistent highlights)."""
+predict in a test view (README.md, "Methods": `global`)."""
 
 import os
 import sys

@@ -1,4 +1,4 @@
-"""Rendering a ring dataset with Cycles (the bpy side of DESIGN section 1).
+"""Rendering a ring dataset with Cycles (the bpy side of README.md, "Dataset").
 
 `capture_steps` is a generator so the same code drives the headless entry point (which just runs
 it) and the modal operator (which advances it one view per timer tick and shows progress).
@@ -158,7 +158,7 @@ def scene_truth(scene) -> Dict[str, object]:
                 continue
             roughness = float(_input(node, "Roughness"))
             # GGX with alpha = roughness^2; the Phong lobe of the same half-maximum width has
-            # n ~ 0.84 / alpha^2 (DESIGN section 4). Roughness 0 would be a mirror: capped.
+            # n ~ 0.84 / alpha^2 (native/README.md, "Numerics"). Roughness 0 would be a mirror: capped.
             alpha = max(roughness * roughness, 1e-3)
             materials[mat.name] = {
                 "type": "principled",
@@ -326,7 +326,7 @@ def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tu
             counters[pose.split] += 1
             rel = f"{pose.split}/{index:03d}.exr"
             cam.matrix_world = Matrix(pose.cam_to_world)
-            glossy = pose.split == "test"  # the highlight mask of DESIGN section 4
+            glossy = pose.split == "test"  # the highlight mask (README.md, "Metrics")
             view_layer.use_pass_glossy_direct = glossy
             view_layer.use_pass_glossy_indirect = glossy
             scene.cycles.seed = n  # decorrelate the noise between views

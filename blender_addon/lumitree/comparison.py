@@ -1,5 +1,5 @@
 """One test view side by side in the Image Editor: the Cycles ground truth, lumitree's render and
-an error heat map, with the view's metrics (DESIGN section 5)."""
+an error heat map, with the view's metrics (README.md, "Back into Blender")."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Importing lumitree's results into the `lumitree` collection (DESIGN section 5).
+"""Importing lumitree's results into the `lumitree` collection (blender_addon/README.md, "Import").
 
 Everything here is transactional: a failure removes whatever the call had created, so a bad file
 never leaves a half-imported object behind. Arrays go through numpy and `foreach_set`; there is

@@ -1,4 +1,4 @@
-"""The live-highlight material and the point display node group (DESIGN section 5).
+"""The live-highlight material and the point display node group (blender_addon/README.md, "Import").
 
 The material evaluates the same model as `lumitree render` (native/appearance/phong_lobe.h):
 

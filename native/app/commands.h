@@ -1,5 +1,5 @@
-// The subcommands of `lumitree` (DESIGN section 3). main.cc only parses options into these structs
-// and calls Run*; each returns Ok or the one-line error main prints.
+// The subcommands of `lumitree` (README.md, "What the pieces do"). main.cc only parses options into
+// these structs and calls Run*; each returns Ok or the one-line error main prints.
 #pragma once
 
 #include <filesystem>

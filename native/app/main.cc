@@ -31,13 +31,14 @@ int Run(int argc, char** argv) {
   c_rec->add_option("dataset", rec.dataset, "dataset folder (with transforms.json)")->required();
   c_rec->add_option("-o,--output", rec.output, "model file to write")->required();
   c_rec
-      ->add_option("--method", method,
-                   "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
-                   "phong (seed 3.3: a lobe per detected highlight), intuitive (seed 3.2), "
-                   "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
-                   "raw (keep the direction quadtrees: the reference), global (lights, normals "
-                   "and materials shared across leaves; highlights where no view looked); auto "
-                   "also uses the global lobes where it finds lights")
+      ->add_option(
+          "--method", method,
+          "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
+          "phong (the thesis, §3.3: a lobe per detected highlight), intuitive (the thesis, §3.2), "
+          "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
+          "raw (keep the direction quadtrees: the reference), global (lights, normals "
+          "and materials shared across leaves; highlights where no view looked); auto "
+          "also uses the global lobes where it finds lights")
       ->capture_default_str();
   c_rec
       ->add_option("--voxel", rec.light_field.voxel_m,
@@ -52,8 +53,9 @@ int Run(int argc, char** argv) {
                    "direction quadtree edge lq in elements (power of two)")
       ->capture_default_str();
   c_rec
-      ->add_option("--background", background,
-                   "background colour estimator: median-mad (robust) or seed-stddev (seed 3.2.1)")
+      ->add_option(
+          "--background", background,
+          "background colour estimator: median-mad (robust) or seed-stddev (the thesis, §3.2.1)")
       ->capture_default_str();
   c_rec
       ->add_option("--max-iterations", rec.fit.max_iterations,
@@ -63,14 +65,15 @@ int Run(int argc, char** argv) {
   std::string quadtree_axis = "z";
   c_rec
       ->add_option("--quadtree-axis", quadtree_axis,
-                   "axis of each leaf's direction quadtree: z (the seed's world +Z) or normal "
+                   "axis of each leaf's direction quadtree: z (the thesis's world +Z) or normal "
                    "(the leaf's estimated normal; not for raw or intuitive)")
       ->capture_default_str()
       ->check(CLI::IsMember({"z", "normal"}));
   std::string lobe_shape = "phong";
   c_rec
-      ->add_option("--lobe", lobe_shape,
-                   "global/auto material lobe: phong (seed 3.3) or blinn-phong (half vector)")
+      ->add_option(
+          "--lobe", lobe_shape,
+          "global/auto material lobe: phong (the thesis, §3.3) or blinn-phong (half vector)")
       ->capture_default_str();
   c_rec
       ->add_option("--max-lights", rec.global.lights.max_lights,

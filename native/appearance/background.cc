@@ -23,7 +23,7 @@ Eigen::Vector3f BackgroundSeedStdDev(std::span<const Eigen::Vector3f> colours) {
   for (int c = 0; c < 3; ++c) {
     double mean = 0.0;
     for (const auto& col : colours) mean += col[c];
-    mean /= static_cast<double>(n);  // (3.1), divided by n: the seed's n - 1 is a slip
+    mean /= static_cast<double>(n);  // (3.1), divided by n: the thesis's n - 1 is a slip
     double var = 0.0;
     for (const auto& col : colours) var += (col[c] - mean) * (col[c] - mean);
     // (3.2) with Bessel's n - 1 (here n - 1 is right: a sample standard deviation); n = 1 -> 0.

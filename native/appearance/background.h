@@ -1,14 +1,14 @@
-// The background (diffuse) colour of a leaf (seed 3.2.1): the colour its samples show where no
-// highlight is. Two estimators, selectable with --background:
+// The background (diffuse) colour of a leaf (the thesis, §3.2.1): the colour its samples show where
+// no highlight is. Two estimators, selectable with --background:
 //
-// * kSeedStdDev, the seed's equations 3.1-3.4: channel-wise mean and standard deviation, drop the
-//   outliers, average the rest. Its formulas have two slips (DESIGN section 7) that we fix: the
-//   means divide by n (the seed writes n - 1), and f in (3.3) keeps the inliers
-//   (|avg - col| <= dev) where the seed's f keeps the outliers; the second mean divides by the
+// * kSeedStdDev, the thesis's equations 3.1-3.4: channel-wise mean and standard deviation, drop the
+//   outliers, average the rest. Its formulas have two slips (native/README.md, "Numerics") that we
+//   fix: the means divide by n (the seed writes n - 1), and f in (3.3) keeps the inliers
+//   (|avg - col| <= dev) where the thesis's f keeps the outliers; the second mean divides by the
 //   number of inliers.
 // * kMedianMad, robust: the channel-wise median, then the mean of the samples within 3 scaled
 //   MADs of it. A highlight or anti-aliasing outliers covering less than half of the samples do
-//   not move it, where they pull the seed's mean (seed chapter 5: "the detected color is always
+//   not move it, where they pull the thesis's mean (seed chapter 5: "the detected color is always
 //   much more intense"). tests/native/appearance/background_test.cc measures the two.
 #pragma once
 

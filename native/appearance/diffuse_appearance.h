@@ -1,4 +1,4 @@
-// --method diffuse: the background colour alone (seed 3.2.1); no parameters beyond it.
+// --method diffuse: the background colour alone (the thesis, §3.2.1); no parameters beyond it.
 #pragma once
 
 #include "appearance/appearance.h"

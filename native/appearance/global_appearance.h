@@ -1,4 +1,4 @@
-// --method global, and --method auto (issue 5, deliverable 4; the seed's chapter 5, first
+// --method global, and --method auto (README.md, "Methods"; the thesis's chapter 5, first
 // proposal): highlights that are consistent across points. A few lights are shared by the whole
 // scene and one specular lobe (colour, exponent, shape) by all the leaves of a material; each
 // leaf stores only its normal, its material and which lights it sees. A leaf's highlight from

@@ -1,5 +1,5 @@
 // --method phong and --method auto: per leaf zero or more Phong lobes over the background
-// (seed 3.3). Stored per leaf: a lobe count (uint8), then per lobe the centre direction
+// (the thesis, §3.3). Stored per leaf: a lobe count (uint8), then per lobe the centre direction
 // (3 x float32, unit, world), the colour (3 x float32, linear, above the background) and the
 // exponent (float32): 28 bytes a lobe, 1 byte a leaf.
 #pragma once

@@ -6,13 +6,13 @@
 
 namespace lumitree {
 
-// `lumitree reconstruct --method` (DESIGN section 2.5). Values are stored in model files: never
+// `lumitree reconstruct --method` (README.md, "Methods"). Values are stored in model files: never
 // renumber. raw and diffuse exist now; the fitted methods come with their issues.
 enum class Method : uint32_t {
   kRaw = 0,        // keep the direction quadtrees: the uncompressed reference
-  kDiffuse = 1,    // background colour only (seed 3.2.1)
-  kIntuitive = 2,  // seed 3.2
-  kPhong = 3,      // seed 3.3
+  kDiffuse = 1,    // background colour only (the thesis, §3.2.1)
+  kIntuitive = 2,  // the thesis, §3.2
+  kPhong = 3,      // the thesis, §3.3
   kSh2 = 4,
   kSh3 = 5,
   kGlobal = 6,

@@ -1,6 +1,6 @@
 // A reconstructed model: per leaf a position and a background colour, plus the method's
-// appearance parameters. The direction quadtrees are gone once a model is fitted (seed 4.1.3),
-// except for --method raw, which keeps them as the reference.
+// appearance parameters. The direction quadtrees are gone once a model is fitted (the thesis,
+// §4.1.3), except for --method raw, which keeps them as the reference.
 #pragma once
 
 #include <Eigen/Core>

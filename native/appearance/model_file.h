@@ -1,4 +1,5 @@
-// The model file (DESIGN section 2.6). Little-endian, written atomically (temp file + rename).
+// The model file (native/README.md, "Model file"). Little-endian, written atomically (temp file +
+// rename).
 //
 //   offset  size  field
 //   0       8     magic "LUMITREE"

@@ -13,9 +13,9 @@ namespace lumitree {
 // invisible, and log() never sees a denormal or zero.
 inline constexpr double kMinLobeCos = 1e-12;
 
-// cos^n evaluated as exp(n log c) in the working precision (DESIGN section 7): pow() of a Jet
-// with a base near 0 and a huge exponent under/overflows its derivative, exp/log do not. No acos,
-// no sqrt: the cosine comes from a dot product of unit vectors.
+// cos^n evaluated as exp(n log c) in the working precision (native/README.md, "Numerics"): pow() of
+// a Jet with a base near 0 and a huge exponent under/overflows its derivative, exp/log do not. No
+// acos, no sqrt: the cosine comes from a dot product of unit vectors.
 template <typename T>
 T PhongFalloff(const T& cos_angle, const T& exponent) {
   if (cos_angle <= T(kMinLobeCos)) return T(0.0);

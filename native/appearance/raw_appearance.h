@@ -1,4 +1,4 @@
-// --method raw: keep each leaf's direction quadtree (seed 2.2) and render by lookup of the
+// --method raw: keep each leaf's direction quadtree (the thesis, §2.2) and render by lookup of the
 // nearest occupied element. The uncompressed reference every other model is measured against.
 #pragma once
 

@@ -1,22 +1,23 @@
-// The specular lobe of a material lit by a known light (issue 5; the seed's chapter 5): what
+// The specular lobe of a material lit by a known light (README.md, "Methods"; the thesis's chapter
+// 5): what
 // `--method global` evaluates, and what its material fit (scene/material_fit.h) differentiates,
 // through the same templated expression.
-//  * Phong (seed 3.3, eq. 3.9): cos^n of the angle between the view and the light's mirror
+//  * Phong (the thesis, §3.3, eq. 3.9): cos^n of the angle between the view and the light's mirror
 //    direction about the normal.
-//  * Blinn-Phong, the physically motivated variant (the seed's Torrance-Sparrow suggestion in its
+//  * Blinn-Phong, the physically motivated variant (the thesis's Torrance-Sparrow suggestion in its
 //    simplest microfacet form): cos^n of the angle between the normal and the half vector of
 //    light and view.
 // Both are 0 where the light or the viewer is behind the surface.
 //
-// Lights have a size (issue 5; not in the seed, whose lights are points). A sphere light of
-// radius r at distance d subtends the angle beta = asin(r / d), and a near-mirror shows its disc:
-// a flat-topped highlight with a hard edge (sharp_highlight's, measured in its EXRs: a plateau at
-// 6-8 falling to the background within one pixel), which no single cos^n bell matches. The lobe
-// is therefore flat over the disc and falls off from its edge: cos^n(max(0, theta - beta)), theta
-// the angle the point light's lobe uses (for broad lobes a smaller flat top, FlatTopRad). This is
-// the "representative point" approximation of Karis (Real Shading in Unreal Engine 4, 2013),
-// which takes the light direction closest to the reflected ray; for Blinn-Phong the half vector
-// turns half as far, so beta / 2. beta = 0 is the point light exactly.
+// Lights have a size (README.md, "Methods", step 6; not in the seed, whose lights are points). A
+// sphere light of radius r at distance d subtends the angle beta = asin(r / d), and a near-mirror
+// shows its disc: a flat-topped highlight with a hard edge (sharp_highlight's, measured in its
+// EXRs: a plateau at 6-8 falling to the background within one pixel), which no single cos^n bell
+// matches. The lobe is therefore flat over the disc and falls off from its edge: cos^n(max(0, theta
+// - beta)), theta the angle the point light's lobe uses (for broad lobes a smaller flat top,
+// FlatTopRad). This is the "representative point" approximation of Karis (Real Shading in Unreal
+// Engine 4, 2013), which takes the light direction closest to the reflected ray; for Blinn-Phong
+// the half vector turns half as far, so beta / 2. beta = 0 is the point light exactly.
 #pragma once
 
 #include <Eigen/Core>

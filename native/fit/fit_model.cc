@@ -43,7 +43,7 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitRepor
     return Status::Error("--method global is fitted by FitGlobalModel (scene/global_fit.h)");
   }
   const size_t leaves = lf.leaf_count();
-  const DirectionFrame frame;             // the seed's axis, world +Z
+  const DirectionFrame frame;             // the thesis's axis, world +Z
   std::span<const Eigen::Vector3f> axis;  // per leaf, with QuadtreeAxis::kNormal
   std::vector<Eigen::Vector3f> estimated;
   if (options.quadtree_axis == QuadtreeAxis::kNormal) {

@@ -1,4 +1,4 @@
-// Stage 5 of reconstruction (DESIGN section 2.5): the appearance model of every leaf, fitted from
+// Stage 5 of reconstruction (README.md, "Methods"): the appearance model of every leaf, fitted from
 // its direction quadtree, in parallel over leaves (output identical for any thread count).
 #pragma once
 
@@ -12,7 +12,7 @@
 
 namespace lumitree {
 
-// The axis of each leaf's direction quadtree: the seed's fixed world +Z, or the leaf's estimated
+// The axis of each leaf's direction quadtree: the thesis's fixed world +Z, or the leaf's estimated
 // surface normal (lightfield/leaf_normals.h), which puts the visible hemisphere in the inner half
 // of the disk, where the azimuthal-equidistant map distorts least. raw and intuitive store disk
 // coordinates in one frame for all leaves, so they take only +Z.

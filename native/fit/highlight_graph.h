@@ -1,4 +1,4 @@
-// Peak finding in a leaf's direction quadtree (seed 3.3.1 and appendix A).
+// Peak finding in a leaf's direction quadtree (the thesis, §3.3.1 and appendix A).
 //
 // The elements do not lie on a grid, so neighbours come from a graph: around each element a
 // virtual cross (the diagonals) splits the disk into four regions, north, east, south and west,

@@ -1,4 +1,5 @@
-// The seed's intuitive method (3.2): one highlight per leaf, from the brightest quadtree elements.
+// The thesis's intuitive method (3.2): one highlight per leaf, from the brightest quadtree
+// elements.
 #pragma once
 
 #include <optional>
@@ -9,7 +10,7 @@
 namespace lumitree {
 
 // The background (3.2.1) comes with the observations. Then:
-//  * peak by the seed's brightness (3.5); no highlight unless it rises kPeakSigmas noise levels
+//  * peak by the thesis's brightness (3.5); no highlight unless it rises kPeakSigmas noise levels
 //    above the background (fit/phong_fit.h);
 //  * peak group: the elements as bright as the peak, within one noise level (3.2.2);
 //  * centre: their mean disk position; colour: their mean colour minus the background;

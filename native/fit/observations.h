@@ -1,5 +1,6 @@
-// What the per-leaf fits see: one observation per occupied direction-quadtree element (seed 3.3:
-// the quadtree elements are the supporting points), with the noise level and clipping of the leaf.
+// What the per-leaf fits see: one observation per occupied direction-quadtree element (the thesis,
+// §3.3: the quadtree elements are the supporting points), with the noise level and clipping of the
+// leaf.
 #pragma once
 
 #include <Eigen/Core>
@@ -12,11 +13,11 @@ namespace lumitree {
 
 struct Observation {
   Eigen::Vector3d dir;      // unit, world: the element's mean sample direction
-  Eigen::Vector2d disk;     // the same in the seed's disk (+Z axis)
+  Eigen::Vector2d disk;     // the same in the thesis's disk (+Z axis)
   Eigen::Vector3d rgb;      // mean colour, linear
   double weight = 1.0;      // samples in the element
   bool clipped = false;     // on a saturated plateau: the true value is at least rgb
-  double brightness = 0.0;  // seed 3.5: (R + G + B) / 3
+  double brightness = 0.0;  // the thesis, §3.5: (R + G + B) / 3
 };
 
 struct LeafObservations {

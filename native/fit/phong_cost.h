@@ -1,4 +1,4 @@
-// The residuals of a leaf's observations under its Phong model (seed 3.3.3, eq. 3.10):
+// The residuals of a leaf's observations under its Phong model (the thesis, §3.3.3, eq. 3.10):
 //
 //   model(w) = background + sum_k colour_k * cos^n_k(angle(w, centre_k))
 //   residual = sqrt(weight) * (model(w) - observed)        per channel

@@ -173,7 +173,7 @@ bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongL
   for (int pass = 0; pass < 2; ++pass) {
     solver.Solve(cost, &x);
     if (!x.allFinite()) return false;
-    // Bounds (DESIGN section 7: n bounded, colours and background non-negative).
+    // Bounds (native/README.md, "Numerics": n bounded, colours and background non-negative).
     const auto before = x;
     x.template head<3>() = x.template head<3>().cwiseMax(0.0);
     for (int k = 0; k < K; ++k) {

@@ -1,4 +1,4 @@
-// Per-leaf highlight detection and fitting: the seed's Phong method (3.3) and lumitree's `auto`.
+// Per-leaf highlight detection and fitting: the thesis's Phong method (3.3) and lumitree's `auto`.
 //
 //  1. observations and background (fit/observations.h);
 //  2. neighbour graph, peaks, groups by falling gradients (fit/highlight_graph.h), keeping groups
@@ -46,14 +46,14 @@ struct PhongFitResult {
   std::vector<PhongLobe> lobes;  // brightest first
 };
 
-// The initial lobe for one peak group (seed 3.3.2). The seed fits a parabola to the brightness
-// next to a saturated plateau to find the virtual centre and unclipped colour. We do the same in
-// the log domain, where the Phong lobe is a paraboloid in the angle from its centre:
-// ln(I - bg) = ln c + n ln cos(theta) ~ ln c - n theta^2 / 2. A weighted linear least-squares fit
-// of an isotropic paraboloid to the non-clipped group members, in angle coordinates about the
-// brightest member, gives at once the centre (which may lie outside the observed directions), the
-// unclipped peak colour and a first exponent. With fewer than 4 usable points or a rank-deficient
-// or non-concave fit, it falls back to the brightest member and a neighbour-based exponent.
+// The initial lobe for one peak group (the thesis, §3.3.2). The seed fits a parabola to the
+// brightness next to a saturated plateau to find the virtual centre and unclipped colour. We do the
+// same in the log domain, where the Phong lobe is a paraboloid in the angle from its centre: ln(I -
+// bg) = ln c + n ln cos(theta) ~ ln c - n theta^2 / 2. A weighted linear least-squares fit of an
+// isotropic paraboloid to the non-clipped group members, in angle coordinates about the brightest
+// member, gives at once the centre (which may lie outside the observed directions), the unclipped
+// peak colour and a first exponent. With fewer than 4 usable points or a rank-deficient or
+// non-concave fit, it falls back to the brightest member and a neighbour-based exponent.
 PhongLobe EstimateLobe(const LeafObservations& leaf, const std::vector<int>& members);
 
 PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions& options,

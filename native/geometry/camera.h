@@ -1,4 +1,4 @@
-// A pinhole camera as the dataset describes it (DESIGN section 1): Blender/OpenGL camera axes
+// A pinhole camera as the dataset describes it (README.md, "Dataset"): Blender/OpenGL camera axes
 // (looking down -Z, +Y up), camera-to-world pose, pixel (i, j) centred at (i + 0.5, j + 0.5) with j
 // growing downwards, and planar depth (distance along the view axis, not along the ray).
 #pragma once

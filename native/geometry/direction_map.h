@@ -1,9 +1,10 @@
 // Directions on the sphere <-> points in the unit disk, by the azimuthal-equidistant projection
-// about an axis (seed 2.3 and fig. 2.5; DESIGN section 2.4): the distance from the disk centre is
-// the polar angle from the axis divided by pi, the rotation about the centre is the azimuth. The
-// whole sphere maps into the disk; the axis itself maps to the centre and its antipode to the rim.
+// about an axis (the thesis, §2.3 and fig. 2.5; README.md, "Reconstruction"): the distance from the
+// disk centre is the polar angle from the axis divided by pi, the rotation about the centre is the
+// azimuth. The whole sphere maps into the disk; the axis itself maps to the centre and its antipode
+// to the rim.
 //
-// The seed's text says "the azimuth angle determines the distance to the quadtree border from the
+// The thesis's text says "the azimuth angle determines the distance to the quadtree border from the
 // midpoint and the polar angle the rotation"; that swaps the two names. We implement the intent,
 // which its figure shows: distance ~ polar angle, rotation = azimuth.
 //
@@ -18,7 +19,7 @@ namespace lumitree {
 
 class DirectionFrame {
  public:
-  // The seed's frame: axis = world +Z.
+  // The thesis's frame: axis = world +Z.
   DirectionFrame() : local_from_world_(Eigen::Matrix3d::Identity()) {}
   // A frame about any unit axis (for example an estimated surface normal).
   static DirectionFrame AboutAxis(const Eigen::Vector3d& axis_in_world);

@@ -150,7 +150,7 @@ Result<Dataset> LoadDataset(const std::filesystem::path& root) {
     }
     f.kind = fr.value("kind", std::string());
     f.camera = shared;
-    // Per-frame intrinsics override the shared ones where they differ (DESIGN section 1).
+    // Per-frame intrinsics override the shared ones where they differ (README.md, "Dataset").
     if (fr.contains("w")) f.camera.width_px = static_cast<int>(r.Number(fr, "w", where + ".w"));
     if (fr.contains("h")) f.camera.height_px = static_cast<int>(r.Number(fr, "h", where + ".h"));
     f.camera.fl_x_px = r.Number(fr, "fl_x", where + ".fl_x", shared.fl_x_px);

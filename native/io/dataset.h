@@ -1,4 +1,4 @@
-// The dataset of DESIGN section 1: transforms.json plus one multilayer EXR per view.
+// The dataset of README.md, "Dataset": transforms.json plus one multilayer EXR per view.
 #pragma once
 
 #include <filesystem>

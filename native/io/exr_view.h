@@ -1,6 +1,7 @@
-// One rendered view read from its multilayer EXR. Channels are found by suffix (DESIGN section 1):
-// "Combined.R/G/B/A", "Depth.Z", optionally "GlossDir.R/G/B" and "GlossInd.R/G/B"; the layer
-// prefix ("ViewLayer.", "View Layer.") is ignored, and a flat file with R, G, B, A, Z also works.
+// One rendered view read from its multilayer EXR. Channels are found by suffix (README.md,
+// "Dataset"): "Combined.R/G/B/A", "Depth.Z", optionally "GlossDir.R/G/B" and "GlossInd.R/G/B"; the
+// layer prefix ("ViewLayer.", "View Layer.") is ignored, and a flat file with R, G, B, A, Z also
+// works.
 #pragma once
 
 #include <Eigen/Core>

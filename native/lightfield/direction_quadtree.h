@@ -17,7 +17,7 @@ namespace lumitree {
 
 struct QuadtreeElement {
   uint16_t x = 0;  // column, 0 at the disk's left (-1)
-  uint16_t y = 0;  // row, 0 at the disk's bottom (-1): the seed's origin is the lower left
+  uint16_t y = 0;  // row, 0 at the disk's bottom (-1): the thesis's origin is the lower left
   Eigen::Vector3f rgb = Eigen::Vector3f::Zero();  // mean of the samples in the element
   uint32_t count = 0;
   // Mean direction of the samples (unit, world): finer than the element's centre, which the fits

@@ -1,6 +1,7 @@
-// Surface normals per leaf (issue 5, deliverable 1; the seed's chapter 5 first proposal needs
-// them): a plane fitted to the leaf positions around each leaf, oriented towards the cameras that
-// saw it. The octree's own leaf keys give the neighbourhood, so no other spatial index is built.
+// Surface normals per leaf (README.md, "Methods", step 1; the thesis's chapter 5 first proposal
+// needs them): a plane fitted to the leaf positions around each leaf, oriented towards the cameras
+// that saw it. The octree's own leaf keys give the neighbourhood, so no other spatial index is
+// built.
 #pragma once
 
 #include <Eigen/Core>

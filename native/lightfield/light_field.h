@@ -1,6 +1,7 @@
-// Stage 2-3 of reconstruction (seed 2.3; DESIGN section 2): every surface pixel of every train
-// view unprojected by planar depth into a world point, binned into the leaves of a sparse octree.
-// Each leaf keeps the mean of its points and all of its samples (colour + direction to camera).
+// Stage 2-3 of reconstruction (the thesis, §2.3; README.md, "Reconstruction"): every surface pixel
+// of every train view unprojected by planar depth into a world point, binned into the leaves of a
+// sparse octree. Each leaf keeps the mean of its points and all of its samples (colour + direction
+// to camera).
 #pragma once
 
 #include <Eigen/Core>
@@ -51,7 +52,7 @@ struct LightField {
   }
 };
 
-// The surface-sample mask (DESIGN section 1): alpha at or above the threshold, depth positive,
+// The surface-sample mask (README.md, "Dataset"): alpha at or above the threshold, depth positive,
 // finite and below the background sentinel.
 inline bool IsSurfacePixel(float alpha, float depth_m, const Dataset& ds) {
   return alpha >= ds.alpha_threshold && depth_m > 0.0f && std::isfinite(depth_m) &&

@@ -5,8 +5,8 @@
 
 namespace lumitree {
 
-// One light-field sample (seed 2.3): the colour a train view saw at a surface point and the unit
-// direction from that point towards the camera, in the world frame.
+// One light-field sample (the thesis, §2.3): the colour a train view saw at a surface point and the
+// unit direction from that point towards the camera, in the world frame.
 struct LightFieldSample {
   Eigen::Vector3f rgb;            // linear radiance
   Eigen::Vector3f dir_to_camera;  // unit, world frame

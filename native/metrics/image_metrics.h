@@ -1,4 +1,4 @@
-// Image metrics of DESIGN section 4, on a rendered view against the Cycles ground truth.
+// Image metrics (README.md, "Metrics") of a rendered view against the Cycles ground truth.
 //
 // Both images are composited over black and sRGB-encoded (clamped to [0, 1]). "Covered" pixels are
 // those where either image shows a surface (truth alpha >= 0.5, or the render drew a leaf), so

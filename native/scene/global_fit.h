@@ -1,5 +1,5 @@
-// `--method global` and `--method auto` (issue 5): the per-point fit first (phong for global,
-// auto for auto), then what makes highlights consistent across points:
+// `--method global` and `--method auto` (README.md, "Methods"): the per-point fit first (phong for
+// global, auto for auto), then what makes highlights consistent across points:
 //   normals (lightfield/leaf_normals.h) -> rays from the per-point peaks (scene/light_rays.h) ->
 //   lights (scene/light_estimate.h) -> materials (scene/materials.h) -> shadows
 //   (scene/visibility.h) -> one lobe per material (scene/material_fit.h) -> where a material is

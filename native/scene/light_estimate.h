@@ -1,5 +1,5 @@
 // A few lights shared by the whole scene, from the rays that the highlights point along
-// (scene/light_rays.h), by robust global least squares in Ceres (issue 5, deliverable 2).
+// (scene/light_rays.h), by robust global least squares in Ceres (README.md, "Methods", step 2).
 //
 // The number of lights is the data's: hypotheses come from pairs of rays (where they pass
 // closest) and from single rays (a directional light makes every ray parallel). A ray agrees with

@@ -1,4 +1,4 @@
-// Rays towards the lights (issue 5, deliverable 2; the seed's chapter 5, first proposal): a
+// Rays towards the lights (README.md, "Methods", step 2; the thesis's chapter 5, first proposal): a
 // highlight's peak direction is the light's mirror direction about the surface normal, so
 // reflecting it back about the leaf's normal points from the leaf towards the light.
 #pragma once

@@ -1,4 +1,4 @@
-// Photometric refinement of a light, with its size (issue 5, deliverable 2 taken further).
+// Photometric refinement of a light, with its size (README.md, "Methods", step 6).
 //
 // The rays of scene/light_estimate.h come from per-point peaks: a sharp highlight gives few of
 // them (sharp_highlight at 256 px: 19 leaves, from a cap that spans ~7 deg seen from the light),

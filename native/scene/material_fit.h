@@ -1,5 +1,5 @@
 // One exponent and one specular colour per material, fitted jointly over all the samples of its
-// leaves (issue 5, deliverable 3) with the lights and normals held fixed: nonlinear least
+// leaves (README.md, "Methods", step 5) with the lights and normals held fixed: nonlinear least
 // squares in Ceres with a Huber loss on log(1 + radiance) residuals (scene/specular_cost.h), the
 // log-exponent bounded to [0, ln 10^4] and the colour to
 // [0, 100]. The per-point lobes of the material's leaves give the start (median exponent and

@@ -1,6 +1,6 @@
-// Materials without `truth` (issue 5, deliverable 3), in the spirit of Lensch et al. 2003: leaves
-// that touch (26-neighbours in the octree) and whose diffuse colours agree are one material, by
-// union-find. Colours agree when their chromaticities (r, g, b over r + g + b) differ by at most
+// Materials without `truth` (README.md, "Methods", step 3), in the spirit of Lensch et al. 2003:
+// leaves that touch (26-neighbours in the octree) and whose diffuse colours agree are one material,
+// by union-find. Colours agree when their chromaticities (r, g, b over r + g + b) differ by at most
 // `max_chroma_l1` and their brightnesses by at most a factor `max_brightness_ratio`. Shading
 // changes brightness smoothly over a surface, so neighbours agree and the whole surface joins up;
 // at the edge of an object its colour jumps, and the union stops.

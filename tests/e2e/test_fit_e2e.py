@@ -27,8 +27,8 @@ def glossy(datasets, tmp_path_factory):
 
 def test_lobes_beat_diffuse_on_highlights(glossy):
     # Measured on this tiny dataset: highlight PSNR diffuse 14.3 dB, phong and auto 15.2 dB (the
-    # per-point fits cannot see sharp highlights between 64 px ring views; see the issue note for
-    # 256 px). The bound keeps half of the measured margin.
+    # per-point fits cannot see sharp highlights between 64 px ring views; README.md,
+    # "Status", has 256 px). The bound keeps half of the measured margin.
     diffuse = glossy["diffuse"][0]["highlight_psnr"]
     for m in ("phong", "auto", "global"):
         assert glossy[m][0]["highlight_psnr"] > diffuse + 0.4, (m, glossy[m][0], diffuse)

@@ -38,7 +38,7 @@ def test_global_finds_both_lights(two_lights, datasets):
     errors = _relative_errors(info["lights"], truth, np.array([0.0, 0.0, 0.8]))
     # Measured at 64 px: 20% and 19% of the light's distance. Both estimates sit nearer the
     # sphere than the lights (rough GGX lobes peak off the mirror direction, towards grazing).
-    # At 256 px see the issue note. The goal there is 5%.
+    # At 256 px (README.md, "Status") the error is 1.3%; the goal there is 5%.
     assert max(errors) < 0.3, errors
     assert any(m["specular"] for m in info["materials"])
 
@@ -117,8 +117,8 @@ def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_pa
     to place the light. The rays give one directional light 5 deg off the true direction and one
     spurious point light, and no material turns specular under them, so both are dropped and the
     per-point model stands. What must hold: global loses nothing against phong. The 256 px
-    figures (+7.2 dB on interpolation views, with the light refined on the mirror) are in the
-    issue note."""
+    figures (+7.2 dB on interpolation views, with the light refined on the mirror) are in
+    README.md, "Status"."""
     ds = datasets["sharp_highlight"]
     phong, _ = run(tmp_path, ds, "phong")
     glob, info = run(tmp_path, ds, "global")

@@ -14,7 +14,7 @@ def test_leaf_normals_match_the_normal_pass(datasets, tmp_path):
     # Measured at 64 px (leaves of 0.075 m on spheres of radius 0.4 m): smooth median 0.0 deg
     # (the floor dominates), p90 4.5 deg; curved leaves (the spheres) median 3.9 deg, p90 31 deg:
     # the 5-leaf neighbourhood spans the sphere's radius. At 256 px the curved median is 0.5 deg
-    # (issue note). Edge leaves: median 3.3 deg, p90 27 deg. The goal is 2 deg on smooth
+    # (README.md, "Methods"). Edge leaves: median 3.3 deg, p90 27 deg. The goal is 2 deg on smooth
     # surfaces.
     curved = stats["smooth_curved"]
     assert smooth["median_deg"] <= 2.0

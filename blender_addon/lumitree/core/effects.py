@@ -1,4 +1,4 @@
-"""Which light paths a capture traces, decided by the effects a scene declares (DESIGN section 6).
+"""Which light paths a capture traces, decided by the effects a scene declares (README.md, "Capture").
 
 A scene declares the effects it is about; everything else is switched off so the render spends
 no time on light nobody models. Direct lighting (the diffuse colour and direct highlights) is
@@ -19,7 +19,7 @@ KNOWN_EFFECTS: Dict[str, str] = {
     "transmission": "light refracted through transmissive materials",
     "caustics": "light focused by glossy or refractive paths onto diffuse surfaces",
     "sensor_8bit": "an 8-bit sensor: colour clipped to [0, 1] and quantised to 8-bit sRGB "
-                   "(after rendering), which makes the seed's saturated plateaus",
+                   "(after rendering), which makes the thesis's saturated plateaus",
 }
 
 DEFAULT_EFFECTS = ("direct_highlights", "shadows")

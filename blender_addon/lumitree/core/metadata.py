@@ -1,4 +1,4 @@
-"""The dataset's `transforms.json` (DESIGN section 1): building it and checking it.
+"""The dataset's `transforms.json` (README.md, "Dataset"): building it and checking it.
 
 The file is a superset of the nerfstudio / instant-ngp one: their keys (`w`, `h`, `fl_x`, `fl_y`,
 `cx`, `cy`, `camera_angle_x`, `frames[].file_path`, `frames[].transform_matrix`) come first and

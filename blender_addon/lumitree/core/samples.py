@@ -1,4 +1,4 @@
-"""The raw samples of a dataset as world points (DESIGN section 1's unprojection, in numpy):
+"""The raw samples of a dataset as world points (README.md, "Dataset"'s unprojection, in numpy):
 pixel (i, j) with planar depth d lies at ((i + 0.5 - cx) / fl_x * d, -(j + 0.5 - cy) / fl_y * d,
 -d) in the camera frame (looking down -Z, +Y up), then transform_matrix takes it to the world."""
 

@@ -19,14 +19,14 @@ TEST(Background, SingleSampleAndEqualSamplesAreThemselves) {
 
 TEST(Background, SeedMethodWithSlipsFixedHandComputed) {
   // Values 1, 1, 1, 1, 5: mean 1.8 (divided by n), sample std sqrt(12.8 / 4) = 1.789; the four 1s
-  // are inliers (|1.8 - 1| <= 1.789), the 5 is not: background 1. The seed's literal (3.4) would
+  // are inliers (|1.8 - 1| <= 1.789), the 5 is not: background 1. The thesis's literal (3.4) would
   // keep only the 5 and divide by n - 1: 1.25.
   std::vector<Eigen::Vector3f> v(4, Eigen::Vector3f::Ones());
   v.push_back(Eigen::Vector3f::Constant(5.0f));
   EXPECT_NEAR(BackgroundSeedStdDev(v).x(), 1.0f, 1e-6f);
 }
 
-// Synthetic leaves like the seed's (3.2.1, fig. 3.3): a true background with noise, anti-aliasing
+// Synthetic leaves like the thesis's (3.2.1, fig. 3.3): a true background with noise, anti-aliasing
 // outliers mixed towards a black background, and a highlight on a share of the directions.
 struct Trial {
   double seed_error = 0.0;
@@ -60,9 +60,9 @@ Trial RunSyntheticLeaves(double aa_share, double highlight_share, unsigned seed)
 
 TEST(Background, RobustEstimatorWinsOnAntiAliasingOutliersAndHighlights) {
   // Mean colour error over 500 leaves x 48 samples, noise sigma 0.01, measured:
-  //   10% AA outliers:          seed 0.0043, median/MAD 0.0025  (the seed's fence removes most)
-  //   10% AA + 20% highlight:   seed 0.039,  median/MAD 0.0038  (the highlight drags the mean)
-  //   no outliers:              seed 0.0026, median/MAD 0.0023
+  //   10% AA outliers:          the thesis, §0.0043, median/MAD 0.0025  (the thesis's fence removes
+  //   most) 10% AA + 20% highlight:   the thesis, §0.039,  median/MAD 0.0038  (the highlight drags
+  //   the mean) no outliers:              the thesis, §0.0026, median/MAD 0.0023
   // So the robust estimator wins, by 10x once a highlight covers a fifth of the directions, which
   // is why it is the default. Bounds below leave ~35% margin over those numbers.
   const Trial aa = RunSyntheticLeaves(0.10, 0.0, 1);

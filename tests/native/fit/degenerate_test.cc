@@ -111,7 +111,7 @@ TEST(DegenerateLeaves, NaNFreeOnSaturatedPlateauOnly) {
   ExpectSane(FromColours(v), "all clipped");
 }
 
-// DESIGN/issue: diffuse leaves with noise get no lobe in at least 99% of cases (auto).
+// Diffuse leaves with noise get no lobe in at least 99% of cases (auto).
 TEST(AutoCriterion, DiffuseNoisyLeavesGetNoLobe) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(0.05, 0.8);

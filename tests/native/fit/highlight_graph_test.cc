@@ -23,7 +23,7 @@ TEST(NeighbourGraph, NearestPerDiagonalRegion) {
   EXPECT_EQ(centre[3], 11);               // west
   EXPECT_EQ(g.neighbours[0][2], -1);      // the corner has no south or west neighbour
   EXPECT_EQ(g.neighbours[0][3], -1);
-  // Off-grid points (the seed's fig. 2.5 elements are "a few pixels off"): still one per region.
+  // Off-grid points (the thesis's fig. 2.5 elements are "a few pixels off"): still one per region.
   const auto h = BuildNeighbourGraph({{0, 0}, {0.2, 1.0}, {1.1, -0.3}, {-0.1, -0.9}, {-1.0, 0.4}});
   EXPECT_EQ(h.neighbours[0], (std::array<int, 4>{1, 2, 3, 4}));
 }

@@ -52,10 +52,11 @@ Errors Compare(const std::vector<PhongLobe>& truth, const PhongFitResult& fit) {
   return e;
 }
 
-// The grid of the issue: exponents 1..1e4 (log-spaced), the centre on the axis, near 90 deg and
-// outside the observed directions, one lobe and two, two colours, with and without noise, with
-// and without clipping. Per category, the worst error over the cases whose lobe count is right,
-// and how often the count is right. Bounds are the measured values (printed) with some margin.
+// The grid of hard cases (native/README.md, "Numerics"): exponents 1..1e4 (log-spaced), the centre
+// on the axis, near 90 deg and outside the observed directions, one lobe and two, two colours, with
+// and without noise, with and without clipping. Per category, the worst error over the cases whose
+// lobe count is right, and how often the count is right. Bounds are the measured values (printed)
+// with some margin.
 struct Category {
   const char* name;
   Errors worst;

@@ -224,8 +224,8 @@ TEST(LightRefine, RecoversThePositionAndSizeOfASphereLight) {
         "noise %.2f, normals %.3f rad: position error %.4f of the distance, radius %.4f m (truth "
         "0.3), n %.0f\n",
         noise, c.normal_noise_rad, error, r.light.radius_m, r.materials[0].exponent);
-    // Measured (seed 5): position error 0.0000, 0.0001 and 0.0097 of the distance; radius 0.300,
-    // 0.300 and 0.296 m. The normals' error dominates, as on the rendered scene.
+    // Measured (the thesis, §5): position error 0.0000, 0.0001 and 0.0097 of the distance; radius
+    // 0.300, 0.300 and 0.296 m. The normals' error dominates, as on the rendered scene.
     EXPECT_LT(error, c.normal_noise_rad > 0 ? 0.025 : 0.001) << noise;
     EXPECT_NEAR(r.light.radius_m, 0.3, c.normal_noise_rad > 0 ? 0.03 : 0.002) << noise;
     EXPECT_TRUE(r.light.position_m.allFinite());
