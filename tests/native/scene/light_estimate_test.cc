@@ -25,10 +25,14 @@ struct Scene {
   Eigen::AlignedBox3d box;
 };
 
+// Standard normals scaled by sigma: std::normal_distribution requires a positive standard
+// deviation, and the noise-free scenes ask for 0.
 Eigen::Vector3d Perturb(const Eigen::Vector3d& v, double sigma_deg, std::mt19937& rng) {
-  std::normal_distribution<double> g(0.0, sigma_deg * kDeg);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const double sigma = sigma_deg * kDeg;
   const Eigen::Vector3d a = v.unitOrthogonal(), b = v.cross(a);
-  return (v + g(rng) * a + g(rng) * b).normalized();
+  const double da = sigma * g(rng), db = sigma * g(rng);
+  return (v + da * a + db * b).normalized();
 }
 
 Scene MakeScene(const std::vector<Eigen::Vector3d>& point_lights, double centre_noise_deg,
