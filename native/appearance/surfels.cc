@@ -25,15 +25,17 @@ void Surfels::Add(const LeafSurface& surface) {
   extent_steps_.push_back(
       {StepsDown(steps(0)), StepsUp(steps(1)), StepsDown(steps(2)), StepsUp(steps(3))});
   term_index_.push_back(kNoTerm);
+  ResizeDecoded(normal_oct_.size());
   Decode(normal_oct_.size() - 1);
 }
 
+void Surfels::ResizeDecoded(size_t leaves) {
+  normal_.resize(leaves);
+  basis_.resize(leaves);
+  extent_m_.resize(leaves);
+}
+
 void Surfels::Decode(size_t leaf) {
-  if (normal_.size() <= leaf) {
-    normal_.resize(leaf + 1);
-    basis_.resize(leaf + 1);
-    extent_m_.resize(leaf + 1);
-  }
   normal_[leaf] = DecodeOctahedral(normal_oct_[leaf]);
   basis_[leaf] = LeafSurface::SurfelBasis(normal_[leaf], angle_steps_[leaf]);
   extent_m_[leaf] = extent_steps_[leaf].cast<float>() * (voxel_m_ / kExtentSteps);
@@ -63,10 +65,14 @@ float Surfels::DiscRadius(size_t leaf) const {
   return std::sqrt(u * u + v * v);
 }
 
-size_t Surfels::PayloadBytes() const {
+size_t Surfels::colour_terms() const {
   size_t terms = 0;
   for (uint32_t t : term_index_) terms += t != kNoTerm;
-  return size() * kBytesPerLeaf + (size() + 7) / 8 + terms * kBytesPerColourTerm;
+  return terms;
+}
+
+size_t Surfels::PayloadBytes() const {
+  return size() * kBytesPerLeaf + (size() + 7) / 8 + colour_terms() * kBytesPerColourTerm;
 }
 
 void Surfels::Serialize(ByteWriter& out) const {
@@ -98,6 +104,7 @@ Result<Surfels> Surfels::Deserialize(ByteReader& in, size_t leaves, double voxel
   s.angle_steps_.resize(leaves);
   s.extent_steps_.resize(leaves);
   s.term_index_.assign(leaves, kNoTerm);
+  s.ResizeDecoded(leaves);
   for (size_t i = 0; i < leaves; ++i) {
     if (!in.Get(&s.normal_oct_[i].x()) || !in.Get(&s.normal_oct_[i].y()) ||
         !in.Get(&s.angle_steps_[i]) || !in.GetBytes(s.extent_steps_[i].data(), 4)) {

@@ -35,7 +35,8 @@ class Surfels {
   void SetColourTerm(size_t leaf, const Eigen::Matrix<float, 3, 2>& rgb_per_m);
 
   size_t size() const { return normal_.size(); }
-  size_t colour_terms() const { return term_.size(); }
+  // Leaves that have a colour term (term_ may keep a cleared slot after SetColourTerm removes one).
+  size_t colour_terms() const;
   const Eigen::Vector3f& normal(size_t leaf) const { return normal_[leaf]; }
   const TangentBasis& basis(size_t leaf) const { return basis_[leaf]; }
   // u_min, u_max, v_min, v_max, metres from the leaf's position in its tangent basis.
@@ -59,7 +60,9 @@ class Surfels {
 
  private:
   static constexpr uint32_t kNoTerm = 0xffffffffu;
+  // Fills the decoded form of `leaf` from its stored form; the decoded vectors are sized already.
   void Decode(size_t leaf);
+  void ResizeDecoded(size_t leaves);
 
   float voxel_m_ = 0.0f;
   // Stored form.
