@@ -1,7 +1,8 @@
 # Libraries, each linked only to those above it in this list:
-#   util -> geometry -> io -> lightfield -> appearance -> fit, render, metrics -> app -> lumitree
+#   util -> geometry -> io -> lightfield -> appearance -> fit -> scene; render, metrics beside fit;
+#   then app -> lumitree
 # Only io touches OpenEXR/OpenImageIO for files; metrics uses OpenImageIO's Yee metric only;
-# only fit touches Ceres.
+# fit and scene touch Ceres.
 lumitree_library(util
   SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/output_guard.cc
           util/progress.cc
@@ -10,7 +11,7 @@ lumitree_library(geometry
   SOURCES geometry/camera.cc geometry/direction_map.cc
   DEPS lumitree_util)
 lumitree_library(io
-  SOURCES io/dataset.cc io/exr_view.cc io/image_write.cc io/ply_writer.cc
+  SOURCES io/dataset.cc io/json_fields.cc io/exr_view.cc io/image_write.cc io/ply_writer.cc
   DEPS lumitree_geometry nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::OIIO)
 lumitree_library(lightfield

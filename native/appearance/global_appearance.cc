@@ -171,8 +171,7 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   auto a = std::make_unique<GlobalAppearance>(method, std::move(lights), std::move(materials),
                                               (flags & 1) != 0);
   if (flags & 2) {
-    if (leaves * kBytesPerLeaf > in.remaining())
-      return Status::Error("global payload: truncated leaves");
+    if (!in.Holds(leaves, kBytesPerLeaf)) return Status::Error("global payload: truncated leaves");
     a->normal_.resize(leaves);
     a->material_.resize(leaves);
     a->visible_.resize(leaves);

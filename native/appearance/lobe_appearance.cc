@@ -42,7 +42,7 @@ Result<std::unique_ptr<Appearance>> LobeAppearance::Deserialize(Method method, B
     total += count;
     a->offset_.push_back(static_cast<uint32_t>(total));
   }
-  if (total * kBytesPerLobe > in.remaining()) return Status::Error("lobe payload: truncated");
+  if (!in.Holds(total, kBytesPerLobe)) return Status::Error("lobe payload: truncated");
   a->lobes_.resize(total);
   for (auto& l : a->lobes_) {
     if (!in.GetBytes(l.centre_dir.data(), 3 * sizeof(float)) ||

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "lightfield/direction_quadtree.h"
 #include "util/atomic_file.h"
 #include "util/checksum.h"
 
@@ -39,7 +40,7 @@ size_t ModelFileBytes(const Model& m) {
          m.appearance->PayloadBytes();
 }
 
-Status WriteModel(const std::filesystem::path& path, const Model& model) {
+Result<std::string> EncodeModel(const std::filesystem::path& path, const Model& model) {
   if (model.surfels.size() != model.leaf_count()) {
     return Status::Error(path.string() +
                          ": internal error: " + std::to_string(model.surfels.size()) +
@@ -53,16 +54,27 @@ Status WriteModel(const std::filesystem::path& path, const Model& model) {
   w.Put<uint64_t>(payload.size());
   w.Put<uint64_t>(Fnv1a64(payload));
   w.bytes() += payload;
-  return WriteFileAtomically(path, w.bytes());
+  return std::move(w.bytes());
+}
+
+Status WriteModel(const std::filesystem::path& path, const Model& model) {
+  auto bytes = EncodeModel(path, model);
+  if (!bytes.ok()) return bytes.status();
+  return WriteFileAtomically(path, bytes.value());
 }
 
 Result<Model> ReadModel(const std::filesystem::path& path) {
   const std::string name = path.string();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return Status::Error(name + ": is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::Error(name + ": cannot open model (missing file?)");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  const std::string bytes = buffer.str();
+  return DecodeModel(buffer.str(), name);
+}
+
+Result<Model> DecodeModel(std::string_view bytes, const std::string& name) {
   ByteReader r(bytes);
   char magic[8];
   uint32_t version = 0, method = 0;
@@ -99,10 +111,18 @@ Result<Model> ReadModel(const std::filesystem::path& path) {
   if (!(std::isfinite(m.voxel_m) && m.voxel_m > 0.0 && m.voxel_m < 1e6)) {
     return Status::Error(name + ": voxel_m: expected a size in (0, 1e6) m");
   }
+  if (estimator > static_cast<uint32_t>(BackgroundEstimator::kMedianMad)) {
+    return Status::Error(name + ": background_estimator: unknown value " +
+                         std::to_string(estimator));
+  }
+  if (edge > uint32_t(DirectionQuadtree::kMaxEdge) || !IsPowerOfTwo(int(edge))) {
+    return Status::Error(name + ": quadtree_edge: expected a power of two in [2, " +
+                         std::to_string(DirectionQuadtree::kMaxEdge) + "] (got " +
+                         std::to_string(edge) + ")");
+  }
   m.background_estimator = static_cast<BackgroundEstimator>(estimator);
   m.quadtree_edge = static_cast<int>(edge);
-  if (leaves > p.remaining() / kCommonBytesPerLeaf)
-    return Status::Error(name + ": truncated leaves");
+  if (!p.Holds(leaves, kCommonBytesPerLeaf)) return Status::Error(name + ": truncated leaves");
   m.position_m.resize(leaves);
   m.background_rgb.resize(leaves);
   for (uint64_t i = 0; i < leaves; ++i) {

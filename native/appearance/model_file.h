@@ -35,8 +35,13 @@ inline constexpr size_t kModelHeaderBytes = 32;
 size_t ModelFileBytes(const Model& model);
 
 Status WriteModel(const std::filesystem::path& path, const Model& model);
+// The file's bytes, for a caller that commits the model together with other outputs; `path`
+// names the file in messages.
+Result<std::string> EncodeModel(const std::filesystem::path& path, const Model& model);
 // Fails on a missing file, a wrong magic or version, truncation, a checksum mismatch or
 // non-finite values, naming the file.
 Result<Model> ReadModel(const std::filesystem::path& path);
+// The same from the file's bytes; `name` is the file named in messages.
+Result<Model> DecodeModel(std::string_view bytes, const std::string& name);
 
 }  // namespace lumitree

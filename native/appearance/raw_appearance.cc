@@ -60,9 +60,9 @@ Result<std::unique_ptr<Appearance>> RawAppearance::Deserialize(ByteReader& in, s
     uint32_t count = 0;
     if (!in.Get(&count)) return Status::Error("raw payload: truncated element counts");
     total += count;
+    if (!in.Holds(total, kBytesPerElement)) return Status::Error("raw payload: truncated");
     raw->offset_.push_back(total);
   }
-  if (total * kBytesPerElement > in.remaining()) return Status::Error("raw payload: truncated");
   raw->elements_.resize(total);
   raw->centre_.reserve(total);
   for (auto& e : raw->elements_) {

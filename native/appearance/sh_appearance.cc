@@ -31,6 +31,8 @@ void ShAppearance::Serialize(ByteWriter& out) const {
 Result<std::unique_ptr<Appearance>> ShAppearance::Deserialize(int degree, ByteReader& in,
                                                               size_t leaves) {
   auto a = std::make_unique<ShAppearance>(degree);
+  if (!in.Holds(leaves, a->per_leaf_ * sizeof(float)))
+    return Status::Error("sh payload: truncated");
   a->coefficients_.resize(leaves * a->per_leaf_);
   if (!in.GetBytes(a->coefficients_.data(), a->coefficients_.size() * sizeof(float))) {
     return Status::Error("sh payload: truncated");

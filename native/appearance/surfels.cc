@@ -98,7 +98,7 @@ void Surfels::Serialize(ByteWriter& out) const {
 }
 
 Result<Surfels> Surfels::Deserialize(ByteReader& in, size_t leaves, double voxel_m) {
-  if (leaves > in.remaining() / kBytesPerLeaf) return Status::Error("surfels: truncated");
+  if (!in.Holds(leaves, kBytesPerLeaf)) return Status::Error("surfels: truncated");
   Surfels s(voxel_m);
   s.normal_oct_.resize(leaves);
   s.angle_steps_.resize(leaves);

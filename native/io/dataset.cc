@@ -2,44 +2,138 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
+
+#include "io/json_fields.h"
 
 namespace lumitree {
 namespace {
 
 using nlohmann::json;
 
-// Pulls fields out of a JSON object, recording the first problem with its field path.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-  bool failed() const { return !error_.empty(); }
-  Status status() const { return Status::Error(file_ + ": " + error_); }
+// The allowed ranges of native/README.md, "Inputs". A view is at most 2^26 pixels (8192²), so
+// every per-view buffer size is a small multiple of a number that fits comfortably in size_t.
+constexpr int64_t kMaxSidePx = 1 << 16;
+constexpr int64_t kMaxPixelsPerView = int64_t{1} << 26;
+constexpr NumberRange kFocalPx{0.0, 1e7, /*lo_open=*/true};
+constexpr NumberRange kPrincipalPointPx{-1e7, 1e7};
+constexpr NumberRange kMatrixEntry{-1e7, 1e7};
+constexpr NumberRange kAlphaThreshold{0.0, 1.0, /*lo_open=*/true};
+constexpr NumberRange kDepthSentinelM{0.0, 1e30, /*lo_open=*/true};
 
-  void Fail(const std::string& field, const std::string& problem) {
-    if (error_.empty()) error_ = field + ": " + problem;
+Status ReadHeader(const json& doc, JsonFields& r, Dataset* ds) {
+  const json* lt = r.Object(doc, "lumitree", "lumitree", true);
+  if (!lt) return Status::Error(r.status().message() + " (not a lumitree dataset)");
+  ds->lumitree = *lt;
+  const int64_t version =
+      r.Integer(*lt, "format_version", "lumitree.format_version", 0, int64_t{1} << 31);
+  if (r.failed()) return r.status();
+  if (version != kDatasetFormatVersion) {
+    r.Fail("lumitree.format_version", "unknown version " + std::to_string(version) +
+                                          " (this build reads " +
+                                          std::to_string(kDatasetFormatVersion) + ")");
+    return r.status();
   }
-
-  double Number(const json& obj, const std::string& key, const std::string& field,
-                std::optional<double> fallback = std::nullopt) {
-    if (!obj.contains(key)) {
-      if (fallback) return *fallback;
-      Fail(field, "missing");
-      return 0.0;
-    }
-    const json& v = obj[key];
-    if (!v.is_number()) {
-      Fail(field, "expected a number");
-      return 0.0;
-    }
-    const double d = v.get<double>();
-    if (!std::isfinite(d)) Fail(field, "not finite");
-    return d;
+  if (const json* depth = r.Object(*lt, "depth", "lumitree.depth", false)) {
+    r.String(*depth, "semantics", "lumitree.depth.semantics", {"planar"}, "planar");
+    ds->depth_background_sentinel = r.Number(
+        *depth, "background_sentinel", "lumitree.depth.background_sentinel", kDepthSentinelM, 1e10);
   }
+  ds->alpha_threshold =
+      r.Number(*lt, "alpha_threshold", "lumitree.alpha_threshold", kAlphaThreshold, 0.5);
+  return r.failed() ? r.status() : Status::Ok();
+}
 
- private:
-  std::string file_;
-  std::string error_;
-};
+// Intrinsics from `obj` (the document or one frame), each defaulting to `base`'s.
+Status ReadIntrinsics(const json& obj, const std::string& prefix, const PinholeCamera* base,
+                      JsonFields& r, PinholeCamera* cam) {
+  auto opt = [&](auto v) { return base ? std::optional(v) : std::nullopt; };
+  cam->width_px = int(
+      r.Integer(obj, "w", prefix + "w", 1, kMaxSidePx, opt(int64_t{base ? base->width_px : 0})));
+  cam->height_px = int(
+      r.Integer(obj, "h", prefix + "h", 1, kMaxSidePx, opt(int64_t{base ? base->height_px : 0})));
+  if (r.failed()) return r.status();
+  if (int64_t{cam->width_px} * cam->height_px > kMaxPixelsPerView) {
+    r.Fail(prefix + "w", std::to_string(cam->width_px) + " x " + std::to_string(cam->height_px) +
+                             " pixels: more than " + std::to_string(kMaxPixelsPerView) +
+                             " per view");
+    return r.status();
+  }
+  cam->fl_x_px = r.Number(obj, "fl_x", prefix + "fl_x", kFocalPx, opt(base ? base->fl_x_px : 0));
+  cam->fl_y_px =
+      r.Number(obj, "fl_y", prefix + "fl_y", kFocalPx, base ? base->fl_y_px : cam->fl_x_px);
+  cam->cx_px = r.Number(obj, "cx", prefix + "cx", kPrincipalPointPx,
+                        base ? base->cx_px : cam->width_px / 2.0);
+  cam->cy_px = r.Number(obj, "cy", prefix + "cy", kPrincipalPointPx,
+                        base ? base->cy_px : cam->height_px / 2.0);
+  return r.failed() ? r.status() : Status::Ok();
+}
+
+// Renders are written to OUTDIR / file_path: a path that is absolute or climbs out with ".."
+// would write outside OUTDIR, or onto this dataset's own views.
+Status ReadFilePath(const json& fr, const std::string& where, JsonFields& r, std::string* out) {
+  *out = r.String(fr, "file_path", where + ".file_path", {});
+  if (r.failed()) return r.status();
+  const std::filesystem::path fp(*out);
+  bool climbs = false;
+  for (const auto& part : fp) climbs = climbs || part == "..";
+  if (out->empty() || fp.is_absolute() || fp.has_root_name() || climbs) {
+    r.Fail(where + ".file_path",
+           "expected a relative path inside the dataset without \"..\" (got \"" + *out + "\")");
+    return r.status();
+  }
+  return Status::Ok();
+}
+
+// transform_matrix: camera-to-world, a rigid motion with the bottom row 0 0 0 1.
+Status ReadPose(const json& fr, const std::string& where, JsonFields& r,
+                Eigen::Isometry3d* world_from_cam) {
+  const std::string field = where + ".transform_matrix";
+  const json* m = r.Array(fr, "transform_matrix", field, true);
+  if (m && m->size() != 4) r.Fail(field, "expected 4x4 numbers");
+  if (r.failed()) return r.status();
+  Eigen::Matrix4d mat;
+  for (int row = 0; row < 4; ++row) {
+    const json& rj = (*m)[row];
+    if (!rj.is_array() || rj.size() != 4) {
+      r.Fail(field, "expected 4x4 numbers");
+      return r.status();
+    }
+    for (int col = 0; col < 4; ++col) {
+      const std::string at = field + "[" + std::to_string(row) + "][" + std::to_string(col) + "]";
+      // nlohmann parses NaN/Infinity only as non-numbers or null; both fail here.
+      mat(row, col) = r.NumberValue(rj[col], at, kMatrixEntry);
+    }
+  }
+  if (r.failed()) return r.status();
+  if ((mat.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-6) {
+    r.Fail(field + "[3]", "expected the bottom row 0 0 0 1");
+    return r.status();
+  }
+  if (!PoseFromMatrix(mat, world_from_cam)) {
+    r.Fail(field, "rotation part is not orthonormal");
+    return r.status();
+  }
+  return Status::Ok();
+}
+
+Result<DatasetFrame> ReadFrame(const json& fr, size_t i, const PinholeCamera& shared,
+                               JsonFields& r) {
+  const std::string where = "frames[" + std::to_string(i) + "]";
+  if (!fr.is_object()) {
+    r.Fail(where, "expected an object");
+    return r.status();
+  }
+  DatasetFrame f;
+  f.index = static_cast<int>(i);
+  if (Status s = ReadFilePath(fr, where, r, &f.file_path); !s.ok()) return s;
+  f.split = r.String(fr, "split", where + ".split", {"train", "test"}, "train");
+  f.kind = r.String(fr, "kind", where + ".kind", {}, "");
+  // Per-frame intrinsics override the shared ones where they differ (README.md, "Dataset").
+  if (Status s = ReadIntrinsics(fr, where + ".", &shared, r, &f.camera); !s.ok()) return s;
+  if (Status s = ReadPose(fr, where, r, &f.camera.world_from_cam); !s.ok()) return s;
+  return f;
+}
 
 }  // namespace
 
@@ -61,132 +155,48 @@ std::vector<std::filesystem::path> Dataset::Files() const {
   return files;
 }
 
-Result<Dataset> LoadDataset(const std::filesystem::path& root) {
-  const std::filesystem::path file = root / "transforms.json";
-  const std::string name = file.string();
-  std::ifstream in(file);
-  if (!in) {
-    if (!std::filesystem::exists(root)) return Status::Error(root.string() + ": no such dataset");
-    return Status::Error(name + ": cannot open (missing file?)");
-  }
+Result<Dataset> ParseDataset(std::string_view text, const std::filesystem::path& root,
+                             const std::string& name) {
   json doc;
   try {
-    doc = json::parse(in);
-  } catch (const json::parse_error& e) {
+    doc = json::parse(text);
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double's range (1e400).
     return Status::Error(name + ": not valid JSON (" + e.what() + ")");
   }
+  JsonFields r(name);
   if (!doc.is_object()) return Status::Error(name + ": <root>: expected an object");
-  Reader r(name);
   Dataset ds;
   ds.root = root;
-
-  if (!doc.contains("lumitree") || !doc["lumitree"].is_object()) {
-    return Status::Error(name + ": lumitree: missing (not a lumitree dataset)");
-  }
-  ds.lumitree = doc["lumitree"];
-  const json& lt = ds.lumitree;
-  if (!lt.contains("format_version") || !lt["format_version"].is_number_integer()) {
-    return Status::Error(name + ": lumitree.format_version: missing");
-  }
-  if (lt["format_version"].get<int>() != kDatasetFormatVersion) {
-    return Status::Error(name + ": lumitree.format_version: unknown version " +
-                         lt["format_version"].dump() + " (this build reads " +
-                         std::to_string(kDatasetFormatVersion) + ")");
-  }
-  if (lt.contains("depth") && lt["depth"].is_object()) {
-    const json& depth = lt["depth"];
-    if (depth.contains("semantics") && depth["semantics"] != "planar") {
-      return Status::Error(name + ": lumitree.depth.semantics: only \"planar\" is supported");
-    }
-    ds.depth_background_sentinel =
-        r.Number(depth, "background_sentinel", "lumitree.depth.background_sentinel", 1e10);
-  }
-  ds.alpha_threshold = r.Number(lt, "alpha_threshold", "lumitree.alpha_threshold", 0.5);
-
-  const json w = doc.value("w", json()), h = doc.value("h", json());
-  if (!w.is_number_integer() || w.get<int>() <= 0)
-    return Status::Error(name + ": w: expected a positive integer");
-  if (!h.is_number_integer() || h.get<int>() <= 0)
-    return Status::Error(name + ": h: expected a positive integer");
+  if (Status s = ReadHeader(doc, r, &ds); !s.ok()) return s;
   PinholeCamera shared;
-  shared.width_px = w.get<int>();
-  shared.height_px = h.get<int>();
-  shared.fl_x_px = r.Number(doc, "fl_x", "fl_x");
-  shared.fl_y_px = r.Number(doc, "fl_y", "fl_y", shared.fl_x_px);
-  shared.cx_px = r.Number(doc, "cx", "cx", shared.width_px / 2.0);
-  shared.cy_px = r.Number(doc, "cy", "cy", shared.height_px / 2.0);
+  if (Status s = ReadIntrinsics(doc, "", nullptr, r, &shared); !s.ok()) return s;
+  const json* frames = r.Array(doc, "frames", "frames", true);
+  if (frames && frames->empty()) r.Fail("frames", "expected a non-empty list");
   if (r.failed()) return r.status();
-  if (!(shared.fl_x_px > 0 && shared.fl_y_px > 0))
-    return Status::Error(name + ": fl_x: must be positive");
-
-  if (!doc.contains("frames") || !doc["frames"].is_array() || doc["frames"].empty()) {
-    return Status::Error(name + ": frames: expected a non-empty list");
-  }
-  const json& frames = doc["frames"];
-  for (size_t i = 0; i < frames.size(); ++i) {
-    const std::string where = "frames[" + std::to_string(i) + "]";
-    const json& fr = frames[i];
-    if (!fr.is_object()) return Status::Error(name + ": " + where + ": expected an object");
-    DatasetFrame f;
-    f.index = static_cast<int>(i);
-    if (!fr.contains("file_path") || !fr["file_path"].is_string()) {
-      return Status::Error(name + ": " + where + ".file_path: missing");
-    }
-    f.file_path = fr["file_path"].get<std::string>();
-    // Renders are written to OUTDIR / file_path: a path that is absolute or climbs out with ".."
-    // would write outside OUTDIR, or onto this dataset's own views.
-    const std::filesystem::path fp(f.file_path);
-    bool climbs = false;
-    for (const auto& part : fp) climbs = climbs || part == "..";
-    if (f.file_path.empty() || fp.is_absolute() || fp.has_root_name() || climbs) {
-      return Status::Error(name + ": " + where +
-                           ".file_path: expected a relative path inside the "
-                           "dataset without \"..\" (got \"" +
-                           f.file_path + "\")");
-    }
-    f.split = fr.value("split", std::string("train"));
-    if (f.split != "train" && f.split != "test") {
-      return Status::Error(name + ": " + where + ".split: expected \"train\" or \"test\"");
-    }
-    f.kind = fr.value("kind", std::string());
-    f.camera = shared;
-    // Per-frame intrinsics override the shared ones where they differ (README.md, "Dataset").
-    if (fr.contains("w")) f.camera.width_px = static_cast<int>(r.Number(fr, "w", where + ".w"));
-    if (fr.contains("h")) f.camera.height_px = static_cast<int>(r.Number(fr, "h", where + ".h"));
-    f.camera.fl_x_px = r.Number(fr, "fl_x", where + ".fl_x", shared.fl_x_px);
-    f.camera.fl_y_px = r.Number(fr, "fl_y", where + ".fl_y", shared.fl_y_px);
-    f.camera.cx_px = r.Number(fr, "cx", where + ".cx", shared.cx_px);
-    f.camera.cy_px = r.Number(fr, "cy", where + ".cy", shared.cy_px);
-    const json& m = fr.value("transform_matrix", json());
-    if (!m.is_array() || m.size() != 4) {
-      return Status::Error(name + ": " + where + ".transform_matrix: expected 4x4 numbers");
-    }
-    Eigen::Matrix4d mat;
-    for (int row = 0; row < 4; ++row) {
-      if (!m[row].is_array() || m[row].size() != 4) {
-        return Status::Error(name + ": " + where + ".transform_matrix: expected 4x4 numbers");
-      }
-      for (int col = 0; col < 4; ++col) {
-        const json& v = m[row][col];
-        // nlohmann parses NaN/Infinity only as non-numbers or null; both land here.
-        if (!v.is_number() || !std::isfinite(v.get<double>())) {
-          return Status::Error(name + ": " + where + ".transform_matrix[" + std::to_string(row) +
-                               "][" + std::to_string(col) + "]: not a finite number");
-        }
-        mat(row, col) = v.get<double>();
-      }
-    }
-    if (!PoseFromMatrix(mat, &f.camera.world_from_cam)) {
-      return Status::Error(name + ": " + where +
-                           ".transform_matrix: rotation part is not orthonormal");
-    }
-    if (r.failed()) return r.status();
-    ds.frames.push_back(std::move(f));
+  for (size_t i = 0; i < frames->size(); ++i) {
+    auto f = ReadFrame((*frames)[i], i, shared, r);
+    if (!f.ok()) return f.status();
+    ds.frames.push_back(std::move(f.value()));
   }
   if (ds.Split("train").empty()) {
     return Status::Error(name + ": frames: no train views (no frame has split \"train\")");
   }
   return ds;
+}
+
+Result<Dataset> LoadDataset(const std::filesystem::path& root) {
+  const std::filesystem::path file = root / "transforms.json";
+  const std::string name = file.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(root, ec)) return Status::Error(root.string() + ": no such dataset");
+  if (std::filesystem::is_directory(file, ec)) return Status::Error(name + ": is a directory");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return Status::Error(name + ": cannot open (missing file?)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return Status::Error(name + ": cannot read");
+  return ParseDataset(text.str(), root, name);
 }
 
 }  // namespace lumitree

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "geometry/camera.h"
@@ -36,5 +37,8 @@ struct Dataset {
 
 // Reads and validates DATASET/transforms.json. Fails with "file: field: problem".
 Result<Dataset> LoadDataset(const std::filesystem::path& root);
+// The same from the file's text; `name` is the file named in messages.
+Result<Dataset> ParseDataset(std::string_view text, const std::filesystem::path& root,
+                             const std::string& name);
 
 }  // namespace lumitree

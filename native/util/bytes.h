@@ -45,6 +45,11 @@ class ByteReader {
     return true;
   }
   size_t remaining() const { return bytes_.size() - pos_; }
+  // Whether `count` records of `record_bytes` each are still unread; division, not
+  // multiplication, so that a count read from a hostile file cannot overflow.
+  bool Holds(uint64_t count, size_t record_bytes) const {
+    return count <= remaining() / record_bytes;
+  }
 
  private:
   std::string_view bytes_;
