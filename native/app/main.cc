@@ -1,15 +1,33 @@
 // lumitree: rendered views -> a compact view-dependent point model -> new views and metrics.
 // Parses options into the structs of app/commands.h and calls Run*; nothing else lives here.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <new>
 
 #include "app/commands.h"
 #include "util/allocator.h"
+#include "util/atomic_file.h"
 #include "util/progress.h"
 
 namespace {
+
+// A number option in [lo, hi] (or (lo, hi] when lo_open); unlike CLI::Range, refuses NaN.
+CLI::Validator FiniteIn(double lo, double hi, bool lo_open = false) {
+  const std::string range = std::string(lo_open ? "(" : "[") + CLI::detail::to_string(lo) + ", " +
+                            CLI::detail::to_string(hi) + "]";
+  return CLI::Validator(
+      [=](const std::string& text) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v) || v > hi ||
+            (lo_open ? v <= lo : v < lo)) {
+          return "expected a number in " + range + ", got " + text;
+        }
+        return "";
+      },
+      "NUMBER in " + range);
+}
 
 int Run(int argc, char** argv) {
   using namespace lumitree;
@@ -22,6 +40,10 @@ int Run(int argc, char** argv) {
       "  lumitree render scene.lumitree --dataset DATASET -o renders\n"
       "  lumitree compare renders --dataset DATASET --json metrics.json"};
   app.require_subcommand(1);
+  // A usage error is one line too, like every other error.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return "lumitree: error: " + std::string(e.what()) + " (see --help)\n";
+  });
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no progress output on stderr");
 
@@ -43,15 +65,18 @@ int Run(int argc, char** argv) {
   c_rec
       ->add_option("--voxel", rec.light_field.voxel_m,
                    "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e6));
   c_rec
       ->add_option("--voxel-scale", rec.light_field.voxel_scale,
                    "multiplies the automatic voxel size")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e3, /*lo_open=*/true));
   c_rec
       ->add_option("--quadtree-edge", rec.fit.quadtree_edge,
                    "direction quadtree edge lq in elements (power of two)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(2, 4096));
   c_rec
       ->add_option(
           "--background", background,
@@ -60,7 +85,8 @@ int Run(int argc, char** argv) {
   c_rec
       ->add_option("--max-iterations", rec.fit.max_iterations,
                    "cap on Ceres iterations per lobe fit")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   c_rec->add_option("--timings", rec.timings_json, "write stage timings to this JSON file");
   std::string quadtree_axis = "z";
   c_rec
@@ -86,7 +112,7 @@ int Run(int argc, char** argv) {
                    "of the specular materials that see it, when the sharpest of them has at "
                    "least this Phong exponent (above 1e4, the exponent's bound: never)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FiniteIn(0.0, 1e300, /*lo_open=*/true));
 
   bool no_colour_terms = false;
   c_rec->add_flag("--no-colour-terms", no_colour_terms,
@@ -97,13 +123,13 @@ int Run(int argc, char** argv) {
                    "each surfel's rectangle reaches this fraction of a voxel past its outermost "
                    "sample")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 0.5));
+      ->check(FiniteIn(0.0, 0.5));
   c_rec
       ->add_option("--surfel-reach", rec.light_field.surface.max_reach_voxels,
                    "a surfel's rectangle grows halfway towards the next leaf of its surface "
                    "within this many voxels; none within it: the surface ends there")
       ->capture_default_str()
-      ->check(CLI::Range(0.5, 16.0));
+      ->check(FiniteIn(0.5, 16.0));
 
   RenderCommandOptions ren;
   auto* c_ren = app.add_subcommand("render", "render dataset cameras from a model");
@@ -119,7 +145,8 @@ int Run(int argc, char** argv) {
   c_ren
       ->add_option("--splat-scale", ren.render.splat_scale,
                    "scales every surfel's rectangle about its centre (1: as reconstructed)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 16.0, /*lo_open=*/true));
   bool no_fill = false, no_png = false;
   c_ren->add_flag("--no-fill", no_fill, "do not fill pinholes");
   c_ren->add_flag("--no-png", no_png, "write only the EXR");
@@ -155,10 +182,17 @@ int Run(int argc, char** argv) {
 
   int threads = 0;
   for (auto* c : {c_rec, c_ren, c_nrm}) {
-    c->add_option("--threads", threads, "worker threads; 0 = every core")->capture_default_str();
+    c->add_option("--threads", threads, "worker threads; 0 = every core")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 1024));
   }
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version exit 0; a usage error exits 2, as command-line tools do.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   Progress::SetEnabled(!quiet);
   Status status = Status::Ok();
   if (*c_rec) {
@@ -209,6 +243,7 @@ int Run(int argc, char** argv) {
 
 // Every failure is one line and a non-zero exit, even one that no check foresaw.
 int main(int argc, char** argv) {
+  lumitree::InstallSignalCleanup();  // first, so that a signal never finds outputs unguarded
   try {
     return Run(argc, argv);
   } catch (const std::bad_alloc&) {

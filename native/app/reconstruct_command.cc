@@ -1,6 +1,7 @@
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "app/commands.h"
 #include "appearance/model_file.h"
@@ -19,10 +20,17 @@ Status RunReconstruct(const ReconstructOptions& o) {
   if (!ds.ok()) return ds.status();
   const std::vector<std::filesystem::path> inputs = ds->Files();
   if (Status s = CheckNotAnInput(o.output, inputs, "-o"); !s.ok()) return s;
+  if (Status s = CheckOutputFolder(o.output, "-o"); !s.ok()) return s;
   if (!o.timings_json.empty()) {
     if (Status s = CheckNotAnInput(o.timings_json, inputs, "--timings"); !s.ok()) return s;
+    if (Status s = CheckOutputFolder(o.timings_json, "--timings"); !s.ok()) return s;
     if (SameFile(o.timings_json, o.output)) return Status::Error("--timings: is the model file -o");
   }
+  // Both outputs are written to temporary files, and the model is renamed into place last, so
+  // that a failing --timings never leaves a model (or replaces an older one).
+  AtomicFile model_file(o.output);
+  std::optional<AtomicFile> timings_file;
+  if (!o.timings_json.empty()) timings_file.emplace(o.timings_json);
   LightFieldTimings lt;
   auto lf = BuildLightField(ds.value(), o.light_field, &lt);
   if (!lf.ok()) return lf.status();
@@ -38,7 +46,9 @@ Status RunReconstruct(const ReconstructOptions& o) {
   const size_t colour_terms = FitColourTerms(lf.value(), o.colour_terms, &model.value());
   const double colour_terms_s = std::chrono::duration<double>(Clock::now() - t_terms).count();
   const auto t_write = Clock::now();
-  if (Status s = WriteModel(o.output, model.value()); !s.ok()) return s;
+  auto bytes = EncodeModel(o.output, model.value());
+  if (!bytes.ok()) return bytes.status();
+  if (Status s = WriteBytes(model_file, bytes.value()); !s.ok()) return s;
   const double write_s = std::chrono::duration<double>(Clock::now() - t_write).count();
   const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
   if (report.solves > 0) {
@@ -98,9 +108,10 @@ Status RunReconstruct(const ReconstructOptions& o) {
                         {"method", MethodName(o.fit.method)},
                         {"fit", report.ToJson()}};
     if (consistent) j["global"] = global.ToJson();
-    if (Status s = WriteFileAtomically(o.timings_json, j.dump(1) + "\n"); !s.ok()) return s;
+    if (Status s = WriteBytes(*timings_file, j.dump(1) + "\n"); !s.ok()) return s;
+    if (Status s = timings_file->Commit(); !s.ok()) return s;
   }
-  return Status::Ok();
+  return model_file.Commit();
 }
 
 }  // namespace lumitree

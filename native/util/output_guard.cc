@@ -1,5 +1,7 @@
 #include "util/output_guard.h"
 
+#include <unistd.h>
+
 #include <string>
 
 namespace lumitree {
@@ -24,6 +26,20 @@ Status CheckNotAnInput(const std::filesystem::path& output,
                            ": is an input of this command (" + in.string() +
                            "); choose another output");
     }
+  }
+  return Status::Ok();
+}
+
+Status CheckOutputFolder(const std::filesystem::path& output, std::string_view option) {
+  const std::filesystem::path folder = output.has_parent_path() ? output.parent_path() : ".";
+  std::error_code ec;
+  const std::string where = std::string(option) + " " + output.string() + ": ";
+  if (std::filesystem::is_directory(output, ec)) return Status::Error(where + "is a folder");
+  if (!std::filesystem::is_directory(folder, ec)) {
+    return Status::Error(where + "folder " + folder.string() + " does not exist");
+  }
+  if (::access(folder.c_str(), W_OK) != 0) {
+    return Status::Error(where + "folder " + folder.string() + " is not writable");
   }
   return Status::Ok();
 }

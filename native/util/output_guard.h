@@ -18,4 +18,8 @@ bool SameFile(const std::filesystem::path& a, const std::filesystem::path& b);
 Status CheckNotAnInput(const std::filesystem::path& output,
                        std::span<const std::filesystem::path> inputs, std::string_view option);
 
+// Error naming `option` when the folder `output` would be written into does not exist or is not
+// writable, so that a long run fails at its start rather than at its end.
+Status CheckOutputFolder(const std::filesystem::path& output, std::string_view option);
+
 }  // namespace lumitree

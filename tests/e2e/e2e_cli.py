@@ -3,7 +3,8 @@ import os
 import subprocess
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-LUMITREE = os.path.join(ROOT, "build", "bin", "lumitree")
+# LUMITREE_BIN runs the suite against another build, such as tools/test --sanitize's.
+LUMITREE = os.environ.get("LUMITREE_BIN", os.path.join(ROOT, "build", "bin", "lumitree"))
 RENDER_DATASET = os.path.join(ROOT, "tools", "render-dataset")
 
 # 64 px, 8 samples: the full 8 x 8 ring plus 8 test views renders in a few seconds.

@@ -2,11 +2,14 @@
 add_library(lumitree_test_main STATIC test_main.cc)
 target_link_libraries(lumitree_test_main PUBLIC GTest::gtest)
 
+lumitree_test(util_test
+  SOURCES util/atomic_file_test.cc
+  DEPS lumitree_util)
 lumitree_test(geometry_test
   SOURCES geometry/camera_test.cc geometry/direction_map_test.cc
   DEPS lumitree_geometry)
 lumitree_test(io_test
-  SOURCES io/dataset_test.cc io/exr_view_test.cc
+  SOURCES io/dataset_test.cc io/exr_view_test.cc io/json_fields_test.cc
   DEPS lumitree_io PkgConfig::OIIO)
 lumitree_test(lightfield_test
   SOURCES lightfield/octree_test.cc lightfield/direction_quadtree_test.cc
