@@ -1,8 +1,8 @@
 """The default scene: four spheres from broad to sharp highlights on a matte floor, one light.
 
 Roughness 0.55, 0.40, 0.30, 0.22 give Phong-equivalent exponents of about 9, 33, 104 and 359
-(n ~ 0.84 / r^4, native/README.md, "Numerics"), so a sweep sees lobes a ring of 64 views resolves and lobes
-it cannot."""
+(n ~ 0.84 / r^4, native/README.md, "Numerics"), so a sweep sees lobes a ring of 64 views resolves
+and lobes it cannot."""
 
 import os
 import sys

@@ -1,5 +1,6 @@
-"""Inside Blender: time the import (what lumitree.import_model runs, without its undo step) of a synthetic PLY of N points with two lobes,
-against numpy's plain read of the same file, and the first evaluation of each display.
+"""Inside Blender: time the import (what lumitree.import_model runs, without its undo step) of a
+synthetic PLY of N points with two lobes, against numpy's plain read of the same file, and the
+first evaluation of each display.
     blender -b --factory-startup --python tools/bench_import.py -- N"""
 import os
 import sys

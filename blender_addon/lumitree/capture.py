@@ -158,7 +158,8 @@ def scene_truth(scene) -> Dict[str, object]:
                 continue
             roughness = float(_input(node, "Roughness"))
             # GGX with alpha = roughness^2; the Phong lobe of the same half-maximum width has
-            # n ~ 0.84 / alpha^2 (native/README.md, "Numerics"). Roughness 0 would be a mirror: capped.
+            # n ~ 0.84 / alpha^2 (native/README.md, "Numerics"). Roughness 0 would be a mirror:
+            # capped.
             alpha = max(roughness * roughness, 1e-3)
             materials[mat.name] = {
                 "type": "principled",
@@ -308,7 +309,8 @@ def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tu
         target = tuple(settings.target)
     if settings.radius_m is not None:
         radius = settings.radius_m
-    poses = ring_poses(settings.ring, target, radius) + held_out_poses(settings.ring, target, radius)
+    poses = (ring_poses(settings.ring, target, radius)
+             + held_out_poses(settings.ring, target, radius))
 
     tmp_dir = _prepare_output(out_dir, settings.overwrite)
     restore = _Restore()

@@ -68,7 +68,8 @@ def show(dataset_dir: str, renders_dir: str, test_index: int,
         raise ImportFailure(f"{render_path}: size {render.shape[1]}x{render.shape[0]} differs "
                             f"from the truth's {truth.shape[1]}x{truth.shape[0]}")
     mask = compare.covered_mask(truth[..., 3], render[..., 3])
-    result = ViewComparison(frame["file_path"], compare.psnr_db(truth[..., :3], render[..., :3], mask))
+    psnr = compare.psnr_db(truth[..., :3], render[..., :3], mask)
+    result = ViewComparison(frame["file_path"], psnr)
     _to_image(IMAGE_TRUTH, truth)
     _to_image(IMAGE_RENDER, render)
     _to_image(IMAGE_ERROR, compare.error_heatmap(truth[..., :3], render[..., :3], mask))

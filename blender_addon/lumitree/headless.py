@@ -17,8 +17,8 @@ import bpy
 # Run as a script (not imported as the add-on): make the package importable from the checkout.
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from lumitree.capture import CaptureError, CaptureSettings, capture_steps
-from lumitree.core.rings import RingSettings
+from lumitree.capture import CaptureError, CaptureSettings, capture_steps  # noqa: E402
+from lumitree.core.rings import RingSettings  # noqa: E402
 
 
 def _parse(argv):

@@ -213,7 +213,8 @@ def import_cameras(context, dataset_dir: str, *, set_resolution: bool = True) ->
             objects.append(obj)
         if set_resolution:
             r = context.scene.render
-            r.resolution_x, r.resolution_y, r.resolution_percentage = int(doc["w"]), int(doc["h"]), 100
+            r.resolution_x, r.resolution_y = int(doc["w"]), int(doc["h"])
+            r.resolution_percentage = 100
             r.pixel_aspect_x = r.pixel_aspect_y = 1.0
     return objects
 

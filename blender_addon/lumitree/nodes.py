@@ -1,8 +1,10 @@
-"""The live-highlight material and the point display node group (blender_addon/README.md, "Import").
+"""The live-highlight material and the point display node group (blender_addon/README.md,
+"Import").
 
 The material evaluates the same model as `lumitree render` (native/appearance/phong_lobe.h):
 
-    colour(view) = background + sum_k lobe_k.rgb * max(cos(max(theta_k - flat_k, 0)), 0) ^ lobe_k.exponent,
+    colour(view) = background
+                   + sum_k lobe_k.rgb * max(cos(max(theta_k - flat_k, 0)), 0) ^ lobe_k.exponent,
     theta_k = acos(dot(lobe_k.dir, v))
 
 flat_k is a lobe's flat top (the PLY's `lobe{k}_flat_top`, radians; native/appearance/
@@ -14,21 +16,21 @@ where v is the unit direction from the point's centre (not the shaded spot on it
 the viewer, as the native renderer takes it per leaf: the camera sits at P + Incoming * View
 Distance (Geometry and Camera Data nodes, in Eevee and in Cycles), and v = normalize(camera -
 centre), with the centre stored as the `centre` attribute. With the shading point's own Incoming
-a lobe of exponent 10^3 would already dim by 20% across one point. It is an Emission shader of strength 1, so a render
-with the Standard view transform reproduces the model's linear colour. The parameters are read
-per point with Attribute nodes from packed vector attributes the importer stores beside the
-PLY's columns (`lt_bg`, `lt_lobe{k}_dir`, `lt_lobe{k}_rgb`, `lt_exponents`, `lt_flat_tops` and
-`centre`): Eevee
-compiles at most 16 attributes into one material, and the single-float columns of a two-lobe
-model would need 17.
+a lobe of exponent 10^3 would already dim by 20% across one point. It is an Emission shader of
+strength 1, so a render with the Standard view transform reproduces the model's linear colour.
+The parameters are read per point with Attribute nodes from packed vector attributes the importer
+stores beside the PLY's columns (`lt_bg`, `lt_lobe{k}_dir`, `lt_lobe{k}_rgb`, `lt_exponents`,
+`lt_flat_tops` and `centre`): Eevee compiles at most 16 attributes into one material, and the
+single-float columns of a two-lobe model would need 17.
 
 Display: Eevee in Blender 3.4 does not draw point-cloud geometry, so the node group instances
 a mesh on each point and realises it. The default is the surfel itself (native/README.md,
 "Geometry"): a disc turned to the point's normal with the radius that covers the surfel's
 rectangle, read from the packed `lt_disc` attribute (normal times radius), so neighbouring discs
 overlap and the surface shows no holes, in Eevee and in Cycles. Icospheres (radius half the
-voxel) and, for Cycles, real points (Mesh to Points) remain for models without surfels. The node-group socket API moved in Blender 4.0
-(`interface.new_socket` instead of `inputs.new`), handled in `_new_socket`.
+voxel) and, for Cycles, real points (Mesh to Points) remain for models without surfels. The
+node-group socket API moved in Blender 4.0 (`interface.new_socket` instead of `inputs.new`),
+handled in `_new_socket`.
 """
 
 from __future__ import annotations
@@ -138,8 +140,8 @@ def build_live_material(name: str, lobe_slots: int, flat_tops: bool = False) -> 
         cosine = dot.outputs["Value"]
         if flat_tops:
             # cos(max(acos(c) - flat, 0)), with c clamped into acos's domain first.
-            c = _math(nodes, links, "MINIMUM", _math(nodes, links, "MAXIMUM", cosine, x=0, y=y - 120,
-                                                     b_value=-1.0), x=0, y=y - 240, b_value=1.0)
+            above = _math(nodes, links, "MAXIMUM", cosine, x=0, y=y - 120, b_value=-1.0)
+            c = _math(nodes, links, "MINIMUM", above, x=0, y=y - 240, b_value=1.0)
             theta = _math(nodes, links, "ARCCOSINE", c, x=100, y=y - 240)
             off = _math(nodes, links, "SUBTRACT", theta, tops.outputs[k], x=200, y=y - 240)
             off = _math(nodes, links, "MAXIMUM", off, x=300, y=y - 240, b_value=0.0)

@@ -76,7 +76,10 @@ def test_sensor_8bit_clips_and_quantises_on_the_srgb_grid():
     # Quantisation error is at most half a code step (in sRGB).
     x = np.linspace(0, 1, 1001)
     q = effects.quantise_8bit_srgb(x)
-    enc = lambda a: np.where(a <= 0.0031308, 12.92 * a, 1.055 * np.power(a, 1 / 2.4) - 0.055)
+
+    def enc(a):
+        return np.where(a <= 0.0031308, 12.92 * a, 1.055 * np.power(a, 1 / 2.4) - 0.055)
+
     assert np.max(np.abs(enc(q) - enc(x))) <= 0.5 / 255 + 1e-9
     assert "sensor_8bit" in effects.normalise_effects(["sensor_8bit"])
 

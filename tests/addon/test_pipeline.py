@@ -27,7 +27,8 @@ def test_progress_lines_drive_the_fraction_and_the_run_ends(tmp_path):
 
 
 def test_a_failure_stops_the_run_with_the_last_stderr_line(tmp_path):
-    bad = _script(tmp_path, "bad", 'echo "lumitree: error: ds/transforms.json: field w" >&2\nexit 2\n')
+    bad = _script(tmp_path, "bad",
+                  'echo "lumitree: error: ds/transforms.json: field w" >&2\nexit 2\n')
     never = _script(tmp_path, "never", f"touch {tmp_path}/ran\n")
     with pytest.raises(PipelineError, match="lumitree a failed: .*field w"):
         Pipeline([("a", [bad]), ("b", [never])]).run_to_end()

@@ -1,7 +1,8 @@
 """Builds the inputs of the headless Blender tests on the host, once per `tools/test` run:
 a tiny glossy_spheres dataset (64 px, 8 samples), its phong model, the PLY export, the test-view
-renders and `lumitree compare`'s metrics, and the PLY of its global model. The Blender 4.3 tier runs in a Debian 13 root where
-build/bin/lumitree (linked against Debian 12's libraries) cannot run, so both tiers read these.
+renders and `lumitree compare`'s metrics, and the PLY of its global model. The Blender 4.3 tier
+runs in a Debian 13 root where build/bin/lumitree (linked against Debian 12's libraries) cannot
+run, so both tiers read these.
 
     /usr/bin/python3 tests/blender/build_fixtures.py OUTDIR
 """

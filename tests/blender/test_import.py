@@ -163,7 +163,8 @@ def test_live_material_shows_a_flat_top(addon, tmp_path):
         # float acos and cos in the shader: measured within 1e-6 of the float64 value.
         assert got[k, 0] == pytest.approx(expect[k], abs=1e-4), f"point {k}"
     tree = bpy.data.objects["flat"].data.materials[0].node_tree
-    assert nodes.PACKED_FLAT_TOPS in {n.attribute_name for n in tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
+    attributes = {n.attribute_name for n in tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
+    assert nodes.PACKED_FLAT_TOPS in attributes
     assert "ARCCOSINE" in {n.operation for n in tree.nodes if n.bl_idname == "ShaderNodeMath"}
 
 

@@ -40,7 +40,9 @@ def _stand_in(tmp_path, fixtures, fail_at=None):
     script.write_text(f"""#!/bin/sh
 {fail}out=""
 prev=""
-for a in "$@"; do [ "$prev" = "-o" ] && out="$a"; [ "$prev" = "--json" ] && out="$a"; prev="$a"; done
+for a in "$@"; do
+  [ "$prev" = "-o" ] && out="$a"; [ "$prev" = "--json" ] && out="$a"; prev="$a"
+done
 for i in 1 2 3; do echo "$1 step $i/3" >&2; done
 case "$1" in
   reconstruct) echo model > "$out" ;;

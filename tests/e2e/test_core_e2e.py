@@ -74,7 +74,7 @@ def test_info_and_export(datasets, tmp_path):
     lines = header.decode().splitlines()
     assert lines[:2] == ["ply", "format binary_little_endian 1.0"]
     assert f"element vertex {diffuse['leaves']}" in lines
-    props = [l.split()[-1] for l in lines if l.startswith("property")]
+    props = [line.split()[-1] for line in lines if line.startswith("property")]
     assert props == ["x", "y", "z", "red", "green", "blue", "nx", "ny", "nz", "radius", "bg_r",
                      "bg_g", "bg_b"]
     row = 3 * 4 + 3 + 7 * 4
@@ -216,7 +216,7 @@ def test_bad_input_fails_with_one_line_and_no_model(datasets, tmp_path, case):
     out.mkdir()
     proc = lumitree("reconstruct", ds, "-o", out / "model.lumitree", check=False)
     assert proc.returncode != 0
-    lines = [l for l in proc.stderr.splitlines() if l.strip()]
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith("lumitree: error: ")
     assert needle in lines[0], lines[0]

@@ -67,7 +67,7 @@ def test_lobe_export_carries_every_parameter(datasets, tmp_path):
     lumitree("reconstruct", datasets["glossy_spheres"], "-o", model, "--method", "auto")
     lumitree("export", model, "-o", tmp_path / "auto.ply")
     header = (tmp_path / "auto.ply").read_bytes().split(b"end_header\n", 1)[0].decode()
-    props = [l.split()[-1] for l in header.splitlines() if l.startswith("property")]
+    props = [line.split()[-1] for line in header.splitlines() if line.startswith("property")]
     assert props[:13] == ["x", "y", "z", "red", "green", "blue", "nx", "ny", "nz", "radius",
                           "bg_r", "bg_g", "bg_b"]
     assert props[13] == "lobe_count"

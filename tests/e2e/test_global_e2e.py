@@ -13,7 +13,7 @@ from test_fit_e2e import run
 
 def _truth_lights(dataset):
     doc = json.loads((dataset / "transforms.json").read_text())
-    return doc, [l["position"] for l in doc["lumitree"]["truth"]["lights"]]
+    return doc, [light["position"] for light in doc["lumitree"]["truth"]["lights"]]
 
 
 def _relative_errors(estimated, truth, centre):

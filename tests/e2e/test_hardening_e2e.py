@@ -29,7 +29,7 @@ def _fnv1a64(data):
 
 def _one_error_line(proc):
     assert proc.returncode not in (0, -6, 134), (proc.returncode, proc.stderr)
-    lines = [l for l in proc.stderr.splitlines() if l.strip()]
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith("lumitree: error: "), lines[0]
     assert "terminate called" not in proc.stderr and "internal" not in lines[0], lines[0]

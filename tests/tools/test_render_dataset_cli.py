@@ -17,7 +17,7 @@ def run(*args):
 
 
 def error_lines(proc):
-    return [l for l in proc.stderr.splitlines() if l.strip()]
+    return [line for line in proc.stderr.splitlines() if line.strip()]
 
 
 def assert_one_line_failure(proc, needle):

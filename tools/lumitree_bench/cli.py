@@ -11,7 +11,8 @@ from .sweep import run_sweep, sweep
 def main(argv):
     p = argparse.ArgumentParser(prog="bench", description="lumitree accuracy-versus-time sweep")
     p.add_argument("scene", help="scene script (.py) or .blend")
-    p.add_argument("-o", "--output", required=True, help="output folder (reused: finished rows are kept)")
+    p.add_argument("-o", "--output", required=True,
+                   help="output folder (reused: finished rows are kept)")
     p.add_argument("--quick", action="store_true", help="a small sweep at 64 px / 8 spp (minutes)")
     args = p.parse_args(argv)
     if not os.path.isfile(args.scene):

@@ -44,7 +44,8 @@ def write_png(path, rgb01):
 def heat(value01):
     """Black -> red -> yellow -> white colour map of a [0, 1] array."""
     v = np.clip(value01, 0, 1)[..., None]
-    return np.concatenate([np.clip(3 * v, 0, 1), np.clip(3 * v - 1, 0, 1), np.clip(3 * v - 2, 0, 1)], -1)
+    return np.concatenate([np.clip(3 * v, 0, 1), np.clip(3 * v - 1, 0, 1),
+                           np.clip(3 * v - 2, 0, 1)], -1)
 
 
 def yee_tile_failures(truth_lin, render_lin, tile=8):

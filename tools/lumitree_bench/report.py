@@ -54,13 +54,15 @@ def _by_method(rows):
 def plots(rows: List[Dict], outdir: str) -> Dict[str, str]:
     files = {}
     colours = {m: plt.cm.tab10(i) for i, m in enumerate(sorted({r["method"] for r in rows}))}
+
     def scatter(x_key, xlabel, name, front=None):
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
         for m, rs in _by_method(rows).items():
-            ax.scatter([r[x_key] for r in rs], [accuracy(r) for r in rs], label=m, color=colours[m], s=18)
+            ax.scatter([r[x_key] for r in rs], [accuracy(r) for r in rs], label=m,
+                       color=colours[m], s=18)
         if front is not None:
-            ax.plot([rows[i][x_key] for i in front], [accuracy(rows[i]) for i in front], "k--", lw=1,
-                    label="Pareto front")
+            ax.plot([rows[i][x_key] for i in front], [accuracy(rows[i]) for i in front], "k--",
+                    lw=1, label="Pareto front")
         ax.set_xscale("log")
         ax.set_xlabel(xlabel)
         ax.set_ylabel("highlight PSNR, interpolation views, dB")
@@ -71,14 +73,16 @@ def plots(rows: List[Dict], outdir: str) -> Dict[str, str]:
         plt.close(fig)
         return name
 
-    files["pareto"] = scatter("total_s", "capture (Cycles) + reconstruct time, s", "pareto_time.png",
+    files["pareto"] = scatter("total_s", "capture (Cycles) + reconstruct time, s",
+                              "pareto_time.png",
                               front=pareto_front([(r["total_s"], -accuracy(r)) for r in rows]))
     files["storage"] = scatter("bytes_per_leaf", "bytes per leaf", "error_storage.png")
     # Error against the number of views, one line per method.
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for m, rs in _by_method([r for r in rows if r["axis"] == "views"]).items():
         rs = sorted(rs, key=lambda r: r["views"])
-        ax.plot([r["views"] for r in rs], [accuracy(r) for r in rs], "o-", label=m, color=colours[m])
+        ax.plot([r["views"] for r in rs], [accuracy(r) for r in rs], "o-", label=m,
+                color=colours[m])
     ax.set_xscale("log", base=2)
     ax.set_xlabel("ring views")
     ax.set_ylabel("highlight PSNR, interpolation views, dB")
@@ -98,7 +102,8 @@ def plots(rows: List[Dict], outdir: str) -> Dict[str, str]:
         ax.bar(range(len(rows)), vals, bottom=bottom, label=st.replace("_s", "").replace("_", " "))
         bottom = [b + v for b, v in zip(bottom, vals)]
     ax.set_xticks(range(len(rows)))
-    ax.set_xticklabels([f"{r['method']} {r['views']}v {r['resolution']}px" for r in rows], rotation=90, fontsize=6)
+    ax.set_xticklabels([f"{r['method']} {r['views']}v {r['resolution']}px" for r in rows],
+                       rotation=90, fontsize=6)
     ax.set_yscale("log")
     ax.set_ylabel("seconds")
     ax.legend(fontsize=7)
@@ -124,7 +129,8 @@ def headline(rows: List[Dict]) -> List[Dict]:
             "resolution": cheap["resolution"], "accuracy_db": accuracy(cheap), "best_db": best,
             "total_s": cheap["total_s"], "bytes_per_leaf": cheap["bytes_per_leaf"],
             "storage_vs_raw": cheap["bytes_per_leaf"] / raw[0]["bytes_per_leaf"] if raw else None,
-            "reconstruct_vs_raw": cheap["reconstruct_total_s"] / raw[0]["reconstruct_total_s"] if raw else None,
+            "reconstruct_vs_raw": (cheap["reconstruct_total_s"] / raw[0]["reconstruct_total_s"]
+                                   if raw else None),
             "render_speedup_vs_cycles": cheap["render_speedup_vs_cycles"],
         })
     return out
@@ -163,42 +169,54 @@ def write_report(rows: List[Dict], outdir: str, grid_views: int = 2) -> str:
             "total_s", "reconstruct_total_s", "render_per_view_s", "bytes_per_leaf",
             "compression_vs_raw", "psnr", "interp_highlight_psnr", "extrap_highlight_psnr",
             "ssim", "yee_fail_fraction"]
-    out = ["<!doctype html><html><head><meta charset='utf-8'><title>lumitree: accuracy vs time</title>",
-           "<style>body{font-family:sans-serif;margin:2em;max-width:1200px}table{border-collapse:collapse;font-size:12px}"
+    out = ["<!doctype html><html><head><meta charset='utf-8'>"
+           "<title>lumitree: accuracy vs time</title>",
+           "<style>body{font-family:sans-serif;margin:2em;max-width:1200px}"
+           "table{border-collapse:collapse;font-size:12px}"
            "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#eee}"
-           "tr.front{background:#efe}img{image-rendering:pixelated;width:160px}</style></head><body>",
+           "tr.front{background:#efe}img{image-rendering:pixelated;width:160px}</style>"
+           "</head><body>",
            "<h1>What accuracy costs in time</h1>",
-           f"<p>{len(rows)} settings. Accuracy: {ACCURACY.replace('_', ' ')} (dB), over Cycles' glossy "
-           "pixels of the held-out views between the rings. Time: Cycles' capture of the train views plus "
-           "reconstruction. Rows on the Pareto front (no setting is both cheaper and more accurate) are green.</p>",
+           f"<p>{len(rows)} settings. Accuracy: {ACCURACY.replace('_', ' ')} (dB), over Cycles' "
+           "glossy pixels of the held-out views between the rings. Time: Cycles' capture of the "
+           "train views plus reconstruction. Rows on the Pareto front (no setting is both "
+           "cheaper and more accurate) are green.</p>",
            "<h2>Reading</h2><ul>"]
     for i in front:
         r = rows[i]
-        out.append(f"<li>On the front: <b>{_fmt(r['method'])}</b>, {r['views']} views, {r['resolution']} px "
-                   f"(lq {r['quadtree_edge']}, voxel x{r['voxel_scale']}, {r['max_iterations']} iterations): "
-                   f"{accuracy(r):.2f} dB for {r['total_s']:.3g} s, {r['bytes_per_leaf']:.1f} B/leaf.</li>")
-    out.append("</ul><h2>Per method: the cheapest setting within 0.5 dB of its best</h2><table><tr>")
+        out.append(f"<li>On the front: <b>{_fmt(r['method'])}</b>, {r['views']} views, "
+                   f"{r['resolution']} px (lq {r['quadtree_edge']}, voxel x{r['voxel_scale']}, "
+                   f"{r['max_iterations']} iterations): {accuracy(r):.2f} dB for "
+                   f"{r['total_s']:.3g} s, {r['bytes_per_leaf']:.1f} B/leaf.</li>")
+    out.append("</ul><h2>Per method: the cheapest setting within 0.5 dB of its best</h2>"
+               "<table><tr>")
     hk = ["method", "views", "resolution", "accuracy_db", "best_db", "total_s", "bytes_per_leaf",
           "storage_vs_raw", "reconstruct_vs_raw", "render_speedup_vs_cycles"]
     out += [f"<th>{k}</th>" for k in hk] + ["</tr>"]
     for h in heads:
         out.append("<tr>" + "".join(f"<td>{_fmt(h[k])}</td>" for k in hk) + "</tr>")
     out.append("</table>")
-    for key, title in (("pareto", "Accuracy against total time"), ("storage", "Accuracy against storage"),
-                       ("views", "Accuracy against the number of views"), ("stages", "Time per stage")):
+    for key, title in (("pareto", "Accuracy against total time"),
+                       ("storage", "Accuracy against storage"),
+                       ("views", "Accuracy against the number of views"),
+                       ("stages", "Time per stage")):
         out.append(f"<h2>{title}</h2><img style='width:auto;max-width:100%' src='{files[key]}'>")
-    out.append("<h2>All settings</h2><table><tr>" + "".join(f"<th>{k}</th>" for k in show) + "</tr>")
+    out.append("<h2>All settings</h2><table><tr>" + "".join(f"<th>{k}</th>" for k in show)
+               + "</tr>")
     for i, r in enumerate(rows):
-        out.append(f"<tr class='{'front' if i in front else ''}'>" + "".join(f"<td>{_fmt(r.get(k))}</td>" for k in show) + "</tr>")
-    out.append("</table><h2>Test views: truth | reconstruction | error heat map | Yee failures</h2>"
-               "<p>Error: mean sRGB difference, full scale at 0.25. Yee: 8 x 8 tiles where OpenImageIO's "
-               "compare_Yee fails any pixel.</p>")
+        cells = "".join(f"<td>{_fmt(r.get(k))}</td>" for k in show)
+        out.append(f"<tr class='{'front' if i in front else ''}'>" + cells + "</tr>")
+    out.append("</table><h2>Test views: truth | reconstruction | error heat map | Yee failures"
+               "</h2><p>Error: mean sRGB difference, full scale at 0.25. Yee: 8 x 8 tiles where "
+               "OpenImageIO's compare_Yee fails any pixel.</p>")
     for m, views in grids.items():
         out.append(f"<h3>{html.escape(m)}</h3>")
         for name, kind, p in views:
-            out.append(f"<p>{html.escape(name)} ({html.escape(kind)})<br>" +
-                       "".join(f"<img src='{p[k]}' alt='{k}'> " for k in ("truth", "render", "error", "yee")) + "</p>")
-    out.append("<p>Files: <a href='results.csv'>results.csv</a>, <a href='results.json'>results.json</a>.</p></body></html>")
+            images = "".join(f"<img src='{p[k]}' alt='{k}'> "
+                             for k in ("truth", "render", "error", "yee"))
+            out.append(f"<p>{html.escape(name)} ({html.escape(kind)})<br>" + images + "</p>")
+    out.append("<p>Files: <a href='results.csv'>results.csv</a>, "
+               "<a href='results.json'>results.json</a>.</p></body></html>")
     path = os.path.join(outdir, "report.html")
     with open(path + ".tmp", "w") as f:
         f.write("\n".join(out))

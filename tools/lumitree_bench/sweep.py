@@ -46,7 +46,8 @@ class Setting:
     def key(self, scene: str) -> str:
         text = json.dumps([self.capture.key(scene), self.method, self.quadtree_edge,
                            self.voxel_scale, self.max_iterations])
-        return f"{self.capture.key(scene)}_{self.method}_" + hashlib.sha1(text.encode()).hexdigest()[:8]
+        digest = hashlib.sha1(text.encode()).hexdigest()[:8]
+        return f"{self.capture.key(scene)}_{self.method}_" + digest
 
 
 def sweep(quick: bool) -> List[Setting]:
@@ -117,8 +118,8 @@ def measure(scene_path: str, s: Setting, outdir: str, log) -> Dict:
     model = os.path.join(work, "model.lumitree")
     run([lt, "-q", "reconstruct", ds, "-o", model, "--method", s.method,
          "--quadtree-edge", str(s.quadtree_edge), "--voxel-scale", str(s.voxel_scale),
-         "--max-iterations", str(s.max_iterations), "--timings", os.path.join(work, "timings.json")],
-        log)
+         "--max-iterations", str(s.max_iterations),
+         "--timings", os.path.join(work, "timings.json")], log)
     run([lt, "-q", "render", model, "--dataset", ds, "--split", "test", "-o",
          os.path.join(work, "render"), "--no-png", "--timings", os.path.join(work, "render.json")],
         log)

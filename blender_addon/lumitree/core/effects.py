@@ -1,4 +1,5 @@
-"""Which light paths a capture traces, decided by the effects a scene declares (README.md, "Capture").
+"""Which light paths a capture traces, decided by the effects a scene declares (README.md,
+"Capture").
 
 A scene declares the effects it is about; everything else is switched off so the render spends
 no time on light nobody models. Direct lighting (the diffuse colour and direct highlights) is
@@ -74,7 +75,6 @@ def light_paths_for(effects: Iterable[str]) -> LightPaths:
         caustics_refractive="caustics" in e,
         cast_shadows="shadows" in e,
     )
-
 
 
 def quantise_8bit_srgb(linear):

@@ -37,7 +37,8 @@ def find(channels: Dict[str, np.ndarray], suffix: str, path: str) -> np.ndarray:
     """The one channel named `suffix` or ending in `.suffix`."""
     hits = [n for n in channels if n == suffix or n.endswith("." + suffix)]
     if len(hits) != 1:
-        raise ExrError(f"{path}: channel '*{suffix}': found {len(hits)} ({', '.join(hits) or 'none'})")
+        found = ", ".join(hits) or "none"
+        raise ExrError(f"{path}: channel '*{suffix}': found {len(hits)} ({found})")
     return channels[hits[0]]
 
 

@@ -128,7 +128,8 @@ class Pipeline:
             self._tail = (self._tail + [self._lines.get_nowait()])[-20:]
         if code != 0:
             label = self._commands[self._index][0]
-            detail = next((l for l in reversed(self._tail) if l.strip()), f"exit code {code}")
+            detail = next((line for line in reversed(self._tail) if line.strip()),
+                          f"exit code {code}")
             self.error = f"lumitree {label} failed: {detail.strip()}"
             return False
         self._proc = None

@@ -152,7 +152,8 @@ def ring_poses(settings: RingSettings, target: Sequence[float], radius: float) -
     return poses
 
 
-def held_out_poses(settings: RingSettings, target: Sequence[float], radius: float) -> List[CameraPose]:
+def held_out_poses(settings: RingSettings, target: Sequence[float],
+                   radius: float) -> List[CameraPose]:
     """Held-out cameras. The first half lie between the rings (midway in elevation and in azimuth
     between neighbouring train cameras): interpolation. The rest lie outside the rings' elevation
     range, alternately above and below, by one ring step (at least 10 deg), clamped to the pole
@@ -184,7 +185,8 @@ def held_out_poses(settings: RingSettings, target: Sequence[float], radius: floa
             floor = min(settings.extrapolation_floor_deg, settings.elevation_min_deg)
             room = settings.elevation_min_deg - floor
             # Below the rings, levels approach the floor: step, then half the remaining room...
-            elevation = settings.elevation_min_deg - min(level * out_step, room * (1 - 0.5 ** level))
+            elevation = settings.elevation_min_deg - min(level * out_step,
+                                                         room * (1 - 0.5 ** level))
             elevation = max(-90.0, elevation)
         azimuth = (t * 137.50776405003785 + 0.25 * settings.azimuth_step_deg) % 360.0
         poses.append(orbit_pose(target, radius, elevation, azimuth, "test", "extrapolation", -1))

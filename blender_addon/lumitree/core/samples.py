@@ -34,5 +34,6 @@ def subsampled(doc: dict, frame: dict, depth_m: np.ndarray, rgba: np.ndarray, st
         raise ValueError(f"stride must be at least 1 (got {stride})")
     points = unproject(doc, frame, depth_m)[::stride, ::stride]
     keep = surface_mask(depth_m, rgba[..., 3])[::stride, ::stride]
-    colour = rgba[::stride, ::stride, :3][keep] / np.maximum(rgba[::stride, ::stride, 3:4][keep], 1e-6)
+    alpha = np.maximum(rgba[::stride, ::stride, 3:4][keep], 1e-6)
+    colour = rgba[::stride, ::stride, :3][keep] / alpha
     return points[keep].astype(np.float32), colour.astype(np.float32)
