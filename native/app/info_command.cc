@@ -3,7 +3,6 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
-#include "appearance/global_appearance.h"
 #include "appearance/model_file.h"
 
 namespace lumitree {
@@ -39,41 +38,7 @@ Status RunInfo(const InfoOptions& o) {
       {"leaves_with_colour_term", m.surfels.colour_terms()},
       {"compression_vs_raw", static_cast<double>(m.raw_bytes) / static_cast<double>(bytes)},
   };
-  if (const auto* g = dynamic_cast<const GlobalAppearance*>(m.appearance.get())) {
-    nlohmann::json lights = nlohmann::json::array();
-    for (const SceneLight& l : g->lights()) {
-      if (l.type == LightType::kPoint) {
-        lights.push_back({{"type", "point"},
-                          {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}},
-                          {"radius_m", l.radius_m}});
-      } else {
-        lights.push_back({{"type", "directional"},
-                          {"direction", {l.direction.x(), l.direction.y(), l.direction.z()}},
-                          {"angular_radius_rad", l.angular_radius_rad}});
-      }
-    }
-    std::vector<size_t> members(g->materials().size(), 0);
-    size_t global_leaves = 0;
-    for (size_t i = 0; g->has_leaf_data() && i < m.leaf_count(); ++i) {
-      if (g->material(i) != GlobalAppearance::kNoMaterial) ++members[g->material(i)];
-      global_leaves += g->UsesGlobalLobes(i);
-    }
-    nlohmann::json materials = nlohmann::json::array();
-    for (size_t k = 0; k < g->materials().size(); ++k) {
-      const SceneMaterial& mat = g->materials()[k];
-      materials.push_back(
-          {{"index", k},
-           {"leaves", members[k]},
-           {"diffuse_rgb", {mat.diffuse_rgb.x(), mat.diffuse_rgb.y(), mat.diffuse_rgb.z()}},
-           {"specular", mat.specular()},
-           {"specular_rgb", {mat.specular_rgb.x(), mat.specular_rgb.y(), mat.specular_rgb.z()}},
-           {"exponent", mat.exponent},
-           {"shape", LobeShapeName(mat.shape)}});
-    }
-    j["lights"] = lights;
-    j["materials"] = materials;
-    j["leaves_with_global_lobes"] = global_leaves;
-  }
+  m.appearance->DescribeInto(&j);
   std::printf("%s\n", j.dump(2).c_str());
   return Status::Ok();
 }

@@ -5,11 +5,13 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "appearance/method.h"
+#include "appearance/phong_lobe.h"
 #include "util/bytes.h"
 #include "util/status.h"
 
@@ -31,6 +33,12 @@ class Appearance {
 
   // Highlights (lobes) stored for the leaf; 0 for models without lobes.
   virtual size_t LobeCount(size_t /*leaf*/) const { return 0; }
+  // The leaf's highlights as Phong lobes, which seed the scene fit (scene/global_fit.h): a
+  // per-point model's own lobes, a global model's effective ones; none for models without lobes.
+  virtual std::vector<PhongLobe> PerPointLobes(size_t /*leaf*/) const { return {}; }
+  // Adds what `lumitree info` reports beyond the common fields (a global model's lights and
+  // materials); nothing by default.
+  virtual void DescribeInto(nlohmann::json* /*info*/) const {}
 
   // Bytes this model adds to the file beyond the per-leaf position and background.
   virtual size_t PayloadBytes() const = 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 namespace lumitree {
 
@@ -217,6 +218,42 @@ void GlobalAppearance::PlyFloats(size_t leaf, float* out) const {
   // -1: no material (no lights found, or a leaf outside every material).
   rest[3] = has_leaf_data() && material_[leaf] != kNoMaterial ? static_cast<float>(material_[leaf])
                                                               : -1.0f;
+}
+
+void GlobalAppearance::DescribeInto(nlohmann::json* info) const {
+  nlohmann::json light_list = nlohmann::json::array();
+  for (const SceneLight& l : lights_) {
+    if (l.type == LightType::kPoint) {
+      light_list.push_back({{"type", "point"},
+                            {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}},
+                            {"radius_m", l.radius_m}});
+    } else {
+      light_list.push_back({{"type", "directional"},
+                            {"direction", {l.direction.x(), l.direction.y(), l.direction.z()}},
+                            {"angular_radius_rad", l.angular_radius_rad}});
+    }
+  }
+  std::vector<size_t> members(materials_.size(), 0);
+  size_t global_leaves = 0;
+  for (size_t i = 0; has_leaf_data() && i < material_.size(); ++i) {
+    if (material(i) != kNoMaterial) ++members[material(i)];
+    global_leaves += UsesGlobalLobes(i);
+  }
+  nlohmann::json material_list = nlohmann::json::array();
+  for (size_t k = 0; k < materials_.size(); ++k) {
+    const SceneMaterial& mat = materials_[k];
+    material_list.push_back(
+        {{"index", k},
+         {"leaves", members[k]},
+         {"diffuse_rgb", {mat.diffuse_rgb.x(), mat.diffuse_rgb.y(), mat.diffuse_rgb.z()}},
+         {"specular", mat.specular()},
+         {"specular_rgb", {mat.specular_rgb.x(), mat.specular_rgb.y(), mat.specular_rgb.z()}},
+         {"exponent", mat.exponent},
+         {"shape", LobeShapeName(mat.shape)}});
+  }
+  (*info)["lights"] = light_list;
+  (*info)["materials"] = material_list;
+  (*info)["leaves_with_global_lobes"] = global_leaves;
 }
 
 }  // namespace lumitree

@@ -101,6 +101,8 @@ class GlobalAppearance final : public Appearance {
   // Phong shape and a point light; for Blinn-Phong the usual equivalent, a quarter of the
   // exponent; for a light with a size, the bell of the same half-width (it has no flat top).
   std::vector<PhongLobe> EffectiveLobes(size_t leaf) const;
+  std::vector<PhongLobe> PerPointLobes(size_t leaf) const override { return EffectiveLobes(leaf); }
+  void DescribeInto(nlohmann::json* info) const override;
   // For display (the PLY): the lobes with the exponent of Phong (a quarter of Blinn-Phong's) and
   // each one's flat top (appearance/specular_lobe.h, FlatTopRad; 0 for a point light), which
   // the Blender material evaluates as cos^n(max(0, theta - flat_top)).

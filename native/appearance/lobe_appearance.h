@@ -31,6 +31,9 @@ class LobeAppearance final : public Appearance {
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
   size_t LobeCount(size_t leaf) const override { return offset_[leaf + 1] - offset_[leaf]; }
+  std::vector<PhongLobe> PerPointLobes(size_t leaf) const override {
+    return {lobes_.begin() + offset_[leaf], lobes_.begin() + offset_[leaf + 1]};
+  }
   size_t PayloadBytes() const override;
   void Serialize(ByteWriter& out) const override;
   static Result<std::unique_ptr<Appearance>> Deserialize(Method method, ByteReader& in,
