@@ -6,6 +6,8 @@
 #include <optional>
 #include <string>
 
+#include "io/view_limits.h"
+
 namespace lumitree {
 namespace {
 
@@ -71,7 +73,7 @@ std::pair<int, int> NeededRange(const OIIO::ImageSpec& spec, const ViewReadOptio
 using ChannelSelect = std::pair<int, int> (*)(const OIIO::ImageSpec&, const ViewReadOptions&);
 
 Result<Decoded> Decode(const std::filesystem::path& path, const ViewReadOptions* options = nullptr,
-                       ChannelSelect select = nullptr) {
+                       ChannelSelect select = nullptr, int expected_w = 0, int expected_h = 0) {
   if (!std::filesystem::exists(path)) return Status::Error(path.string() + ": missing file");
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) {
@@ -79,6 +81,24 @@ Result<Decoded> Decode(const std::filesystem::path& path, const ViewReadOptions*
   }
   Decoded d;
   d.spec = in->spec();
+  // The header sizes the pixel buffer, so it is checked first (native/README.md, "Inputs").
+  const OIIO::ImageSpec& spec = d.spec;
+  if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxViewSidePx ||
+      spec.height > kMaxViewSidePx || int64_t{spec.width} * spec.height > kMaxViewPixels) {
+    return Status::Error(path.string() + ": image size " + std::to_string(spec.width) + "x" +
+                         std::to_string(spec.height) + " outside the allowed [1, " +
+                         std::to_string(kMaxViewSidePx) + "] per side and " +
+                         std::to_string(kMaxViewPixels) + " pixels");
+  }
+  if (expected_w > 0 && (spec.width != expected_w || spec.height != expected_h)) {
+    return Status::Error(path.string() + ": size " + std::to_string(spec.width) + "x" +
+                         std::to_string(spec.height) + " disagrees with transforms.json (w, h = " +
+                         std::to_string(expected_w) + "x" + std::to_string(expected_h) + ")");
+  }
+  if (spec.nchannels <= 0 || spec.nchannels > kMaxViewChannels) {
+    return Status::Error(path.string() + ": " + std::to_string(spec.nchannels) +
+                         " channels, outside [1, " + std::to_string(kMaxViewChannels) + "]");
+  }
   auto [chbegin, chend] = select ? select(d.spec, *options) : std::pair{0, d.spec.nchannels};
   d.chbegin = chbegin;
   d.nchannels = chend - chbegin;
@@ -102,91 +122,98 @@ Result<size_t> DecodeExrOnly(const std::filesystem::path& path, bool needed_only
   return d->pixels.size();
 }
 
-Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadOptions& options,
-                              int expected_w, int expected_h) {
-  auto decoded = Decode(path, &options, &NeededRange);
-  if (!decoded.ok()) return decoded.status();
-  const OIIO::ImageSpec& spec = decoded->spec;
-  const std::vector<float>& px = decoded->pixels;
-  const int first = decoded->chbegin;
-  if (expected_w > 0 && (spec.width != expected_w || spec.height != expected_h)) {
-    return Status::Error(path.string() + ": size " + std::to_string(spec.width) + "x" +
-                         std::to_string(spec.height) + " disagrees with transforms.json (w, h = " +
-                         std::to_string(expected_w) + "x" + std::to_string(expected_h) + ")");
-  }
-  ViewImage view;
-  view.width = spec.width;
-  view.height = spec.height;
-  const size_t n = view.pixels();
-  const int nch = decoded->nchannels;
+namespace {
 
-  auto need = [&](const std::string& suffix, const std::string& flat) -> Result<int> {
-    auto c = FindChannel(spec, suffix, flat);
-    if (!c) return Status::Error(Where(path, suffix) + "missing");
-    return *c;
-  };
-  // Copies one channel into dst[k * stride + offset], checking values.
-  auto copy = [&](int channel, const std::string& label, std::vector<float>& dst, int stride,
-                  int offset, bool allow_pos_inf) -> Status {
-    for (size_t p = 0; p < n; ++p) {
-      const float v = px[p * nch + (channel - first)];
+// Copies channels of a decoded view, checked, into the planes of a ViewImage.
+class ChannelCopier {
+ public:
+  ChannelCopier(const std::filesystem::path& path, const Decoded& d) : path_(path), d_(d) {}
+  size_t pixels() const { return static_cast<size_t>(d_.spec.width) * d_.spec.height; }
+  std::optional<int> Find(const std::string& suffix, const std::string& flat) const {
+    return FindChannel(d_.spec, suffix, flat);
+  }
+  // Copies `channel` into dst[p * stride + offset]. NaN fails, and so does Inf, except +Inf
+  // where `allow_pos_inf` (depth: a ray that hit nothing).
+  Status Copy(int channel, const std::string& label, std::vector<float>& dst, int stride,
+              int offset, bool allow_pos_inf) const {
+    const int width = d_.spec.width;
+    for (size_t p = 0; p < pixels(); ++p) {
+      const float v = d_.pixels[p * d_.nchannels + (channel - d_.chbegin)];
       if (std::isnan(v) || (std::isinf(v) && !(allow_pos_inf && v > 0))) {
-        return Status::Error(Where(path, label) + (std::isnan(v) ? "NaN" : "Inf") + " at pixel (" +
-                             std::to_string(p % view.width) + ", " +
-                             std::to_string(p / view.width) + ")");
+        return Status::Error(Where(path_, label) + (std::isnan(v) ? "NaN" : "Inf") + " at pixel (" +
+                             std::to_string(p % width) + ", " + std::to_string(p / width) + ")");
       }
       dst[p * stride + offset] = v;
     }
     return Status::Ok();
-  };
+  }
+  // The same for the channel named `suffix` (or `flat`), which must exist.
+  Status CopyRequired(const std::string& suffix, const std::string& flat, std::vector<float>& dst,
+                      int stride, int offset, bool allow_pos_inf) const {
+    auto c = Find(suffix, flat);
+    if (!c) return Status::Error(Where(path_, suffix) + "missing");
+    return Copy(*c, suffix, dst, stride, offset, allow_pos_inf);
+  }
 
-  view.rgb.resize(3 * n);
-  const char* rgb_names[3] = {"R", "G", "B"};
-  for (int k = 0; k < 3; ++k) {
-    auto c = need(std::string("Combined.") + rgb_names[k], rgb_names[k]);
-    if (!c.ok()) return c.status();
-    if (Status s = copy(c.value(), std::string("Combined.") + rgb_names[k], view.rgb, 3, k, false);
-        !s.ok()) {
-      return s;
+ private:
+  const std::filesystem::path& path_;
+  const Decoded& d_;
+};
+
+// GlossDir + GlossInd, where the file has either; left empty where it has neither.
+Status ReadGlossy(const ChannelCopier& c, std::vector<float>* glossy_out) {
+  const size_t n = c.pixels();
+  std::vector<float> glossy(3 * n, 0.0f), part(3 * n);
+  bool any = false;
+  for (const char* pass : {"GlossDir", "GlossInd"}) {
+    for (int k = 0; k < 3; ++k) {
+      const std::string name = std::string(pass) + "." + "RGB"[k];
+      auto channel = c.Find(name, "");
+      if (!channel) continue;
+      any = true;
+      if (Status s = c.Copy(*channel, name, part, 3, k, false); !s.ok()) return s;
     }
+    for (size_t i = 0; i < 3 * n && any; ++i) glossy[i] += part[i];
+    std::fill(part.begin(), part.end(), 0.0f);
+  }
+  if (any) *glossy_out = std::move(glossy);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadOptions& options,
+                              int expected_w, int expected_h) {
+  // The size is checked against transforms.json before any pixel buffer is sized.
+  auto decoded = Decode(path, &options, &NeededRange, expected_w, expected_h);
+  if (!decoded.ok()) return decoded.status();
+  const ChannelCopier c(path, decoded.value());
+  ViewImage view;
+  view.width = decoded->spec.width;
+  view.height = decoded->spec.height;
+  const size_t n = view.pixels();
+  view.rgb.resize(3 * n);
+  for (int k = 0; k < 3; ++k) {
+    const std::string flat(1, "RGB"[k]);
+    if (Status s = c.CopyRequired("Combined." + flat, flat, view.rgb, 3, k, false); !s.ok())
+      return s;
   }
   if (options.need_alpha) {
-    auto c = need("Combined.A", "A");
-    if (!c.ok()) return c.status();
     view.alpha.resize(n);
-    if (Status s = copy(c.value(), "Combined.A", view.alpha, 1, 0, false); !s.ok()) return s;
+    if (Status s = c.CopyRequired("Combined.A", "A", view.alpha, 1, 0, false); !s.ok()) return s;
   }
   if (options.need_depth) {
-    auto c = need("Depth.Z", "Z");
-    if (!c.ok()) return c.status();
     view.depth_m.resize(n);
-    if (Status s = copy(c.value(), "Depth.Z", view.depth_m, 1, 0, true); !s.ok()) return s;
+    if (Status s = c.CopyRequired("Depth.Z", "Z", view.depth_m, 1, 0, true); !s.ok()) return s;
   }
   if (options.want_glossy) {
-    std::vector<float> glossy(3 * n, 0.0f), part(3 * n);
-    bool any = false;
-    for (const char* pass : {"GlossDir", "GlossInd"}) {
-      for (int k = 0; k < 3; ++k) {
-        auto c = FindChannel(spec, std::string(pass) + "." + rgb_names[k], "");
-        if (!c) continue;
-        any = true;
-        if (Status s = copy(*c, std::string(pass) + "." + rgb_names[k], part, 3, k, false);
-            !s.ok()) {
-          return s;
-        }
-      }
-      for (size_t i = 0; i < 3 * n && any; ++i) glossy[i] += part[i];
-      std::fill(part.begin(), part.end(), 0.0f);
-    }
-    if (any) view.glossy = std::move(glossy);
+    if (Status s = ReadGlossy(c, &view.glossy); !s.ok()) return s;
   }
   if (options.need_normal) {
     view.normal.resize(3 * n);
     for (int k = 0; k < 3; ++k) {
       const std::string name = std::string("Normal.") + "XYZ"[k];
-      auto c = need(name, "");
-      if (!c.ok()) return c.status();
-      if (Status s = copy(c.value(), name, view.normal, 3, k, false); !s.ok()) return s;
+      if (Status s = c.CopyRequired(name, "", view.normal, 3, k, false); !s.ok()) return s;
     }
   }
   return view;

@@ -59,7 +59,7 @@ Errors Compare(const std::vector<PhongLobe>& truth, const PhongFitResult& fit) {
 // with some margin.
 struct Category {
   const char* name;
-  Errors worst;
+  Errors worst = {};
   int total = 0, count_right = 0;
 };
 
