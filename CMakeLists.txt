@@ -10,6 +10,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_compile_options(-Wall -Wextra -Wpedantic)
+# tools/fuzz builds with clang and this option: libFuzzer programs besides the replay tests.
+option(LUMITREE_FUZZ "build the libFuzzer programs of tests/fuzz (needs clang)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -27,3 +29,4 @@ include(native/cmake/lumitree.cmake)
 enable_testing()
 add_subdirectory(native)
 add_subdirectory(tests/native)
+add_subdirectory(tests/fuzz)

@@ -5,16 +5,14 @@
 #include <sstream>
 
 #include "io/json_fields.h"
+#include "io/view_limits.h"
 
 namespace lumitree {
 namespace {
 
 using nlohmann::json;
 
-// The allowed ranges of native/README.md, "Inputs". A view is at most 2^26 pixels (8192²), so
-// every per-view buffer size is a small multiple of a number that fits comfortably in size_t.
-constexpr int64_t kMaxSidePx = 1 << 16;
-constexpr int64_t kMaxPixelsPerView = int64_t{1} << 26;
+// The allowed ranges of native/README.md, "Inputs".
 constexpr NumberRange kFocalPx{0.0, 1e7, /*lo_open=*/true};
 constexpr NumberRange kPrincipalPointPx{-1e7, 1e7};
 constexpr NumberRange kMatrixEntry{-1e7, 1e7};
@@ -48,15 +46,14 @@ Status ReadHeader(const json& doc, JsonFields& r, Dataset* ds) {
 Status ReadIntrinsics(const json& obj, const std::string& prefix, const PinholeCamera* base,
                       JsonFields& r, PinholeCamera* cam) {
   auto opt = [&](auto v) { return base ? std::optional(v) : std::nullopt; };
-  cam->width_px = int(
-      r.Integer(obj, "w", prefix + "w", 1, kMaxSidePx, opt(int64_t{base ? base->width_px : 0})));
-  cam->height_px = int(
-      r.Integer(obj, "h", prefix + "h", 1, kMaxSidePx, opt(int64_t{base ? base->height_px : 0})));
+  cam->width_px = int(r.Integer(obj, "w", prefix + "w", 1, kMaxViewSidePx,
+                                opt(int64_t{base ? base->width_px : 0})));
+  cam->height_px = int(r.Integer(obj, "h", prefix + "h", 1, kMaxViewSidePx,
+                                 opt(int64_t{base ? base->height_px : 0})));
   if (r.failed()) return r.status();
-  if (int64_t{cam->width_px} * cam->height_px > kMaxPixelsPerView) {
+  if (int64_t{cam->width_px} * cam->height_px > kMaxViewPixels) {
     r.Fail(prefix + "w", std::to_string(cam->width_px) + " x " + std::to_string(cam->height_px) +
-                             " pixels: more than " + std::to_string(kMaxPixelsPerView) +
-                             " per view");
+                             " pixels: more than " + std::to_string(kMaxViewPixels) + " per view");
     return r.status();
   }
   cam->fl_x_px = r.Number(obj, "fl_x", prefix + "fl_x", kFocalPx, opt(base ? base->fl_x_px : 0));
