@@ -13,6 +13,8 @@
 
 namespace {
 
+using namespace lumitree;
+
 // A number option in [lo, hi] (or (lo, hi] when lo_open); unlike CLI::Range, refuses NaN.
 CLI::Validator FiniteIn(double lo, double hi, bool lo_open = false) {
   const std::string range = std::string(lo_open ? "(" : "[") + CLI::detail::to_string(lo) + ", " +
@@ -29,8 +31,176 @@ CLI::Validator FiniteIn(double lo, double hi, bool lo_open = false) {
       "NUMBER in " + range);
 }
 
+void AddThreads(CLI::App* c, int* threads) {
+  c->add_option("--threads", *threads, "worker threads; 0 = every core")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+}
+
+// reconstruct: its options, and the choices given as words, parsed once CLI11 is done.
+struct ReconstructCli {
+  ReconstructOptions options;
+  std::string method = "auto", background = "median-mad", quadtree_axis = "z", lobe = "phong";
+  bool no_colour_terms = false;
+  int threads = 0;
+};
+
+// The dataset, the model, the method and the octree and per-point fit settings.
+void AddReconstructFitOptions(CLI::App* c, ReconstructCli* r) {
+  c->add_option("dataset", r->options.dataset, "dataset folder (with transforms.json)")->required();
+  c->add_option("-o,--output", r->options.output, "model file to write")->required();
+  c->add_option(
+       "--method", r->method,
+       "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
+       "phong (the thesis, §3.3: a lobe per detected highlight), intuitive (the thesis, §3.2), "
+       "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
+       "raw (keep the direction quadtrees: the reference), global (lights, normals "
+       "and materials shared across leaves; highlights where no view looked); auto "
+       "also uses the global lobes where it finds lights")
+      ->capture_default_str();
+  c->add_option("--voxel", r->options.light_field.voxel_m,
+                "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e6));
+  c->add_option("--voxel-scale", r->options.light_field.voxel_scale,
+                "multiplies the automatic voxel size")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e3, /*lo_open=*/true));
+  c->add_option("--quadtree-edge", r->options.fit.quadtree_edge,
+                "direction quadtree edge lq in elements (power of two)")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 4096));
+  c->add_option(
+       "--background", r->background,
+       "background colour estimator: median-mad (robust) or seed-stddev (the thesis, §3.2.1)")
+      ->capture_default_str();
+  c->add_option("--max-iterations", r->options.fit.max_iterations,
+                "cap on Ceres iterations per lobe fit")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  c->add_option("--timings", r->options.timings_json, "write stage timings to this JSON file");
+  c->add_option("--quadtree-axis", r->quadtree_axis,
+                "axis of each leaf's direction quadtree: z (the thesis's world +Z) or normal "
+                "(the leaf's estimated normal; not for raw or intuitive)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"z", "normal"}));
+}
+
+// The scene fit (global, auto) and the surfels.
+void AddReconstructSceneOptions(CLI::App* c, ReconstructCli* r) {
+  c->add_option("--lobe", r->lobe,
+                "global/auto material lobe: phong (the thesis, §3.3) or blinn-phong (half vector)")
+      ->capture_default_str();
+  c->add_option("--max-lights", r->options.global.lights.max_lights,
+                "global/auto: at most this many lights (1 to 8)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
+  c->add_option("--refine-lights-min-exponent", r->options.global.light_refine.min_exponent,
+                "global/auto: refine each light's position and size (metres) on the samples "
+                "of the specular materials that see it, when the sharpest of them has at "
+                "least this Phong exponent (above 1e4, the exponent's bound: never)")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e300, /*lo_open=*/true));
+
+  c->add_flag("--no-colour-terms", r->no_colour_terms,
+              "no linear colour term across any leaf's surfel (by default a leaf gets one "
+              "where its samples show a texture or shadow edge, by the information criterion)");
+  c->add_option("--surfel-margin", r->options.light_field.surface.margin_voxels,
+                "each surfel's rectangle reaches this fraction of a voxel past its outermost "
+                "sample")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 0.5));
+  c->add_option("--surfel-reach", r->options.light_field.surface.max_reach_voxels,
+                "a surfel's rectangle grows halfway towards the next leaf of its surface "
+                "within this many voxels; none within it: the surface ends there")
+      ->capture_default_str()
+      ->check(FiniteIn(0.5, 16.0));
+  AddThreads(c, &r->threads);
+}
+
+Status RunReconstructCli(ReconstructCli& r, bool quiet) {
+  ReconstructOptions& o = r.options;
+  const auto method = ParseMethod(r.method);
+  if (!method) return Status::Error("--method: unknown method " + r.method);
+  const auto background = ParseBackgroundEstimator(r.background);
+  if (!background) return Status::Error("--background: unknown estimator " + r.background);
+  const auto shape = ParseLobeShape(r.lobe);
+  if (!shape) return Status::Error("--lobe: unknown shape " + r.lobe + " (phong, blinn-phong)");
+  o.fit.method = *method;
+  o.fit.quadtree_axis = r.quadtree_axis == "normal" ? QuadtreeAxis::kNormal : QuadtreeAxis::kWorldZ;
+  o.global.material_fit.shape = *shape;
+  o.fit.background = *background;
+  o.fit.threads = o.light_field.threads = o.colour_terms.threads = r.threads;
+  o.colour_terms.enabled = !r.no_colour_terms;
+  o.fit.progress = o.light_field.progress = !quiet;
+  return RunReconstruct(o);
+}
+
+struct RenderCli {
+  RenderCommandOptions options;
+  bool no_fill = false, no_png = false;
+  int threads = 0;
+};
+
+void AddRenderOptions(CLI::App* c, RenderCli* r) {
+  c->add_option("model", r->options.model, "model file")->required();
+  c->add_option("--dataset", r->options.dataset, "dataset whose cameras to render")->required();
+  c->add_option("--split", r->options.split, "train, test or all")->capture_default_str();
+  c->add_option("--frame", r->options.frames,
+                "frame index in transforms.json (repeatable; overrides --split)");
+  c->add_option("-o,--output", r->options.output,
+                "OUTDIR: writes OUTDIR/<split>/NNN.exr (linear) and .png (sRGB)")
+      ->required();
+  c->add_option("--splat-scale", r->options.render.splat_scale,
+                "scales every surfel's rectangle about its centre (1: as reconstructed)")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 16.0, /*lo_open=*/true));
+  c->add_flag("--no-fill", r->no_fill, "do not fill pinholes");
+  c->add_flag("--no-png", r->no_png, "write only the EXR");
+  c->add_option("--timings", r->options.timings_json,
+                "write rendering time (without file writing) per view as JSON");
+  AddThreads(c, &r->threads);
+}
+
+Status RunRenderCli(RenderCli& r) {
+  r.options.render.threads = r.threads;
+  r.options.render.fill_pinholes = !r.no_fill;
+  r.options.png = !r.no_png;
+  return RunRender(r.options);
+}
+
+void AddCompareOptions(CLI::App* c, CompareOptions* o) {
+  c->add_option("renders", o->renders, "OUTDIR of lumitree render")->required();
+  c->add_option("--dataset", o->dataset, "dataset with the ground-truth views")->required();
+  c->add_option("--split", o->split, "train, test or all")->capture_default_str();
+  c->add_option("--json", o->json, "write per-view and mean metrics as JSON");
+}
+
+void AddExportOptions(CLI::App* c, ExportOptions* o) {
+  c->add_option("model", o->model, "model file")->required();
+  c->add_option("-o,--output", o->output, "PLY file (binary little-endian)")->required();
+}
+
+void AddInfoOptions(CLI::App* c, InfoOptions* o) {
+  c->add_option("model", o->model, "model file")->required();
+}
+
+struct NormalsCli {
+  NormalsOptions options;
+  int threads = 0;
+};
+
+void AddNormalsOptions(CLI::App* c, NormalsCli* r) {
+  c->add_option("dataset", r->options.dataset, "dataset folder with transforms.json")->required();
+  c->add_option("--radius-cells", r->options.radius_cells,
+                "plane-fit neighbourhood: leaves within this many cells per axis")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
+  c->add_option("--json", r->options.json, "also write the statistics to this file");
+  AddThreads(c, &r->threads);
+}
+
 int Run(int argc, char** argv) {
-  using namespace lumitree;
   TuneAllocatorForLargeBuffers();
   CLI::App app{
       "lumitree: reconstruct a view-dependent point model from rendered ring views, render new "
@@ -46,147 +216,26 @@ int Run(int argc, char** argv) {
   });
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no progress output on stderr");
-
-  ReconstructOptions rec;
-  std::string method = "auto", background = "median-mad";
+  ReconstructCli rec;
   auto* c_rec = app.add_subcommand("reconstruct", "build a model from a dataset's train views");
-  c_rec->add_option("dataset", rec.dataset, "dataset folder (with transforms.json)")->required();
-  c_rec->add_option("-o,--output", rec.output, "model file to write")->required();
-  c_rec
-      ->add_option(
-          "--method", method,
-          "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
-          "phong (the thesis, §3.3: a lobe per detected highlight), intuitive (the thesis, §3.2), "
-          "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
-          "raw (keep the direction quadtrees: the reference), global (lights, normals "
-          "and materials shared across leaves; highlights where no view looked); auto "
-          "also uses the global lobes where it finds lights")
-      ->capture_default_str();
-  c_rec
-      ->add_option("--voxel", rec.light_field.voxel_m,
-                   "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 1e6));
-  c_rec
-      ->add_option("--voxel-scale", rec.light_field.voxel_scale,
-                   "multiplies the automatic voxel size")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 1e3, /*lo_open=*/true));
-  c_rec
-      ->add_option("--quadtree-edge", rec.fit.quadtree_edge,
-                   "direction quadtree edge lq in elements (power of two)")
-      ->capture_default_str()
-      ->check(CLI::Range(2, 4096));
-  c_rec
-      ->add_option(
-          "--background", background,
-          "background colour estimator: median-mad (robust) or seed-stddev (the thesis, §3.2.1)")
-      ->capture_default_str();
-  c_rec
-      ->add_option("--max-iterations", rec.fit.max_iterations,
-                   "cap on Ceres iterations per lobe fit")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 100000));
-  c_rec->add_option("--timings", rec.timings_json, "write stage timings to this JSON file");
-  std::string quadtree_axis = "z";
-  c_rec
-      ->add_option("--quadtree-axis", quadtree_axis,
-                   "axis of each leaf's direction quadtree: z (the thesis's world +Z) or normal "
-                   "(the leaf's estimated normal; not for raw or intuitive)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"z", "normal"}));
-  std::string lobe_shape = "phong";
-  c_rec
-      ->add_option(
-          "--lobe", lobe_shape,
-          "global/auto material lobe: phong (the thesis, §3.3) or blinn-phong (half vector)")
-      ->capture_default_str();
-  c_rec
-      ->add_option("--max-lights", rec.global.lights.max_lights,
-                   "global/auto: at most this many lights (1 to 8)")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 8));
-  c_rec
-      ->add_option("--refine-lights-min-exponent", rec.global.light_refine.min_exponent,
-                   "global/auto: refine each light's position and size (metres) on the samples "
-                   "of the specular materials that see it, when the sharpest of them has at "
-                   "least this Phong exponent (above 1e4, the exponent's bound: never)")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 1e300, /*lo_open=*/true));
-
-  bool no_colour_terms = false;
-  c_rec->add_flag("--no-colour-terms", no_colour_terms,
-                  "no linear colour term across any leaf's surfel (by default a leaf gets one "
-                  "where its samples show a texture or shadow edge, by the information criterion)");
-  c_rec
-      ->add_option("--surfel-margin", rec.light_field.surface.margin_voxels,
-                   "each surfel's rectangle reaches this fraction of a voxel past its outermost "
-                   "sample")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 0.5));
-  c_rec
-      ->add_option("--surfel-reach", rec.light_field.surface.max_reach_voxels,
-                   "a surfel's rectangle grows halfway towards the next leaf of its surface "
-                   "within this many voxels; none within it: the surface ends there")
-      ->capture_default_str()
-      ->check(FiniteIn(0.5, 16.0));
-
-  RenderCommandOptions ren;
+  AddReconstructFitOptions(c_rec, &rec);
+  AddReconstructSceneOptions(c_rec, &rec);
+  RenderCli ren;
   auto* c_ren = app.add_subcommand("render", "render dataset cameras from a model");
-  c_ren->add_option("model", ren.model, "model file")->required();
-  c_ren->add_option("--dataset", ren.dataset, "dataset whose cameras to render")->required();
-  c_ren->add_option("--split", ren.split, "train, test or all")->capture_default_str();
-  c_ren->add_option("--frame", ren.frames,
-                    "frame index in transforms.json (repeatable; overrides --split)");
-  c_ren
-      ->add_option("-o,--output", ren.output,
-                   "OUTDIR: writes OUTDIR/<split>/NNN.exr (linear) and .png (sRGB)")
-      ->required();
-  c_ren
-      ->add_option("--splat-scale", ren.render.splat_scale,
-                   "scales every surfel's rectangle about its centre (1: as reconstructed)")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 16.0, /*lo_open=*/true));
-  bool no_fill = false, no_png = false;
-  c_ren->add_flag("--no-fill", no_fill, "do not fill pinholes");
-  c_ren->add_flag("--no-png", no_png, "write only the EXR");
-  c_ren->add_option("--timings", ren.timings_json,
-                    "write rendering time (without file writing) per view as JSON");
-
+  AddRenderOptions(c_ren, &ren);
   CompareOptions cmp;
   auto* c_cmp = app.add_subcommand("compare", "metrics of rendered views against the ground truth");
-  c_cmp->add_option("renders", cmp.renders, "OUTDIR of lumitree render")->required();
-  c_cmp->add_option("--dataset", cmp.dataset, "dataset with the ground-truth views")->required();
-  c_cmp->add_option("--split", cmp.split, "train, test or all")->capture_default_str();
-  c_cmp->add_option("--json", cmp.json, "write per-view and mean metrics as JSON");
-
+  AddCompareOptions(c_cmp, &cmp);
   ExportOptions exp;
   auto* c_exp = app.add_subcommand("export", "write the model's points and parameters as PLY");
-  c_exp->add_option("model", exp.model, "model file")->required();
-  c_exp->add_option("-o,--output", exp.output, "PLY file (binary little-endian)")->required();
-
+  AddExportOptions(c_exp, &exp);
   InfoOptions info;
   auto* c_info = app.add_subcommand("info", "print a JSON summary of a model");
-  c_info->add_option("model", info.model, "model file")->required();
-
-  NormalsOptions nrm;
+  AddInfoOptions(c_info, &info);
+  NormalsCli nrm;
   auto* c_nrm = app.add_subcommand(
       "normals", "estimate leaf normals and check them against the dataset's Normal pass (JSON)");
-  c_nrm->add_option("dataset", nrm.dataset, "dataset folder with transforms.json")->required();
-  c_nrm
-      ->add_option("--radius-cells", nrm.radius_cells,
-                   "plane-fit neighbourhood: leaves within this many cells per axis")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 8));
-  c_nrm->add_option("--json", nrm.json, "also write the statistics to this file");
-
-  int threads = 0;
-  for (auto* c : {c_rec, c_ren, c_nrm}) {
-    c->add_option("--threads", threads, "worker threads; 0 = every core")
-        ->capture_default_str()
-        ->check(CLI::Range(0, 1024));
-  }
-
+  AddNormalsOptions(c_nrm, &nrm);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -194,44 +243,13 @@ int Run(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   Progress::SetEnabled(!quiet);
-  Status status = Status::Ok();
-  if (*c_rec) {
-    auto m = ParseMethod(method);
-    auto b = ParseBackgroundEstimator(background);
-    if (!m) {
-      status = Status::Error("--method: unknown method " + method);
-    } else if (!b) {
-      status = Status::Error("--background: unknown estimator " + background);
-    } else {
-      rec.fit.method = *m;
-      rec.fit.quadtree_axis =
-          quadtree_axis == "normal" ? QuadtreeAxis::kNormal : QuadtreeAxis::kWorldZ;
-      if (auto shape = ParseLobeShape(lobe_shape)) {
-        rec.global.material_fit.shape = *shape;
-      } else {
-        status = Status::Error("--lobe: unknown shape " + lobe_shape + " (phong, blinn-phong)");
-      }
-      rec.fit.background = *b;
-      rec.fit.threads = rec.light_field.threads = rec.colour_terms.threads = threads;
-      rec.colour_terms.enabled = !no_colour_terms;
-      rec.fit.progress = rec.light_field.progress = !quiet;
-      if (status.ok()) status = RunReconstruct(rec);
-    }
-  } else if (*c_ren) {
-    ren.render.threads = threads;
-    ren.render.fill_pinholes = !no_fill;
-    ren.png = !no_png;
-    status = RunRender(ren);
-  } else if (*c_cmp) {
-    status = RunCompare(cmp);
-  } else if (*c_exp) {
-    status = RunExport(exp);
-  } else if (*c_info) {
-    status = RunInfo(info);
-  } else if (*c_nrm) {
-    nrm.threads = threads;
-    status = RunNormals(nrm);
-  }
+  nrm.options.threads = nrm.threads;
+  const Status status = *c_rec    ? RunReconstructCli(rec, quiet)
+                        : *c_ren  ? RunRenderCli(ren)
+                        : *c_cmp  ? RunCompare(cmp)
+                        : *c_exp  ? RunExport(exp)
+                        : *c_info ? RunInfo(info)
+                                  : RunNormals(nrm.options);
   if (!status.ok()) {
     std::fprintf(stderr, "lumitree: error: %s\n", status.message().c_str());
     return 1;
