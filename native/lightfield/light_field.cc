@@ -138,14 +138,13 @@ Status LightFieldOptions::Check() const {
   return Status::Ok();
 }
 
-Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& options,
-                                   LightFieldTimings* timings) {
-  if (Status s = options.Check(); !s.ok()) return s;
-  const auto train = ds.Split("train");
-  const auto t_load = std::chrono::steady_clock::now();
+namespace {
 
-  // Decode and unproject the views in parallel; each worker owns whole views, so the result
-  // (concatenated in view order) does not depend on scheduling.
+// Decodes and unprojects the train views in parallel; each worker owns whole views, so the
+// result (in view order) does not depend on scheduling.
+Result<std::vector<ViewPoints>> LoadViews(const Dataset& ds, const LightFieldOptions& options,
+                                          size_t* total) {
+  const auto train = ds.Split("train");
   std::vector<ViewPoints> views(train.size());
   {
     Progress progress("reconstruct: loading train views", train.size(), options.progress);
@@ -157,53 +156,48 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
       progress.Advance();
     });
   }
-  size_t total = 0;
+  *total = 0;
   for (const auto& v : views) {
     if (!v.status.ok()) return v.status;
-    total += v.sample.size();
+    *total += v.sample.size();
   }
-  if (total == 0) {
+  if (*total == 0) {
     return Status::Error(ds.root.string() + ": no surface pixels in any train view (all alpha < " +
                          std::to_string(ds.alpha_threshold) + " or depth at the sentinel)");
   }
-  if (timings) timings->load_s = Seconds(t_load);
-  const auto t_octree = std::chrono::steady_clock::now();
+  return views;
+}
 
-  LightField lf;
-  lf.views = train.size();
-  if (options.voxel_m > 0.0) {
-    lf.voxel_m = options.voxel_m;
-  } else {
-    std::vector<float> footprints;
-    footprints.reserve(total);
-    for (const auto& v : views)
-      footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
-    auto mid = footprints.begin() + footprints.size() / 2;
-    std::nth_element(footprints.begin(), mid, footprints.end());
-    lf.voxel_m = options.voxel_scale * static_cast<double>(*mid);
-  }
-  Eigen::AlignedBox3d bounds;
-  for (const auto& v : views) {
-    for (const auto& p : v.point_m) bounds.extend(p.cast<double>());
-  }
-  auto grid = OctreeGrid::Covering(bounds, lf.voxel_m);
-  if (!grid.ok()) return grid.status();
+// The given voxel edge, or the median pixel footprint of the train views times the scale.
+double VoxelSize(const std::vector<ViewPoints>& views, size_t total,
+                 const LightFieldOptions& options) {
+  if (options.voxel_m > 0.0) return options.voxel_m;
+  std::vector<float> footprints;
+  footprints.reserve(total);
+  for (const auto& v : views)
+    footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
+  auto mid = footprints.begin() + footprints.size() / 2;
+  std::nth_element(footprints.begin(), mid, footprints.end());
+  return options.voxel_scale * static_cast<double>(*mid);
+}
 
-  // Key every sample, then order by (leaf key, view, pixel): deterministic leaves and sample
-  // order. Each view is keyed and sorted on its own (in parallel), then the sorted views are
-  // merged pairwise, lower views first; std::merge is stable, so ties keep view order.
+// Every sample keyed by its leaf and ordered by (leaf key, view, pixel): deterministic leaves and
+// sample order. Each view is keyed and sorted on its own (in parallel), then the sorted views are
+// merged pairwise, lower views first; std::merge is stable, so ties keep view order. Runs live
+// side by side in one buffer and merge into a second one, round by round: two allocations in all,
+// which matters at millions of samples (page faults dominated otherwise).
+std::vector<Keyed> SortByLeaf(const std::vector<ViewPoints>& views, size_t total,
+                              const OctreeGrid& grid, int threads) {
   const auto by_key = [](const Keyed& a, const Keyed& b) { return a.key < b.key; };
-  // Runs live side by side in one buffer and merge into a second one, round by round: two
-  // allocations in all, which matters at millions of samples (page faults dominated otherwise).
   std::vector<uint64_t> run_start(views.size() + 1, 0);
   for (size_t v = 0; v < views.size(); ++v)
     run_start[v + 1] = run_start[v] + views[v].point_m.size();
   std::vector<Keyed> keyed(total), scratch(total);
-  ParallelFor(views.size(), options.threads, [&](size_t v) {
+  ParallelFor(views.size(), threads, [&](size_t v) {
     Keyed* run = keyed.data() + run_start[v];
     for (size_t k = 0; k < views[v].point_m.size(); ++k) {
       // Bounds cover every point, so every key exists.
-      run[k] = {*grid->KeyOf(views[v].point_m[k].cast<double>()), static_cast<uint32_t>(v),
+      run[k] = {*grid.KeyOf(views[v].point_m[k].cast<double>()), static_cast<uint32_t>(v),
                 static_cast<uint32_t>(k)};
     }
     std::stable_sort(run, run + views[v].point_m.size(), by_key);
@@ -213,7 +207,7 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
     std::vector<uint64_t> next_start;
     for (size_t r = 0; r < runs; r += 2) next_start.push_back(run_start[r]);
     next_start.push_back(total);
-    ParallelFor((runs + 1) / 2, options.threads, [&](size_t m) {
+    ParallelFor((runs + 1) / 2, threads, [&](size_t m) {
       const uint64_t a0 = run_start[2 * m], a1 = run_start[2 * m + 1];
       const uint64_t b1 = 2 * m + 2 <= runs ? run_start[2 * m + 2] : a1;
       std::merge(keyed.begin() + a0, keyed.begin() + a1, keyed.begin() + a1, keyed.begin() + b1,
@@ -222,25 +216,52 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
     keyed.swap(scratch);
     run_start.swap(next_start);
   }
-  scratch = {};
+  return keyed;
+}
 
-  // Leaf boundaries, then the samples, mean points and surfels gathered per leaf in parallel.
+// Leaf boundaries, then the samples, mean points and surfels gathered per leaf in parallel.
+void BuildLeaves(const std::vector<ViewPoints>& views, const std::vector<Keyed>& keyed,
+                 const OctreeGrid& grid, const LightFieldOptions& options, LightField* lf) {
   std::vector<uint64_t> keys;
   for (size_t i = 0; i < keyed.size(); ++i) {
     if (i == 0 || keyed[i].key != keyed[i - 1].key) {
       keys.push_back(keyed[i].key);
-      lf.leaf_offset.push_back(i);
+      lf->leaf_offset.push_back(i);
     }
   }
-  lf.leaf_offset.push_back(keyed.size());
-  lf.samples.resize(keyed.size());
-  lf.leaf_position_m.resize(keys.size());
-  lf.leaf_surface.resize(keys.size());
+  lf->leaf_offset.push_back(keyed.size());
+  lf->samples.resize(keyed.size());
+  lf->leaf_position_m.resize(keys.size());
+  lf->leaf_surface.resize(keys.size());
   std::vector<Eigen::Vector3f> towards_cameras(keys.size());
   ParallelFor(keys.size(), options.threads,
-              [&](size_t leaf) { GatherLeaf(views, keyed, leaf, &lf, &towards_cameras[leaf]); });
-  lf.octree = Octree(grid.value(), std::move(keys));
-  FitSurfels(views, keyed, towards_cameras, options, &lf);
+              [&](size_t leaf) { GatherLeaf(views, keyed, leaf, lf, &towards_cameras[leaf]); });
+  lf->octree = Octree(grid, std::move(keys));
+  FitSurfels(views, keyed, towards_cameras, options, lf);
+}
+
+}  // namespace
+
+Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& options,
+                                   LightFieldTimings* timings) {
+  if (Status s = options.Check(); !s.ok()) return s;
+  const auto t_load = std::chrono::steady_clock::now();
+  size_t total = 0;
+  auto views = LoadViews(ds, options, &total);
+  if (!views.ok()) return views.status();
+  if (timings) timings->load_s = Seconds(t_load);
+  const auto t_octree = std::chrono::steady_clock::now();
+  LightField lf;
+  lf.views = views->size();
+  lf.voxel_m = VoxelSize(views.value(), total, options);
+  Eigen::AlignedBox3d bounds;
+  for (const auto& v : views.value()) {
+    for (const auto& p : v.point_m) bounds.extend(p.cast<double>());
+  }
+  auto grid = OctreeGrid::Covering(bounds, lf.voxel_m);
+  if (!grid.ok()) return grid.status();
+  const std::vector<Keyed> keyed = SortByLeaf(views.value(), total, grid.value(), options.threads);
+  BuildLeaves(views.value(), keyed, grid.value(), options, &lf);
   if (timings) timings->octree_s = Seconds(t_octree);
   return lf;
 }
