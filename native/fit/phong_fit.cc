@@ -258,23 +258,13 @@ double Bic(double sse, size_t residuals, size_t lobes) {
 
 }  // namespace
 
-PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions& options,
-                            FitCounters* counters) {
-  PhongFitResult result;
-  result.background = leaf.background;
-  if (counters) ++counters->leaves;
-  const size_t m = leaf.obs.size();
-  if (m == 0) return result;
-  const double threshold = leaf.background_brightness + kPeakSigmas * leaf.sigma;
-  bool any_above = false;
-  for (const auto& o : leaf.obs) any_above |= o.brightness > threshold;
-  if (!any_above) {  // the cheap skip: nothing here a lobe could explain
-    if (counters) ++counters->skipped_flat;
-    return result;
-  }
+namespace {
 
-  // Peaks and their groups (3.3.1). Tolerance for "equal brightness": float rounding only, so
-  // true plateaus (clipping) are flat and noisy slopes are not.
+// Detection (the thesis, §3.3.1): peaks and their groups, and the members of each group whose
+// peak is significant, brightest first, at most `max_lobes`. Tolerance for "equal brightness":
+// float rounding only, so true plateaus (clipping) are flat and noisy slopes are not.
+std::vector<std::vector<int>> DetectHighlights(const LeafObservations& leaf, double threshold,
+                                               int max_lobes) {
   std::vector<Eigen::Vector2d> pos;
   std::vector<double> brightness;
   for (const auto& o : leaf.obs) {
@@ -285,11 +275,10 @@ PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions&
   const NeighbourGraph graph = BuildNeighbourGraph(pos);
   std::vector<int> peaks = FindPeaks(graph, brightness, tol);
   const std::vector<int> group = GroupByFallingGradients(graph, brightness, peaks, tol);
-  // One candidate lobe per group whose peak is significant, brightest first.
   std::vector<std::pair<double, std::vector<int>>> groups;
   for (size_t k = 0; k < peaks.size(); ++k) {
     std::vector<int> members;
-    for (size_t i = 0; i < m; ++i) {
+    for (size_t i = 0; i < leaf.obs.size(); ++i) {
       if (group[i] == static_cast<int>(k)) members.push_back(static_cast<int>(i));
     }
     if (members.empty()) continue;
@@ -304,71 +293,103 @@ PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions&
   }
   std::sort(groups.begin(), groups.end(),
             [](const auto& a, const auto& b) { return a.first > b.first; });
-  if (groups.size() > static_cast<size_t>(options.max_lobes)) groups.resize(options.max_lobes);
+  if (groups.size() > static_cast<size_t>(max_lobes)) groups.resize(max_lobes);
+  std::vector<std::vector<int>> out;
+  for (auto& g : groups) out.push_back(std::move(g.second));
+  return out;
+}
 
-  std::vector<PhongLobe> lobes;
-  for (const auto& g : groups) lobes.push_back(EstimateLobe(leaf, g.second));
-  Eigen::Vector3d bg = leaf.background;
-  while (!lobes.empty()) {
+// Solves all lobes with the background; while a solve fails, drops the weakest and tries again.
+void SolveWithFallback(const LeafObservations& leaf, const PhongFitOptions& options,
+                       FitCounters* counters, std::vector<PhongLobe>* lobes, Eigen::Vector3d* bg) {
+  while (!lobes->empty()) {
     if (counters) ++counters->solves;
-    Eigen::Vector3d b = bg;
-    std::vector<PhongLobe> fitted = lobes;
+    Eigen::Vector3d b = *bg;
+    std::vector<PhongLobe> fitted = *lobes;
     if (SolveAny(leaf, &b, &fitted, options.max_iterations, counters)) {
-      lobes = fitted;
-      bg = b;
-      break;
+      *lobes = fitted;
+      *bg = b;
+      return;
     }
     if (counters) ++counters->fallbacks;
-    lobes.pop_back();  // the weakest
+    lobes->pop_back();  // the weakest
   }
+}
+
+// One highlight found twice (two local maxima on one broad or noisy lobe): centres closer than
+// the broader lobe's half-width are one lobe. Merges them (colours add) and refits.
+void MergeDuplicate(const LeafObservations& leaf, const PhongFitOptions& options,
+                    FitCounters* counters, std::vector<PhongLobe>* lobes, Eigen::Vector3d* bg) {
+  if (lobes->size() != 2) return;
+  const PhongLobe &l0 = (*lobes)[0], &l1 = (*lobes)[1];
+  const double broad_n = std::min(l0.exponent, l1.exponent);
+  const double half_width = std::acos(std::pow(0.5, 1.0 / broad_n));
+  const Eigen::Vector3d c0 = l0.centre_dir.cast<double>(), c1 = l1.centre_dir.cast<double>();
+  if (!(std::atan2(c0.cross(c1).norm(), c0.dot(c1)) < half_width)) return;
+  std::vector<PhongLobe> merged = {l0};
+  merged[0].rgb += l1.rgb;
+  Eigen::Vector3d b = *bg;
+  if (counters) ++counters->solves;
+  if (SolveAny(leaf, &b, &merged, options.max_iterations, counters)) {
+    *lobes = merged;
+    *bg = b;
+  } else {
+    lobes->resize(1);
+  }
+}
+
+// auto: keeps the first k lobes for the k with the least BIC.
+void SelectByBic(const LeafObservations& leaf, FitCounters* counters, std::vector<PhongLobe>* lobes,
+                 Eigen::Vector3d* bg) {
+  if (lobes->empty()) return;
+  const size_t residuals = 3 * leaf.obs.size();
+  size_t best_k = lobes->size();
+  double best = Bic(WeightedSse(leaf, *bg, *lobes), residuals, lobes->size());
+  for (size_t k = 0; k < lobes->size(); ++k) {
+    const std::vector<PhongLobe> fewer(lobes->begin(), lobes->begin() + k);
+    // Without the lobes, the robust background is the right reference, not the one fitted under
+    // them.
+    const Eigen::Vector3d b = k == 0 ? leaf.background : *bg;
+    const double bic = Bic(WeightedSse(leaf, b, fewer), residuals, k);
+    if (bic < best) {
+      best = bic;
+      best_k = k;
+    }
+  }
+  if (best_k == lobes->size()) return;
+  if (counters) counters->rejected_by_bic += lobes->size() - best_k;
+  lobes->resize(best_k);
+  if (best_k == 0) *bg = leaf.background;
+}
+
+}  // namespace
+
+PhongFitResult FitPhongLeaf(const LeafObservations& leaf, const PhongFitOptions& options,
+                            FitCounters* counters) {
+  PhongFitResult result;
+  result.background = leaf.background;
+  if (counters) ++counters->leaves;
+  if (leaf.obs.empty()) return result;
+  const double threshold = leaf.background_brightness + kPeakSigmas * leaf.sigma;
+  bool any_above = false;
+  for (const auto& o : leaf.obs) any_above |= o.brightness > threshold;
+  if (!any_above) {  // the cheap skip: nothing here a lobe could explain
+    if (counters) ++counters->skipped_flat;
+    return result;
+  }
+  std::vector<PhongLobe> lobes;
+  for (const auto& members : DetectHighlights(leaf, threshold, options.max_lobes))
+    lobes.push_back(EstimateLobe(leaf, members));
+  Eigen::Vector3d bg = leaf.background;
+  SolveWithFallback(leaf, options, counters, &lobes, &bg);
   // Brightest first; lobes that ended below the significance level carry nothing we can tell
   // from noise.
   std::erase_if(lobes,
                 [&](const PhongLobe& l) { return !(l.rgb.mean() > kPeakSigmas * leaf.sigma); });
   std::sort(lobes.begin(), lobes.end(),
             [](const PhongLobe& a, const PhongLobe& b) { return a.rgb.sum() > b.rgb.sum(); });
-  // One highlight found twice (two local maxima on one broad or noisy lobe): centres closer than
-  // the broader lobe's half-width are one lobe. Merge (colours add) and refit.
-  if (lobes.size() == 2) {
-    const double broad_n = std::min(lobes[0].exponent, lobes[1].exponent);
-    const double half_width = std::acos(std::pow(0.5, 1.0 / broad_n));
-    const Eigen::Vector3d c0 = lobes[0].centre_dir.cast<double>(),
-                          c1 = lobes[1].centre_dir.cast<double>();
-    if (std::atan2(c0.cross(c1).norm(), c0.dot(c1)) < half_width) {
-      std::vector<PhongLobe> merged = {lobes[0]};
-      merged[0].rgb += lobes[1].rgb;
-      Eigen::Vector3d b = bg;
-      if (counters) ++counters->solves;
-      if (SolveAny(leaf, &b, &merged, options.max_iterations, counters)) {
-        lobes = merged;
-        bg = b;
-      } else {
-        lobes.resize(1);
-      }
-    }
-  }
-
-  if (options.select_by_bic && !lobes.empty()) {
-    const size_t residuals = 3 * m;
-    size_t best_k = lobes.size();
-    double best = Bic(WeightedSse(leaf, bg, lobes), residuals, lobes.size());
-    for (size_t k = 0; k < lobes.size(); ++k) {
-      const std::vector<PhongLobe> fewer(lobes.begin(), lobes.begin() + k);
-      // Without the lobes, the robust background is the right reference, not the one fitted
-      // under them.
-      const Eigen::Vector3d b = k == 0 ? leaf.background : bg;
-      const double bic = Bic(WeightedSse(leaf, b, fewer), residuals, k);
-      if (bic < best) {
-        best = bic;
-        best_k = k;
-      }
-    }
-    if (best_k < lobes.size()) {
-      if (counters) counters->rejected_by_bic += lobes.size() - best_k;
-      lobes.resize(best_k);
-      if (best_k == 0) bg = leaf.background;
-    }
-  }
+  MergeDuplicate(leaf, options, counters, &lobes, &bg);
+  if (options.select_by_bic) SelectByBic(leaf, counters, &lobes, &bg);
   result.background = bg;
   result.lobes = lobes;
   return result;
