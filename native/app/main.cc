@@ -7,6 +7,7 @@
 #include <new>
 
 #include "app/commands.h"
+#include "fit/bounds.h"
 #include "util/allocator.h"
 #include "util/atomic_file.h"
 #include "util/progress.h"
@@ -98,7 +99,9 @@ void AddReconstructSceneOptions(CLI::App* c, ReconstructCli* r) {
   c->add_option("--refine-lights-min-exponent", r->options.global.light_refine.min_exponent,
                 "global/auto: refine each light's position and size (metres) on the samples "
                 "of the specular materials that see it, when the sharpest of them has at "
-                "least this Phong exponent (above 1e4, the exponent's bound: never)")
+                "least this Phong exponent (above " +
+                    CLI::detail::to_string(kMaxMaterialExponent) +
+                    ", the materials' exponent bound: never)")
       ->capture_default_str()
       ->check(FiniteIn(0.0, 1e300, /*lo_open=*/true));
 

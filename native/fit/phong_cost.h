@@ -7,7 +7,7 @@
 // seed's Gauss-Helmert iteration becomes Levenberg-Marquardt (Ceres' TinySolver: the problem has
 // 9 or 15 parameters and ~50 observations, where the general Solver's set-up costs ~10x the
 // solve); its "Matrix is not of full rank" becomes LM's damping. Bounds are applied after each
-// solve (n clamped to [1, 2e4], colours and background at >= 0) and the Huber loss by
+// solve (n clamped to fit/bounds.h's range, colours and background at >= 0) and the Huber loss by
 // iteratively reweighted least squares. Parameterisation, chosen so that derivatives stay finite:
 //  * centre_k = normalize(e3 + a e1 + b e2) in a frame (e1, e2, e3) about the initial centre: a
 //    smooth map, no acos/atan, and the normalised vector has length >= 1 before normalising;
@@ -69,12 +69,23 @@ struct PhongObservation {
   }
 };
 
+// Where each parameter of a leaf fit lives in its packed vector x: the background (3), then per
+// lobe its centre's tangent offset a, b, its log n and its colour r, g, b (3 + 6K values).
+struct LeafLayout {
+  static constexpr int kBackground = 0;
+  static constexpr int Lobe(int k) { return 3 + 6 * k; }  // lobe k's first value
+  static constexpr int kTangent = 0;                      // within a lobe: a, b
+  static constexpr int kLogExponent = 2;
+  static constexpr int kRgb = 3;
+  static constexpr int Size(int lobes) { return 3 + 6 * lobes; }
+};
+
 // All residuals of a leaf under a K-lobe model, as one functor over the packed parameter vector
-// [background(3), then per lobe a, b, log_n, r, g, b] (3 + 6K values): the form ceres::TinySolver
-// takes. `weight` (optional, per observation) is the IRLS weight that implements the Huber loss.
+// of LeafLayout: the form ceres::TinySolver takes. `weight` (optional, per observation) is the IRLS
+// weight that implements the Huber loss.
 template <int kLobes>
 struct LeafResiduals {
-  static constexpr int kParameters = 3 + 6 * kLobes;
+  static constexpr int kParameters = LeafLayout::Size(kLobes);
   static constexpr int NUM_PARAMETERS = kParameters;  // TinySolver's names
   static constexpr int NUM_RESIDUALS = Eigen::Dynamic;
   using Scalar = double;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "fit/bounds.h"
 #include "fit/highlight_graph.h"
 #include "fit/phong_cost.h"
 #include "geometry/direction_map.h"
@@ -15,8 +16,6 @@
 namespace lumitree {
 namespace {
 
-constexpr double kMinExponent = 1.0;
-constexpr double kMaxExponent = 2e4;  // the tests go to 1e4; a little room above
 // The virtual centre may lie outside the observed directions (3.3.2), but not more than this
 // far from the brightest member: beyond, the paraboloid is an extrapolation of noise.
 constexpr double kMaxCentreShiftRad = 0.6;
@@ -112,7 +111,7 @@ PhongLobe EstimateLobe(const LeafObservations& leaf, const std::vector<int>& mem
     }
     if (!(n > 0.0)) n = 10.0;  // one lit element only: a moderate lobe, refined by the solve
   }
-  n = std::clamp(n, kMinExponent, kMaxExponent);
+  n = std::clamp(n, kMinExponent, kMaxLobeExponent);
   Eigen::Vector3d chroma = (leaf.obs[peak].rgb - leaf.background).cwiseMax(0.0);
   if (chroma.mean() > 0.0)
     chroma /= chroma.mean();
@@ -141,99 +140,144 @@ double WeightedSse(const LeafObservations& leaf, const Eigen::Vector3d& bg,
 
 namespace {
 
+// x as LeafLayout packs it, from the background and the lobes' estimates; each lobe's tangent
+// frame is about its estimated centre, so the centre starts at a = b = 0.
+template <int K>
+Eigen::Matrix<double, LeafLayout::Size(K), 1> InitialParameters(const Eigen::Vector3d& bg,
+                                                                const std::vector<PhongLobe>& lobes,
+                                                                LeafResiduals<K>* f) {
+  Eigen::Matrix<double, LeafLayout::Size(K), 1> x;
+  x.template segment<3>(LeafLayout::kBackground) = bg;
+  for (int k = 0; k < K; ++k) {
+    const int o = LeafLayout::Lobe(k);
+    f->frames[k] = LobeFrame::About(lobes[k].centre_dir.cast<double>().normalized());
+    x.template segment<2>(o + LeafLayout::kTangent).setZero();
+    x[o + LeafLayout::kLogExponent] = std::log(static_cast<double>(lobes[k].exponent));
+    x.template segment<3>(o + LeafLayout::kRgb) = lobes[k].rgb.cast<double>();
+  }
+  return x;
+}
+
+// Clamps x into the bounds of fit/bounds.h (colours and background non-negative); returns
+// whether any value moved.
+template <int K>
+bool ClampToBounds(Eigen::Matrix<double, LeafLayout::Size(K), 1>* x) {
+  const auto before = *x;
+  x->template segment<3>(LeafLayout::kBackground) =
+      x->template segment<3>(LeafLayout::kBackground).cwiseMax(0.0);
+  for (int k = 0; k < K; ++k) {
+    const int o = LeafLayout::Lobe(k);
+    double& log_n = (*x)[o + LeafLayout::kLogExponent];
+    log_n = std::clamp(log_n, std::log(kMinExponent), std::log(kMaxLobeExponent));
+    x->template segment<3>(o + LeafLayout::kRgb) =
+        x->template segment<3>(o + LeafLayout::kRgb).cwiseMax(0.0);
+    for (int c = 0; c < 2; ++c) {
+      double& t = (*x)[o + LeafLayout::kTangent + c];
+      t = std::clamp(t, -kMaxCentreTangentOffset, kMaxCentreTangentOffset);
+    }
+  }
+  return *x != before;
+}
+
+// Huber at 3 noise levels by IRLS: the weights min(1, delta / |r_i|) for the next solve; returns
+// whether any observation is an outlier (otherwise the next solve would repeat this one).
+template <int K>
+bool ReweightHuber(const LeafObservations& leaf, const std::vector<PhongObservation>& obs,
+                   const Eigen::Matrix<double, LeafLayout::Size(K), 1>& x, LeafResiduals<K>* f,
+                   std::vector<double>* irls) {
+  std::vector<double> residual(3 * obs.size());
+  f->irls_weight = nullptr;
+  (*f)(x.data(), residual.data());
+  bool outliers = false;
+  for (size_t i = 0; i < obs.size(); ++i) {
+    const double r = Eigen::Map<const Eigen::Vector3d>(&residual[3 * i]).norm();
+    const double delta = 3.0 * leaf.sigma * obs[i].sqrt_weight;
+    (*irls)[i] = r > delta ? delta / r : 1.0;
+    outliers = outliers || r > delta;
+  }
+  f->irls_weight = irls;
+  return outliers;
+}
+
+// A bound was active: TinySolver cannot hold it, so this finishes with the bounded Ceres solver
+// (same residuals and IRLS weights) from the clamped point. Rare: mostly broad lobes (n near 1)
+// whose colour trades off against the background, and clipped plateaus.
+template <int K>
+bool SolveBounded(const LeafResiduals<K>& f, int max_iterations,
+                  Eigen::Matrix<double, LeafLayout::Size(K), 1>* x) {
+  ceres::Problem problem;
+  double* p = x->data();
+  problem.AddResidualBlock(new LeafCostFunction<K>(f), nullptr, p);
+  for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(p, LeafLayout::kBackground + c, 0.0);
+  for (int k = 0; k < K; ++k) {
+    const int o = LeafLayout::Lobe(k);
+    for (int c = 0; c < 2; ++c) {
+      problem.SetParameterLowerBound(p, o + LeafLayout::kTangent + c, -kMaxCentreTangentOffset);
+      problem.SetParameterUpperBound(p, o + LeafLayout::kTangent + c, kMaxCentreTangentOffset);
+    }
+    problem.SetParameterLowerBound(p, o + LeafLayout::kLogExponent, std::log(kMinExponent));
+    problem.SetParameterUpperBound(p, o + LeafLayout::kLogExponent, std::log(kMaxLobeExponent));
+    for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(p, o + LeafLayout::kRgb + c, 0.0);
+  }
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = max_iterations;
+  options.logging_type = ceres::SILENT;
+  options.num_threads = 1;  // leaves are already parallel
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  return summary.IsSolutionUsable() && x->allFinite();
+}
+
+// The lobes back from x; false if any value is not finite.
+template <int K>
+bool ExtractLobes(const LeafResiduals<K>& f, const Eigen::Matrix<double, LeafLayout::Size(K), 1>& x,
+                  std::vector<PhongLobe>* lobes) {
+  for (int k = 0; k < K; ++k) {
+    const int o = LeafLayout::Lobe(k);
+    PhongLobe l;
+    l.centre_dir =
+        LobeCentre(f.frames[k], x.data() + o + LeafLayout::kTangent).template cast<float>();
+    l.exponent = static_cast<float>(std::exp(x[o + LeafLayout::kLogExponent]));
+    l.rgb = x.template segment<3>(o + LeafLayout::kRgb).template cast<float>();
+    if (!l.centre_dir.allFinite() || !l.rgb.allFinite() || !std::isfinite(l.exponent)) return false;
+    (*lobes)[k] = l;
+  }
+  return true;
+}
+
 template <int K>
 bool Solve(const LeafObservations& leaf, Eigen::Vector3d* bg, std::vector<PhongLobe>* lobes,
            int max_iterations, std::atomic<uint64_t>* counters_bounded) {
-  using Functor = LeafResiduals<K>;
   std::vector<PhongObservation> obs;
   obs.reserve(leaf.obs.size());
   for (const auto& o : leaf.obs) obs.push_back({o.dir, o.rgb, std::sqrt(o.weight), o.clipped});
   std::vector<double> irls(obs.size(), 1.0);
-  Functor f;
+  LeafResiduals<K> f;
   f.observations = &obs;
   f.irls_weight = &irls;
-  Eigen::Matrix<double, Functor::kParameters, 1> x;
-  x.template head<3>() = *bg;
-  for (int k = 0; k < K; ++k) {
-    f.frames[k] = LobeFrame::About((*lobes)[k].centre_dir.cast<double>().normalized());
-    x.template segment<2>(3 + 6 * k).setZero();
-    x[3 + 6 * k + 2] = std::log(static_cast<double>((*lobes)[k].exponent));
-    x.template segment<3>(3 + 6 * k + 3) = (*lobes)[k].rgb.cast<double>();
-  }
-  const Functor& cost = f;  // analytic Jacobian (phong_cost.h)
-  ceres::TinySolver<Functor> solver;
+  auto x = InitialParameters<K>(*bg, *lobes, &f);
+  const LeafResiduals<K>& cost = f;  // analytic Jacobian (phong_cost.h)
+  ceres::TinySolver<LeafResiduals<K>> solver;
   solver.options.max_num_iterations = max_iterations;
   // Stop once a step changes the parameters by less than 1e-6 relative (TinySolver's default is
   // 1e-8): far below what noise and the half-width resolve, and it saves the last iterations.
   solver.options.parameter_tolerance = 1e-6;
-  // Huber at 3 noise levels by IRLS: a solve, reweight by min(1, delta / |r_i|), solve again.
-  // Cycles fireflies and anti-aliased edges then do not drag the lobes.
-  std::vector<double> residual(3 * obs.size());
+  // A solve, Huber reweighting, a second solve (Cycles fireflies and anti-aliased edges then do
+  // not drag the lobes); `cost` refers to f, so reweighting f reweights the next solve.
   bool bound_hit = false;
   for (int pass = 0; pass < 2; ++pass) {
     solver.Solve(cost, &x);
     if (!x.allFinite()) return false;
-    // Bounds (native/README.md, "Numerics": n bounded, colours and background non-negative).
-    const auto before = x;
-    x.template head<3>() = x.template head<3>().cwiseMax(0.0);
-    for (int k = 0; k < K; ++k) {
-      x[3 + 6 * k + 2] =
-          std::clamp(x[3 + 6 * k + 2], std::log(kMinExponent), std::log(kMaxExponent));
-      x.template segment<3>(3 + 6 * k + 3) = x.template segment<3>(3 + 6 * k + 3).cwiseMax(0.0);
-      for (int c = 0; c < 2; ++c) x[3 + 6 * k + c] = std::clamp(x[3 + 6 * k + c], -2.0, 2.0);
-    }
-    bound_hit = bound_hit || x != before;
-    if (pass == 1) break;
-    f.irls_weight = nullptr;  // `cost` refers to f: reweighting f reweights the next solve
-    f(x.data(), residual.data());
-    bool outliers = false;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      const double r = Eigen::Map<const Eigen::Vector3d>(&residual[3 * i]).norm();
-      const double delta = 3.0 * leaf.sigma * obs[i].sqrt_weight;
-      irls[i] = r > delta ? delta / r : 1.0;
-      outliers = outliers || r > delta;
-    }
-    f.irls_weight = &irls;
-    if (!outliers) break;  // every weight is 1: the second solve would repeat the first
+    bound_hit = ClampToBounds<K>(&x) || bound_hit;
+    if (pass == 1 || !ReweightHuber<K>(leaf, obs, x, &f, &irls)) break;
   }
   if (bound_hit) {
-    // A bound was active: TinySolver cannot hold it, so finish with the bounded Ceres solver
-    // (same residuals and IRLS weights) from the clamped point. Rare: mostly broad lobes (n near
-    // 1) whose colour trades off against the background, and clipped plateaus.
     if (counters_bounded) ++*counters_bounded;
-    ceres::Problem problem;
-    problem.AddResidualBlock(new LeafCostFunction<K>(f), nullptr, x.data());
-    for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(x.data(), c, 0.0);
-    for (int k = 0; k < K; ++k) {
-      const int o = 3 + 6 * k;
-      for (int c = 0; c < 2; ++c) {
-        problem.SetParameterLowerBound(x.data(), o + c, -2.0);  // tan(63 deg) from the estimate
-        problem.SetParameterUpperBound(x.data(), o + c, 2.0);
-      }
-      problem.SetParameterLowerBound(x.data(), o + 2, std::log(kMinExponent));
-      problem.SetParameterUpperBound(x.data(), o + 2, std::log(kMaxExponent));
-      for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(x.data(), o + 3 + c, 0.0);
-    }
-    ceres::Solver::Options options;
-    options.linear_solver_type = ceres::DENSE_QR;
-    options.max_num_iterations = max_iterations;
-    options.logging_type = ceres::SILENT;
-    options.num_threads = 1;  // leaves are already parallel
-    ceres::Solver::Summary summary;
-    ceres::Solve(options, &problem, &summary);
-    if (!summary.IsSolutionUsable() || !x.allFinite()) return false;
+    if (!SolveBounded<K>(f, max_iterations, &x)) return false;
   }
-  Eigen::Vector3d new_bg = x.template head<3>();
-  for (int k = 0; k < K; ++k) {
-    const Eigen::Vector3d centre = LobeCentre(f.frames[k], x.data() + 3 + 6 * k);
-    PhongLobe l;
-    l.centre_dir = centre.cast<float>();
-    l.exponent = static_cast<float>(std::exp(x[3 + 6 * k + 2]));
-    l.rgb = x.template segment<3>(3 + 6 * k + 3).template cast<float>();
-    if (!l.centre_dir.allFinite() || !l.rgb.allFinite() || !std::isfinite(l.exponent)) return false;
-    (*lobes)[k] = l;
-  }
-  *bg = new_bg;
+  if (!ExtractLobes<K>(f, x, lobes)) return false;
+  *bg = x.template segment<3>(LeafLayout::kBackground);
   return true;
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "fit/bounds.h"
 #include "scene/specular_cost.h"
 
 namespace lumitree {
@@ -21,11 +22,11 @@ double Median(std::vector<double> v) {
 }  // namespace
 
 void BoundSpecularLobe(ceres::Problem* problem, double* log_exponent, double* specular_rgb) {
-  problem->SetParameterLowerBound(log_exponent, 0, 0.0);
-  problem->SetParameterUpperBound(log_exponent, 0, std::log(1e4));
+  problem->SetParameterLowerBound(log_exponent, 0, std::log(kMinExponent));
+  problem->SetParameterUpperBound(log_exponent, 0, std::log(kMaxMaterialExponent));
   for (int c = 0; c < 3; ++c) {
     problem->SetParameterLowerBound(specular_rgb, c, 0.0);
-    problem->SetParameterUpperBound(specular_rgb, c, 100.0);
+    problem->SetParameterUpperBound(specular_rgb, c, kMaxSpecularRgb);
   }
 }
 
@@ -108,7 +109,7 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
         new ceres::HuberLoss(kSpecularHuberScale), &log_n, ks);
   }
   BoundSpecularLobe(&problem, &log_n, ks);
-  log_n = std::clamp(log_n, 0.0, std::log(1e4));
+  log_n = std::clamp(log_n, std::log(kMinExponent), std::log(kMaxMaterialExponent));
   ceres::Solver::Options so;
   so.max_num_iterations = o.max_iterations;
   so.linear_solver_type = ceres::DENSE_QR;

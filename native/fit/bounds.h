@@ -1,0 +1,19 @@
+// The bounds that fits hold their parameters to (native/README.md, "Numerics"), in one place:
+// the clamps before and after a solve, ceres::Problem's parameter bounds and --help read these.
+#pragma once
+
+namespace lumitree {
+
+inline constexpr double kMinExponent = 1.0;
+// Per-point lobes: the tests reach 1e4; the bound leaves room above, so that a lobe of 1e4 is
+// never fitted against its bound.
+inline constexpr double kMaxLobeExponent = 2e4;
+// Scene materials (scene/material_fit.h). A sharper material than this is refined as a light
+// with a size instead (scene/light_refine.h), which is why the two caps differ.
+inline constexpr double kMaxMaterialExponent = 1e4;
+// A lobe centre moves at most this far from its estimate in the tangent plane: tan(63 deg).
+inline constexpr double kMaxCentreTangentOffset = 2.0;
+// A material's specular colour (linear RGB).
+inline constexpr double kMaxSpecularRgb = 100.0;
+
+}  // namespace lumitree
