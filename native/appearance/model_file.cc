@@ -74,7 +74,12 @@ Result<Model> ReadModel(const std::filesystem::path& path) {
   return DecodeModel(buffer.str(), name);
 }
 
-Result<Model> DecodeModel(std::string_view bytes, const std::string& name) {
+namespace {
+
+// The 32-byte header: magic, version, method, payload size and checksum, each checked. Returns
+// the payload and sets the method.
+Result<std::string_view> ReadHeader(std::string_view bytes, const std::string& name,
+                                    Method* method_out) {
   ByteReader r(bytes);
   char magic[8];
   uint32_t version = 0, method = 0;
@@ -99,16 +104,20 @@ Result<Model> DecodeModel(std::string_view bytes, const std::string& name) {
   if (method > static_cast<uint32_t>(Method::kAuto)) {
     return Status::Error(name + ": method: unknown value " + std::to_string(method));
   }
-  ByteReader p(payload);
-  Model m;
-  m.method = static_cast<Method>(method);
+  *method_out = static_cast<Method>(method);
+  return payload;
+}
+
+// The payload's fixed fields (estimator, quadtree edge, voxel, counts), each checked; returns
+// the leaf count.
+Result<uint64_t> ReadFixedFields(ByteReader& p, const std::string& name, Model* m) {
   uint32_t estimator = 0, edge = 0;
   uint64_t leaves = 0;
-  if (!p.Get(&estimator) || !p.Get(&edge) || !p.Get(&m.voxel_m) || !p.Get(&m.sample_count) ||
-      !p.Get(&m.raw_bytes) || !p.Get(&leaves)) {
+  if (!p.Get(&estimator) || !p.Get(&edge) || !p.Get(&m->voxel_m) || !p.Get(&m->sample_count) ||
+      !p.Get(&m->raw_bytes) || !p.Get(&leaves)) {
     return Status::Error(name + ": truncated payload");
   }
-  if (!(std::isfinite(m.voxel_m) && m.voxel_m > 0.0 && m.voxel_m < 1e6)) {
+  if (!(std::isfinite(m->voxel_m) && m->voxel_m > 0.0 && m->voxel_m < 1e6)) {
     return Status::Error(name + ": voxel_m: expected a size in (0, 1e6) m");
   }
   if (estimator > static_cast<uint32_t>(BackgroundEstimator::kMedianMad)) {
@@ -120,24 +129,42 @@ Result<Model> DecodeModel(std::string_view bytes, const std::string& name) {
                          std::to_string(DirectionQuadtree::kMaxEdge) + "] (got " +
                          std::to_string(edge) + ")");
   }
-  m.background_estimator = static_cast<BackgroundEstimator>(estimator);
-  m.quadtree_edge = static_cast<int>(edge);
+  m->background_estimator = static_cast<BackgroundEstimator>(estimator);
+  m->quadtree_edge = static_cast<int>(edge);
+  return leaves;
+}
+
+// Every leaf's position and background colour, finite.
+Status ReadLeaves(ByteReader& p, uint64_t leaves, const std::string& name, Model* m) {
   if (!p.Holds(leaves, kCommonBytesPerLeaf)) return Status::Error(name + ": truncated leaves");
-  m.position_m.resize(leaves);
-  m.background_rgb.resize(leaves);
+  m->position_m.resize(leaves);
+  m->background_rgb.resize(leaves);
   for (uint64_t i = 0; i < leaves; ++i) {
-    if (!p.GetBytes(m.position_m[i].data(), 3 * sizeof(float)) ||
-        !p.GetBytes(m.background_rgb[i].data(), 3 * sizeof(float))) {
+    if (!p.GetBytes(m->position_m[i].data(), 3 * sizeof(float)) ||
+        !p.GetBytes(m->background_rgb[i].data(), 3 * sizeof(float))) {
       return Status::Error(name + ": truncated leaves");
     }
-    if (!m.position_m[i].allFinite() || !m.background_rgb[i].allFinite()) {
+    if (!m->position_m[i].allFinite() || !m->background_rgb[i].allFinite()) {
       return Status::Error(name + ": leaf " + std::to_string(i) + ": non-finite value");
     }
   }
-  auto surfels = Surfels::Deserialize(p, leaves, m.voxel_m);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<Model> DecodeModel(std::string_view bytes, const std::string& name) {
+  Model m;
+  auto payload = ReadHeader(bytes, name, &m.method);
+  if (!payload.ok()) return payload.status();
+  ByteReader p(payload.value());
+  auto leaves = ReadFixedFields(p, name, &m);
+  if (!leaves.ok()) return leaves.status();
+  if (Status s = ReadLeaves(p, leaves.value(), name, &m); !s.ok()) return s;
+  auto surfels = Surfels::Deserialize(p, leaves.value(), m.voxel_m);
   if (!surfels.ok()) return Status::Error(name + ": " + surfels.message());
   m.surfels = std::move(surfels.value());
-  auto appearance = DeserializeAppearance(m.method, p, leaves);
+  auto appearance = DeserializeAppearance(m.method, p, leaves.value());
   if (!appearance.ok()) return Status::Error(name + ": " + appearance.message());
   if (p.remaining() != 0) return Status::Error(name + ": trailing bytes after the payload");
   m.appearance = std::move(appearance.value());
