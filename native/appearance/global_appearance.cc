@@ -131,6 +131,60 @@ void GlobalAppearance::Serialize(ByteWriter& out) const {
   if (fallback_) fallback_->Serialize(out);
 }
 
+namespace {
+
+Status ReadLight(ByteReader& in, SceneLight* l) {
+  uint8_t type = 0;
+  if (!in.Get(&type) || !in.GetBytes(l->position_m.data(), 3 * sizeof(float)) ||
+      !in.GetBytes(l->direction.data(), 3 * sizeof(float)) || !in.Get(&l->radius_m) ||
+      !in.Get(&l->angular_radius_rad)) {
+    return Status::Error("global payload: truncated lights");
+  }
+  if (type > 1 || !l->position_m.allFinite() || !l->direction.allFinite() ||
+      !(l->radius_m >= 0.0f && l->radius_m < 1e30f) ||
+      !(l->angular_radius_rad >= 0.0f && l->angular_radius_rad <= 1.5707964f)) {
+    return Status::Error("global payload: invalid light");
+  }
+  l->type = static_cast<LightType>(type);
+  return Status::Ok();
+}
+
+Status ReadMaterial(ByteReader& in, SceneMaterial* m) {
+  uint8_t shape = 0;
+  if (!in.GetBytes(m->specular_rgb.data(), 3 * sizeof(float)) || !in.Get(&m->exponent) ||
+      !in.Get(&shape) || !in.GetBytes(m->diffuse_rgb.data(), 3 * sizeof(float))) {
+    return Status::Error("global payload: truncated materials");
+  }
+  if (shape > 1 || !m->specular_rgb.allFinite() || !m->diffuse_rgb.allFinite() ||
+      !std::isfinite(m->exponent) || m->exponent < 0) {
+    return Status::Error("global payload: invalid material");
+  }
+  m->shape = static_cast<LobeShape>(shape);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status GlobalAppearance::ReadLeafData(ByteReader& in, size_t leaves) {
+  if (!in.Holds(leaves, kBytesPerLeaf)) return Status::Error("global payload: truncated leaves");
+  normal_.resize(leaves);
+  material_.resize(leaves);
+  visible_.resize(leaves);
+  const size_t nl = lights_.size(), nm = materials_.size();
+  for (size_t i = 0; i < leaves; ++i) {
+    in.Get(&normal_[i].x());
+    in.Get(&normal_[i].y());
+    in.Get(&material_[i]);
+    in.Get(&visible_[i]);
+    if ((material_[i] >= nm && material_[i] != kNoMaterial) ||
+        (nl < 8 && visible_[i] >= (1u << nl))) {
+      return Status::Error("global payload: leaf " + std::to_string(i) +
+                           ": invalid material or lights");
+    }
+  }
+  return Status::Ok();
+}
+
 Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method, ByteReader& in,
                                                                   size_t leaves) {
   uint8_t flags = 0, nl = 0;
@@ -143,50 +197,16 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
     return Status::Error("global payload: leaf data without lights");
   std::vector<SceneLight> lights(nl);
   for (SceneLight& l : lights) {
-    uint8_t type = 0;
-    if (!in.Get(&type) || !in.GetBytes(l.position_m.data(), 3 * sizeof(float)) ||
-        !in.GetBytes(l.direction.data(), 3 * sizeof(float)) || !in.Get(&l.radius_m) ||
-        !in.Get(&l.angular_radius_rad)) {
-      return Status::Error("global payload: truncated lights");
-    }
-    if (type > 1 || !l.position_m.allFinite() || !l.direction.allFinite() ||
-        !(l.radius_m >= 0.0f && l.radius_m < 1e30f) ||
-        !(l.angular_radius_rad >= 0.0f && l.angular_radius_rad <= 1.5707964f)) {
-      return Status::Error("global payload: invalid light");
-    }
-    l.type = static_cast<LightType>(type);
+    if (Status s = ReadLight(in, &l); !s.ok()) return s;
   }
   std::vector<SceneMaterial> materials(nm);
   for (SceneMaterial& m : materials) {
-    uint8_t shape = 0;
-    if (!in.GetBytes(m.specular_rgb.data(), 3 * sizeof(float)) || !in.Get(&m.exponent) ||
-        !in.Get(&shape) || !in.GetBytes(m.diffuse_rgb.data(), 3 * sizeof(float))) {
-      return Status::Error("global payload: truncated materials");
-    }
-    if (shape > 1 || !m.specular_rgb.allFinite() || !m.diffuse_rgb.allFinite() ||
-        !std::isfinite(m.exponent) || m.exponent < 0) {
-      return Status::Error("global payload: invalid material");
-    }
-    m.shape = static_cast<LobeShape>(shape);
+    if (Status s = ReadMaterial(in, &m); !s.ok()) return s;
   }
   auto a = std::make_unique<GlobalAppearance>(method, std::move(lights), std::move(materials),
                                               (flags & 1) != 0);
   if (flags & 2) {
-    if (!in.Holds(leaves, kBytesPerLeaf)) return Status::Error("global payload: truncated leaves");
-    a->normal_.resize(leaves);
-    a->material_.resize(leaves);
-    a->visible_.resize(leaves);
-    for (size_t i = 0; i < leaves; ++i) {
-      in.Get(&a->normal_[i].x());
-      in.Get(&a->normal_[i].y());
-      in.Get(&a->material_[i]);
-      in.Get(&a->visible_[i]);
-      if ((a->material_[i] >= nm && a->material_[i] != kNoMaterial) ||
-          (nl < 8 && a->visible_[i] >= (1u << nl))) {
-        return Status::Error("global payload: leaf " + std::to_string(i) +
-                             ": invalid material or lights");
-      }
-    }
+    if (Status s = a->ReadLeafData(in, leaves); !s.ok()) return s;
   }
   if (flags & 1) {
     auto lobes = LobeAppearance::Deserialize(method, in, leaves);

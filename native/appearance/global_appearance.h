@@ -110,6 +110,9 @@ class GlobalAppearance final : public Appearance {
   bool UsesGlobalLobes(size_t leaf) const;
 
  private:
+  // The per-leaf normals, materials and light masks of a model file, checked against the lights
+  // and materials already read.
+  Status ReadLeafData(ByteReader& in, size_t leaves);
   // The leaf's position (the origin before AttachPositions).
   Eigen::Vector3f PositionOf(size_t leaf) const {
     return leaf < position_m_.size() ? position_m_[leaf] : Eigen::Vector3f::Zero();
