@@ -11,6 +11,7 @@
 #include "fit/bounds.h"
 #include "fit/highlight_graph.h"
 #include "fit/phong_cost.h"
+#include "fit/solver_options.h"
 #include "geometry/direction_map.h"
 
 namespace lumitree {
@@ -219,13 +220,10 @@ bool SolveBounded(const LeafResiduals<K>& f, int max_iterations,
     problem.SetParameterUpperBound(p, o + LeafLayout::kLogExponent, std::log(kMaxLobeExponent));
     for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(p, o + LeafLayout::kRgb + c, 0.0);
   }
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = max_iterations;
-  options.logging_type = ceres::SILENT;
-  options.num_threads = 1;  // leaves are already parallel
+  // One thread: leaves are already parallel.
+  const SolverOptions options{.max_iterations = max_iterations, .threads = 1};
   ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  ceres::Solve(options.ToCeres(), &problem, &summary);
   return summary.IsSolutionUsable() && x->allFinite();
 }
 

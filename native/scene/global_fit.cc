@@ -194,7 +194,7 @@ void RefineOneLight(const LightField& lf, const FitOptions& options, const Globa
   std::vector<RefineMaterial> refine;
   for (size_t m : seeing) refine.push_back({s->members[m], s->materials[m]});
   LightRefineOptions ro = g.light_refine;
-  ro.threads = options.threads;
+  ro.solver.threads = options.threads;
   const LightRefineResult r = RefineLight(lf, s->MaterialInput(), k, refine, s->box, ro);
   if (!r.refined) return;
   s->lights[k] = r.light;

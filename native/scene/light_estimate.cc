@@ -70,7 +70,7 @@ std::optional<EstimatedLight> FromPair(const LightRay& a, const LightRay& b) {
 }
 
 void Refine(std::span<const LightRay> rays, const std::vector<size_t>& inliers, double loss_sigmas,
-            EstimatedLight* light) {
+            const SolverOptions& solver, EstimatedLight* light) {
   ceres::Problem problem;
   double x[3];
   const bool point = light->type == LightType::kPoint;
@@ -87,12 +87,8 @@ void Refine(std::span<const LightRay> rays, const std::vector<size_t>& inliers, 
     problem.AddResidualBlock(cost, new ceres::CauchyLoss(loss_sigmas), x);
   }
   if (!point) problem.SetManifold(x, new ceres::SphereManifold<3>());
-  ceres::Solver::Options o;
-  o.max_num_iterations = 50;
-  o.linear_solver_type = ceres::DENSE_QR;
-  o.num_threads = 1;
   ceres::Solver::Summary summary;
-  ceres::Solve(o, &problem, &summary);
+  ceres::Solve(solver.ToCeres(), &problem, &summary);
   const Eigen::Vector3d result(x[0], x[1], x[2]);
   if (!result.allFinite() || !summary.IsSolutionUsable()) return;  // keep the hypothesis
   if (point) {
@@ -156,15 +152,15 @@ LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::Aligne
     if (!best || best_support < static_cast<double>(o.min_rays)) break;
     EstimatedLight light = *best;
     // Refine on a generous inlier set, then again on the final one.
-    Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_sigmas, &light);
+    Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_sigmas, o.solver, &light);
     if (light.type == LightType::kPoint &&
         (light.position_m - centre).norm() > o.directional_distance * radius) {
       light.type = LightType::kDirectional;
       light.direction = (light.position_m - centre).normalized();
-      Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_sigmas, &light);
+      Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_sigmas, o.solver, &light);
     }
     std::vector<size_t> in = Inliers(rays, taken, light, max_angle);
-    Refine(rays, in, loss_sigmas, &light);
+    Refine(rays, in, loss_sigmas, o.solver, &light);
     in = Inliers(rays, taken, light, max_angle);
     const double support = SupportOf(rays, taken, light, max_angle);
     const double needed = out.lights.empty()

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "appearance/global_appearance.h"  // LightType
+#include "fit/solver_options.h"
 #include "scene/light_rays.h"
 
 namespace lumitree {
@@ -49,6 +50,7 @@ struct LightEstimateOptions {
   int hypotheses = 2048;               // ray pairs tried per light (all of them, when fewer)
   double directional_distance = 20.0;  // in scene radii
   uint32_t seed = 1;                   // deterministic
+  SolverOptions solver{.max_iterations = 50, .threads = 1};  // each light's ray refinement
 };
 
 struct LightEstimate {

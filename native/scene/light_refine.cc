@@ -15,6 +15,85 @@ constexpr double kStartAngularRadiusRad = 0.01;
 
 }  // namespace
 
+namespace {
+
+// The light's parameters: position (point) or direction (directional), and its size, a radius in
+// metres or an angular radius in radians; a light without a size starts at a small disc.
+struct LightParameters {
+  double x[3];
+  double size[1];
+};
+
+LightParameters StartingPoint(const SceneLight& start, double distance_m) {
+  const bool point = start.type == LightType::kPoint;
+  LightParameters p;
+  for (int c = 0; c < 3; ++c) p.x[c] = point ? start.position_m[c] : start.direction[c];
+  if (point) {
+    p.size[0] =
+        start.radius_m > 0.0f ? start.radius_m : std::sin(kStartAngularRadiusRad) * distance_m;
+  } else {
+    p.size[0] = start.angular_radius_rad > 0.0f ? start.angular_radius_rad : kStartAngularRadiusRad;
+  }
+  return p;
+}
+
+// One residual block per picked sample of material m's leaves that see the light; returns the
+// number of samples. `lobe` (log n, then the colour) is the material's own parameter block.
+size_t AddMaterialSamples(const LightField& lf, const MaterialFitInput& in, size_t light,
+                          const RefineMaterial& material, const LightRefineOptions& o,
+                          LightParameters* p, std::array<double, 4>* lobe,
+                          ceres::Problem* problem) {
+  const SceneMaterial& mat = material.material;
+  *lobe = {std::log(std::max(1.0f, mat.exponent)), mat.specular_rgb[0], mat.specular_rgb[1],
+           mat.specular_rgb[2]};
+  std::vector<size_t> lit;
+  for (size_t i : material.leaves) {
+    if (in.visible_lights[i] & (1u << light)) lit.push_back(i);
+  }
+  const std::vector<MaterialSample> picks = PickMaterialSamples(lf, in, lit, o.max_samples);
+  const LightType type = in.lights[light].type;
+  for (const MaterialSample& s : picks) {
+    problem->AddResidualBlock(
+        new ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3>(new LightSampleCost(
+            mat.shape, type, in.position_m[s.leaf].cast<double>(), in.normal[s.leaf].cast<double>(),
+            LitDirections(in, s.leaf, static_cast<int>(light)),
+            s.sample->dir_to_camera.cast<double>(), in.background_rgb[s.leaf].cast<double>(),
+            s.sample->rgb.cast<double>())),
+        new ceres::HuberLoss(kSpecularHuberScale), p->x, p->size, &(*lobe)[0], &(*lobe)[1]);
+  }
+  if (!picks.empty()) BoundSpecularLobe(problem, &(*lobe)[0], &(*lobe)[1]);
+  return picks.size();
+}
+
+// A point light moves at most a share of its distance and grows at most that far; a direction
+// stays a unit vector and its disc below 29 deg, beyond which it is no longer a light's disc.
+void BoundLight(bool point, double distance_m, const LightRefineOptions& o, LightParameters* p,
+                ceres::Problem* problem) {
+  if (point) {
+    const double reach = o.max_move_share * distance_m;
+    for (int c = 0; c < 3; ++c) {
+      problem->SetParameterLowerBound(p->x, c, p->x[c] - reach);
+      problem->SetParameterUpperBound(p->x, c, p->x[c] + reach);
+    }
+    problem->SetParameterUpperBound(p->size, 0, reach);
+  } else {
+    problem->SetManifold(p->x, new ceres::SphereManifold<3>());
+    problem->SetParameterUpperBound(p->size, 0, 0.5);
+  }
+  problem->SetParameterLowerBound(p->size, 0, 0.0);
+}
+
+bool AllFinite(const LightParameters& p, const std::vector<std::array<double, 4>>& lobes) {
+  bool finite = std::isfinite(p.x[0]) && std::isfinite(p.x[1]) && std::isfinite(p.x[2]) &&
+                std::isfinite(p.size[0]);
+  for (const auto& l : lobes) {
+    for (double v : l) finite = finite && std::isfinite(v);
+  }
+  return finite;
+}
+
+}  // namespace
+
 LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, size_t light,
                               std::span<const RefineMaterial> materials,
                               const Eigen::AlignedBox3d& scene, const LightRefineOptions& o) {
@@ -24,73 +103,27 @@ LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, 
   const SceneLight& start = in.lights[light];
   const bool point = start.type == LightType::kPoint;
   const double distance_m = point ? (start.position_m.cast<double>() - scene.center()).norm() : 0.0;
-  double x[3], size[1];
-  for (int c = 0; c < 3; ++c) x[c] = point ? start.position_m[c] : start.direction[c];
-  if (point) {
-    size[0] =
-        start.radius_m > 0.0f ? start.radius_m : std::sin(kStartAngularRadiusRad) * distance_m;
-  } else {
-    size[0] = start.angular_radius_rad > 0.0f ? start.angular_radius_rad : kStartAngularRadiusRad;
-  }
-  // Per material: log n, then the colour.
-  std::vector<std::array<double, 4>> lobe(materials.size());
+  LightParameters p = StartingPoint(start, distance_m);
+  std::vector<std::array<double, 4>> lobe(materials.size());  // per material: log n, colour
   ceres::Problem problem;
-  for (size_t m = 0; m < materials.size(); ++m) {
-    const SceneMaterial& mat = materials[m].material;
-    lobe[m] = {std::log(std::max(1.0f, mat.exponent)), mat.specular_rgb[0], mat.specular_rgb[1],
-               mat.specular_rgb[2]};
-    std::vector<size_t> lit;
-    for (size_t i : materials[m].leaves) {
-      if (in.visible_lights[i] & (1u << light)) lit.push_back(i);
-    }
-    const std::vector<MaterialSample> picks = PickMaterialSamples(lf, in, lit, o.max_samples);
-    for (const MaterialSample& p : picks) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3>(new LightSampleCost(
-              mat.shape, start.type, in.position_m[p.leaf].cast<double>(),
-              in.normal[p.leaf].cast<double>(), LitDirections(in, p.leaf, static_cast<int>(light)),
-              p.sample->dir_to_camera.cast<double>(), in.background_rgb[p.leaf].cast<double>(),
-              p.sample->rgb.cast<double>())),
-          new ceres::HuberLoss(kSpecularHuberScale), x, size, &lobe[m][0], &lobe[m][1]);
-    }
-    out.samples += picks.size();
-    if (!picks.empty()) BoundSpecularLobe(&problem, &lobe[m][0], &lobe[m][1]);
-  }
+  for (size_t m = 0; m < materials.size(); ++m)
+    out.samples += AddMaterialSamples(lf, in, light, materials[m], o, &p, &lobe[m], &problem);
   if (out.samples == 0) return out;
-  if (point) {
-    const double reach = o.max_move_share * distance_m;
-    for (int c = 0; c < 3; ++c) {
-      problem.SetParameterLowerBound(x, c, x[c] - reach);
-      problem.SetParameterUpperBound(x, c, x[c] + reach);
-    }
-    problem.SetParameterUpperBound(size, 0, reach);
-  } else {
-    problem.SetManifold(x, new ceres::SphereManifold<3>());
-    problem.SetParameterUpperBound(size, 0, 0.5);  // 29 deg: larger is no longer a light's disc
-  }
-  problem.SetParameterLowerBound(size, 0, 0.0);
-  ceres::Solver::Options so;
-  so.max_num_iterations = o.max_iterations;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.num_threads = std::max(1, o.threads);
+  BoundLight(point, distance_m, o, &p, &problem);
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  ceres::Solve(o.solver.ToCeres(), &problem, &summary);
   out.cost_before = summary.initial_cost;
   out.cost_after = summary.final_cost;
-  bool finite = std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]) &&
-                std::isfinite(size[0]) && std::isfinite(summary.final_cost);
-  for (const auto& l : lobe) {
-    for (double v : l) finite = finite && std::isfinite(v);
-  }
-  if (!finite || !summary.IsSolutionUsable() || !(summary.final_cost < summary.initial_cost))
+  if (!AllFinite(p, lobe) || !std::isfinite(summary.final_cost) || !summary.IsSolutionUsable() ||
+      !(summary.final_cost < summary.initial_cost))
     return out;
   out.refined = true;
   if (point) {
-    out.light.position_m = Eigen::Vector3f(x[0], x[1], x[2]);
-    out.light.radius_m = static_cast<float>(size[0]);
+    out.light.position_m = Eigen::Vector3f(p.x[0], p.x[1], p.x[2]);
+    out.light.radius_m = static_cast<float>(p.size[0]);
   } else {
-    out.light.direction = Eigen::Vector3d(x[0], x[1], x[2]).normalized().cast<float>();
-    out.light.angular_radius_rad = static_cast<float>(size[0]);
+    out.light.direction = Eigen::Vector3d(p.x[0], p.x[1], p.x[2]).normalized().cast<float>();
+    out.light.angular_radius_rad = static_cast<float>(p.size[0]);
   }
   for (size_t m = 0; m < materials.size(); ++m) {
     out.materials[m].exponent = static_cast<float>(std::exp(lobe[m][0]));

@@ -21,6 +21,7 @@
 #include <span>
 #include <vector>
 
+#include "fit/solver_options.h"
 #include "scene/material_fit.h"
 
 namespace lumitree {
@@ -28,11 +29,10 @@ namespace lumitree {
 struct LightRefineOptions {
   double min_exponent = 300.0;  // Phong half-width 3.9 deg and less
   size_t max_samples = 5000;
-  int max_iterations = 100;
   // The position may move at most this share of the light's distance to the scene, and the
   // radius reach it: beyond, the refinement has left the basin the rays put it in.
   double max_move_share = 0.5;
-  int threads = 1;
+  SolverOptions solver{.max_iterations = 100, .threads = 1};
 };
 
 // A material that sees the light: its leaves, and its lobe as fitted so far.

@@ -110,12 +110,8 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
   }
   BoundSpecularLobe(&problem, &log_n, ks);
   log_n = std::clamp(log_n, std::log(kMinExponent), std::log(kMaxMaterialExponent));
-  ceres::Solver::Options so;
-  so.max_num_iterations = o.max_iterations;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.num_threads = 1;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  ceres::Solve(o.solver.ToCeres(), &problem, &summary);
   out.samples = picks.size();
   out.cost_before = cost_without;
   out.cost_after = summary.final_cost;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "appearance/global_appearance.h"
+#include "fit/solver_options.h"
 #include "lightfield/light_field.h"
 #include "scene/specular_cost.h"
 
@@ -24,7 +25,7 @@ struct MaterialFitOptions {
   LobeShape shape = LobeShape::kPhong;
   size_t max_samples = 20000;  // per material: all highlight candidates, then a stride of the rest
   size_t min_lobe_leaves = 3;  // leaves with a per-point lobe needed to try a fit
-  int max_iterations = 100;
+  SolverOptions solver{.max_iterations = 100, .threads = 1};  // one material per thread
 };
 
 inline constexpr double kMinGain = 0.05;  // relative cost reduction for a material to be specular
