@@ -48,21 +48,27 @@ LobeFrame LobeFrame::About(const Eigen::Vector3d& centre) {
           f.local_from_world().row(2).transpose()};
 }
 
-PhongLobe EstimateLobe(const LeafObservations& leaf, const std::vector<int>& members) {
+// The brightest member, and the first centre: a clipped plateau's mean direction is better
+// than any one member; otherwise the peak's direction.
+std::pair<int, Eigen::Vector3d> PeakAndAxis(const LeafObservations& leaf,
+                                            const std::vector<int>& members) {
   int peak = members.front();
   for (int i : members) {
     if (leaf.obs[i].brightness > leaf.obs[peak].brightness) peak = i;
   }
-  // Clipped plateau: its mean direction is a better first centre than any one member.
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();
   for (int i : members) {
     if (leaf.obs[i].clipped) axis += leaf.obs[i].dir;
   }
-  axis = axis.norm() > 0.5 ? axis.normalized() : leaf.obs[peak].dir;
-  const DirectionFrame frame = DirectionFrame::AboutAxis(axis);
-  const double peak_excess = leaf.obs[peak].brightness - leaf.background_brightness;
+  return {peak, axis.norm() > 0.5 ? axis.normalized() : leaf.obs[peak].dir};
+}
 
-  // Weighted LS of z = ln(excess) = alpha + beta |p|^2 + gamma x + delta y, p in radians.
+// The lobe as a paraboloid in log space (the thesis, §3.3.2): weighted least squares of
+// z = ln(excess) = alpha + beta |p|^2 + gamma x + delta y, p in radians about `axis`. Sets the
+// centre, n and ln(colour scale) when the fit has full rank and opens downwards.
+void FitParaboloid(const LeafObservations& leaf, const std::vector<int>& members,
+                   const Eigen::Vector3d& axis, Eigen::Vector3d* centre, double* n, double* log_c) {
+  const DirectionFrame frame = DirectionFrame::AboutAxis(axis);
   std::vector<Eigen::Vector4d> rows;
   std::vector<double> z, w;
   for (int i : members) {
@@ -74,44 +80,50 @@ PhongLobe EstimateLobe(const LeafObservations& leaf, const std::vector<int>& mem
     z.push_back(std::log(excess));
     w.push_back(o.weight * excess * excess);  // d ln(e) = de / e: weight back to brightness units
   }
-  PhongLobe lobe;
+  if (rows.size() < 4) return;
+  Eigen::MatrixXd a(rows.size(), 4);
+  Eigen::VectorXd rhs(rows.size());
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const double sw = std::sqrt(w[r]);
+    a.row(r) = sw * rows[r].transpose();
+    rhs[r] = sw * z[r];
+  }
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+  qr.setThreshold(1e-9);
+  if (qr.rank() != 4) return;
+  const Eigen::Vector4d x = qr.solve(rhs);
+  const double b = -x[1];
+  if (!(b > 0.0 && x.allFinite())) return;
+  Eigen::Vector2d p0(x[2] / (2 * b), x[3] / (2 * b));
+  if (p0.norm() > kMaxCentreShiftRad) p0 *= kMaxCentreShiftRad / p0.norm();
+  *centre = frame.FromDisk(p0 / std::numbers::pi);
+  *n = 2.0 * b;
+  *log_c = x[0] + b * p0.squaredNorm();
+}
+
+// Without a paraboloid: the exponent that takes the peak down to its dimmest lit member.
+double FallbackExponent(const LeafObservations& leaf, const std::vector<int>& members, int peak,
+                        const Eigen::Vector3d& axis, double peak_excess) {
+  double n = 0.0;
+  for (int i : members) {
+    const Observation& o = leaf.obs[i];
+    const double excess = o.brightness - leaf.background_brightness;
+    const double c = axis.dot(o.dir);
+    if (i == peak || o.clipped || excess <= 0.0 || excess >= peak_excess || c <= 0.0 || c >= 1.0)
+      continue;
+    n = std::max(n, std::log(excess / peak_excess) / std::log(c));
+  }
+  return n > 0.0 ? n : 10.0;  // one lit element only: a moderate lobe, refined by the solve
+}
+
+PhongLobe EstimateLobe(const LeafObservations& leaf, const std::vector<int>& members) {
+  const auto [peak, axis] = PeakAndAxis(leaf, members);
+  const double peak_excess = leaf.obs[peak].brightness - leaf.background_brightness;
   double n = 0.0;
   Eigen::Vector3d centre = axis;
   double log_c = std::log(std::max(peak_excess, 1e-6));
-  if (rows.size() >= 4) {
-    Eigen::MatrixXd a(rows.size(), 4);
-    Eigen::VectorXd rhs(rows.size());
-    for (size_t r = 0; r < rows.size(); ++r) {
-      const double sw = std::sqrt(w[r]);
-      a.row(r) = sw * rows[r].transpose();
-      rhs[r] = sw * z[r];
-    }
-    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
-    qr.setThreshold(1e-9);
-    if (qr.rank() == 4) {
-      const Eigen::Vector4d x = qr.solve(rhs);
-      const double b = -x[1];
-      if (b > 0.0 && x.allFinite()) {
-        Eigen::Vector2d p0(x[2] / (2 * b), x[3] / (2 * b));
-        if (p0.norm() > kMaxCentreShiftRad) p0 *= kMaxCentreShiftRad / p0.norm();
-        centre = frame.FromDisk(p0 / std::numbers::pi);
-        n = 2.0 * b;
-        log_c = x[0] + b * p0.squaredNorm();
-      }
-    }
-  }
-  if (!(n > 0.0)) {
-    // Fallback: the exponent that takes the peak down to its dimmest lit neighbour member.
-    for (int i : members) {
-      const Observation& o = leaf.obs[i];
-      const double excess = o.brightness - leaf.background_brightness;
-      const double c = axis.dot(o.dir);
-      if (i == peak || o.clipped || excess <= 0.0 || excess >= peak_excess || c <= 0.0 || c >= 1.0)
-        continue;
-      n = std::max(n, std::log(excess / peak_excess) / std::log(c));
-    }
-    if (!(n > 0.0)) n = 10.0;  // one lit element only: a moderate lobe, refined by the solve
-  }
+  FitParaboloid(leaf, members, axis, &centre, &n, &log_c);
+  if (!(n > 0.0)) n = FallbackExponent(leaf, members, peak, axis, peak_excess);
   n = std::clamp(n, kMinExponent, kMaxLobeExponent);
   Eigen::Vector3d chroma = (leaf.obs[peak].rgb - leaf.background).cwiseMax(0.0);
   if (chroma.mean() > 0.0)
@@ -120,6 +132,7 @@ PhongLobe EstimateLobe(const LeafObservations& leaf, const std::vector<int>& mem
     chroma = Eigen::Vector3d::Ones();
   const Eigen::Vector3d from_log = std::exp(std::min(log_c, 10.0)) * chroma;
   const Eigen::Vector3d colour = FitColour(leaf, members, centre, n, from_log);
+  PhongLobe lobe;
   lobe.centre_dir = centre.cast<float>();
   lobe.exponent = static_cast<float>(n);
   lobe.rgb = (colour.mean() > 0.0 ? colour : from_log).cast<float>();
