@@ -107,61 +107,106 @@ Eigen::Vector3d EstimatedLight::DirectionFrom(const Eigen::Vector3d& point_m) co
   return n > 0.0 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::UnitZ();
 }
 
+namespace {
+
+// The scene's centre and radius, for telling a far point light from a directional one.
+struct SceneExtent {
+  Eigen::Vector3d centre;
+  double radius = 1.0;
+};
+
+// RANSAC over the free rays: the best-supported hypothesis from ray pairs (every pair when there
+// are few, as sharp highlights give a handful of rays; else a sample), with now and then a
+// directional hypothesis from one ray. Nothing when too few rays are free.
+std::optional<std::pair<EstimatedLight, double>> BestHypothesis(std::span<const LightRay> rays,
+                                                                const std::vector<bool>& taken,
+                                                                double max_angle,
+                                                                const LightEstimateOptions& o,
+                                                                std::mt19937* rng) {
+  std::vector<size_t> free;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (!taken[i]) free.push_back(i);
+  }
+  if (free.size() < o.min_rays) return std::nullopt;
+  std::uniform_int_distribution<size_t> pick(0, free.size() - 1);
+  std::optional<EstimatedLight> best;
+  double best_support = 0.0;
+  auto consider = [&](const EstimatedLight& h) {
+    const double support = SupportOf(rays, taken, h, max_angle);
+    if (support > best_support) best_support = support, best = h;
+  };
+  const size_t pairs = free.size() * (free.size() - 1) / 2;
+  const bool all_pairs = pairs <= static_cast<size_t>(o.hypotheses);
+  const size_t tries = all_pairs ? pairs : static_cast<size_t>(o.hypotheses);
+  size_t pa = 0, pb = 1;
+  for (size_t t = 0; t < tries; ++t) {
+    const LightRay& a = rays[free[all_pairs ? pa : pick(*rng)]];
+    const LightRay& b = rays[free[all_pairs ? pb : pick(*rng)]];
+    if (all_pairs && ++pb == free.size()) pb = ++pa + 1;
+    if (auto h = FromPair(a, b)) consider(*h);
+    if (t % 8 == 0) {
+      EstimatedLight d;
+      d.type = LightType::kDirectional;
+      d.direction = a.dir;
+      consider(d);
+    }
+  }
+  if (!best) return std::nullopt;
+  return std::pair{*best, best_support};
+}
+
+// Refines on a generous inlier set (turning a point light beyond directional_distance scene
+// radii into a directional one), then again on the final inliers, which it returns.
+std::vector<size_t> RefineHypothesis(std::span<const LightRay> rays, const std::vector<bool>& taken,
+                                     double max_angle, const SceneExtent& scene,
+                                     const LightEstimateOptions& o, EstimatedLight* light) {
+  const double loss_sigmas = o.inlier_sigmas;
+  Refine(rays, Inliers(rays, taken, *light, 2.0 * max_angle), loss_sigmas, o.solver, light);
+  if (light->type == LightType::kPoint &&
+      (light->position_m - scene.centre).norm() > o.directional_distance * scene.radius) {
+    light->type = LightType::kDirectional;
+    light->direction = (light->position_m - scene.centre).normalized();
+    Refine(rays, Inliers(rays, taken, *light, 2.0 * max_angle), loss_sigmas, o.solver, light);
+  }
+  Refine(rays, Inliers(rays, taken, *light, max_angle), loss_sigmas, o.solver, light);
+  return Inliers(rays, taken, *light, max_angle);
+}
+
+// Takes the light's rays, and its noisy tail (rays within kTailFactor times the inlier angle):
+// left free, those rays would line up into spurious lights next to this one.
+void TakeRays(std::span<const LightRay> rays, const std::vector<size_t>& in, double max_angle,
+              EstimatedLight light, std::vector<bool>* taken, LightEstimate* out) {
+  std::vector<double> angles;
+  for (size_t i : in) angles.push_back(AngleTo(rays[i], light) / kDegToRad);
+  for (size_t i : Inliers(rays, *taken, light, kTailFactor * max_angle)) {
+    (*taken)[i] = true;
+    out->ray_light[i] = static_cast<int>(out->lights.size());
+  }
+  std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
+  light.median_angle_deg = angles[angles.size() / 2];
+  light.rays = in.size();
+  out->lights.push_back(light);
+}
+
+}  // namespace
+
 LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::AlignedBox3d& scene,
                              const LightEstimateOptions& o) {
   LightEstimate out;
   out.ray_light.assign(rays.size(), -1);
   std::vector<bool> taken(rays.size(), false);
   const double max_angle = o.inlier_sigmas;  // in sigmas of each ray
-  const double loss_sigmas = o.inlier_sigmas;
-  const Eigen::Vector3d centre =
+  SceneExtent extent;
+  extent.centre =
       scene.isEmpty() ? Eigen::Vector3d(Eigen::Vector3d::Zero()) : Eigen::Vector3d(scene.center());
-  const double radius = scene.isEmpty() ? 1.0 : std::max(0.5 * scene.diagonal().norm(), 1e-6);
+  extent.radius = scene.isEmpty() ? 1.0 : std::max(0.5 * scene.diagonal().norm(), 1e-6);
   std::mt19937 rng(o.seed);
   double first_support = 0.0;
   for (int round = 0; round < o.max_lights; ++round) {
-    std::vector<size_t> free;
-    for (size_t i = 0; i < rays.size(); ++i) {
-      if (!taken[i]) free.push_back(i);
-    }
-    if (free.size() < o.min_rays) break;
-    std::uniform_int_distribution<size_t> pick(0, free.size() - 1);
-    std::optional<EstimatedLight> best;
-    double best_support = 0.0;
-    auto consider = [&](const EstimatedLight& h) {
-      const double support = SupportOf(rays, taken, h, max_angle);
-      if (support > best_support) best_support = support, best = h;
-    };
-    // Every pair when there are few (sharp highlights give a handful of rays), else a sample.
-    const size_t pairs = free.size() * (free.size() - 1) / 2;
-    const bool all_pairs = pairs <= static_cast<size_t>(o.hypotheses);
-    const size_t tries = all_pairs ? pairs : static_cast<size_t>(o.hypotheses);
-    size_t pa = 0, pb = 1;
-    for (size_t t = 0; t < tries; ++t) {
-      const LightRay& a = rays[free[all_pairs ? pa : pick(rng)]];
-      const LightRay& b = rays[free[all_pairs ? pb : pick(rng)]];
-      if (all_pairs && ++pb == free.size()) pb = ++pa + 1;
-      if (auto h = FromPair(a, b)) consider(*h);
-      if (t % 8 == 0) {  // now and then a directional hypothesis from one ray
-        EstimatedLight d;
-        d.type = LightType::kDirectional;
-        d.direction = a.dir;
-        consider(d);
-      }
-    }
-    if (!best || best_support < static_cast<double>(o.min_rays)) break;
-    EstimatedLight light = *best;
-    // Refine on a generous inlier set, then again on the final one.
-    Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_sigmas, o.solver, &light);
-    if (light.type == LightType::kPoint &&
-        (light.position_m - centre).norm() > o.directional_distance * radius) {
-      light.type = LightType::kDirectional;
-      light.direction = (light.position_m - centre).normalized();
-      Refine(rays, Inliers(rays, taken, light, 2.0 * max_angle), loss_sigmas, o.solver, &light);
-    }
-    std::vector<size_t> in = Inliers(rays, taken, light, max_angle);
-    Refine(rays, in, loss_sigmas, o.solver, &light);
-    in = Inliers(rays, taken, light, max_angle);
+    const auto best = BestHypothesis(rays, taken, max_angle, o, &rng);
+    if (!best || best->second < static_cast<double>(o.min_rays)) break;
+    EstimatedLight light = best->first;
+    const std::vector<size_t> in = RefineHypothesis(rays, taken, max_angle, extent, o, &light);
     const double support = SupportOf(rays, taken, light, max_angle);
     const double needed = out.lights.empty()
                               ? static_cast<double>(o.min_rays)
@@ -170,18 +215,7 @@ LightEstimate EstimateLights(std::span<const LightRay> rays, const Eigen::Aligne
     if (out.lights.empty()) first_support = support;
     if (light.type == LightType::kPoint && !scene.isEmpty() && scene.contains(light.position_m))
       break;
-    std::vector<double> angles;
-    for (size_t i : in) angles.push_back(AngleTo(rays[i], light) / kDegToRad);
-    // The light's noisy tail (rays within kTailFactor times the inlier angle) is its own too:
-    // left free, those rays would line up into spurious lights next to this one.
-    for (size_t i : Inliers(rays, taken, light, kTailFactor * max_angle)) {
-      taken[i] = true;
-      out.ray_light[i] = static_cast<int>(out.lights.size());
-    }
-    std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
-    light.median_angle_deg = angles[angles.size() / 2];
-    light.rays = in.size();
-    out.lights.push_back(light);
+    TakeRays(rays, in, max_angle, light, &taken, &out);
   }
   return out;
 }
