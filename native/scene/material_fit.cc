@@ -3,7 +3,9 @@
 #include <ceres/ceres.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <optional>
 
 #include "fit/bounds.h"
 #include "scene/specular_cost.h"
@@ -65,12 +67,13 @@ std::vector<LitDirection> LitDirections(const MaterialFitInput& in, size_t leaf,
   return out;
 }
 
-MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
-                              std::span<const size_t> leaves, const Eigen::Vector3f& mean_rgb,
-                              const MaterialFitOptions& o) {
-  MaterialFitResult out;
-  out.material.shape = o.shape;
-  out.material.diffuse_rgb = mean_rgb;
+namespace {
+
+// The starting lobe: the medians of the per-point lobes' log exponents and colours over the
+// material's leaves; nothing with fewer than min_lobe_leaves leaves that have a lobe.
+std::optional<std::array<double, 4>> StartingLobe(const MaterialFitInput& in,
+                                                  std::span<const size_t> leaves,
+                                                  const MaterialFitOptions& o) {
   std::vector<double> exponents, colours[3];
   size_t lobe_leaves = 0;
   for (size_t i : leaves) {
@@ -81,16 +84,16 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
       for (int c = 0; c < 3; ++c) colours[c].push_back(std::max(0.0f, l.rgb[c]));
     }
   }
-  if (lobe_leaves < o.min_lobe_leaves) return out;  // no evidence of a highlight
+  if (lobe_leaves < o.min_lobe_leaves) return std::nullopt;  // no evidence of a highlight
   double log_n = Median(exponents);
   if (o.shape == LobeShape::kBlinnPhong) log_n += std::log(4.0);  // Blinn's n ~ 4 x Phong's
-  double ks[3] = {Median(colours[0]), Median(colours[1]), Median(colours[2])};
+  return std::array<double, 4>{log_n, Median(colours[0]), Median(colours[1]), Median(colours[2])};
+}
 
-  const std::vector<MaterialSample> picks = PickMaterialSamples(lf, in, leaves, o.max_samples);
-  if (picks.empty()) return out;
-
-  ceres::Problem::Options po;
-  ceres::Problem problem(po);
+// One residual block per picked sample; returns the cost of the same samples without a lobe,
+// under the same loss, which a fitted lobe must beat by kMinGain.
+double AddSampleResiduals(const MaterialFitInput& in, std::span<const MaterialSample> picks,
+                          LobeShape shape, double* log_n, double* ks, ceres::Problem* problem) {
   double cost_without = 0.0;
   ceres::HuberLoss without_loss(kSpecularHuberScale);
   const double no_colour[3] = {0.0, 0.0, 0.0};
@@ -102,12 +105,31 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
     double rho[3];
     without_loss.Evaluate(without.squaredNorm(), rho);
     cost_without += 0.5 * rho[0];
-    problem.AddResidualBlock(
+    problem->AddResidualBlock(
         new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(new SpecularSampleCost(
-            o.shape, in.normal[p.leaf].cast<double>(), LitDirections(in, p.leaf),
+            shape, in.normal[p.leaf].cast<double>(), LitDirections(in, p.leaf),
             p.sample->dir_to_camera.cast<double>(), bg, obs)),
-        new ceres::HuberLoss(kSpecularHuberScale), &log_n, ks);
+        new ceres::HuberLoss(kSpecularHuberScale), log_n, ks);
   }
+  return cost_without;
+}
+
+}  // namespace
+
+MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
+                              std::span<const size_t> leaves, const Eigen::Vector3f& mean_rgb,
+                              const MaterialFitOptions& o) {
+  MaterialFitResult out;
+  out.material.shape = o.shape;
+  out.material.diffuse_rgb = mean_rgb;
+  const auto start = StartingLobe(in, leaves, o);
+  if (!start) return out;
+  double log_n = (*start)[0];
+  double ks[3] = {(*start)[1], (*start)[2], (*start)[3]};
+  const std::vector<MaterialSample> picks = PickMaterialSamples(lf, in, leaves, o.max_samples);
+  if (picks.empty()) return out;
+  ceres::Problem problem;
+  const double cost_without = AddSampleResiduals(in, picks, o.shape, &log_n, ks, &problem);
   BoundSpecularLobe(&problem, &log_n, ks);
   log_n = std::clamp(log_n, std::log(kMinExponent), std::log(kMaxMaterialExponent));
   ceres::Solver::Summary summary;
