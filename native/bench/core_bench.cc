@@ -34,6 +34,75 @@ double Median(std::vector<double> v) {
 
 }  // namespace
 
+namespace {
+
+// Medians over `repeats` runs: decoding every channel, decoding only the needed ones, and the
+// whole load-unproject-octree stage with its two parts.
+Status TimeLoading(const Dataset& ds, int repeats, nlohmann::json* out) {
+  const auto train = ds.Split("train");
+  LightFieldOptions lo;
+  lo.progress = false;
+  std::vector<double> decode_s, decode_needed_s, build_s, load_s, octree_s;
+  size_t samples = 0;
+  for (int r = 0; r < repeats; ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    ParallelFor(train.size(), 0, [&](size_t v) { (void)DecodeExrOnly(ds.PathOf(*train[v])); });
+    decode_s.push_back(Seconds(t0));
+    t0 = std::chrono::steady_clock::now();
+    ParallelFor(train.size(), 0,
+                [&](size_t v) { (void)DecodeExrOnly(ds.PathOf(*train[v]), true); });
+    decode_needed_s.push_back(Seconds(t0));
+    t0 = std::chrono::steady_clock::now();
+    LightFieldTimings timings;
+    auto lf = BuildLightField(ds, lo, &timings);
+    build_s.push_back(Seconds(t0));
+    load_s.push_back(timings.load_s);
+    octree_s.push_back(timings.octree_s);
+    if (!lf.ok()) return lf.status();
+    samples = lf->samples.size();
+  }
+  (*out)["train_views"] = train.size();
+  (*out)["samples"] = samples;
+  (*out)["threads"] = ResolveThreads(0);
+  (*out)["decode_only_s"] = Median(decode_s);
+  (*out)["decode_needed_channels_only_s"] = Median(decode_needed_s);
+  (*out)["load_unproject_octree_s"] = Median(build_s);
+  (*out)["load_unproject_s"] = Median(load_s);
+  (*out)["octree_s"] = Median(octree_s);
+  (*out)["ratio_to_decode_floor"] = Median(build_s) / Median(decode_s);
+  (*out)["ratio_to_needed_channel_decode"] = Median(build_s) / Median(decode_needed_s);
+  return Status::Ok();
+}
+
+// The median time to render the first test view, for a few methods.
+Status TimeRendering(const Dataset& ds, int repeats, nlohmann::json* out) {
+  LightFieldOptions lo;
+  lo.progress = false;
+  auto lf = BuildLightField(ds, lo);
+  if (!lf.ok()) return lf.status();
+  const auto test = ds.Split("test");
+  if (test.empty()) return Status::Error("the dataset has no test view to render");
+  for (Method method : {Method::kDiffuse, Method::kAuto, Method::kSh3, Method::kRaw}) {
+    FitOptions fo;
+    fo.method = method;
+    fo.progress = false;
+    auto model = FitModel(lf.value(), fo);
+    if (!model.ok()) return model.status();
+    std::vector<double> render_s;
+    for (int r = 0; r < std::max(repeats, 5); ++r) {
+      auto t0 = std::chrono::steady_clock::now();
+      const RenderedView v = RenderView(model.value(), test.front()->camera, {});
+      render_s.push_back(Seconds(t0));
+      if (v.image.rgba.empty()) return Status::Error("empty render");
+    }
+    (*out)["render_view_s"][std::string(MethodName(method))] = Median(render_s);
+  }
+  (*out)["render_view_file"] = test.front()->file_path;
+  return Status::Ok();
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: lumitree_bench_core DATASET [REPEATS]\n");
@@ -43,65 +112,13 @@ int main(int argc, char** argv) {
   const int repeats = argc > 2 ? std::stoi(argv[2]) : 5;
   Progress::SetEnabled(false);
   auto ds = LoadDataset(argv[1]);
-  if (!ds.ok()) {
-    std::fprintf(stderr, "lumitree_bench_core: error: %s\n", ds.message().c_str());
+  nlohmann::json out = {{"dataset", argv[1]}};
+  Status s = ds.ok() ? TimeLoading(ds.value(), repeats, &out) : ds.status();
+  if (s.ok()) s = TimeRendering(ds.value(), repeats, &out);
+  if (!s.ok()) {
+    std::fprintf(stderr, "lumitree_bench_core: error: %s\n", s.message().c_str());
     return 1;
   }
-  const auto train = ds->Split("train");
-  LightFieldOptions lo;
-  lo.progress = false;
-  std::vector<double> decode_s, decode_needed_s, build_s, load_s, octree_s;
-  size_t samples = 0;
-  for (int r = 0; r < repeats; ++r) {
-    auto t0 = std::chrono::steady_clock::now();
-    ParallelFor(train.size(), 0, [&](size_t v) { (void)DecodeExrOnly(ds->PathOf(*train[v])); });
-    decode_s.push_back(Seconds(t0));
-    t0 = std::chrono::steady_clock::now();
-    ParallelFor(train.size(), 0,
-                [&](size_t v) { (void)DecodeExrOnly(ds->PathOf(*train[v]), true); });
-    decode_needed_s.push_back(Seconds(t0));
-    t0 = std::chrono::steady_clock::now();
-    LightFieldTimings timings;
-    auto lf = BuildLightField(ds.value(), lo, &timings);
-    build_s.push_back(Seconds(t0));
-    load_s.push_back(timings.load_s);
-    octree_s.push_back(timings.octree_s);
-    if (!lf.ok()) {
-      std::fprintf(stderr, "lumitree_bench_core: error: %s\n", lf.message().c_str());
-      return 1;
-    }
-    samples = lf->samples.size();
-  }
-  auto lf = BuildLightField(ds.value(), lo);
-  nlohmann::json out = {
-      {"dataset", argv[1]},
-      {"train_views", train.size()},
-      {"samples", samples},
-      {"threads", ResolveThreads(0)},
-      {"decode_only_s", Median(decode_s)},
-      {"decode_needed_channels_only_s", Median(decode_needed_s)},
-      {"load_unproject_octree_s", Median(build_s)},
-      {"load_unproject_s", Median(load_s)},
-      {"octree_s", Median(octree_s)},
-      {"ratio_to_decode_floor", Median(build_s) / Median(decode_s)},
-      {"ratio_to_needed_channel_decode", Median(build_s) / Median(decode_needed_s)},
-  };
-  const auto test = ds->Split("test");
-  for (Method method : {Method::kDiffuse, Method::kAuto, Method::kSh3, Method::kRaw}) {
-    FitOptions fo;
-    fo.method = method;
-    fo.progress = false;
-    auto model = FitModel(lf.value(), fo);
-    std::vector<double> render_s;
-    for (int r = 0; r < std::max(repeats, 5); ++r) {
-      auto t0 = std::chrono::steady_clock::now();
-      const RenderedView v = RenderView(model.value(), test.front()->camera, {});
-      render_s.push_back(Seconds(t0));
-      if (v.image.rgba.empty()) return 1;
-    }
-    out["render_view_s"][std::string(MethodName(method))] = Median(render_s);
-  }
-  out["render_view_file"] = test.front()->file_path;
   std::printf("%s\n", out.dump(1).c_str());
   return 0;
 }
