@@ -282,11 +282,20 @@ def _publish(tmp_dir: str, out_dir: str):
         shutil.rmtree(old, ignore_errors=True)
 
 
-def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tuple[int, int, str]]:
-    """Renders the dataset; yields (views done, views total, message) after each view.
+@dataclass
+class _Plan:
+    """What a capture renders, decided before any view: effects, light paths, cameras."""
+    effects: List[str]
+    paths: object  # fx.LightPaths
+    intr: object  # core.intrinsics.Intrinsics
+    target: Tuple[float, float, float]
+    radius: float
+    bounds: Tuple[Sequence[float], Sequence[float]]
+    poses: list
 
-    Raises CaptureError with a one-line message for every expected failure. On failure nothing is
-    left under `out_dir`'s name, and the scene's settings are restored either way."""
+
+def _plan(scene, settings: CaptureSettings) -> _Plan:
+    """Checks the settings and the scene, then places the rings of cameras about the subject."""
     problems = settings.check()
     if problems:
         raise CaptureError("; ".join(problems))
@@ -299,8 +308,6 @@ def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tu
                                        else scene_effects(scene))
     except ValueError as e:
         raise CaptureError(str(e)) from None
-    paths = fx.light_paths_for(effects)
-
     intr = intrinsics_from_blender(settings.lens_mm, settings.sensor_mm, settings.sensor_mm,
                                    "AUTO", settings.resolution, settings.resolution)
     lo, hi = subject_bounds(boxes)
@@ -311,71 +318,87 @@ def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tu
         radius = settings.radius_m
     poses = (ring_poses(settings.ring, target, radius)
              + held_out_poses(settings.ring, target, radius))
+    return _Plan(effects, fx.light_paths_for(effects), intr, target, radius, (lo, hi), poses)
 
+
+def _render_views(scene, plan: _Plan, tmp_dir: str, view_layer, cam):
+    """Renders every pose into tmp_dir, yielding progress; returns the frames and the timing."""
+    frames = []
+    counters = {"train": 0, "test": 0}
+    render_seconds = cycles_seconds = 0.0
+    for n, pose in enumerate(plan.poses):
+        index = counters[pose.split]
+        counters[pose.split] += 1
+        rel = f"{pose.split}/{index:03d}.exr"
+        cam.matrix_world = Matrix(pose.cam_to_world)
+        glossy = pose.split == "test"  # the highlight mask (README.md, "Metrics")
+        view_layer.use_pass_glossy_direct = glossy
+        view_layer.use_pass_glossy_indirect = glossy
+        scene.cycles.seed = n  # decorrelate the noise between views
+        scene.render.filepath = os.path.join(tmp_dir, rel)
+        t0 = time.perf_counter()
+        result = bpy.ops.render.render(write_still=True)
+        dt = time.perf_counter() - t0
+        if "FINISHED" not in result or not os.path.isfile(scene.render.filepath):
+            raise CaptureError(f"{rel}: Cycles did not write the view")
+        render_seconds += dt
+        cycles_seconds += cycles_total_seconds(scene.render.filepath)
+        if "sensor_8bit" in plan.effects:
+            _apply_sensor_8bit(scene.render.filepath)
+        entry = metadata.frame_entry(n, pose, rel)
+        entry["render_seconds"] = dt
+        frames.append(entry)
+        yield n + 1, len(plan.poses), f"rendered {rel} in {dt:.2f} s"
+    return frames, {"render_seconds": render_seconds,  # wall time inside bpy.ops.render.render
+                    "cycles_seconds": cycles_seconds}  # Cycles' own total_time, summed
+
+
+def _write_transforms(scene, settings: CaptureSettings, plan: _Plan, frames, timing,
+                      tmp_dir: str) -> None:
+    """transforms.json of the capture, checked against the dataset schema before it is written."""
+    lo, hi = plan.bounds
+    ring_info = {
+        "rings": settings.ring.rings,
+        "per_ring": settings.ring.per_ring,
+        "elevation_min_deg": settings.ring.elevation_min_deg,
+        "elevation_max_deg": settings.ring.elevation_max_deg,
+        "stagger_deg": settings.ring.stagger,
+        "test_views": settings.ring.test_views,
+        "target": list(plan.target),
+        "radius": plan.radius,
+        "subject_bounds": {"min": list(lo), "max": list(hi)},
+    }
+    bias = {"glossy_blur": 0.0, "clamp_direct": 0.0, "clamp_indirect": 0.0,
+            "denoising": False, "adaptive_sampling": False,
+            "pixel_filter_width_px": 0.01, "view_transform": "Standard"}
+    doc = metadata.build_transforms(
+        plan.intr, frames, blender_version=bpy.app.version_string, engine="CYCLES",
+        samples=settings.samples, effects=plan.effects, light_paths=plan.paths.as_dict(),
+        render_bias=bias, truth=scene_truth(scene), ring=ring_info, channels=CHANNELS)
+    doc["lumitree"]["timing"] = timing
+    errors = metadata.validate_transforms(doc)
+    if errors:  # a bug on our side: the writer and the schema disagree
+        raise CaptureError("transforms.json: " + "; ".join(errors))
+    with open(os.path.join(tmp_dir, "transforms.json"), "w") as f:
+        json.dump(doc, f, indent=1)
+
+
+def capture_steps(scene, out_dir: str, settings: CaptureSettings) -> Iterator[Tuple[int, int, str]]:
+    """Renders the dataset; yields (views done, views total, message) after each view.
+
+    Raises CaptureError with a one-line message for every expected failure. On failure nothing is
+    left under `out_dir`'s name, and the scene's settings are restored either way."""
+    plan = _plan(scene, settings)
     tmp_dir = _prepare_output(out_dir, settings.overwrite)
     restore = _Restore()
     cam = None
     t_start = time.perf_counter()
     try:
-        view_layer = _configure_render(scene, settings, paths, restore)
+        view_layer = _configure_render(scene, settings, plan.paths, restore)
         cam = _make_camera(scene, settings, restore)
-        frames = []
-        counters = {"train": 0, "test": 0}
-        render_seconds = 0.0
-        cycles_seconds = 0.0
-        for n, pose in enumerate(poses):
-            index = counters[pose.split]
-            counters[pose.split] += 1
-            rel = f"{pose.split}/{index:03d}.exr"
-            cam.matrix_world = Matrix(pose.cam_to_world)
-            glossy = pose.split == "test"  # the highlight mask (README.md, "Metrics")
-            view_layer.use_pass_glossy_direct = glossy
-            view_layer.use_pass_glossy_indirect = glossy
-            scene.cycles.seed = n  # decorrelate the noise between views
-            scene.render.filepath = os.path.join(tmp_dir, rel)
-            t0 = time.perf_counter()
-            result = bpy.ops.render.render(write_still=True)
-            dt = time.perf_counter() - t0
-            if "FINISHED" not in result or not os.path.isfile(scene.render.filepath):
-                raise CaptureError(f"{rel}: Cycles did not write the view")
-            render_seconds += dt
-            cycles_seconds += cycles_total_seconds(scene.render.filepath)
-            if "sensor_8bit" in effects:
-                _apply_sensor_8bit(scene.render.filepath)
-            entry = metadata.frame_entry(n, pose, rel)
-            entry["render_seconds"] = dt
-            frames.append(entry)
-            yield n + 1, len(poses), f"rendered {rel} in {dt:.2f} s"
-
-        truth = scene_truth(scene)
-        ring_info = {
-            "rings": settings.ring.rings,
-            "per_ring": settings.ring.per_ring,
-            "elevation_min_deg": settings.ring.elevation_min_deg,
-            "elevation_max_deg": settings.ring.elevation_max_deg,
-            "stagger_deg": settings.ring.stagger,
-            "test_views": settings.ring.test_views,
-            "target": list(target),
-            "radius": radius,
-            "subject_bounds": {"min": list(lo), "max": list(hi)},
-        }
-        bias = {"glossy_blur": 0.0, "clamp_direct": 0.0, "clamp_indirect": 0.0,
-                "denoising": False, "adaptive_sampling": False,
-                "pixel_filter_width_px": 0.01, "view_transform": "Standard"}
-        doc = metadata.build_transforms(
-            intr, frames, blender_version=bpy.app.version_string, engine="CYCLES",
-            samples=settings.samples, effects=effects, light_paths=paths.as_dict(),
-            render_bias=bias, truth=truth, ring=ring_info, channels=CHANNELS)
-        doc["lumitree"]["timing"] = {
-            "render_seconds": render_seconds,           # wall time inside bpy.ops.render.render
-            "cycles_seconds": cycles_seconds,           # Cycles' own total_time, summed
-            "capture_seconds": time.perf_counter() - t_start,
-        }
-        errors = metadata.validate_transforms(doc)
-        if errors:  # a bug on our side: the writer and the schema disagree
-            raise CaptureError("transforms.json: " + "; ".join(errors))
-        with open(os.path.join(tmp_dir, "transforms.json"), "w") as f:
-            json.dump(doc, f, indent=1)
+        frames, timing = yield from _render_views(scene, plan, tmp_dir, view_layer, cam)
+        timing["capture_seconds"] = time.perf_counter() - t_start
+        _write_transforms(scene, settings, plan, frames, timing, tmp_dir)
         _publish(tmp_dir, out_dir)
         tmp_dir = None
     finally:

@@ -79,11 +79,75 @@ def _math(nodes, links, operation, a, b=None, x=0, y=0, b_value=None):
     return node.outputs["Value"]
 
 
+def _vector_math(nodes, operation: str, x: float, y: float):
+    node = nodes.new("ShaderNodeVectorMath")
+    node.operation = operation
+    node.location = (x, y)
+    return node
+
+
+def _view_direction(nodes, links):
+    """v = normalize(P + Incoming * View Distance - centre): from the point's centre (not the
+    shaded spot on its disc) towards the camera, as the native renderer takes it per leaf."""
+    geo = nodes.new("ShaderNodeNewGeometry")
+    geo.location = (-1200, 600)
+    camdata = nodes.new("ShaderNodeCameraData")
+    camdata.location = (-1200, 300)
+    to_cam = _vector_math(nodes, "SCALE", -1000, 500)  # Incoming * View Distance
+    links.new(geo.outputs["Incoming"], to_cam.inputs[0])
+    links.new(camdata.outputs["View Distance"], to_cam.inputs["Scale"])
+    cam_pos = _vector_math(nodes, "ADD", -800, 500)
+    links.new(geo.outputs["Position"], cam_pos.inputs[0])
+    links.new(to_cam.outputs["Vector"], cam_pos.inputs[1])
+    centre = _attribute(nodes, "centre", -1000, 250)
+    rel = _vector_math(nodes, "SUBTRACT", -600, 500)
+    links.new(cam_pos.outputs["Vector"], rel.inputs[0])
+    links.new(centre.outputs["Vector"], rel.inputs[1])
+    view = _vector_math(nodes, "NORMALIZE", -400, 500)
+    links.new(rel.outputs["Vector"], view.inputs[0])
+    return view.outputs["Vector"]
+
+
+def _separated(nodes, links, attribute: str, y: float):
+    """The three floats of a packed vector attribute (the lobes' exponents or flat tops)."""
+    sep = nodes.new("ShaderNodeSeparateXYZ")
+    sep.location = (-400, y)
+    links.new(_attribute(nodes, attribute, -600, y).outputs["Vector"], sep.inputs[0])
+    return sep
+
+
+def _lobe_term(nodes, links, k: int, view, exponent, flat_top):
+    """lobe_k.rgb * max(cos(max(theta_k - flat_k, 0)), 0) ^ lobe_k.exponent; without a flat top,
+    max(dot(lobe_k.dir, v), 0) ^ lobe_k.exponent."""
+    y = -500 - 700 * k
+    direction = _attribute(nodes, packed_lobe_dir(k), -600, y)
+    rgb = _attribute(nodes, packed_lobe_rgb(k), -600, y - 360)
+    dot = _vector_math(nodes, "DOT_PRODUCT", 0, y)
+    links.new(direction.outputs["Vector"], dot.inputs[0])
+    links.new(view, dot.inputs[1])
+    cosine = dot.outputs["Value"]
+    if flat_top is not None:
+        # cos(max(acos(c) - flat, 0)), with c clamped into acos's domain first.
+        above = _math(nodes, links, "MAXIMUM", cosine, x=0, y=y - 120, b_value=-1.0)
+        c = _math(nodes, links, "MINIMUM", above, x=0, y=y - 240, b_value=1.0)
+        theta = _math(nodes, links, "ARCCOSINE", c, x=100, y=y - 240)
+        off = _math(nodes, links, "SUBTRACT", theta, flat_top, x=200, y=y - 240)
+        off = _math(nodes, links, "MAXIMUM", off, x=300, y=y - 240, b_value=0.0)
+        cosine = _math(nodes, links, "COSINE", off, x=400, y=y - 240)
+    clamp = _math(nodes, links, "MAXIMUM", cosine, x=200, y=y, b_value=0.0)
+    power = _math(nodes, links, "POWER", clamp, exponent, x=400, y=y)
+    scale = _vector_math(nodes, "SCALE", 600, y)
+    links.new(rgb.outputs["Vector"], scale.inputs[0])
+    links.new(power, scale.inputs["Scale"])
+    return scale.outputs["Vector"], y
+
+
 def build_live_material(name: str, lobe_slots: int, flat_tops: bool = False) -> bpy.types.Material:
+    if lobe_slots > 3:
+        raise ValueError(f"at most 3 lobe slots (got {lobe_slots})")
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
-    tree = mat.node_tree
-    nodes, links = tree.nodes, tree.links
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
     nodes.clear()
     out = nodes.new("ShaderNodeOutputMaterial")
     out.location = (1400, 0)
@@ -91,73 +155,16 @@ def build_live_material(name: str, lobe_slots: int, flat_tops: bool = False) -> 
     emit.location = (1200, 0)
     emit.inputs["Strength"].default_value = 1.0
     links.new(emit.outputs["Emission"], out.inputs["Surface"])
-    geo = nodes.new("ShaderNodeNewGeometry")
-    geo.location = (-1200, 600)
-    camdata = nodes.new("ShaderNodeCameraData")
-    camdata.location = (-1200, 300)
-    to_cam = nodes.new("ShaderNodeVectorMath")  # Incoming * View Distance
-    to_cam.operation = "SCALE"
-    to_cam.location = (-1000, 500)
-    links.new(geo.outputs["Incoming"], to_cam.inputs[0])
-    links.new(camdata.outputs["View Distance"], to_cam.inputs["Scale"])
-    cam_pos = nodes.new("ShaderNodeVectorMath")
-    cam_pos.operation = "ADD"
-    cam_pos.location = (-800, 500)
-    links.new(geo.outputs["Position"], cam_pos.inputs[0])
-    links.new(to_cam.outputs["Vector"], cam_pos.inputs[1])
-    centre = _attribute(nodes, "centre", -1000, 250)
-    rel = nodes.new("ShaderNodeVectorMath")
-    rel.operation = "SUBTRACT"
-    rel.location = (-600, 500)
-    links.new(cam_pos.outputs["Vector"], rel.inputs[0])
-    links.new(centre.outputs["Vector"], rel.inputs[1])
-    view = nodes.new("ShaderNodeVectorMath")
-    view.operation = "NORMALIZE"
-    view.location = (-400, 500)
-    links.new(rel.outputs["Vector"], view.inputs[0])
-
+    view = _view_direction(nodes, links)
     total = _attribute(nodes, PACKED_BACKGROUND, -600, 0).outputs["Vector"]
-    if lobe_slots > 3:
-        raise ValueError(f"at most 3 lobe slots (got {lobe_slots})")
-    if lobe_slots:
-        exponents = nodes.new("ShaderNodeSeparateXYZ")
-        exponents.location = (-400, -300)
-        links.new(_attribute(nodes, PACKED_EXPONENTS, -600, -300).outputs["Vector"],
-                  exponents.inputs[0])
-    if lobe_slots and flat_tops:
-        tops = nodes.new("ShaderNodeSeparateXYZ")
-        tops.location = (-400, -150)
-        links.new(_attribute(nodes, PACKED_FLAT_TOPS, -600, -150).outputs["Vector"], tops.inputs[0])
+    exponents = _separated(nodes, links, PACKED_EXPONENTS, -300) if lobe_slots else None
+    tops = _separated(nodes, links, PACKED_FLAT_TOPS, -150) if lobe_slots and flat_tops else None
     for k in range(lobe_slots):
-        y = -500 - 700 * k
-        direction = _attribute(nodes, packed_lobe_dir(k), -600, y)
-        rgb = _attribute(nodes, packed_lobe_rgb(k), -600, y - 360)
-        dot = nodes.new("ShaderNodeVectorMath")
-        dot.operation = "DOT_PRODUCT"
-        dot.location = (0, y)
-        links.new(direction.outputs["Vector"], dot.inputs[0])
-        links.new(view.outputs["Vector"], dot.inputs[1])
-        cosine = dot.outputs["Value"]
-        if flat_tops:
-            # cos(max(acos(c) - flat, 0)), with c clamped into acos's domain first.
-            above = _math(nodes, links, "MAXIMUM", cosine, x=0, y=y - 120, b_value=-1.0)
-            c = _math(nodes, links, "MINIMUM", above, x=0, y=y - 240, b_value=1.0)
-            theta = _math(nodes, links, "ARCCOSINE", c, x=100, y=y - 240)
-            off = _math(nodes, links, "SUBTRACT", theta, tops.outputs[k], x=200, y=y - 240)
-            off = _math(nodes, links, "MAXIMUM", off, x=300, y=y - 240, b_value=0.0)
-            cosine = _math(nodes, links, "COSINE", off, x=400, y=y - 240)
-        clamp = _math(nodes, links, "MAXIMUM", cosine, x=200, y=y, b_value=0.0)
-        power = _math(nodes, links, "POWER", clamp, exponents.outputs[k], x=400, y=y)
-        scale = nodes.new("ShaderNodeVectorMath")
-        scale.operation = "SCALE"
-        scale.location = (600, y)
-        links.new(rgb.outputs["Vector"], scale.inputs[0])
-        links.new(power, scale.inputs["Scale"])
-        add = nodes.new("ShaderNodeVectorMath")
-        add.operation = "ADD"
-        add.location = (800, y)
+        term, y = _lobe_term(nodes, links, k, view, exponents.outputs[k],
+                             tops.outputs[k] if tops else None)
+        add = _vector_math(nodes, "ADD", 800, y)
         links.new(total, add.inputs[0])
-        links.new(scale.outputs["Vector"], add.inputs[1])
+        links.new(term, add.inputs[1])
         total = add.outputs["Vector"]
     links.new(total, emit.inputs["Color"])
     return mat
