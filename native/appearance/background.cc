@@ -23,20 +23,20 @@ Eigen::Vector3f BackgroundSeedStdDev(std::span<const Eigen::Vector3f> colours) {
   for (int c = 0; c < 3; ++c) {
     double mean = 0.0;
     for (const auto& col : colours) mean += col[c];
-    mean /= static_cast<double>(n);  // (3.1), divided by n: the thesis's n - 1 is a slip
+    mean /= static_cast<double>(n);  // eq. 3.1, divided by n: the thesis's n - 1 is a slip
     double var = 0.0;
     for (const auto& col : colours) var += (col[c] - mean) * (col[c] - mean);
-    // (3.2) with Bessel's n - 1 (here n - 1 is right: a sample standard deviation); n = 1 -> 0.
+    // eq. 3.2 with Bessel's n - 1 (here n - 1 is right: a sample standard deviation); n = 1 -> 0.
     const double dev = n > 1 ? std::sqrt(var / static_cast<double>(n - 1)) : 0.0;
     double kept = 0.0;
     size_t count = 0;
     for (const auto& col : colours) {
-      if (std::abs(col[c] - mean) <= dev) {  // (3.3) intended: keep the inliers
+      if (std::abs(col[c] - mean) <= dev) {  // eq. 3.3 intended: keep the inliers
         kept += col[c];
         ++count;
       }
     }
-    // (3.4) averaged over the inliers. count is 0 only if every sample lies outside one standard
+    // eq. 3.4 averaged over the inliers. count is 0 only if every sample lies outside one standard
     // deviation, which needs n >= 2 and equal halves at two values; the mean is then the answer.
     out[c] = static_cast<float>(count > 0 ? kept / static_cast<double>(count) : mean);
   }

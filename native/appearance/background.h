@@ -3,13 +3,13 @@
 //
 // * kSeedStdDev, the thesis's equations 3.1-3.4: channel-wise mean and standard deviation, drop the
 //   outliers, average the rest. Its formulas have two slips (native/README.md, "Numerics") that we
-//   fix: the means divide by n (the seed writes n - 1), and f in (3.3) keeps the inliers
+//   fix: the means divide by n (the thesis writes n - 1), and f in eq. 3.3 keeps the inliers
 //   (|avg - col| <= dev) where the thesis's f keeps the outliers; the second mean divides by the
 //   number of inliers.
 // * kMedianMad, robust: the channel-wise median, then the mean of the samples within 3 scaled
 //   MADs of it. A highlight or anti-aliasing outliers covering less than half of the samples do
-//   not move it, where they pull the thesis's mean (seed chapter 5: "the detected color is always
-//   much more intense"). tests/native/appearance/background_test.cc measures the two.
+//   not move it, where they pull the thesis's mean (the thesis, chapter 5: "the detected color is
+//   always much more intense"). tests/native/appearance/background_test.cc measures the two.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,7 +1,7 @@
 // --method intuitive (the thesis, §3.2): at most one highlight per leaf, drawn in the direction
 // quadtree's disk: inside the plateau radius the highlight colour, falling linearly to the
 // background at the highlight radius, background beyond. Radii and centre are in disk units (1 =
-// polar angle pi). The seed leaves the shape between the two radii open; a linear fall is the
+// polar angle pi). The thesis leaves the shape between the two radii open; a linear fall is the
 // simplest that joins them. Stored per leaf: a flag (uint8), and when set the centre (2 x float32),
 // the colour above the background (3 x float32) and the two radii (2 x float32): 28 bytes.
 #pragma once

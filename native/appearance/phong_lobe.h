@@ -1,4 +1,4 @@
-// The Phong specular lobe of the seed (3.3, eq. 3.9): colour * cos^n(theta_p), theta_p the angle
+// The Phong specular lobe of the thesis (§3.3, eq. 3.9): colour * cos^n(theta_p), theta_p the angle
 // between the viewing direction (towards the camera) and the lobe's centre direction (the mirror
 // direction of the light). Templated so the fit (Ceres Jets) and the renderer evaluate the very
 // same expression.

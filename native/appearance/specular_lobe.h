@@ -9,7 +9,7 @@
 //    light and view.
 // Both are 0 where the light or the viewer is behind the surface.
 //
-// Lights have a size (README.md, "Methods", step 6; not in the seed, whose lights are points). A
+// Lights have a size (README.md, "Methods", step 6; not in the thesis, whose lights are points). A
 // sphere light of radius r at distance d subtends the angle beta = asin(r / d), and a near-mirror
 // shows its disc: a flat-topped highlight with a hard edge (sharp_highlight's, measured in its
 // EXRs: a plateau at 6-8 falling to the background within one pixel), which no single cos^n bell

@@ -28,9 +28,9 @@ NeighbourGraph BuildNeighbourGraph(const std::vector<Eigen::Vector2d>& positions
 std::vector<int> FindPeaks(const NeighbourGraph& graph, const std::vector<double>& brightness,
                            double tolerance);
 
-// Groups by falling gradients (3.3.1): from each peak, in order of decreasing brightness, collect
-// the vertices reachable by never-rising steps; each vertex joins at most one group. Returns the
-// group (index into `peaks`) of every vertex, or -1.
+// Groups by falling gradients (the thesis, §3.3.1): from each peak, in order of decreasing
+// brightness, collect the vertices reachable by never-rising steps; each vertex joins at most one
+// group. Returns the group (index into `peaks`) of every vertex, or -1.
 std::vector<int> GroupByFallingGradients(const NeighbourGraph& graph,
                                          const std::vector<double>& brightness,
                                          const std::vector<int>& peaks, double tolerance);

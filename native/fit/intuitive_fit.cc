@@ -32,7 +32,7 @@ std::optional<IntuitiveHighlight> FitIntuitiveLeaf(const LeafObservations& leaf)
   IntuitiveHighlight h;
   h.centre_disk = centre.cast<float>();
   h.rgb = colour.cast<float>();
-  h.plateau_radius = static_cast<float>(((hi.x() - lo.x()) + (hi.y() - lo.y())) / 4.0);  // (3.8)
+  h.plateau_radius = static_cast<float>(((hi.x() - lo.x()) + (hi.y() - lo.y())) / 4.0);  // eq. 3.8
   double nearest_bg = std::numeric_limits<double>::infinity(), farthest = 0.0;
   for (const auto& o : leaf.obs) {
     const double d = (o.disk - centre).norm();

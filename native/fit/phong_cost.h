@@ -4,7 +4,7 @@
 //   residual = sqrt(weight) * (model(w) - observed)        per channel
 //
 // minimised over the background (3), and per lobe the centre (2), log n (1) and colour (3). The
-// seed's Gauss-Helmert iteration becomes Levenberg-Marquardt (Ceres' TinySolver: the problem has
+// thesis's Gauss-Helmert iteration becomes Levenberg-Marquardt (Ceres' TinySolver: the problem has
 // 9 or 15 parameters and ~50 observations, where the general Solver's set-up costs ~10x the
 // solve); its "Matrix is not of full rank" becomes LM's damping. Bounds are applied after each
 // solve (n clamped to fit/bounds.h's range, colours and background at >= 0) and the Huber loss by
@@ -13,8 +13,8 @@
 //    smooth map, no acos/atan, and the normalised vector has length >= 1 before normalising;
 //  * n = exp(log_n): the exponent spans 1..1e4, so steps are relative, and n stays positive;
 //  * cos^n as exp(n log c) (appearance/phong_lobe.h).
-// A clipped observation (a saturated plateau, seed fig. 3.6) says only "at least this bright":
-// its residual is min(model - observed, 0).
+// A clipped observation (a saturated plateau, the thesis, fig. 3.6) says only "at least this
+// bright": its residual is min(model - observed, 0).
 #pragma once
 
 #include <ceres/cost_function.h>

@@ -17,8 +17,8 @@
 namespace lumitree {
 namespace {
 
-// The virtual centre may lie outside the observed directions (3.3.2), but not more than this
-// far from the brightest member: beyond, the paraboloid is an extrapolation of noise.
+// The virtual centre may lie outside the observed directions (the thesis, §3.3.2), but not more
+// than this far from the brightest member: beyond, the paraboloid is an extrapolation of noise.
 constexpr double kMaxCentreShiftRad = 0.6;
 
 // Colour of a lobe with known centre and exponent, per channel by linear least squares over the

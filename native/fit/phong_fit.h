@@ -1,4 +1,4 @@
-// Per-leaf highlight detection and fitting: the thesis's Phong method (3.3) and lumitree's `auto`.
+// Per-leaf highlight detection and fitting: the thesis's Phong method (§3.3) and lumitree's `auto`.
 //
 //  1. observations and background (fit/observations.h);
 //  2. neighbour graph, peaks, groups by falling gradients (fit/highlight_graph.h), keeping groups
@@ -46,7 +46,7 @@ struct PhongFitResult {
   std::vector<PhongLobe> lobes;  // brightest first
 };
 
-// The initial lobe for one peak group (the thesis, §3.3.2). The seed fits a parabola to the
+// The initial lobe for one peak group (the thesis, §3.3.2). The thesis fits a parabola to the
 // brightness next to a saturated plateau to find the virtual centre and unclipped colour. We do the
 // same in the log domain, where the Phong lobe is a paraboloid in the angle from its centre: ln(I -
 // bg) = ln c + n ln cos(theta) ~ ln c - n theta^2 / 2. A weighted linear least-squares fit of an

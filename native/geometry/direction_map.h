@@ -9,7 +9,7 @@
 // which its figure shows: distance ~ polar angle, rotation = azimuth.
 //
 // Euclidean distance in the disk approximates the angle between directions (times 1/pi) near the
-// centre; the seed (3.3) relies on this. It is exact along radii and stretched along the rim.
+// centre; the thesis (§3.3) relies on this. It is exact along radii and stretched along the rim.
 #pragma once
 
 #include <Eigen/Core>

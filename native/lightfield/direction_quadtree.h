@@ -1,7 +1,7 @@
-// The per-leaf direction quadtree of the seed (2.2, 2.3, fig. 2.5): sample directions mapped into
-// the unit disk (geometry/direction_map.h) and binned into an edge x edge grid of quadtree
+// The per-leaf direction quadtree of the thesis (§2.2, §2.3, fig. 2.5): sample directions mapped
+// into the unit disk (geometry/direction_map.h) and binned into an edge x edge grid of quadtree
 // elements. Stored as a linear quadtree: occupied elements only, sorted by Morton key (the order
-// of a depth-first quadtree walk). Samples that fall into one element are averaged; the seed
+// of a depth-first quadtree walk). Samples that fall into one element are averaged; the thesis
 // overwrote them, which keeps an arbitrary one.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The sparse octree of the seed (2.2, fig. 2.1) stored as a linear octree: its leaves' Morton
+// The sparse octree of the thesis (§2.2, fig. 2.1) stored as a linear octree: its leaves' Morton
 // (Z-order) keys, sorted. A leaf is a cube of edge `voxel_m`; the node `levels` above a leaf is
 // the key shifted right by 3 * levels, so parents, siblings and the traversal order of a pointer
 // octree are all implicit, at 8 bytes per leaf and no per-node pointers.

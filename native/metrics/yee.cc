@@ -1,4 +1,4 @@
-// Yee & Newman's perceptual metric, as the seed used it (4.2.2), from OpenImageIO.
+// Yee & Newman's perceptual metric, as the thesis used it (§4.2.2), from OpenImageIO.
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 

@@ -18,7 +18,8 @@ inline float SrgbToLinear(float srgb) {
   return x <= 0.04045f ? x / 12.92f : std::pow((x + 0.055f) / 1.055f, 2.4f);
 }
 
-// The thesis's brightness (3.5): the plain channel mean, chosen there over Rec.709 luminance (3.6).
+// The thesis's brightness (eq. 3.5): the plain channel mean, chosen there over Rec.709 luminance
+// (eq. 3.6).
 inline float SeedBrightness(const Eigen::Vector3f& rgb) { return rgb.sum() / 3.0f; }
 
 inline float Rec709Luminance(const Eigen::Vector3f& rgb) {

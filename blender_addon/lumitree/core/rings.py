@@ -158,7 +158,7 @@ def held_out_poses(settings: RingSettings, target: Sequence[float],
     between neighbouring train cameras): interpolation. The rest lie outside the rings' elevation
     range, alternately above and below, by one ring step (at least 10 deg), clamped to the pole
     above and to `extrapolation_floor_deg` below (halving the step while it would cross it):
-    extrapolation, where the seed (chapter 5) reports bright patches."""
+    extrapolation, where the thesis (chapter 5) reports bright patches."""
     count = settings.test_views
     n_interp = (count + 1) // 2
     poses = []
