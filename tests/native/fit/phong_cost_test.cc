@@ -181,6 +181,51 @@ TEST(LeafResiduals, GradientCheckAcrossExponentsAndAngles) {
                           "two lobes");
 }
 
+// The analytic cost with one Jacobian column wrong by `factor` (the first lobe's d/d log n).
+class WrongExponentColumn final : public ceres::CostFunction {
+ public:
+  WrongExponentColumn(const LeafResiduals<1>& f, double factor) : inner_(f), factor_(factor) {
+    set_num_residuals(inner_.num_residuals());
+    *mutable_parameter_block_sizes() = inner_.parameter_block_sizes();
+  }
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    if (!inner_.Evaluate(p, r, j)) return false;
+    const int column = LeafLayout::Lobe(0) + LeafLayout::kLogExponent;
+    for (int row = 0; j && j[0] && row < num_residuals(); ++row)
+      j[0][row * LeafResiduals<1>::kParameters + column] *= factor_;
+    return true;
+  }
+
+ private:
+  LeafCostFunction<1> inner_;
+  double factor_;
+};
+
+// The gradient checks above can fail: at the same precision (1e-6 relative), a Jacobian with one
+// column 1% off is rejected, and one exact to rounding (factor 1) passes.
+TEST(LeafResiduals, GradientCheckRejectsAWrongJacobian) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();
+  LeafResiduals<1> f;
+  f.frames = {LobeFrame::About(axis)};
+  const LobeFrame& fr = f.frames[0];
+  const std::vector<PhongObservation> obs = {
+      {(std::cos(0.15) * fr.e3 + std::sin(0.15) * fr.e1).normalized(),
+       Eigen::Vector3d(0.4, 0.5, 0.6), 1.0, false}};
+  f.observations = &obs;
+  const double bg[3] = {0.1, 0.2, 0.3}, col[3] = {0.7, 0.5, 0.2};
+  std::vector<double> x = Pack1(bg, 1e-3, 2e-3, 30.0, col);
+  const double* params[1] = {x.data()};
+  ceres::NumericDiffOptions options;
+  options.ridders_relative_initial_step_size = 1e-4;
+  const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
+  ceres::GradientChecker::ProbeResults results;
+  WrongExponentColumn exact(f, 1.0), wrong(f, 1.01);
+  EXPECT_TRUE(ceres::GradientChecker(&exact, no_manifolds, options).Probe(params, 1e-6, &results))
+      << results.error_log;
+  EXPECT_FALSE(ceres::GradientChecker(&wrong, no_manifolds, options).Probe(params, 1e-6, &results));
+  EXPECT_NE(results.error_log.find("Detected"), std::string::npos) << results.error_log;
+}
+
 TEST(PhongFalloff, FiniteForEveryInput) {
   for (double c : {-1.0, 0.0, 1e-300, 1e-12, 0.5, 1.0}) {
     for (double n : {1.0, 1e4, 2e4}) {
