@@ -21,6 +21,5 @@ enum class Method : uint32_t {
 
 std::string_view MethodName(Method m);
 std::optional<Method> ParseMethod(std::string_view name);
-bool MethodImplemented(Method m);
 
 }  // namespace lumitree

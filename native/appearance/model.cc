@@ -38,8 +38,6 @@ std::optional<Method> ParseMethod(std::string_view name) {
   return std::nullopt;
 }
 
-bool MethodImplemented(Method) { return true; }
-
 Result<std::unique_ptr<Appearance>> DeserializeAppearance(Method method, ByteReader& in,
                                                           size_t leaf_count) {
   switch (method) {

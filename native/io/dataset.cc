@@ -1,5 +1,6 @@
 #include "io/dataset.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -74,6 +75,14 @@ Status ReadFilePath(const json& fr, const std::string& where, JsonFields& r, std
   const std::filesystem::path fp(*out);
   bool climbs = false;
   for (const auto& part : fp) climbs = climbs || part == "..";
+  // A control character (NUL above all, where the operating system would cut the name short)
+  // would make the file read or written differ from the one transforms.json names.
+  const bool control =
+      std::any_of(out->begin(), out->end(), [](char c) { return uint8_t(c) < 0x20; });
+  if (control) {
+    r.Fail(where + ".file_path", "contains a control character");
+    return r.status();
+  }
   if (out->empty() || fp.is_absolute() || fp.has_root_name() || climbs) {
     r.Fail(where + ".file_path",
            "expected a relative path inside the dataset without \"..\" (got \"" + *out + "\")");

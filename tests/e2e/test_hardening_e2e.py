@@ -73,6 +73,9 @@ DATASET_CASES = {
     "matrix_string": (lambda doc: doc["frames"][3]["transform_matrix"][1].__setitem__(1, "1"),
                       "frames[3].transform_matrix[1][1]"),
     "frames_not_a_list": (_set(["frames"], {"0": 1}), "frames: expected a list"),
+    # The operating system would cut the name at the NUL and read or write another file.
+    "file_path_with_nul": (_set(["frames", 0, "file_path"], "train/000.exr\u0000x"),
+                           "frames[0].file_path"),
     "transforms_is_a_folder": (None, "is a directory"),
 }
 

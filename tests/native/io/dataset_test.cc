@@ -115,6 +115,10 @@ INSTANTIATE_TEST_SUITE_P(
                 "frames[0].transform_matrix[0][3]"},
         BadCase{"framepath", [](nlohmann::json& d) { d["frames"][0]["file_path"] = 12; },
                 "frames[0].file_path"},
+        BadCase{"framepathnul",
+                [](nlohmann::json&
+                       d) { d["frames"][0]["file_path"] = std::string("train/000.exr\0x", 15); },
+                "frames[0].file_path: contains a control character"},
         BadCase{"framesobject", [](nlohmann::json& d) { d["frames"] = {{"a", 1}}; },
                 "frames: expected a list"}),
     [](const auto& info) { return std::string(info.param.name); });
