@@ -109,24 +109,25 @@ std::string JsonFields::String(const json& obj, std::string_view key, const std:
   return s;
 }
 
-const nlohmann::json* JsonFields::Object(const json& obj, std::string_view key,
-                                         const std::string& field, bool required) {
+const nlohmann::json* JsonFields::Container(const json& obj, std::string_view key,
+                                            const std::string& field, bool required,
+                                            json::value_t type) {
   const json* v = Find(obj, key, field, required);
-  if (v && !v->is_object()) {
-    Fail(field, "expected an object");
+  if (v && v->type() != type) {
+    Fail(field, type == json::value_t::object ? "expected an object" : "expected a list");
     return nullptr;
   }
   return v;
 }
 
+const nlohmann::json* JsonFields::Object(const json& obj, std::string_view key,
+                                         const std::string& field, bool required) {
+  return Container(obj, key, field, required, json::value_t::object);
+}
+
 const nlohmann::json* JsonFields::Array(const json& obj, std::string_view key,
                                         const std::string& field, bool required) {
-  const json* v = Find(obj, key, field, required);
-  if (v && !v->is_array()) {
-    Fail(field, "expected a list");
-    return nullptr;
-  }
-  return v;
+  return Container(obj, key, field, required, json::value_t::array);
 }
 
 }  // namespace lumitree

@@ -53,6 +53,8 @@ class JsonFields {
   const json* Array(const json& obj, std::string_view key, const std::string& field, bool required);
 
  private:
+  const json* Container(const json& obj, std::string_view key, const std::string& field,
+                        bool required, json::value_t type);
   const json* Find(const json& obj, std::string_view key, const std::string& field, bool required);
 
   std::string file_;

@@ -1,5 +1,7 @@
 """Running the lumitree executable from the end-to-end tests."""
+import hashlib
 import os
+import shutil
 import subprocess
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
@@ -17,3 +19,18 @@ def lumitree(*args, check=True):
     if check and proc.returncode != 0:
         raise AssertionError(f"lumitree {' '.join(map(str, args))} failed: {proc.stderr}")
     return proc
+
+
+def digest(folder):
+    """SHA-256 of every file under `folder`, by relative path: what "inputs unchanged" means."""
+    return {p.relative_to(folder): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def diffuse_case(dataset, root):
+    """A copy of `dataset` under root/ds and its diffuse model root/m.lt, to break things on."""
+    ds = root / "ds"
+    shutil.copytree(dataset, ds)
+    model = root / "m.lt"
+    lumitree("reconstruct", ds, "-o", model, "--method", "diffuse")
+    return ds, model

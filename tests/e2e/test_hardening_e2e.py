@@ -1,6 +1,5 @@
 """Hostile and careless input ends in one error line and a non-zero exit, never an abort; inputs
 stay byte for byte as they were; signals and crashes leave no temporary files behind."""
-import hashlib
 import json
 import os
 import shutil
@@ -12,12 +11,7 @@ import time
 
 import pytest
 
-from e2e_cli import LUMITREE, lumitree
-
-
-def _digest(folder):
-    return {p.relative_to(folder): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
+from e2e_cli import LUMITREE, diffuse_case, digest, lumitree
 
 
 def _fnv1a64(data):
@@ -38,12 +32,7 @@ def _one_error_line(proc):
 
 @pytest.fixture(scope="module")
 def case(datasets, tmp_path_factory):
-    root = tmp_path_factory.mktemp("hardening")
-    ds = root / "ds"
-    shutil.copytree(datasets["diffuse_only"], ds)
-    model = root / "m.lt"
-    lumitree("reconstruct", ds, "-o", model, "--method", "diffuse")
-    return ds, model
+    return diffuse_case(datasets["diffuse_only"], tmp_path_factory.mktemp("hardening"))
 
 
 def _set(path, value):
@@ -95,7 +84,7 @@ def test_bad_dataset_fields_fail_with_one_line(case, tmp_path, name, command):
         doc = json.loads(transforms.read_text())
         text = mutate(doc)
         transforms.write_text(text[4:] if isinstance(text, str) else json.dumps(doc))
-    before = _digest(ds)
+    before = digest(ds)
     out = tmp_path / "out"
     out.mkdir()
     args = {"reconstruct": ("reconstruct", ds, "-o", out / "m.lt"),
@@ -105,7 +94,7 @@ def test_bad_dataset_fields_fail_with_one_line(case, tmp_path, name, command):
     line = _one_error_line(lumitree(*args, check=False))
     assert needle in line, line
     assert "transforms.json" in line, line
-    assert _digest(ds) == before
+    assert digest(ds) == before
     assert os.listdir(out) == []
 
 

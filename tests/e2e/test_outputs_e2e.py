@@ -1,26 +1,17 @@
 """No command writes onto one of its inputs or outside its output folder: each such call fails
 with one line, and every input is byte for byte as it was."""
-import hashlib
 import json
 import shutil
 
 import pytest
 
-from e2e_cli import lumitree
-
-
-def _digest(folder):
-    return {p.relative_to(folder): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
+from e2e_cli import diffuse_case, digest, lumitree
 
 
 @pytest.fixture(scope="module")
 def case(datasets, tmp_path_factory):
     root = tmp_path_factory.mktemp("outputs")
-    ds = root / "ds"
-    shutil.copytree(datasets["diffuse_only"], ds)
-    model = root / "m.lt"
-    lumitree("reconstruct", ds, "-o", model, "--method", "diffuse")
+    ds, model = diffuse_case(datasets["diffuse_only"], root)
     lumitree("render", model, "--dataset", ds, "-o", root / "r", "--no-png")
     return ds, model, root
 
@@ -37,13 +28,13 @@ def case(datasets, tmp_path_factory):
 ])
 def test_an_output_onto_an_input_is_refused(case, args):
     ds, model, root = case
-    before = _digest(root)
+    before = digest(root)
     proc = lumitree(*[a.format(ds=ds, model=model, root=root) for a in args], check=False)
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
     assert "is an input of this command" in lines[0] or "is the model file" in lines[0], lines[0]
-    assert _digest(root) == before
+    assert digest(root) == before
 
 
 @pytest.mark.parametrize("file_path", ["/tmp/elsewhere/000.exr", "../outside/000.exr",

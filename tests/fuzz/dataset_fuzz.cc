@@ -3,9 +3,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <new>
 #include <string_view>
 
+#include "fuzz_entry.h"
 #include "io/dataset.h"
 
 namespace {
@@ -27,12 +27,6 @@ void ParseAndUse(const uint8_t* data, size_t size) {
 
 }  // namespace
 
-// main turns std::bad_alloc into one error line (a decoder may size a buffer from a hostile
-// header), so here it is a refused input; any other exception escapes and is a finding.
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  try {
-    ParseAndUse(data, size);
-  } catch (const std::bad_alloc&) {
-  }
-  return 0;
+  return lumitree::fuzz::RunRefusingBadAlloc(&ParseAndUse, data, size);
 }

@@ -8,9 +8,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <new>
 #include <string>
 
+#include "fuzz_entry.h"
 #include "io/exr_view.h"
 
 namespace {
@@ -53,12 +53,6 @@ void ReadView(const uint8_t* data, size_t size) {
 
 }  // namespace
 
-// main turns std::bad_alloc into one error line (a decoder may size a buffer from a hostile
-// header), so here it is a refused input; any other exception escapes and is a finding.
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  try {
-    ReadView(data, size);
-  } catch (const std::bad_alloc&) {
-  }
-  return 0;
+  return lumitree::fuzz::RunRefusingBadAlloc(&ReadView, data, size);
 }

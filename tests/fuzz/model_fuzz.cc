@@ -4,11 +4,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <new>
 #include <string_view>
 #include <vector>
 
 #include "appearance/model_file.h"
+#include "fuzz_entry.h"
 
 namespace {
 
@@ -36,12 +36,6 @@ void DecodeAndUse(const uint8_t* data, size_t size) {
 
 }  // namespace
 
-// main turns std::bad_alloc into one error line (a decoder may size a buffer from a hostile
-// header), so here it is a refused input; any other exception escapes and is a finding.
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  try {
-    DecodeAndUse(data, size);
-  } catch (const std::bad_alloc&) {
-  }
-  return 0;
+  return lumitree::fuzz::RunRefusingBadAlloc(&DecodeAndUse, data, size);
 }
