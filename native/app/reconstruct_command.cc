@@ -8,15 +8,12 @@
 #include "io/dataset.h"
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
+#include "util/seconds.h"
 
 namespace lumitree {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double Since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // What one run measured and counted, for the summary lines and --timings.
 struct ReconstructRun {
@@ -117,10 +114,10 @@ Result<Model> FitAll(const ReconstructOptions& o, const LightField& lf, Reconstr
   auto model = r->consistent ? FitGlobalModel(lf, o.fit, o.global, &r->fit, &r->global)
                              : FitModel(lf, o.fit, &r->fit);
   if (!model.ok()) return model.status();
-  r->fit_s = Since(t_fit);
+  r->fit_s = SecondsSince(t_fit);
   const auto t_terms = Clock::now();
   r->colour_terms = FitColourTerms(lf, o.colour_terms, &model.value());
-  r->colour_terms_s = Since(t_terms);
+  r->colour_terms_s = SecondsSince(t_terms);
   return model;
 }
 
@@ -147,8 +144,8 @@ Status RunReconstruct(const ReconstructOptions& o) {
   auto bytes = EncodeModel(o.output, model.value());
   if (!bytes.ok()) return bytes.status();
   if (Status s = WriteBytes(model_file, bytes.value()); !s.ok()) return s;
-  run.write_s = Since(t_write);
-  run.total_s = Since(t0);
+  run.write_s = SecondsSince(t_write);
+  run.total_s = SecondsSince(t0);
   run.leaves = model->leaf_count();
   run.samples = lf->samples.size();
   run.views = lf->views;

@@ -18,14 +18,11 @@
 #include "util/allocator.h"
 #include "util/parallel.h"
 #include "util/progress.h"
+#include "util/seconds.h"
 
 using namespace lumitree;
 
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -47,15 +44,15 @@ Status TimeLoading(const Dataset& ds, int repeats, nlohmann::json* out) {
   for (int r = 0; r < repeats; ++r) {
     auto t0 = std::chrono::steady_clock::now();
     ParallelFor(train.size(), 0, [&](size_t v) { (void)DecodeExrOnly(ds.PathOf(*train[v])); });
-    decode_s.push_back(Seconds(t0));
+    decode_s.push_back(SecondsSince(t0));
     t0 = std::chrono::steady_clock::now();
     ParallelFor(train.size(), 0,
                 [&](size_t v) { (void)DecodeExrOnly(ds.PathOf(*train[v]), true); });
-    decode_needed_s.push_back(Seconds(t0));
+    decode_needed_s.push_back(SecondsSince(t0));
     t0 = std::chrono::steady_clock::now();
     LightFieldTimings timings;
     auto lf = BuildLightField(ds, lo, &timings);
-    build_s.push_back(Seconds(t0));
+    build_s.push_back(SecondsSince(t0));
     load_s.push_back(timings.load_s);
     octree_s.push_back(timings.octree_s);
     if (!lf.ok()) return lf.status();
@@ -92,7 +89,7 @@ Status TimeRendering(const Dataset& ds, int repeats, nlohmann::json* out) {
     for (int r = 0; r < std::max(repeats, 5); ++r) {
       auto t0 = std::chrono::steady_clock::now();
       const RenderedView v = RenderView(model.value(), test.front()->camera, {});
-      render_s.push_back(Seconds(t0));
+      render_s.push_back(SecondsSince(t0));
       if (v.image.rgba.empty()) return Status::Error("empty render");
     }
     (*out)["render_view_s"][std::string(MethodName(method))] = Median(render_s);

@@ -137,7 +137,8 @@ class ChannelCopier {
   Status Copy(int channel, const std::string& label, std::vector<float>& dst, int stride,
               int offset, bool allow_pos_inf) const {
     const int width = d_.spec.width;
-    for (size_t p = 0; p < pixels(); ++p) {
+    const size_t n = pixels();
+    for (size_t p = 0; p < n; ++p) {
       const float v = d_.pixels[p * d_.nchannels + (channel - d_.chbegin)];
       if (std::isnan(v) || (std::isinf(v) && !(allow_pos_inf && v > 0))) {
         return Status::Error(Where(path_, label) + (std::isnan(v) ? "NaN" : "Inf") + " at pixel (" +

@@ -9,13 +9,10 @@
 #include "lightfield/leaf_normals.h"
 #include "util/parallel.h"
 #include "util/progress.h"
+#include "util/seconds.h"
 
 namespace lumitree {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 struct ViewPoints {
   std::vector<Eigen::Vector3f> point_m;
@@ -249,7 +246,7 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   size_t total = 0;
   auto views = LoadViews(ds, options, &total);
   if (!views.ok()) return views.status();
-  if (timings) timings->load_s = Seconds(t_load);
+  if (timings) timings->load_s = SecondsSince(t_load);
   const auto t_octree = std::chrono::steady_clock::now();
   LightField lf;
   lf.views = views->size();
@@ -262,7 +259,7 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   if (!grid.ok()) return grid.status();
   const std::vector<Keyed> keyed = SortByLeaf(views.value(), total, grid.value(), options.threads);
   BuildLeaves(views.value(), keyed, grid.value(), options, &lf);
-  if (timings) timings->octree_s = Seconds(t_octree);
+  if (timings) timings->octree_s = SecondsSince(t_octree);
   return lf;
 }
 

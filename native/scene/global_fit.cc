@@ -5,13 +5,10 @@
 
 #include "scene/light_rays.h"
 #include "util/parallel.h"
+#include "util/seconds.h"
 
 namespace lumitree {
 namespace {
-
-double Since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 SceneLight ToSceneLight(const EstimatedLight& e) {
   SceneLight l;
@@ -272,28 +269,28 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   auto t0 = Clock::now();
   s.normals = EstimateNormals(lf, options, g);
   gr->normal_fallbacks = s.normals.fallbacks;
-  gr->normals_s = Since(t0);
+  gr->normals_s = SecondsSince(t0);
   t0 = Clock::now();
   if (Status st = FitPerPoint(lf, options, report, &s); !st.ok()) return st;
-  gr->per_point_s = Since(t0);
+  gr->per_point_s = SecondsSince(t0);
   t0 = Clock::now();
   FindLights(g, &s, gr);
-  gr->lights_s = Since(t0);
+  gr->lights_s = SecondsSince(t0);
   if (s.lights.empty()) return PerPointOnly(&s);
   t0 = Clock::now();
   GroupMaterials(lf, g, &s);
   gr->materials = s.clusters.mean_rgb.size();
-  gr->materials_s = Since(t0);
+  gr->materials_s = SecondsSince(t0);
   t0 = Clock::now();
   TraceShadows(lf, options, g, &s);
-  gr->visibility_s = Since(t0);
+  gr->visibility_s = SecondsSince(t0);
   t0 = Clock::now();
   s.materials.assign(s.members.size(), SceneMaterial{});
   FitMaterials(lf, options, g, &s, [](size_t) { return true; });
-  gr->material_fit_s = Since(t0);
+  gr->material_fit_s = SecondsSince(t0);
   t0 = Clock::now();
   RefineLights(lf, options, g, &s, gr);
-  gr->light_refine_s = Since(t0);
+  gr->light_refine_s = SecondsSince(t0);
   DropUnseenLights(&s, gr);
   return s.lights.empty() ? PerPointOnly(&s) : AssembleGlobalModel(&s, gr);
 }
