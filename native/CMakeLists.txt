@@ -1,6 +1,6 @@
 # Libraries, each linked only to those above it in this list:
-#   util -> geometry -> io -> lightfield -> appearance -> fit -> scene; render, metrics beside fit;
-#   then app -> lumitree
+#   util -> geometry -> io -> lightfield -> appearance -> fit -> scene -> methods (the method
+#   registry); render, metrics beside fit; then app -> lumitree
 # Only io touches OpenEXR/OpenImageIO for files; metrics uses OpenImageIO's Yee metric only;
 # fit and scene touch Ceres.
 lumitree_library(util
@@ -22,7 +22,7 @@ lumitree_library(lightfield
 lumitree_library(appearance
   SOURCES appearance/background.cc appearance/raw_appearance.cc
           appearance/diffuse_appearance.cc appearance/lobe_appearance.cc
-          appearance/intuitive_appearance.cc appearance/sh_appearance.cc appearance/model.cc
+          appearance/intuitive_appearance.cc appearance/sh_appearance.cc
           appearance/global_appearance.cc
           appearance/model_file.cc appearance/surfels.cc
   DEPS lumitree_lightfield)
@@ -34,6 +34,9 @@ lumitree_library(scene
   SOURCES scene/light_rays.cc scene/light_estimate.cc scene/materials.cc scene/visibility.cc
           scene/material_fit.cc scene/light_refine.cc scene/global_fit.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)
+lumitree_library(methods
+  SOURCES methods/registry.cc methods/model_reader.cc
+  DEPS lumitree_scene nlohmann_json::nlohmann_json)
 lumitree_library(render
   SOURCES render/surfel_renderer.cc
   DEPS lumitree_appearance)
@@ -43,8 +46,8 @@ lumitree_library(metrics
   PRIVATE_DEPS PkgConfig::OIIO)
 lumitree_library(app
   SOURCES app/reconstruct_command.cc app/render_command.cc app/compare_command.cc
-          app/export_command.cc app/info_command.cc app/normals_command.cc
-  DEPS lumitree_fit lumitree_scene lumitree_render lumitree_metrics)
+          app/export_command.cc app/info_command.cc app/normals_command.cc app/methods_command.cc
+  DEPS lumitree_methods lumitree_render lumitree_metrics)
 
 add_executable(lumitree app/main.cc)
 target_link_libraries(lumitree PRIVATE lumitree_app CLI11::CLI11)
@@ -53,4 +56,4 @@ add_executable(lumitree_bench bench/kernels_bench.cc)
 target_link_libraries(lumitree_bench PRIVATE lumitree_fit lumitree_render benchmark::benchmark)
 
 add_executable(lumitree_bench_core bench/core_bench.cc)
-target_link_libraries(lumitree_bench_core PRIVATE lumitree_fit lumitree_render nlohmann_json::nlohmann_json)
+target_link_libraries(lumitree_bench_core PRIVATE lumitree_methods lumitree_render nlohmann_json::nlohmann_json)

@@ -66,6 +66,11 @@ struct InfoOptions {
 };
 Status RunInfo(const InfoOptions& options);
 
+struct MethodsOptions {
+  bool json = false;  // machine-readable, for the add-on, the sweep and the tests
+};
+Status RunMethods(const MethodsOptions& options);
+
 // Frames of `split` ("all" for every frame), or exactly `indices` when given.
 Result<std::vector<const DatasetFrame*>> SelectFrames(const Dataset& ds, const std::string& split,
                                                       const std::vector<int>& indices);

@@ -1,6 +1,7 @@
 #include "app/commands.h"
-#include "appearance/model_file.h"
 #include "io/ply_writer.h"
+#include "methods/model_reader.h"
+#include "methods/registry.h"
 #include "util/output_guard.h"
 
 namespace lumitree {

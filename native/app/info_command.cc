@@ -4,6 +4,8 @@
 
 #include "app/commands.h"
 #include "appearance/model_file.h"
+#include "methods/model_reader.h"
+#include "methods/registry.h"
 
 namespace lumitree {
 

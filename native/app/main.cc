@@ -8,6 +8,7 @@
 
 #include "app/commands.h"
 #include "fit/bounds.h"
+#include "methods/registry.h"
 #include "util/allocator.h"
 #include "util/atomic_file.h"
 #include "util/progress.h"
@@ -41,7 +42,8 @@ void AddThreads(CLI::App* c, int* threads) {
 // reconstruct: its options, and the choices given as words, parsed once CLI11 is done.
 struct ReconstructCli {
   ReconstructOptions options;
-  std::string method = "auto", background = "median-mad", quadtree_axis = "z", lobe = "phong";
+  std::string method{kDefaultMethod}, background = "median-mad", quadtree_axis = "z",
+                                      lobe = "phong";
   bool no_colour_terms = false;
   int threads = 0;
 };
@@ -50,15 +52,7 @@ struct ReconstructCli {
 void AddReconstructFitOptions(CLI::App* c, ReconstructCli* r) {
   c->add_option("dataset", r->options.dataset, "dataset folder (with transforms.json)")->required();
   c->add_option("-o,--output", r->options.output, "model file to write")->required();
-  c->add_option(
-       "--method", r->method,
-       "appearance model: auto (per leaf the fewest Phong lobes its samples call for), "
-       "phong (the thesis, §3.3: a lobe per detected highlight), intuitive (the thesis, §3.2), "
-       "diffuse (background colour only), sh2/sh3 (spherical harmonics, the peer), "
-       "raw (keep the direction quadtrees: the reference), global (lights, normals "
-       "and materials shared across leaves; highlights where no view looked); auto "
-       "also uses the global lobes where it finds lights")
-      ->capture_default_str();
+  c->add_option("--method", r->method, MethodsHelp())->capture_default_str();
   c->add_option("--voxel", r->options.light_field.voxel_m,
                 "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
       ->capture_default_str()
@@ -123,13 +117,14 @@ void AddReconstructSceneOptions(CLI::App* c, ReconstructCli* r) {
 
 Status RunReconstructCli(ReconstructCli& r, bool quiet) {
   ReconstructOptions& o = r.options;
-  const auto method = ParseMethod(r.method);
-  if (!method) return Status::Error("--method: unknown method " + r.method);
+  const MethodEntry* method = FindMethod(r.method);
+  if (!method)
+    return Status::Error("--method: unknown method " + r.method + " (" + MethodNames() + ")");
   const auto background = ParseBackgroundEstimator(r.background);
   if (!background) return Status::Error("--background: unknown estimator " + r.background);
   const auto shape = ParseLobeShape(r.lobe);
   if (!shape) return Status::Error("--lobe: unknown shape " + r.lobe + " (phong, blinn-phong)");
-  o.fit.method = *method;
+  o.fit.method = method->id;
   o.fit.quadtree_axis = r.quadtree_axis == "normal" ? QuadtreeAxis::kNormal : QuadtreeAxis::kWorldZ;
   o.global.material_fit.shape = *shape;
   o.fit.background = *background;
@@ -188,6 +183,12 @@ void AddInfoOptions(CLI::App* c, InfoOptions* o) {
   c->add_option("model", o->model, "model file")->required();
 }
 
+void AddMethodsOptions(CLI::App* c, MethodsOptions* o) {
+  c->add_flag("--json", o->json,
+              "print the list as JSON: {\"default\", \"methods\": [{\"name\", \"id\", "
+              "\"summary\", \"capabilities\"}]}");
+}
+
 struct NormalsCli {
   NormalsOptions options;
   int threads = 0;
@@ -235,6 +236,10 @@ int Run(int argc, char** argv) {
   InfoOptions info;
   auto* c_info = app.add_subcommand("info", "print a JSON summary of a model");
   AddInfoOptions(c_info, &info);
+  MethodsOptions mth;
+  auto* c_mth =
+      app.add_subcommand("methods", "list the reconstruction methods and what each can do");
+  AddMethodsOptions(c_mth, &mth);
   NormalsCli nrm;
   auto* c_nrm = app.add_subcommand(
       "normals", "estimate leaf normals and check them against the dataset's Normal pass (JSON)");
@@ -252,6 +257,7 @@ int Run(int argc, char** argv) {
                         : *c_cmp  ? RunCompare(cmp)
                         : *c_exp  ? RunExport(exp)
                         : *c_info ? RunInfo(info)
+                        : *c_mth  ? RunMethods(mth)
                                   : RunNormals(nrm.options);
   if (!status.ok()) {
     std::fprintf(stderr, "lumitree: error: %s\n", status.message().c_str());

@@ -6,6 +6,7 @@
 #include "app/commands.h"
 #include "appearance/model_file.h"
 #include "io/dataset.h"
+#include "methods/registry.h"
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
 #include "util/seconds.h"
@@ -18,9 +19,8 @@ using Clock = std::chrono::steady_clock;
 // What one run measured and counted, for the summary lines and --timings.
 struct ReconstructRun {
   LightFieldTimings light_field;
-  FitReport fit;
-  GlobalFitReport global;
-  bool consistent = false;  // global or auto: the scene fit ran
+  MethodFitReport method;
+  bool consistent = false;  // the method's scene fit ran (global, auto)
   double fit_s = 0, colour_terms_s = 0, write_s = 0, total_s = 0;
   size_t colour_terms = 0, leaves = 0, samples = 0, views = 0;
   double voxel_m = 0;
@@ -59,7 +59,7 @@ void PrintLightRefinements(const GlobalFitReport& global) {
 
 // The summary lines on stderr (they stay with --quiet, which silences only progress).
 void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
-  const FitReport& f = r.fit;
+  const FitReport& f = r.method.fit;
   if (f.solves > 0) {
     std::fprintf(stderr,
                  "reconstruct: %llu of %llu leaves flat (not fitted), %llu lobe solves, %llu "
@@ -69,7 +69,7 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
                  (unsigned long long)f.rejected_by_bic);
   }
   if (r.consistent) {
-    const GlobalFitReport& g = r.global;
+    const GlobalFitReport& g = r.method.global;
     std::fprintf(stderr,
                  "reconstruct: %zu highlight rays -> %zu light(s), %zu dropped (no specular "
                  "material sees them); %zu materials, %zu specular; "
@@ -101,18 +101,18 @@ nlohmann::json TimingsJson(const ReconstructOptions& o, const ReconstructRun& r)
                       {"samples", r.samples},
                       {"voxel_m", r.voxel_m},
                       {"method", MethodName(o.fit.method)},
-                      {"fit", r.fit.ToJson()}};
-  if (r.consistent) j["global"] = r.global.ToJson();
+                      {"fit", r.method.fit.ToJson()}};
+  if (r.consistent) j["global"] = r.method.global.ToJson();
   return j;
 }
 
-// The light field's model: per-point (FitModel), or with the scene fit (global, auto), then the
-// colour terms across the surfels.
-Result<Model> FitAll(const ReconstructOptions& o, const LightField& lf, ReconstructRun* r) {
+// The light field's model by the method's own fit (methods/registry.h), then the colour terms
+// across the surfels.
+Result<Model> FitAll(const ReconstructOptions& o, const MethodEntry& method, const LightField& lf,
+                     ReconstructRun* r) {
   const auto t_fit = Clock::now();
-  r->consistent = o.fit.method == Method::kGlobal || o.fit.method == Method::kAuto;
-  auto model = r->consistent ? FitGlobalModel(lf, o.fit, o.global, &r->fit, &r->global)
-                             : FitModel(lf, o.fit, &r->fit);
+  r->consistent = method.capabilities.scene_fit;
+  auto model = method.fit(lf, o.fit, o.global, &r->method);
   if (!model.ok()) return model.status();
   r->fit_s = SecondsSince(t_fit);
   const auto t_terms = Clock::now();
@@ -124,7 +124,10 @@ Result<Model> FitAll(const ReconstructOptions& o, const LightField& lf, Reconstr
 }  // namespace
 
 Status RunReconstruct(const ReconstructOptions& o) {
+  const MethodEntry* method = FindMethod(o.fit.method);
+  if (!method) return Status::Error("--method: unknown method");
   if (Status s = o.fit.Check(); !s.ok()) return s;
+  if (Status s = CheckMethodOptions(*method, o.fit); !s.ok()) return s;
   if (Status s = o.light_field.Check(); !s.ok()) return s;
   const auto t0 = Clock::now();
   auto ds = LoadDataset(o.dataset);
@@ -138,7 +141,7 @@ Status RunReconstruct(const ReconstructOptions& o) {
   ReconstructRun run;
   auto lf = BuildLightField(ds.value(), o.light_field, &run.light_field);
   if (!lf.ok()) return lf.status();
-  auto model = FitAll(o, lf.value(), &run);
+  auto model = FitAll(o, *method, lf.value(), &run);
   if (!model.ok()) return model.status();
   const auto t_write = Clock::now();
   auto bytes = EncodeModel(o.output, model.value());

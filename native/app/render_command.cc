@@ -3,9 +3,9 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
-#include "appearance/model_file.h"
 #include "io/dataset.h"
 #include "io/image_write.h"
+#include "methods/model_reader.h"
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
 #include "util/progress.h"

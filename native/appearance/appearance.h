@@ -1,6 +1,7 @@
 // The appearance-model interface: what a leaf looks like from a direction, beyond its background
-// colour. Each --method is one implementation in its own file pair; fitting, storage, rendering
-// and export all go through this interface, so a new method touches nothing else.
+// colour. Each --method is one implementation in its own file pair, listed with its fitter and
+// reader in the method registry (methods/registry.h); storage, rendering, export and `info` go
+// through this interface, so a new method touches nothing else.
 #pragma once
 
 #include <Eigen/Core>
@@ -48,9 +49,5 @@ class Appearance {
   virtual std::vector<std::string> PlyFloatNames() const { return {}; }
   virtual void PlyFloats(size_t /*leaf*/, float* /*out*/) const {}
 };
-
-// Reads the payload written by Serialize for `method`; fails on truncation or bad values.
-Result<std::unique_ptr<Appearance>> DeserializeAppearance(Method method, ByteReader& in,
-                                                          size_t leaf_count);
 
 }  // namespace lumitree

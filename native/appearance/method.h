@@ -1,13 +1,12 @@
 #pragma once
 
 #include <cstdint>
-#include <optional>
-#include <string_view>
 
 namespace lumitree {
 
-// `lumitree reconstruct --method` (README.md, "Methods"). Values are stored in model files: never
-// renumber. raw and diffuse exist now; the fitted methods come with their issues.
+// The id of a `lumitree reconstruct --method`, stored in model files: never renumber or reuse one.
+// These are the built-in methods; the method registry (methods/registry.h) gives each its name,
+// fitter and reader, and a new method may take any unused value there without an enumerator.
 enum class Method : uint32_t {
   kRaw = 0,        // keep the direction quadtrees: the uncompressed reference
   kDiffuse = 1,    // background colour only (the thesis, §3.2.1)
@@ -18,8 +17,5 @@ enum class Method : uint32_t {
   kGlobal = 6,
   kAuto = 7,
 };
-
-std::string_view MethodName(Method m);
-std::optional<Method> ParseMethod(std::string_view name);
 
 }  // namespace lumitree

@@ -63,7 +63,7 @@ Status WriteModel(const std::filesystem::path& path, const Model& model) {
   return WriteFileAtomically(path, bytes.value());
 }
 
-Result<Model> ReadModel(const std::filesystem::path& path) {
+Result<Model> ReadModel(const std::filesystem::path& path, FindAppearanceReader find_reader) {
   const std::string name = path.string();
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) return Status::Error(name + ": is a directory");
@@ -71,15 +71,16 @@ Result<Model> ReadModel(const std::filesystem::path& path) {
   if (!in) return Status::Error(name + ": cannot open model (missing file?)");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  return DecodeModel(buffer.str(), name);
+  return DecodeModel(buffer.str(), name, find_reader);
 }
 
 namespace {
 
 // The 32-byte header: magic, version, method, payload size and checksum, each checked. Returns
-// the payload and sets the method.
+// the payload, and sets the method and the reader of its payload.
 Result<std::string_view> ReadHeader(std::string_view bytes, const std::string& name,
-                                    Method* method_out) {
+                                    FindAppearanceReader find_reader, Method* method_out,
+                                    AppearanceReader* reader_out) {
   ByteReader r(bytes);
   char magic[8];
   uint32_t version = 0, method = 0;
@@ -101,10 +102,10 @@ Result<std::string_view> ReadHeader(std::string_view bytes, const std::string& n
   }
   const std::string_view payload(bytes.data() + kModelHeaderBytes, size);
   if (Fnv1a64(payload) != checksum) return Status::Error(name + ": checksum mismatch (corrupt)");
-  if (method > static_cast<uint32_t>(Method::kAuto)) {
-    return Status::Error(name + ": method: unknown value " + std::to_string(method));
-  }
   *method_out = static_cast<Method>(method);
+  *reader_out = find_reader(*method_out);
+  if (!*reader_out)
+    return Status::Error(name + ": method: unknown value " + std::to_string(method));
   return payload;
 }
 
@@ -153,9 +154,11 @@ Status ReadLeaves(ByteReader& p, uint64_t leaves, const std::string& name, Model
 
 }  // namespace
 
-Result<Model> DecodeModel(std::string_view bytes, const std::string& name) {
+Result<Model> DecodeModel(std::string_view bytes, const std::string& name,
+                          FindAppearanceReader find_reader) {
   Model m;
-  auto payload = ReadHeader(bytes, name, &m.method);
+  AppearanceReader read_appearance = nullptr;
+  auto payload = ReadHeader(bytes, name, find_reader, &m.method, &read_appearance);
   if (!payload.ok()) return payload.status();
   ByteReader p(payload.value());
   auto leaves = ReadFixedFields(p, name, &m);
@@ -164,7 +167,7 @@ Result<Model> DecodeModel(std::string_view bytes, const std::string& name) {
   auto surfels = Surfels::Deserialize(p, leaves.value(), m.voxel_m);
   if (!surfels.ok()) return Status::Error(name + ": " + surfels.message());
   m.surfels = std::move(surfels.value());
-  auto appearance = DeserializeAppearance(m.method, p, leaves.value());
+  auto appearance = read_appearance(p, leaves.value());
   if (!appearance.ok()) return Status::Error(name + ": " + appearance.message());
   if (p.remaining() != 0) return Status::Error(name + ": trailing bytes after the payload");
   m.appearance = std::move(appearance.value());

@@ -38,10 +38,18 @@ Status WriteModel(const std::filesystem::path& path, const Model& model);
 // The file's bytes, for a caller that commits the model together with other outputs; `path`
 // names the file in messages.
 Result<std::string> EncodeModel(const std::filesystem::path& path, const Model& model);
-// Fails on a missing file, a wrong magic or version, truncation, a checksum mismatch or
-// non-finite values, naming the file.
-Result<Model> ReadModel(const std::filesystem::path& path);
+// Reads a method's own payload (Appearance::Serialize) for `leaf_count` leaves; fails on
+// truncation or bad values.
+using AppearanceReader = Result<std::unique_ptr<Appearance>> (*)(ByteReader& in, size_t leaf_count);
+// The reader of a stored method id, or null for an id this build does not know. The method
+// registry (methods/registry.h) is the one implementation; this layer sits below it.
+using FindAppearanceReader = AppearanceReader (*)(Method method);
+
+// Fails on a missing file, a wrong magic or version, an unknown method, truncation, a checksum
+// mismatch or non-finite values, naming the file. methods/model_reader.h reads with the registry.
+Result<Model> ReadModel(const std::filesystem::path& path, FindAppearanceReader find_reader);
 // The same from the file's bytes; `name` is the file named in messages.
-Result<Model> DecodeModel(std::string_view bytes, const std::string& name);
+Result<Model> DecodeModel(std::string_view bytes, const std::string& name,
+                          FindAppearanceReader find_reader);
 
 }  // namespace lumitree

@@ -14,6 +14,7 @@
 #include "io/dataset.h"
 #include "io/exr_view.h"
 #include "lightfield/light_field.h"
+#include "methods/registry.h"
 #include "render/surfel_renderer.h"
 #include "util/allocator.h"
 #include "util/parallel.h"
@@ -79,11 +80,14 @@ Status TimeRendering(const Dataset& ds, int repeats, nlohmann::json* out) {
   if (!lf.ok()) return lf.status();
   const auto test = ds.Split("test");
   if (test.empty()) return Status::Error("the dataset has no test view to render");
-  for (Method method : {Method::kDiffuse, Method::kAuto, Method::kSh3, Method::kRaw}) {
+  for (std::string_view name : {"diffuse", "auto", "sh3", "raw"}) {
+    const MethodEntry* method = FindMethod(name);
     FitOptions fo;
-    fo.method = method;
+    fo.method = method->id;
     fo.progress = false;
-    auto model = FitModel(lf.value(), fo);
+    GlobalFitOptions go;
+    MethodFitReport report;
+    auto model = method->fit(lf.value(), fo, go, &report);
     if (!model.ok()) return model.status();
     std::vector<double> render_s;
     for (int r = 0; r < std::max(repeats, 5); ++r) {
@@ -92,7 +96,7 @@ Status TimeRendering(const Dataset& ds, int repeats, nlohmann::json* out) {
       render_s.push_back(SecondsSince(t0));
       if (v.image.rgba.empty()) return Status::Error("empty render");
     }
-    (*out)["render_view_s"][std::string(MethodName(method))] = Median(render_s);
+    (*out)["render_view_s"][std::string(name)] = Median(render_s);
   }
   (*out)["render_view_file"] = test.front()->file_path;
   return Status::Ok();

@@ -14,12 +14,6 @@ Status FitOptions::Check() const {
     return Status::Error("--quadtree-edge: expected a power of two in [2, 4096]");
   }
   if (max_iterations < 1) return Status::Error("--max-iterations: expected at least 1");
-  if (quadtree_axis == QuadtreeAxis::kNormal &&
-      (method == Method::kRaw || method == Method::kIntuitive)) {
-    return Status::Error(
-        "--quadtree-axis normal: not for --method raw or intuitive (they store "
-        "disk coordinates in the one +Z frame)");
-  }
   return Status::Ok();
 }
 
@@ -47,7 +41,6 @@ std::span<const Eigen::Vector3f> QuadtreeAxes(const LightField& lf, const FitOpt
 // Everything of the model but the appearance and the background colours.
 Model ModelSkeleton(const LightField& lf, const FitOptions& options) {
   Model model;
-  model.method = options.method;
   model.background_estimator = options.background;
   model.voxel_m = lf.voxel_m;
   model.quadtree_edge = options.quadtree_edge;
@@ -94,23 +87,22 @@ void Report(size_t leaves, const FitCounters& counters, FitReport* report) {
 
 }  // namespace
 
-Result<Model> FitModel(const LightField& lf, const FitOptions& options, FitReport* report,
+Result<Model> FitModel(const LightField& lf, const FitOptions& options,
+                       LeafFitterFactory make_fitter, FitReport* report,
                        std::span<const Eigen::Vector3f> leaf_normals) {
   if (Status s = options.Check(); !s.ok()) return s;
-  if (options.method == Method::kGlobal) {
-    return Status::Error("--method global is fitted by FitGlobalModel (scene/global_fit.h)");
-  }
   const size_t leaves = lf.leaf_count();
   std::vector<Eigen::Vector3f> estimated;
   const auto axis = QuadtreeAxes(lf, options, leaf_normals, &estimated);
   Model model = ModelSkeleton(lf, options);
   FitCounters counters;
-  std::unique_ptr<LeafFitter> fitter = MakeLeafFitter(options, leaves, &counters);
+  std::unique_ptr<LeafFitter> fitter = make_fitter(options, leaves, &counters);
   const uint64_t elements = FitLeaves(lf, options, axis, *fitter, &model);
   // The raw model of the same light field, before any colour term (fit/colour_term.h).
   model.raw_bytes = kModelFixedBytes + leaves * kCommonBytesPerLeaf + model.surfels.PayloadBytes() +
                     RawAppearance::PayloadBytesFor(leaves, elements);
   model.appearance = fitter->Assemble();
+  model.method = model.appearance->method();
   Report(leaves, counters, report);
   return model;
 }

@@ -2,6 +2,7 @@
 // its direction quadtree, in parallel over leaves (output identical for any thread count).
 #pragma once
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <span>
 #include <string>
@@ -14,12 +15,14 @@ namespace lumitree {
 
 // The axis of each leaf's direction quadtree: the thesis's fixed world +Z, or the leaf's estimated
 // surface normal (lightfield/leaf_normals.h), which puts the visible hemisphere in the inner half
-// of the disk, where the azimuthal-equidistant map distorts least. raw and intuitive store disk
-// coordinates in one frame for all leaves, so they take only +Z.
+// of the disk, where the azimuthal-equidistant map distorts least. Methods that store disk
+// coordinates in one frame for all leaves (raw, intuitive) take only +Z; the method registry
+// (methods/registry.h) says which.
 enum class QuadtreeAxis { kWorldZ, kNormal };
 
 struct FitOptions {
-  Method method = Method::kAuto;
+  Method method = Method::kAuto;  // what reconstruct runs (methods/registry.h); FitModel's
+                                  // model takes the id of its fitter's appearance
   BackgroundEstimator background = BackgroundEstimator::kMedianMad;
   int quadtree_edge = 64;  // direction quadtree edge lq, in elements (a power of two)
   QuadtreeAxis quadtree_axis = QuadtreeAxis::kWorldZ;
@@ -40,10 +43,16 @@ struct FitReport {
   nlohmann::json ToJson() const;
 };
 
-// `leaf_normals`: the leaves' normals when the caller has them already (scene/global_fit.h does);
-// with QuadtreeAxis::kNormal and none given, FitModel estimates them itself.
+// Makes a method's fitter for `leaves` leaves (fit/leaf_fitter.h).
+class LeafFitter;
+using LeafFitterFactory = std::unique_ptr<LeafFitter> (*)(const FitOptions& options, size_t leaves,
+                                                          FitCounters* counters);
+
+// The per-point model of the fitter `make_fitter` makes (fit/leaf_fitter.h). `leaf_normals`: the
+// leaves' normals when the caller has them already (scene/global_fit.h does); with
+// QuadtreeAxis::kNormal and none given, FitModel estimates them itself.
 Result<Model> FitModel(const LightField& light_field, const FitOptions& options,
-                       FitReport* report = nullptr,
+                       LeafFitterFactory make_fitter, FitReport* report = nullptr,
                        std::span<const Eigen::Vector3f> leaf_normals = {});
 
 }  // namespace lumitree

@@ -49,9 +49,9 @@ class DiffuseFitter final : public LeafFitter {
 // into the global container without lights; scene/global_fit.h adds lights when it finds them.
 class LobeFitter final : public LeafFitter {
  public:
-  LobeFitter(Method method, size_t leaves, int max_iterations, FitCounters* counters)
-      : method_(method), lobes_(leaves), counters_(counters) {
-    options_.select_by_bic = method == Method::kAuto;
+  LobeFitter(bool select_by_bic, size_t leaves, int max_iterations, FitCounters* counters)
+      : lobes_(leaves), counters_(counters) {
+    options_.select_by_bic = select_by_bic;
     options_.max_iterations = max_iterations;
   }
   Eigen::Vector3d FitLeaf(size_t leaf, DirectionQuadtree&&, const LeafObservations& obs) override {
@@ -60,12 +60,12 @@ class LobeFitter final : public LeafFitter {
     return r.background;
   }
   std::unique_ptr<Appearance> Assemble() override {
-    if (method_ == Method::kPhong) {
-      auto a = std::make_unique<LobeAppearance>(method_);
+    if (!options_.select_by_bic) {
+      auto a = std::make_unique<LobeAppearance>(Method::kPhong);
       for (const auto& l : lobes_) a->AddLeaf(l);
       return a;
     }
-    auto a = std::make_unique<GlobalAppearance>(method_, std::vector<SceneLight>{},
+    auto a = std::make_unique<GlobalAppearance>(Method::kAuto, std::vector<SceneLight>{},
                                                 std::vector<SceneMaterial>{}, true);
     for (const auto& l : lobes_)
       a->AddLeaf(Eigen::Vector3f::UnitZ(), GlobalAppearance::kNoMaterial, 0, l);
@@ -73,7 +73,6 @@ class LobeFitter final : public LeafFitter {
   }
 
  private:
-  Method method_;
   PhongFitOptions options_;
   std::vector<std::vector<PhongLobe>> lobes_;
   FitCounters* counters_;
@@ -122,23 +121,28 @@ class ShFitter final : public LeafFitter {
 
 }  // namespace
 
-std::unique_ptr<LeafFitter> MakeLeafFitter(const FitOptions& options, size_t leaves,
+std::unique_ptr<LeafFitter> MakeRawFitter(const FitOptions& options, size_t leaves, FitCounters*) {
+  return std::make_unique<RawFitter>(leaves, options.quadtree_edge);
+}
+std::unique_ptr<LeafFitter> MakeDiffuseFitter(const FitOptions&, size_t, FitCounters*) {
+  return std::make_unique<DiffuseFitter>();
+}
+std::unique_ptr<LeafFitter> MakePhongFitter(const FitOptions& options, size_t leaves,
+                                            FitCounters* counters) {
+  return std::make_unique<LobeFitter>(false, leaves, options.max_iterations, counters);
+}
+std::unique_ptr<LeafFitter> MakeAutoFitter(const FitOptions& options, size_t leaves,
                                            FitCounters* counters) {
-  switch (options.method) {
-    case Method::kRaw:
-      return std::make_unique<RawFitter>(leaves, options.quadtree_edge);
-    case Method::kPhong:
-    case Method::kAuto:
-      return std::make_unique<LobeFitter>(options.method, leaves, options.max_iterations, counters);
-    case Method::kIntuitive:
-      return std::make_unique<IntuitiveFitter>(leaves);
-    case Method::kSh2:
-      return std::make_unique<ShFitter>(2, leaves);
-    case Method::kSh3:
-      return std::make_unique<ShFitter>(3, leaves);
-    default:
-      return std::make_unique<DiffuseFitter>();
-  }
+  return std::make_unique<LobeFitter>(true, leaves, options.max_iterations, counters);
+}
+std::unique_ptr<LeafFitter> MakeIntuitiveFitter(const FitOptions&, size_t leaves, FitCounters*) {
+  return std::make_unique<IntuitiveFitter>(leaves);
+}
+std::unique_ptr<LeafFitter> MakeSh2Fitter(const FitOptions&, size_t leaves, FitCounters*) {
+  return std::make_unique<ShFitter>(2, leaves);
+}
+std::unique_ptr<LeafFitter> MakeSh3Fitter(const FitOptions&, size_t leaves, FitCounters*) {
+  return std::make_unique<ShFitter>(3, leaves);
 }
 
 }  // namespace lumitree

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "fit/leaf_fitter.h"
 #include "scene/light_rays.h"
 #include "util/parallel.h"
 #include "util/seconds.h"
@@ -105,9 +106,9 @@ LeafNormals EstimateNormals(const LightField& lf, const FitOptions& options,
 // --quadtree-axis normal asks for it.
 Status FitPerPoint(const LightField& lf, const FitOptions& options, FitReport* report,
                    GlobalFitState* s) {
-  FitOptions per_point = options;
-  per_point.method = s->method == Method::kGlobal ? Method::kPhong : Method::kAuto;
-  auto fitted = FitModel(lf, per_point, report, s->normals.normal);
+  const LeafFitterFactory per_point =
+      s->method == Method::kGlobal ? MakePhongFitter : MakeAutoFitter;
+  auto fitted = FitModel(lf, options, per_point, report, s->normals.normal);
   if (!fitted.ok()) return fitted.status();
   s->model = std::move(fitted.value());
   s->lobes.assign(s->leaves(), {});

@@ -21,5 +21,5 @@ function(lumitree_fuzz_target name)
 endfunction()
 
 lumitree_fuzz_target(dataset DEPS lumitree_io)
-lumitree_fuzz_target(model DEPS lumitree_appearance)
+lumitree_fuzz_target(model DEPS lumitree_methods)
 lumitree_fuzz_target(exr DEPS lumitree_io PkgConfig::OIIO)

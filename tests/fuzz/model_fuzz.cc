@@ -9,6 +9,7 @@
 
 #include "appearance/model_file.h"
 #include "fuzz_entry.h"
+#include "methods/model_reader.h"
 
 namespace {
 

@@ -16,8 +16,7 @@ lumitree_test(lightfield_test
           lightfield/leaf_normals_test.cc lightfield/leaf_surface_test.cc
   DEPS lumitree_lightfield)
 lumitree_test(appearance_test
-  SOURCES appearance/background_test.cc appearance/model_file_test.cc
-          appearance/global_appearance_test.cc
+  SOURCES appearance/background_test.cc appearance/global_appearance_test.cc
   DEPS lumitree_appearance)
 lumitree_test(render_test
   SOURCES render/surfel_renderer_test.cc
@@ -33,6 +32,10 @@ lumitree_test(scene_test
   SOURCES scene/light_estimate_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
           scene/light_refine_test.cc
   DEPS lumitree_scene)
+# The method registry, and every method's model file read back through it.
+lumitree_test(methods_test
+  SOURCES methods/registry_test.cc methods/model_file_test.cc
+  DEPS lumitree_methods)
 # The whole native pipeline on synthetic datasets written on the fly.
 lumitree_test(pipeline_test
   SOURCES pipeline/edges_test.cc

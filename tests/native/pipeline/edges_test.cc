@@ -13,6 +13,7 @@
 
 #include "fit/colour_term.h"
 #include "fit/fit_model.h"
+#include "fit/leaf_fitter.h"
 #include "io/dataset.h"
 #include "io/fixtures.h"
 #include "lightfield/light_field.h"
@@ -158,7 +159,7 @@ Model Reconstruct(const Dataset& ds, int threads) {
   fo.method = Method::kDiffuse;
   fo.threads = threads;
   fo.progress = false;
-  auto model = FitModel(lf.value(), fo);
+  auto model = FitModel(lf.value(), fo, MakeDiffuseFitter);
   EXPECT_TRUE(model.ok()) << model.message();
   ColourTermOptions co;
   co.threads = threads;

@@ -12,6 +12,8 @@
 #include "appearance/lobe_appearance.h"
 #include "appearance/raw_appearance.h"
 #include "appearance/sh_appearance.h"
+#include "methods/model_reader.h"
+#include "methods/registry.h"
 
 namespace lumitree {
 namespace {
