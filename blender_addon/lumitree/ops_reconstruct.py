@@ -7,7 +7,16 @@ import bpy
 from bpy.props import StringProperty
 
 from . import importer, modal_progress, preferences
+from .core import methods
 from .core.pipeline import Outputs, Pipeline, PipelineError, resolve_executable, steps
+
+
+def _default_method(exe: str) -> str:
+    """The executable's own default method, when the panel has none chosen."""
+    try:
+        return methods.query(exe).default
+    except methods.MethodsError as e:
+        raise PipelineError(str(e)) from None
 
 
 class LUMITREE_OT_reconstruct(bpy.types.Operator):
@@ -22,6 +31,7 @@ class LUMITREE_OT_reconstruct(bpy.types.Operator):
     _timer = None
     _pipeline = None
     _outputs = None
+    _method = ""
 
     def _prepare(self, context):
         p = context.scene.lumitree_compare
@@ -34,7 +44,8 @@ class LUMITREE_OT_reconstruct(bpy.types.Operator):
             os.makedirs(self._outputs.folder, exist_ok=True)
         except OSError as e:
             raise PipelineError(f"{self._outputs.folder}: cannot create: {e.strerror}") from None
-        self._pipeline = Pipeline(steps(exe, dataset, self._outputs, p.method))
+        self._method = p.method_name or _default_method(exe)
+        self._pipeline = Pipeline(steps(exe, dataset, self._outputs, self._method))
 
     def execute(self, context):  # headless or scripted: blocking
         try:
@@ -79,14 +90,14 @@ class LUMITREE_OT_reconstruct(bpy.types.Operator):
         p = context.scene.lumitree_compare
         try:
             obj = importer.import_model(context, self._outputs.ply, display=p.display,
-                                        name=f"lumitree {p.method}")
+                                        name=f"lumitree {self._method}")
             if not any(o.get("lumitree_frame") is not None for o in bpy.data.objects):
                 importer.import_cameras(context, bpy.path.abspath(p.dataset))
         except importer.ImportFailure as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
         self.report({"INFO"}, f"lumitree: reconstructed {len(obj.data.vertices)} points "
-                              f"({p.method}); results in {self._outputs.folder}")
+                              f"({self._method}); results in {self._outputs.folder}")
         return {"FINISHED"}
 
 

@@ -3,9 +3,48 @@
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from . import nodes
+from . import nodes, preferences
+from .core import methods
+from .core.pipeline import PipelineError, resolve_executable
 
-METHODS = [(m, m, "") for m in ("auto", "phong", "intuitive", "diffuse", "sh2", "sh3", "raw")]
+# Blender keeps only pointers into the list an items callback returns: it must outlive the call.
+_method_items_alive = []
+
+
+def _registry(context):
+    """The executable's method list (core/methods.py), or None and the reason."""
+    try:
+        exe = resolve_executable(preferences.executable(context or bpy.context))
+        return methods.query(exe), ""
+    except (methods.MethodsError, PipelineError) as e:
+        return None, str(e)
+
+
+def _method_items(self, context):
+    listing, error = _registry(context)
+    if listing is None:
+        items = [("UNAVAILABLE", "(no lumitree)", error, 0)]
+    else:
+        items = [(m.name, m.name, m.summary, i) for i, m in enumerate(listing.methods)]
+    _method_items_alive[:] = items
+    return _method_items_alive
+
+
+# The choice is kept by name (method_name), so it survives another build listing the methods in
+# another order; empty means the registry's default.
+def _get_method(self):
+    listing, _ = _registry(bpy.context)
+    if listing is None:
+        return 0
+    names = listing.names()
+    name = self.method_name if self.method_name in names else listing.default
+    return names.index(name)
+
+
+def _set_method(self, value):
+    listing, _ = _registry(bpy.context)
+    if listing is not None and 0 <= value < len(listing.methods):
+        self.method_name = listing.methods[value].name
 
 
 class LUMITREE_PG_compare(bpy.types.PropertyGroup):
@@ -14,7 +53,10 @@ class LUMITREE_PG_compare(bpy.types.PropertyGroup):
     output_dir: StringProperty(name="Output", subtype="DIR_PATH", default="//lumitree_result",
                                description="Folder for model.lumitree, model.ply, render/ and "
                                            "metrics.json")
-    method: EnumProperty(name="Method", items=METHODS, default="auto")
+    method_name: StringProperty(name="Method Name", default="",
+                                description="The chosen method's name; empty: lumitree's default")
+    method: EnumProperty(name="Method", items=_method_items, get=_get_method, set=_set_method,
+                         description="Reconstruction method, as `lumitree methods` lists them")
     display: EnumProperty(name="Display", items=[
         (nodes.DISPLAY_DISCS, "Discs", "Surfels as discs: Eevee and Cycles"),
         (nodes.DISPLAY_ICOSPHERES, "Icospheres", "Eevee and Cycles"),

@@ -12,7 +12,7 @@ def _panel(fixtures, tmp_path, method="diffuse"):
     p = bpy.context.scene.lumitree_compare
     p.dataset = os.path.join(fixtures, "dataset")
     p.output_dir = str(tmp_path / "result")
-    p.method = method
+    p.method_name = method  # by name: the stand-in executable lists no methods
     p.display = "POINTS"
     return p
 
@@ -29,6 +29,27 @@ def test_reconstruct_runs_lumitree_and_imports_the_result(addon, fixtures, tmp_p
     for f in ("model.lumitree", "model.ply", "metrics.json"):
         assert os.path.isfile(tmp_path / "result" / f), f
     assert sum(o.type == "CAMERA" for o in bpy.data.objects) == 72
+
+
+@pytest.mark.native
+def test_the_method_menu_is_the_executables_registry(addon):
+    import json
+    import subprocess
+    from conftest import ROOT
+    from lumitree import ui_compare
+    exe = os.path.join(ROOT, "build", "bin", "lumitree")
+    listed = json.loads(subprocess.run([exe, "methods", "--json"], capture_output=True, text=True,
+                                       check=True).stdout)
+    p = bpy.context.scene.lumitree_compare
+    items = ui_compare._method_items(p, bpy.context)
+    assert [i[0] for i in items] == [m["name"] for m in listed["methods"]]
+    assert "global" in [i[0] for i in items]
+    assert p.method == listed["default"]  # nothing chosen yet
+    for m in listed["methods"]:
+        p.method = m["name"]
+        assert (p.method, p.method_name) == (m["name"], m["name"])
+    with pytest.raises(TypeError):
+        p.method = "no-such-method"
 
 
 def _stand_in(tmp_path, fixtures, fail_at=None):

@@ -1,5 +1,6 @@
 """Running the lumitree executable from the end-to-end tests."""
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -19,6 +20,16 @@ def lumitree(*args, check=True):
     if check and proc.returncode != 0:
         raise AssertionError(f"lumitree {' '.join(map(str, args))} failed: {proc.stderr}")
     return proc
+
+
+def methods():
+    """The build's method registry (`lumitree methods --json`): what the suites run over."""
+    return json.loads(lumitree("methods", "--json").stdout)
+
+
+def method_names(capability=None):
+    return [m["name"] for m in methods()["methods"]
+            if capability is None or m["capabilities"][capability]]
 
 
 def digest(folder):

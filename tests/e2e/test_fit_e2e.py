@@ -3,9 +3,9 @@ import json
 
 import pytest
 
-from e2e_cli import lumitree
+from e2e_cli import lumitree, method_names
 
-METHODS = ["diffuse", "intuitive", "phong", "auto", "global", "sh2", "sh3", "raw"]
+METHODS = method_names()  # every registered method, so a new one is tested without listing it
 
 
 def run(tmp_path, dataset, method):
@@ -30,7 +30,8 @@ def test_lobes_beat_diffuse_on_highlights(glossy):
     # per-point fits cannot see sharp highlights between 64 px ring views; README.md,
     # "Status", has 256 px). The bound keeps half of the measured margin.
     diffuse = glossy["diffuse"][0]["highlight_psnr"]
-    for m in ("phong", "auto", "global"):
+    assert {"phong", "auto", "global"} <= set(method_names("phong_lobes"))
+    for m in method_names("phong_lobes"):
         assert glossy[m][0]["highlight_psnr"] > diffuse + 0.4, (m, glossy[m][0], diffuse)
     # phong stores few lobes: only leaves whose samples change with direction. auto and global
     # predict a lobe on every lit leaf of a glossy material (measured 0.063 per leaf), and store

@@ -20,7 +20,6 @@ import OpenImageIO as oiio
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 SIZE = 8
-METHODS = ["raw", "diffuse", "intuitive", "phong", "sh2", "global", "auto"]
 
 
 def look_at(eye, target):
@@ -119,7 +118,9 @@ def main():
         write_exr(corpus / "exr" / "half_no_normal.exr",
                   render_plane(np.array(doc["frames"][2]["transform_matrix"]), SIZE * 1.2,
                                np.array([0.3, -0.2, 1.5]))[..., :5], half=True)
-        for method in METHODS:
+        listing = json.loads(subprocess.run([args.lumitree, "methods", "--json"], check=True,
+                                            capture_output=True, text=True).stdout)
+        for method in (m["name"] for m in listing["methods"]):
             subprocess.run([args.lumitree, "-q", "reconstruct", str(ds), "-o",
                             str(corpus / "model" / f"{method}.lt"), "--method", method],
                            check=True)

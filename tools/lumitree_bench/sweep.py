@@ -12,10 +12,16 @@ import time
 from dataclasses import dataclass
 from typing import Dict, List
 
+from lumitree.core import methods
+
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BIN = os.path.join(ROOT, "build", "bin")
 RENDER_DATASET = os.path.join(ROOT, "tools", "render-dataset")
-METHODS = ["raw", "diffuse", "intuitive", "phong", "sh2", "sh3", "auto", "global"]
+
+
+def method_names() -> List[str]:
+    """Every method the build registers (`lumitree methods --json`), in its order."""
+    return methods.query(os.path.join(BIN, "lumitree")).names()
 
 
 @dataclass(frozen=True)
@@ -64,8 +70,9 @@ def sweep(quick: bool) -> List[Setting]:
                      Capture(8, 16, 256, 64), Capture(16, 16, 256, 64)]
         resolutions = [Capture(8, 8, 128, 64)]
         edges, voxels, iters = [32, 128], [2.0], [5, 10]
-    out = [Setting(c, m, axis="views") for c in view_axis for m in METHODS]
-    out += [Setting(c, m, axis="resolution") for c in resolutions for m in METHODS]
+    names = method_names()
+    out = [Setting(c, m, axis="views") for c in view_axis for m in names]
+    out += [Setting(c, m, axis="resolution") for c in resolutions for m in names]
     out += [Setting(base, "auto", quadtree_edge=e, axis="quadtree_edge") for e in edges]
     out += [Setting(base, m, voxel_scale=v, axis="voxel") for v in voxels for m in ("auto", "raw")]
     out += [Setting(base, "auto", max_iterations=i, axis="max_iterations") for i in iters]
