@@ -93,8 +93,10 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_DISCS,
         obj["lumitree_method"] = ply.method
         obj["lumitree_voxel_m"] = voxel_m
         obj["lumitree_source"] = os.path.abspath(path)
-        mat = nodes.build_live_material(f"{name} live highlights", min(ply.lobe_slots(), 3),
-                                        flat_tops=flat_tops)
+        shown = min(ply.lobe_slots(), nodes.max_material_slots(flat_tops))
+        obj["lumitree_lobe_slots_shown"] = shown
+        obj["lumitree_points_with_lobes_not_shown"] = _points_with_more_lobes(ply, shown)
+        mat = nodes.build_live_material(f"{name} live highlights", shown, flat_tops=flat_tops)
         created.append(mat)
         mesh.materials.append(mat)
         group = nodes.build_display_group(f"{name} display", mat, 0.5 * voxel_m * size_scale,
@@ -104,6 +106,17 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_DISCS,
         mod.node_group = group
         coll.objects.link(obj)
     return obj
+
+
+def report_lobes_not_shown(operator, obj) -> None:
+    """Says so when the live material cannot evaluate every lobe of some points (more than Eevee's
+    attribute limit allows); the attributes still hold them all."""
+    hidden = obj.get("lumitree_points_with_lobes_not_shown", 0)
+    if hidden:
+        slots = obj["lumitree_lobe_slots_shown"]
+        operator.report({"WARNING"}, f"lumitree: {hidden} points have more lobes than the live "
+                                     f"material's {slots} slots (Eevee's attribute limit); the "
+                                     "rest are kept as attributes only")
 
 
 def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndarray,
@@ -116,25 +129,18 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndar
     # The centre again, as an attribute: the live material needs it on every shaded spot, and
     # realised icosphere vertices no longer sit at their point's centre.
     _vector_attribute(mesh, "centre", positions)
-    # The live material reads packed vectors: Eevee compiles at most 16 attributes into a
-    # material, and bg + 2 lobes as single floats would be 17.
+    # The live material reads packed vectors (nodes.py): Eevee compiles at most 16 attributes
+    # into a material, and bg + 2 lobes as single floats would be 17.
     _vector_attribute(mesh, nodes.PACKED_BACKGROUND, ply.vector("bg_", ("r", "g", "b")))
     _vector_attribute(mesh, nodes.PACKED_DISC, ply.discs())
     slots = ply.lobe_slots()
     for k in range(slots):
         _vector_attribute(mesh, nodes.packed_lobe_dir(k), ply.vector(f"lobe{k}_dir_"))
         _vector_attribute(mesh, nodes.packed_lobe_rgb(k), ply.vector(f"lobe{k}_", ("r", "g", "b")))
-    if slots:
-        exps = np.zeros((ply.count, 3), np.float32)
-        for k in range(min(slots, 3)):
-            exps[:, k] = ply.columns[f"lobe{k}_exponent"]
-        _vector_attribute(mesh, nodes.PACKED_EXPONENTS, exps)
-    if slots and flat_tops:
-        tops = np.zeros((ply.count, 3), np.float32)
-        for k in range(min(slots, 3)):
-            if f"lobe{k}_flat_top" in ply.columns:
-                tops[:, k] = ply.columns[f"lobe{k}_flat_top"]
-        _vector_attribute(mesh, nodes.PACKED_FLAT_TOPS, tops)
+    for group in range(-(-slots // 3)):
+        _packed_triple(mesh, ply, nodes.PACKED_EXPONENTS, group, "exponent", 1.0)
+        if flat_tops:
+            _packed_triple(mesh, ply, nodes.PACKED_FLAT_TOPS, group, "flat_top", 0.0)
     srgb = np.stack([ply.columns[c] for c in ("red", "green", "blue")], axis=1) / 255.0
     rgba = np.concatenate([srgb, np.ones((ply.count, 1))], axis=1).astype(np.float32)
     col = mesh.attributes.new("background_srgb", "BYTE_COLOR", "POINT")
@@ -142,6 +148,24 @@ def _store_attributes(mesh: bpy.types.Mesh, ply: LumitreePly, positions: np.ndar
     # `color_srgb` and make `color` linear.
     key = "color_srgb" if hasattr(col.data[0], "color_srgb") else "color"
     col.data.foreach_set(key, rgba.ravel())
+
+
+def _packed_triple(mesh, ply: LumitreePly, base: str, group: int, field: str, absent: float):
+    """Slots 3 * group to 3 * group + 2 of `lobe{k}_{field}` in one vector; `absent` where a slot
+    or its column does not exist."""
+    values = np.full((ply.count, 3), absent, np.float32)
+    for c in range(3):
+        column = f"lobe{3 * group + c}_{field}"
+        if column in ply.columns:
+            values[:, c] = ply.columns[column]
+    _vector_attribute(mesh, nodes.packed_triple(base, group), values)
+
+
+def _points_with_more_lobes(ply: LumitreePly, shown: int) -> int:
+    """Points with more lobes than the material's `shown` slots evaluate."""
+    if "lobe_count" not in ply.columns:
+        return 0
+    return int(np.count_nonzero(ply.columns["lobe_count"] > shown))
 
 
 def _has_flat_tops(ply: LumitreePly) -> bool:

@@ -19,9 +19,11 @@ centre), with the centre stored as the `centre` attribute. With the shading poin
 a lobe of exponent 10^3 would already dim by 20% across one point. It is an Emission shader of
 strength 1, so a render with the Standard view transform reproduces the model's linear colour.
 The parameters are read per point with Attribute nodes from packed vector attributes the importer
-stores beside the PLY's columns (`lt_bg`, `lt_lobe{k}_dir`, `lt_lobe{k}_rgb`, `lt_exponents`,
-`lt_flat_tops` and `centre`): Eevee compiles at most 16 attributes into one material, and the
-single-float columns of a two-lobe model would need 17.
+stores beside the PLY's columns (`lt_bg`, `lt_lobe{k}_dir`, `lt_lobe{k}_rgb`, the exponents and
+flat tops three slots to a vector in `lt_exponents`, `lt_exponents1`, … and `lt_flat_tops`, …,
+and `centre`): Eevee compiles at most 16 attributes into one material, and the single-float
+columns of a two-lobe model would already need 17. Packed, a material holds 5 lobe slots with
+flat tops and 6 without (`max_material_slots`).
 
 Display: Eevee in Blender 3.4 does not draw point-cloud geometry, so the node group instances
 a mesh on each point and realises it. The default is the surfel itself (native/README.md,
@@ -47,8 +49,30 @@ PACKED_DISC = "lt_disc"  # the surfel's unit normal times its disc radius (metre
 DISC_SIDES = 8
 
 PACKED_BACKGROUND = "lt_bg"
-PACKED_EXPONENTS = "lt_exponents"  # x, y, z: the exponents of lobe slots 0, 1, 2
-PACKED_FLAT_TOPS = "lt_flat_tops"  # x, y, z: the flat tops of lobe slots 0, 1, 2 (radians)
+PACKED_EXPONENTS = "lt_exponents"  # x, y, z: the exponents of lobe slots 3g, 3g + 1, 3g + 2
+PACKED_FLAT_TOPS = "lt_flat_tops"  # the same for the flat tops (radians)
+# Eevee compiles at most this many attributes into one material.
+EEVEE_MAX_ATTRIBUTES = 16
+
+
+def packed_triple(base: str, group: int) -> str:
+    """The packed exponents or flat tops of slots 3 * group to 3 * group + 2."""
+    return base if group == 0 else f"{base}{group}"
+
+
+def material_attributes(slots: int, flat_tops: bool) -> int:
+    """Attributes the live material reads: lt_bg, centre, a direction and a colour per slot, and
+    the packed exponents (and flat tops), three slots to a vector."""
+    groups = -(-slots // 3)
+    return 2 + 2 * slots + groups * (2 if flat_tops else 1)
+
+
+def max_material_slots(flat_tops: bool) -> int:
+    """The most lobe slots one material can evaluate within Eevee's attribute limit."""
+    slots = 0
+    while material_attributes(slots + 1, flat_tops) <= EEVEE_MAX_ATTRIBUTES:
+        slots += 1
+    return slots
 
 
 def packed_lobe_dir(k: int) -> str:
@@ -143,8 +167,8 @@ def _lobe_term(nodes, links, k: int, view, exponent, flat_top):
 
 
 def build_live_material(name: str, lobe_slots: int, flat_tops: bool = False) -> bpy.types.Material:
-    if lobe_slots > 3:
-        raise ValueError(f"at most 3 lobe slots (got {lobe_slots})")
+    if lobe_slots > max_material_slots(flat_tops):
+        raise ValueError(f"at most {max_material_slots(flat_tops)} lobe slots (got {lobe_slots})")
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
@@ -157,11 +181,15 @@ def build_live_material(name: str, lobe_slots: int, flat_tops: bool = False) -> 
     links.new(emit.outputs["Emission"], out.inputs["Surface"])
     view = _view_direction(nodes, links)
     total = _attribute(nodes, PACKED_BACKGROUND, -600, 0).outputs["Vector"]
-    exponents = _separated(nodes, links, PACKED_EXPONENTS, -300) if lobe_slots else None
-    tops = _separated(nodes, links, PACKED_FLAT_TOPS, -150) if lobe_slots and flat_tops else None
+    groups = range(-(-lobe_slots // 3))
+    exponents = [_separated(nodes, links, packed_triple(PACKED_EXPONENTS, g), -300 - 300 * g)
+                 for g in groups]
+    tops = [_separated(nodes, links, packed_triple(PACKED_FLAT_TOPS, g), -150 - 300 * g)
+            for g in groups] if flat_tops else []
     for k in range(lobe_slots):
-        term, y = _lobe_term(nodes, links, k, view, exponents.outputs[k],
-                             tops.outputs[k] if tops else None)
+        g, c = divmod(k, 3)
+        term, y = _lobe_term(nodes, links, k, view, exponents[g].outputs[c],
+                             tops[g].outputs[c] if tops else None)
         add = _vector_math(nodes, "ADD", 800, y)
         links.new(total, add.inputs[0])
         links.new(term, add.inputs[1])

@@ -42,6 +42,7 @@ class LUMITREE_OT_import_model(bpy.types.Operator, ImportHelper):
         obj["lumitree_import_seconds"] = seconds
         self.report({"INFO"}, f"lumitree: imported {len(obj.data.vertices)} points "
                               f"({obj['lumitree_method']}) in {seconds:.2f} s")
+        importer.report_lobes_not_shown(self, obj)
         return {"FINISHED"}
 
 

@@ -98,6 +98,7 @@ class LUMITREE_OT_reconstruct(bpy.types.Operator):
             return {"CANCELLED"}
         self.report({"INFO"}, f"lumitree: reconstructed {len(obj.data.vertices)} points "
                               f"({self._method}); results in {self._outputs.folder}")
+        importer.report_lobes_not_shown(self, obj)
         return {"FINISHED"}
 
 

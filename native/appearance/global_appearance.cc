@@ -216,23 +216,26 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   return std::unique_ptr<Appearance>(std::move(a));
 }
 
+void GlobalAppearance::AttachPositions(std::span<const Eigen::Vector3f> position_m) {
+  position_m_ = position_m;
+  ply_slots_ = LobeAppearance::kMinPlyLobes;
+  for (size_t i = 0; i < position_m.size(); ++i) ply_slots_ = std::max(ply_slots_, LobeCount(i));
+}
+
 std::vector<std::string> GlobalAppearance::PlyFloatNames() const {
-  std::vector<std::string> names = LobeAppearance::PlyLobeColumnNames();
+  std::vector<std::string> names = LobeAppearance::PlyLobeColumnNames(ply_slots_);
   for (const char* f : {"normal_x", "normal_y", "normal_z", "material"}) names.push_back(f);
-  for (int k = 0; k < LobeAppearance::kPlyLobes; ++k)
-    names.push_back("lobe" + std::to_string(k) + "_flat_top");
+  for (size_t k = 0; k < ply_slots_; ++k) names.push_back("lobe" + std::to_string(k) + "_flat_top");
   return names;
 }
 
 void GlobalAppearance::PlyFloats(size_t leaf, float* out) const {
   std::vector<float> flat_top;
   const std::vector<PhongLobe> lobes = DisplayLobes(leaf, &flat_top);
-  LobeAppearance::WritePlyLobes(lobes, out);
-  float* tops = out + LobeAppearance::kPlyLobeColumns + 4;
-  for (int k = 0; k < LobeAppearance::kPlyLobes; ++k) {
-    tops[k] = static_cast<size_t>(k) < flat_top.size() ? flat_top[k] : 0.0f;
-  }
-  float* rest = out + LobeAppearance::kPlyLobeColumns;
+  LobeAppearance::WritePlyLobes(lobes, ply_slots_, out);
+  float* rest = out + LobeAppearance::PlyLobeColumns(ply_slots_);
+  float* tops = rest + 4;
+  for (size_t k = 0; k < ply_slots_; ++k) tops[k] = k < flat_top.size() ? flat_top[k] : 0.0f;
   const Eigen::Vector3f n = has_leaf_data() ? normal(leaf) : Eigen::Vector3f::Zero();
   for (int c = 0; c < 3; ++c) rest[c] = n[c];
   // -1: no material (no lights found, or a leaf outside every material).

@@ -78,9 +78,8 @@ class GlobalAppearance final : public Appearance {
                const std::vector<PhongLobe>& fallback_lobes);
 
   Method method() const override { return method_; }
-  void AttachPositions(std::span<const Eigen::Vector3f> position_m) override {
-    position_m_ = position_m;
-  }
+  // Also sizes the PLY's lobe slots, which depend on the lights each leaf faces.
+  void AttachPositions(std::span<const Eigen::Vector3f> position_m) override;
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
   size_t LobeCount(size_t leaf) const override;
@@ -130,6 +129,7 @@ class GlobalAppearance final : public Appearance {
   std::vector<uint8_t> visible_;
   std::optional<LobeAppearance> fallback_;
   std::span<const Eigen::Vector3f> position_m_;
+  size_t ply_slots_ = LobeAppearance::kMinPlyLobes;  // the most display lobes of any leaf
 };
 
 }  // namespace lumitree

@@ -7,6 +7,7 @@ namespace lumitree {
 void LobeAppearance::AddLeaf(const std::vector<PhongLobe>& lobes) {
   lobes_.insert(lobes_.end(), lobes.begin(), lobes.end());
   offset_.push_back(static_cast<uint32_t>(lobes_.size()));
+  max_lobes_ = std::max(max_lobes_, lobes.size());
 }
 
 Eigen::Vector3f LobeAppearance::Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
@@ -41,6 +42,7 @@ Result<std::unique_ptr<Appearance>> LobeAppearance::Deserialize(Method method, B
     if (count > kMaxLobes) return Status::Error("lobe payload: too many lobes in a leaf");
     total += count;
     a->offset_.push_back(static_cast<uint32_t>(total));
+    a->max_lobes_ = std::max<size_t>(a->max_lobes_, count);
   }
   if (!in.Holds(total, kBytesPerLobe)) return Status::Error("lobe payload: truncated");
   a->lobes_.resize(total);
@@ -57,9 +59,9 @@ Result<std::unique_ptr<Appearance>> LobeAppearance::Deserialize(Method method, B
   return std::unique_ptr<Appearance>(std::move(a));
 }
 
-std::vector<std::string> LobeAppearance::PlyLobeColumnNames() {
+std::vector<std::string> LobeAppearance::PlyLobeColumnNames(size_t slots) {
   std::vector<std::string> names = {"lobe_count"};
-  for (int k = 0; k < kPlyLobes; ++k) {
+  for (size_t k = 0; k < slots; ++k) {
     const std::string p = "lobe" + std::to_string(k) + "_";
     for (const char* f : {"dir_x", "dir_y", "dir_z", "r", "g", "b", "exponent"})
       names.push_back(p + f);
@@ -67,12 +69,12 @@ std::vector<std::string> LobeAppearance::PlyLobeColumnNames() {
   return names;
 }
 
-void LobeAppearance::WritePlyLobes(std::span<const PhongLobe> lobes, float* out) {
-  const size_t n = lobes.size();
+void LobeAppearance::WritePlyLobes(std::span<const PhongLobe> lobes, size_t slots, float* out) {
+  const size_t n = std::min(lobes.size(), slots);  // callers size `slots` to hold every lobe
   out[0] = static_cast<float>(n);
-  for (int k = 0; k < kPlyLobes; ++k) {
+  for (size_t k = 0; k < slots; ++k) {
     float* o = out + 1 + 7 * k;
-    if (static_cast<size_t>(k) < n) {
+    if (k < n) {
       const PhongLobe& l = lobes[k];
       for (int c = 0; c < 3; ++c) o[c] = l.centre_dir[c];
       for (int c = 0; c < 3; ++c) o[3 + c] = l.rgb[c];
@@ -84,10 +86,12 @@ void LobeAppearance::WritePlyLobes(std::span<const PhongLobe> lobes, float* out)
   }
 }
 
-std::vector<std::string> LobeAppearance::PlyFloatNames() const { return PlyLobeColumnNames(); }
+std::vector<std::string> LobeAppearance::PlyFloatNames() const {
+  return PlyLobeColumnNames(PlySlots());
+}
 
 void LobeAppearance::PlyFloats(size_t leaf, float* out) const {
-  WritePlyLobes({lobes_.data() + offset_[leaf], LobeCount(leaf)}, out);
+  WritePlyLobes({lobes_.data() + offset_[leaf], LobeCount(leaf)}, PlySlots(), out);
 }
 
 }  // namespace lumitree

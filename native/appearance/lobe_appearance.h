@@ -4,6 +4,7 @@
 // exponent (float32): 28 bytes a lobe, 1 byte a leaf.
 #pragma once
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -16,12 +17,15 @@ class LobeAppearance final : public Appearance {
  public:
   static constexpr size_t kBytesPerLobe = 7 * sizeof(float);
   static constexpr int kMaxLobes = 4;  // per leaf
-  static constexpr int kPlyLobes = 2;  // lobe slots in the PLY export (brightest first)
-  static constexpr size_t kPlyLobeColumns = 1 + 7 * kPlyLobes;  // lobe_count, then 7 a slot
-  // The PLY lobe columns: their names, and one leaf's values from its lobes (brightest first).
-  // Shared with the global model, whose predicted lobes take the same slots.
-  static std::vector<std::string> PlyLobeColumnNames();
-  static void WritePlyLobes(std::span<const PhongLobe> lobes, float* out);
+  // Lobe slots in the PLY export: at least this many, and as many as the model's fullest leaf
+  // has, so that no lobe is dropped on export (blender_addon/README.md, "Import").
+  static constexpr size_t kMinPlyLobes = 2;
+  static constexpr size_t PlyLobeColumns(size_t slots) { return 1 + 7 * slots; }
+  // The PLY lobe columns for `slots` slots (lobe_count, then 7 a slot): their names, and one
+  // leaf's values from its lobes. Shared with the global model, whose predicted lobes take the
+  // same slots.
+  static std::vector<std::string> PlyLobeColumnNames(size_t slots);
+  static void WritePlyLobes(std::span<const PhongLobe> lobes, size_t slots, float* out);
 
   explicit LobeAppearance(Method method) : method_(method) {}
   // Leaves must be added in order.
@@ -42,9 +46,11 @@ class LobeAppearance final : public Appearance {
   void PlyFloats(size_t leaf, float* out) const override;
 
   const PhongLobe& lobe(size_t leaf, size_t k) const { return lobes_[offset_[leaf] + k]; }
+  size_t PlySlots() const { return std::max(kMinPlyLobes, max_lobes_); }
 
  private:
   Method method_;
+  size_t max_lobes_ = 0;  // in any one leaf
   std::vector<uint32_t> offset_{0};
   std::vector<PhongLobe> lobes_;
 };

@@ -40,6 +40,15 @@ def main():
         "--method", "global")
     run(LUMITREE, "-q", "export", os.path.join(partial, "global.lumitree"), "-o",
         os.path.join(partial, "global.ply"))
+    # Three lights: global predicts a lobe per light it sees, more than two slots' worth.
+    three = os.path.join(partial, "three_lights")
+    run(os.path.join(ROOT, "tools", "render-dataset"),
+        os.path.join(ROOT, "example_scenes", "three_lights.py"), "-o", three,
+        "--resolution", "64", "--samples", "8")
+    run(LUMITREE, "-q", "reconstruct", three, "-o", os.path.join(partial, "three.lumitree"),
+        "--method", "global")
+    run(LUMITREE, "-q", "export", os.path.join(partial, "three.lumitree"), "-o",
+        os.path.join(partial, "three_lights.ply"))
     run(LUMITREE, "-q", "render", os.path.join(partial, "model.lumitree"), "--dataset", dataset,
         "--split", "test", "-o", os.path.join(partial, "render"), "--no-png")
     run(LUMITREE, "-q", "compare", os.path.join(partial, "render"), "--dataset", dataset,

@@ -168,6 +168,62 @@ def test_live_material_shows_a_flat_top(addon, tmp_path):
     assert "ARCCOSINE" in {n.operation for n in tree.nodes if n.bl_idname == "ShaderNodeMath"}
 
 
+def _many_lobes(slots, rng):
+    """`slots` lobes on each ROW point, near its view (so that each one shows), with flat tops."""
+    to_cam = _row_to_camera()
+    floats = {"lobe_count": np.full(3, slots, np.float32)}
+    params = []
+    for k in range(slots):
+        dirs = to_cam + rng.normal(0.0, 0.25, (3, 3))
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+        rgb = rng.uniform(0.02, 0.12, 3).astype(np.float32)
+        expo = rng.uniform(2.0, 40.0, 3).astype(np.float32)
+        flat = rng.uniform(0.0, 0.1, 3).astype(np.float32)
+        for i, a in enumerate("xyz"):
+            floats[f"lobe{k}_dir_{a}"] = dirs[:, i].astype(np.float32)
+        for c, value in zip("rgb", rgb):
+            floats[f"lobe{k}_{c}"] = np.full(3, value, np.float32)
+        floats[f"lobe{k}_exponent"] = expo
+        floats[f"lobe{k}_flat_top"] = flat
+        params.append((dirs.astype(np.float32), rgb, expo, flat))
+    return floats, params
+
+
+def _expected(params, slots):
+    to_cam = _row_to_camera()
+    total = np.full((3, 3), 0.1)
+    for dirs, rgb, expo, flat in params[:slots]:
+        theta = np.arccos(np.clip((dirs * to_cam).sum(axis=1), -1.0, 1.0))
+        total += rgb[None, :] * (np.cos(np.maximum(theta - flat, 0.0)) ** expo)[:, None]
+    return total
+
+
+def test_live_material_sums_as_many_lobes_as_eevee_allows(addon, tmp_path):
+    """Five lobes with flat tops on every point, the most one material can read within Eevee's
+    16 attributes: each point shows bg + the sum of all five."""
+    slots = nodes.max_material_slots(flat_tops=True)
+    assert slots == 5 and nodes.material_attributes(slots, True) == 16
+    floats, params = _many_lobes(slots, np.random.default_rng(7))
+    got = _render_row(tmp_path, floats, nodes.DISPLAY_POINTS, "five")
+    obj = bpy.data.objects["five"]
+    assert obj["lumitree_points_with_lobes_not_shown"] == 0
+    tree = obj.data.materials[0].node_tree
+    names = {n.attribute_name for n in tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
+    assert len(names) == 16 and {"lt_exponents1", "lt_flat_tops1", "lt_lobe4_dir"} <= names
+    # float acos, cos and pow in the shader: within 1e-4 of float64, as for one lobe.
+    np.testing.assert_allclose(got, _expected(params, slots), atol=1e-4)
+
+
+def test_lobes_past_the_material_limit_stay_attributes_and_are_reported(addon, tmp_path):
+    floats, params = _many_lobes(7, np.random.default_rng(8))
+    got = _render_row(tmp_path, floats, nodes.DISPLAY_POINTS, "seven")
+    obj = bpy.data.objects["seven"]
+    assert obj["lumitree_lobe_slots_shown"] == 5
+    assert obj["lumitree_points_with_lobes_not_shown"] == 3
+    assert "lobe6_exponent" in obj.data.attributes and "lt_lobe6_dir" in obj.data.attributes
+    np.testing.assert_allclose(got, _expected(params, 5), atol=1e-4)
+
+
 def _bad_input_leaves_nothing(path, match):
     before = datablock_counts()
     with pytest.raises(RuntimeError, match=match):
@@ -231,6 +287,28 @@ def test_a_global_model_imports_its_normals_materials_and_predicted_lobes(addon,
     assert ply.columns["material"].max() >= 1
 
 
+def test_a_three_light_model_shows_every_lobe_live(addon, fixtures):
+    """A global model of three_lights (build_fixtures.py): points lit by three or more lights
+    (one light more was found at 64 px) carry a lobe each, all in the PLY, all in the material."""
+    from lumitree.core.ply import read_lumitree_ply
+    path = os.path.join(fixtures, "three_lights.ply")
+    ply = read_lumitree_ply(path)
+    slots = ply.lobe_slots()
+    assert slots == int(ply.columns["lobe_count"].max()) and slots >= 3
+    assert (ply.columns["lobe_count"] >= 3).sum() > 1000
+    assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
+    obj = bpy.data.objects["three_lights"]
+    assert obj["lumitree_lobe_slots_shown"] == slots
+    assert obj["lumitree_points_with_lobes_not_shown"] == 0
+    tree = obj.data.materials[0].node_tree
+    names = {n.attribute_name for n in tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
+    assert {f"lt_lobe{k}_dir" for k in range(slots)} <= names and len(names) <= 16
+    n = ply.count
+    for k in range(slots):
+        np.testing.assert_array_equal(_read_attr(obj.data, f"lobe{k}_exponent", n),
+                                      ply.columns[f"lobe{k}_exponent"])
+
+
 def test_the_live_material_reads_few_enough_attributes_for_eevee(addon, fixtures):
     """Eevee compiles at most 16 attributes into a material (seen under Xvfb: with one float
     attribute per PLY column, a two-lobe model failed to compile). The material reads packed
@@ -243,4 +321,5 @@ def test_the_live_material_reads_few_enough_attributes_for_eevee(addon, fixtures
     ply = read_lumitree_ply(os.path.join(fixtures, "global.ply"))
     flat = any((ply.columns[c] > 0).any() for c in ply.columns if c.endswith("_flat_top"))
     # bg, centre, exponents, 2 x (direction, colour), and the flat tops where the light has a size.
-    assert len(names) == 7 + flat
+    assert ply.lobe_slots() == 2 and len(names) == 7 + flat
+    assert len(names) == nodes.material_attributes(2, flat)

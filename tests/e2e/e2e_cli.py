@@ -4,11 +4,15 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 # LUMITREE_BIN runs the suite against another build, such as tools/test --sanitize's.
 LUMITREE = os.environ.get("LUMITREE_BIN", os.path.join(ROOT, "build", "bin", "lumitree"))
 RENDER_DATASET = os.path.join(ROOT, "tools", "render-dataset")
+# The add-on's bpy-free PLY reader, the one Blender imports with.
+sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
+from lumitree.core.ply import read_lumitree_ply  # noqa: E402,F401
 
 # 64 px, 8 samples: the full 8 x 8 ring plus 8 test views renders in a few seconds.
 TINY = ["--resolution", "64", "--samples", "8"]

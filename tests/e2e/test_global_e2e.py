@@ -7,7 +7,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from e2e_cli import RENDER_DATASET, ROOT, lumitree
+from e2e_cli import RENDER_DATASET, ROOT, lumitree, method_names, read_lumitree_ply
 from test_fit_e2e import run
 
 
@@ -159,3 +159,22 @@ def test_sharp_highlight_at_128_px_refines_the_light_on_the_mirror(sharp_128, tm
     # global 0.033% of the surface pixels in the worst view.
     bp = {m: _worst_bright_patch_share(sharp_128, tmp_path, m) for m in ("phong", "global")}
     assert bp["global"] <= bp["phong"] + 0.002, bp
+
+
+@pytest.mark.parametrize("method", method_names("phong_lobes"))
+def test_every_lobe_a_point_has_reaches_the_ply(datasets, tmp_path, method):
+    """three_lights: the scene-fit methods predict a lobe per light a point sees, three or more
+    (global found a fourth, spurious light at 64 px), and the PLY has a slot for each."""
+    ds = datasets["three_lights"]
+    model, ply_path = tmp_path / "m.lt", tmp_path / "m.ply"
+    lumitree("reconstruct", ds, "-o", model, "--method", method)
+    lumitree("export", model, "-o", ply_path)
+    info = json.loads(lumitree("info", model).stdout)
+    ply = read_lumitree_ply(str(ply_path))
+    counts = ply.columns["lobe_count"].astype(int)
+    values, freq = np.unique(counts, return_counts=True)
+    assert {str(v): int(f) for v, f in zip(values, freq)} == info["lobes_per_leaf_histogram"]
+    assert ply.lobe_slots() == max(2, counts.max())
+    if method in method_names("scene_fit"):
+        # Measured: 14316 (auto) and 18516 (global) of 21237 points have three or more.
+        assert (counts >= 3).sum() > 5000, np.bincount(counts)

@@ -125,6 +125,40 @@ TEST_F(GlobalAppearanceTest, ASizedLightGivesAFlatToppedHighlight) {
   EXPECT_EQ(column("lobe1_flat_top"), 0.0f);  // an absent lobe
 }
 
+// Eight lights around one leaf, each seen: the PLY has a slot per lobe, not the two slots a model
+// with fewer lobes gets, and every slot holds its light's mirror direction.
+TEST(GlobalAppearancePly, HasASlotForEveryLobeOfTheFullestLeaf) {
+  std::vector<SceneLight> lights(GlobalAppearance::kMaxLights);
+  for (size_t k = 0; k < lights.size(); ++k) {
+    const double az = 2.0 * M_PI * k / lights.size();
+    lights[k].position_m = Eigen::Vector3f(3.0f * std::cos(az), 3.0f * std::sin(az), 4.0f);
+  }
+  SceneMaterial m;
+  m.specular_rgb = Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+  m.exponent = 50.0f;
+  GlobalAppearance a(Method::kGlobal, lights, {m}, false);
+  a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 0xFF, {});  // sees all eight
+  a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 0x01, {});  // sees one
+  const std::vector<Eigen::Vector3f> position(2, Eigen::Vector3f::Zero());
+  a.AttachPositions(position);
+  const std::vector<std::string> names = a.PlyFloatNames();
+  EXPECT_NE(std::find(names.begin(), names.end(), "lobe7_exponent"), names.end());
+  EXPECT_EQ(std::find(names.begin(), names.end(), "lobe8_exponent"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "lobe7_flat_top"), names.end());
+  std::vector<float> row(names.size());
+  a.PlyFloats(0, row.data());
+  EXPECT_EQ(row[0], 8.0f);  // lobe_count
+  for (size_t k = 0; k < lights.size(); ++k) {
+    const Eigen::Vector3f l = lights[k].position_m.normalized();
+    const Eigen::Vector3f mirror(-l.x(), -l.y(), l.z());
+    const Eigen::Vector3f dir(row[1 + 7 * k], row[2 + 7 * k], row[3 + 7 * k]);
+    EXPECT_TRUE(dir.isApprox(mirror, 1e-5f)) << k;
+  }
+  a.PlyFloats(1, row.data());
+  EXPECT_EQ(row[0], 1.0f);
+  EXPECT_EQ(row[1 + 7 * 7 + 3], 0.0f);  // an absent lobe has no colour
+}
+
 TEST(OctahedralNormals, RoundTripWithinATenthOfAMilliradian) {
   double worst = 0.0;
   for (int i = 0; i < 2000; ++i) {
