@@ -5,6 +5,8 @@
 // depend on the light's distance (so near and far rays count alike), and it has no acos.
 #pragma once
 
+#include <ceres/autodiff_cost_function.h>
+
 #include <Eigen/Core>
 #include <cmath>
 
@@ -19,6 +21,13 @@ inline constexpr double kMinLightDistanceSq = 1e-18;
 
 // Point light at x (3 parameters, metres, world).
 struct PointLightRayCost {
+  // Residuals 3; parameters: the light's position (3).
+  static ceres::CostFunction* Create(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& dir,
+                                     double weight) {
+    return new ceres::AutoDiffCostFunction<PointLightRayCost, 3, 3>(
+        new PointLightRayCost(origin_m, dir, weight));
+  }
+
   PointLightRayCost(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& dir,
                     double weight = 1.0)
       : origin_m(origin_m), dir(dir), weight(weight) {}
@@ -44,6 +53,12 @@ struct PointLightRayCost {
 // Directional light: unit direction towards it, d (3 parameters on the unit sphere; the solver
 // keeps them there with a SphereManifold).
 struct DirectionalLightRayCost {
+  // Residuals 3; parameters: the direction towards the light (3).
+  static ceres::CostFunction* Create(const Eigen::Vector3d& dir, double weight) {
+    return new ceres::AutoDiffCostFunction<DirectionalLightRayCost, 3, 3>(
+        new DirectionalLightRayCost(dir, weight));
+  }
+
   explicit DirectionalLightRayCost(const Eigen::Vector3d& dir, double weight = 1.0)
       : dir(dir), weight(weight) {}
 

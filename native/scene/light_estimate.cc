@@ -77,12 +77,10 @@ void Refine(std::span<const LightRay> rays, const std::vector<size_t>& inliers, 
   const Eigen::Vector3d& start = point ? light->position_m : light->direction;
   for (int k = 0; k < 3; ++k) x[k] = start[k];
   for (size_t i : inliers) {
+    const double weight = 1.0 / rays[i].sigma_rad;
     ceres::CostFunction* cost =
-        point ? static_cast<ceres::CostFunction*>(
-                    new ceres::AutoDiffCostFunction<PointLightRayCost, 3, 3>(new PointLightRayCost(
-                        rays[i].origin_m, rays[i].dir, 1.0 / rays[i].sigma_rad)))
-              : new ceres::AutoDiffCostFunction<DirectionalLightRayCost, 3, 3>(
-                    new DirectionalLightRayCost(rays[i].dir, 1.0 / rays[i].sigma_rad));
+        point ? PointLightRayCost::Create(rays[i].origin_m, rays[i].dir, weight)
+              : DirectionalLightRayCost::Create(rays[i].dir, weight);
     // Residuals in units of the ray's sigma (the chord is the angle, for small angles).
     problem.AddResidualBlock(cost, new ceres::CauchyLoss(loss_sigmas), x);
   }

@@ -38,14 +38,12 @@ LightParameters StartingPoint(const SceneLight& start, double distance_m) {
 }
 
 // One residual block per picked sample of material m's leaves that see the light; returns the
-// number of samples. `lobe` (log n, then the colour) is the material's own parameter block.
+// number of samples. `lobe` is the material's own parameters.
 size_t AddMaterialSamples(const LightField& lf, const MaterialFitInput& in, size_t light,
                           const RefineMaterial& material, const LightRefineOptions& o,
-                          LightParameters* p, std::array<double, 4>* lobe,
-                          ceres::Problem* problem) {
+                          LightParameters* p, SpecularParameters* lobe, ceres::Problem* problem) {
   const SceneMaterial& mat = material.material;
-  *lobe = {std::log(std::max(1.0f, mat.exponent)), mat.specular_rgb[0], mat.specular_rgb[1],
-           mat.specular_rgb[2]};
+  *lobe = SpecularParameters::From(mat);
   std::vector<size_t> lit;
   for (size_t i : material.leaves) {
     if (in.visible_lights[i] & (1u << light)) lit.push_back(i);
@@ -54,14 +52,14 @@ size_t AddMaterialSamples(const LightField& lf, const MaterialFitInput& in, size
   const LightType type = in.lights[light].type;
   for (const MaterialSample& s : picks) {
     problem->AddResidualBlock(
-        new ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3>(new LightSampleCost(
+        LightSampleCost::Create(
             mat.shape, type, in.position_m[s.leaf].cast<double>(), in.normal[s.leaf].cast<double>(),
             LitDirections(in, s.leaf, static_cast<int>(light)),
             s.sample->dir_to_camera.cast<double>(), in.background_rgb[s.leaf].cast<double>(),
-            s.sample->rgb.cast<double>())),
-        new ceres::HuberLoss(kSpecularHuberScale), p->x, p->size, &(*lobe)[0], &(*lobe)[1]);
+            s.sample->rgb.cast<double>()),
+        new ceres::HuberLoss(kSpecularHuberScale), p->x, p->size, lobe->log_exponent, lobe->rgb);
   }
-  if (!picks.empty()) BoundSpecularLobe(problem, &(*lobe)[0], &(*lobe)[1]);
+  if (!picks.empty()) BoundSpecularLobe(problem, lobe);
   return picks.size();
 }
 
@@ -83,12 +81,10 @@ void BoundLight(bool point, double distance_m, const LightRefineOptions& o, Ligh
   problem->SetParameterLowerBound(p->size, 0, 0.0);
 }
 
-bool AllFinite(const LightParameters& p, const std::vector<std::array<double, 4>>& lobes) {
+bool AllFinite(const LightParameters& p, const std::vector<SpecularParameters>& lobes) {
   bool finite = std::isfinite(p.x[0]) && std::isfinite(p.x[1]) && std::isfinite(p.x[2]) &&
                 std::isfinite(p.size[0]);
-  for (const auto& l : lobes) {
-    for (double v : l) finite = finite && std::isfinite(v);
-  }
+  for (const SpecularParameters& l : lobes) finite = finite && l.AllFinite();
   return finite;
 }
 
@@ -104,7 +100,7 @@ LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, 
   const bool point = start.type == LightType::kPoint;
   const double distance_m = point ? (start.position_m.cast<double>() - scene.center()).norm() : 0.0;
   LightParameters p = StartingPoint(start, distance_m);
-  std::vector<std::array<double, 4>> lobe(materials.size());  // per material: log n, colour
+  std::vector<SpecularParameters> lobe(materials.size());  // per material
   ceres::Problem problem;
   for (size_t m = 0; m < materials.size(); ++m)
     out.samples += AddMaterialSamples(lf, in, light, materials[m], o, &p, &lobe[m], &problem);
@@ -125,10 +121,7 @@ LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, 
     out.light.direction = Eigen::Vector3d(p.x[0], p.x[1], p.x[2]).normalized().cast<float>();
     out.light.angular_radius_rad = static_cast<float>(p.size[0]);
   }
-  for (size_t m = 0; m < materials.size(); ++m) {
-    out.materials[m].exponent = static_cast<float>(std::exp(lobe[m][0]));
-    out.materials[m].specular_rgb = Eigen::Vector3f(lobe[m][1], lobe[m][2], lobe[m][3]);
-  }
+  for (size_t m = 0; m < materials.size(); ++m) lobe[m].WriteTo(&out.materials[m]);
   return out;
 }
 

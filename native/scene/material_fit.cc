@@ -23,12 +23,12 @@ double Median(std::vector<double> v) {
 
 }  // namespace
 
-void BoundSpecularLobe(ceres::Problem* problem, double* log_exponent, double* specular_rgb) {
-  problem->SetParameterLowerBound(log_exponent, 0, std::log(kMinExponent));
-  problem->SetParameterUpperBound(log_exponent, 0, std::log(kMaxMaterialExponent));
+void BoundSpecularLobe(ceres::Problem* problem, SpecularParameters* lobe) {
+  problem->SetParameterLowerBound(lobe->log_exponent, 0, std::log(kMinExponent));
+  problem->SetParameterUpperBound(lobe->log_exponent, 0, std::log(kMaxMaterialExponent));
   for (int c = 0; c < 3; ++c) {
-    problem->SetParameterLowerBound(specular_rgb, c, 0.0);
-    problem->SetParameterUpperBound(specular_rgb, c, kMaxSpecularRgb);
+    problem->SetParameterLowerBound(lobe->rgb, c, 0.0);
+    problem->SetParameterUpperBound(lobe->rgb, c, kMaxSpecularRgb);
   }
 }
 
@@ -71,9 +71,9 @@ namespace {
 
 // The starting lobe: the medians of the per-point lobes' log exponents and colours over the
 // material's leaves; nothing with fewer than min_lobe_leaves leaves that have a lobe.
-std::optional<std::array<double, 4>> StartingLobe(const MaterialFitInput& in,
-                                                  std::span<const size_t> leaves,
-                                                  const MaterialFitOptions& o) {
+std::optional<SpecularParameters> StartingLobe(const MaterialFitInput& in,
+                                               std::span<const size_t> leaves,
+                                               const MaterialFitOptions& o) {
   std::vector<double> exponents, colours[3];
   size_t lobe_leaves = 0;
   for (size_t i : leaves) {
@@ -87,13 +87,13 @@ std::optional<std::array<double, 4>> StartingLobe(const MaterialFitInput& in,
   if (lobe_leaves < o.min_lobe_leaves) return std::nullopt;  // no evidence of a highlight
   double log_n = Median(exponents);
   if (o.shape == LobeShape::kBlinnPhong) log_n += std::log(4.0);  // Blinn's n ~ 4 x Phong's
-  return std::array<double, 4>{log_n, Median(colours[0]), Median(colours[1]), Median(colours[2])};
+  return SpecularParameters{{log_n}, {Median(colours[0]), Median(colours[1]), Median(colours[2])}};
 }
 
 // One residual block per picked sample; returns the cost of the same samples without a lobe,
 // under the same loss, which a fitted lobe must beat by kMinGain.
 double AddSampleResiduals(const MaterialFitInput& in, std::span<const MaterialSample> picks,
-                          LobeShape shape, double* log_n, double* ks, ceres::Problem* problem) {
+                          LobeShape shape, SpecularParameters* lobe, ceres::Problem* problem) {
   double cost_without = 0.0;
   ceres::HuberLoss without_loss(kSpecularHuberScale);
   const double no_colour[3] = {0.0, 0.0, 0.0};
@@ -106,10 +106,10 @@ double AddSampleResiduals(const MaterialFitInput& in, std::span<const MaterialSa
     without_loss.Evaluate(without.squaredNorm(), rho);
     cost_without += 0.5 * rho[0];
     problem->AddResidualBlock(
-        new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(new SpecularSampleCost(
-            shape, in.normal[p.leaf].cast<double>(), LitDirections(in, p.leaf),
-            p.sample->dir_to_camera.cast<double>(), bg, obs)),
-        new ceres::HuberLoss(kSpecularHuberScale), log_n, ks);
+        SpecularSampleCost::Create(shape, in.normal[p.leaf].cast<double>(),
+                                   LitDirections(in, p.leaf),
+                                   p.sample->dir_to_camera.cast<double>(), bg, obs),
+        new ceres::HuberLoss(kSpecularHuberScale), lobe->log_exponent, lobe->rgb);
   }
   return cost_without;
 }
@@ -124,28 +124,26 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
   out.material.diffuse_rgb = mean_rgb;
   const auto start = StartingLobe(in, leaves, o);
   if (!start) return out;
-  double log_n = (*start)[0];
-  double ks[3] = {(*start)[1], (*start)[2], (*start)[3]};
+  SpecularParameters lobe = *start;
   const std::vector<MaterialSample> picks = PickMaterialSamples(lf, in, leaves, o.max_samples);
   if (picks.empty()) return out;
   ceres::Problem problem;
-  const double cost_without = AddSampleResiduals(in, picks, o.shape, &log_n, ks, &problem);
-  BoundSpecularLobe(&problem, &log_n, ks);
-  log_n = std::clamp(log_n, std::log(kMinExponent), std::log(kMaxMaterialExponent));
+  const double cost_without = AddSampleResiduals(in, picks, o.shape, &lobe, &problem);
+  BoundSpecularLobe(&problem, &lobe);
+  lobe.log_exponent[0] =
+      std::clamp(lobe.log_exponent[0], std::log(kMinExponent), std::log(kMaxMaterialExponent));
   ceres::Solver::Summary summary;
   ceres::Solve(o.solver.ToCeres(), &problem, &summary);
   out.samples = picks.size();
   out.cost_before = cost_without;
   out.cost_after = summary.final_cost;
-  const bool finite = std::isfinite(log_n) && std::isfinite(ks[0]) && std::isfinite(ks[1]) &&
-                      std::isfinite(ks[2]) && std::isfinite(summary.final_cost);
+  const bool finite = lobe.AllFinite() && std::isfinite(summary.final_cost);
   if (!finite || !summary.IsSolutionUsable() ||
       summary.final_cost > (1.0 - kMinGain) * cost_without) {
     return out;  // stays diffuse
   }
   out.fitted = true;
-  out.material.exponent = static_cast<float>(std::exp(log_n));
-  out.material.specular_rgb = Eigen::Vector3f(ks[0], ks[1], ks[2]);
+  lobe.WriteTo(&out.material);
   return out;
 }
 

@@ -37,7 +37,7 @@ inline constexpr double kSpecularHuberScale = 0.05;
 
 // The bounds of a specular lobe's parameters, in the material fit and the light refinement:
 // log n in [0, ln 10^4], each colour channel in [0, 100]. Both blocks must be in the problem.
-void BoundSpecularLobe(ceres::Problem* problem, double* log_exponent, double* specular_rgb);
+void BoundSpecularLobe(ceres::Problem* problem, SpecularParameters* lobe);
 
 struct MaterialFitInput {
   std::span<const Eigen::Vector3f> position_m, normal, background_rgb;

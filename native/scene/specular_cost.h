@@ -10,16 +10,39 @@
 // adds one light's position or direction and its size.
 #pragma once
 
+#include <ceres/autodiff_cost_function.h>
+
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "appearance/global_appearance.h"
 #include "appearance/specular_lobe.h"
 
 namespace lumitree {
+
+// A material's specular lobe as solver parameters, two blocks side by side: the exponent's
+// logarithm (1) and the colour (3).
+struct SpecularParameters {
+  double log_exponent[1] = {0.0};
+  double rgb[3] = {0.0, 0.0, 0.0};
+
+  static SpecularParameters From(const SceneMaterial& m) {
+    return {{std::log(std::max(1.0f, m.exponent))},
+            {m.specular_rgb[0], m.specular_rgb[1], m.specular_rgb[2]}};
+  }
+  void WriteTo(SceneMaterial* m) const {
+    m->exponent = static_cast<float>(std::exp(log_exponent[0]));
+    m->specular_rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]);
+  }
+  bool AllFinite() const {
+    return std::isfinite(log_exponent[0]) && std::isfinite(rgb[0]) && std::isfinite(rgb[1]) &&
+           std::isfinite(rgb[2]);
+  }
+};
 
 // A light as one leaf sees it: the unit direction to its centre and its angular radius.
 struct LitDirection {
@@ -51,6 +74,16 @@ T FixedLightsFalloff(LobeShape shape, const T* n, const T* v,
 }
 
 struct SpecularSampleCost {
+  // Residuals 3 (r, g, b); parameters: SpecularParameters' log_exponent, rgb.
+  static ceres::CostFunction* Create(LobeShape shape, const Eigen::Vector3d& normal,
+                                     std::vector<LitDirection> lights,
+                                     const Eigen::Vector3d& to_camera,
+                                     const Eigen::Vector3d& background,
+                                     const Eigen::Vector3d& observed) {
+    return new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(
+        new SpecularSampleCost(shape, normal, std::move(lights), to_camera, background, observed));
+  }
+
   SpecularSampleCost(LobeShape shape, const Eigen::Vector3d& normal,
                      std::vector<LitDirection> lights, const Eigen::Vector3d& to_camera,
                      const Eigen::Vector3d& background, const Eigen::Vector3d& observed)
@@ -81,6 +114,19 @@ struct SpecularSampleCost {
 // directional light's direction (any length; a SphereManifold keeps it unit), `size` its radius
 // (metres) or angular radius (radians). The leaf's other lights stay fixed.
 struct LightSampleCost {
+  // Residuals 3 (r, g, b); parameters: the light's position or direction (3) and size (1),
+  // then SpecularParameters' log_exponent, rgb.
+  static ceres::CostFunction* Create(LobeShape shape, LightType type,
+                                     const Eigen::Vector3d& position_m,
+                                     const Eigen::Vector3d& normal,
+                                     std::vector<LitDirection> other_lights,
+                                     const Eigen::Vector3d& to_camera,
+                                     const Eigen::Vector3d& background,
+                                     const Eigen::Vector3d& observed) {
+    return new ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3>(new LightSampleCost(
+        shape, type, position_m, normal, std::move(other_lights), to_camera, background, observed));
+  }
+
   LightSampleCost(LobeShape shape, LightType type, const Eigen::Vector3d& position_m,
                   const Eigen::Vector3d& normal, std::vector<LitDirection> other_lights,
                   const Eigen::Vector3d& to_camera, const Eigen::Vector3d& background,

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <memory>
 #include <numeric>
 #include <random>
 
@@ -71,11 +72,11 @@ TEST(LightSampleCost, GradientChecks) {
                                   : 0.02;
           if (SpecularFalloff(shape, n.data(), l.data(), v.data(), exponent, beta) < 1e-6) continue;
           for (const auto& others : {std::vector<LitDirection>{}, other}) {
-            ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3> cost(
-                new LightSampleCost(shape, type, p, n, others, v, Eigen::Vector3d(0.1, 0.1, 0.1),
-                                    Eigen::Vector3d(0.4, 0.3, 0.2)));
+            const std::unique_ptr<ceres::CostFunction> cost(LightSampleCost::Create(
+                shape, type, p, n, others, v, Eigen::Vector3d(0.1, 0.1, 0.1),
+                Eigen::Vector3d(0.4, 0.3, 0.2)));
             const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
-            ceres::GradientChecker checker(&cost, no_manifolds, nd);
+            ceres::GradientChecker checker(cost.get(), no_manifolds, nd);
             double size = type == LightType::kPoint ? 0.1 : 0.02;  // beta 1.1 deg
             double log_n = std::log(exponent), ks[3] = {0.5, 0.4, 0.3};
             double* params[] = {light, &size, &log_n, ks};
@@ -98,18 +99,18 @@ TEST(LightSampleCost, GradientChecks) {
     const Eigen::Vector3d v =
         Eigen::Vector3d(-std::cos(4.0 * M_PI / 180), 0.01, std::sin(4.0 * M_PI / 180)).normalized();
     for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
-      ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3> cost(
-          new LightSampleCost(shape, LightType::kPoint, Eigen::Vector3d::Zero(), nz, {}, v,
-                              Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
+      const std::unique_ptr<ceres::CostFunction> cost(
+          LightSampleCost::Create(shape, LightType::kPoint, Eigen::Vector3d::Zero(), nz, {}, v,
+                                  Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
       const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
-      ceres::GradientChecker checker(&cost, no_manifolds, nd);
+      ceres::GradientChecker checker(cost.get(), no_manifolds, nd);
       double size = 0.05, log_n = std::log(200.0), ks[3] = {0.5, 0.4, 0.3};
       double* params[] = {light, &size, &log_n, ks};
       ceres::GradientChecker::ProbeResults results;
       EXPECT_TRUE(checker.Probe(params, 1e-6, &results))
           << "grazing, shape " << int(shape) << ": " << results.error_log;
       double r[3];
-      ASSERT_TRUE(cost.Evaluate(params, r, nullptr));
+      ASSERT_TRUE(cost->Evaluate(params, r, nullptr));
       EXPECT_TRUE(std::isfinite(r[0]) && std::isfinite(r[1]) && std::isfinite(r[2]));
       ++checked;
     }
@@ -127,11 +128,11 @@ TEST(SpecularCost, GradientChecksWithASizedLight) {
   nd.ridders_relative_initial_step_size = 1e-4;
   for (double off_rad : {0.06, 0.1, 0.2}) {  // 0.4 rad: the lobe is 1e-8 (see above)
     const Eigen::Vector3d v = (std::cos(off_rad) * mirror + std::sin(off_rad) * side).normalized();
-    ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3> cost(
-        new SpecularSampleCost(LobeShape::kPhong, n, {{l, 0.05}}, v, Eigen::Vector3d(0.1, 0.1, 0.1),
-                               Eigen::Vector3d(0.4, 0.3, 0.2)));
+    const std::unique_ptr<ceres::CostFunction> cost(
+        SpecularSampleCost::Create(LobeShape::kPhong, n, {{l, 0.05}}, v,
+                                   Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
     const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
-    ceres::GradientChecker checker(&cost, no_manifolds, nd);
+    ceres::GradientChecker checker(cost.get(), no_manifolds, nd);
     double log_n = std::log(300.0), ks[3] = {0.5, 0.4, 0.3};
     double* params[] = {&log_n, ks};
     ceres::GradientChecker::ProbeResults results;

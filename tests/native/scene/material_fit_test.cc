@@ -4,6 +4,7 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <numeric>
 #include <random>
 
@@ -40,11 +41,11 @@ TEST(SpecularCost, GradientChecks) {
          {Eigen::Vector3d(-0.55, -0.1, 0.83), Eigen::Vector3d(-0.2, 0.1, 0.97),
           Eigen::Vector3d(-0.99, 0.0, 0.087)}) {
       for (double exponent : {2.0, 100.0, 1e4}) {
-        ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3> cost(
-            new SpecularSampleCost(shape, n, {{l, 0.0}}, v.normalized(),
-                                   Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
+        const std::unique_ptr<ceres::CostFunction> cost(SpecularSampleCost::Create(
+            shape, n, {{l, 0.0}}, v.normalized(), Eigen::Vector3d(0.1, 0.1, 0.1),
+            Eigen::Vector3d(0.4, 0.3, 0.2)));
         const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
-        ceres::GradientChecker checker(&cost, no_manifolds, nd);
+        ceres::GradientChecker checker(cost.get(), no_manifolds, nd);
         double log_n = std::log(exponent), ks[3] = {0.5, 0.4, 0.3};
         double* params[] = {&log_n, ks};
         ceres::GradientChecker::ProbeResults results;
