@@ -204,6 +204,49 @@ void AddNormalsOptions(CLI::App* c, NormalsCli* r) {
   AddThreads(c, &r->threads);
 }
 
+// Every subcommand's options, and which subcommand the command line chose.
+struct Commands {
+  ReconstructCli rec;
+  RenderCli ren;
+  CompareOptions cmp;
+  ExportOptions exp;
+  InfoOptions info;
+  MethodsOptions mth;
+  NormalsCli nrm;
+  CLI::App *c_rec = nullptr, *c_ren = nullptr, *c_cmp = nullptr, *c_exp = nullptr,
+           *c_info = nullptr, *c_mth = nullptr, *c_nrm = nullptr;
+};
+
+void AddCommands(CLI::App* app, Commands* c) {
+  c->c_rec = app->add_subcommand("reconstruct", "build a model from a dataset's train views");
+  AddReconstructFitOptions(c->c_rec, &c->rec);
+  AddReconstructSceneOptions(c->c_rec, &c->rec);
+  c->c_ren = app->add_subcommand("render", "render dataset cameras from a model");
+  AddRenderOptions(c->c_ren, &c->ren);
+  c->c_cmp = app->add_subcommand("compare", "metrics of rendered views against the ground truth");
+  AddCompareOptions(c->c_cmp, &c->cmp);
+  c->c_exp = app->add_subcommand("export", "write the model's points and parameters as PLY");
+  AddExportOptions(c->c_exp, &c->exp);
+  c->c_info = app->add_subcommand("info", "print a JSON summary of a model");
+  AddInfoOptions(c->c_info, &c->info);
+  c->c_mth = app->add_subcommand("methods", "list the reconstruction methods and what each can do");
+  AddMethodsOptions(c->c_mth, &c->mth);
+  c->c_nrm = app->add_subcommand(
+      "normals", "estimate leaf normals and check them against the dataset's Normal pass (JSON)");
+  AddNormalsOptions(c->c_nrm, &c->nrm);
+}
+
+Status RunChosen(Commands& c, bool quiet) {
+  c.nrm.options.threads = c.nrm.threads;
+  return *c.c_rec    ? RunReconstructCli(c.rec, quiet)
+         : *c.c_ren  ? RunRenderCli(c.ren)
+         : *c.c_cmp  ? RunCompare(c.cmp)
+         : *c.c_exp  ? RunExport(c.exp)
+         : *c.c_info ? RunInfo(c.info)
+         : *c.c_mth  ? RunMethods(c.mth)
+                     : RunNormals(c.nrm.options);
+}
+
 int Run(int argc, char** argv) {
   TuneAllocatorForLargeBuffers();
   CLI::App app{
@@ -220,30 +263,8 @@ int Run(int argc, char** argv) {
   });
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no progress output on stderr");
-  ReconstructCli rec;
-  auto* c_rec = app.add_subcommand("reconstruct", "build a model from a dataset's train views");
-  AddReconstructFitOptions(c_rec, &rec);
-  AddReconstructSceneOptions(c_rec, &rec);
-  RenderCli ren;
-  auto* c_ren = app.add_subcommand("render", "render dataset cameras from a model");
-  AddRenderOptions(c_ren, &ren);
-  CompareOptions cmp;
-  auto* c_cmp = app.add_subcommand("compare", "metrics of rendered views against the ground truth");
-  AddCompareOptions(c_cmp, &cmp);
-  ExportOptions exp;
-  auto* c_exp = app.add_subcommand("export", "write the model's points and parameters as PLY");
-  AddExportOptions(c_exp, &exp);
-  InfoOptions info;
-  auto* c_info = app.add_subcommand("info", "print a JSON summary of a model");
-  AddInfoOptions(c_info, &info);
-  MethodsOptions mth;
-  auto* c_mth =
-      app.add_subcommand("methods", "list the reconstruction methods and what each can do");
-  AddMethodsOptions(c_mth, &mth);
-  NormalsCli nrm;
-  auto* c_nrm = app.add_subcommand(
-      "normals", "estimate leaf normals and check them against the dataset's Normal pass (JSON)");
-  AddNormalsOptions(c_nrm, &nrm);
+  Commands commands;
+  AddCommands(&app, &commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -251,15 +272,7 @@ int Run(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   Progress::SetEnabled(!quiet);
-  nrm.options.threads = nrm.threads;
-  const Status status = *c_rec    ? RunReconstructCli(rec, quiet)
-                        : *c_ren  ? RunRenderCli(ren)
-                        : *c_cmp  ? RunCompare(cmp)
-                        : *c_exp  ? RunExport(exp)
-                        : *c_info ? RunInfo(info)
-                        : *c_mth  ? RunMethods(mth)
-                                  : RunNormals(nrm.options);
-  if (!status.ok()) {
+  if (const Status status = RunChosen(commands, quiet); !status.ok()) {
     std::fprintf(stderr, "lumitree: error: %s\n", status.message().c_str());
     return 1;
   }

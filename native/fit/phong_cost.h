@@ -118,64 +118,82 @@ struct LeafResiduals {
   //   df/dc = n f / c,  df/ds = n f ln c;   f = 0 (and every derivative 0) where c <= kMinLobeCos.
   bool Evaluate(const double* x, double* residual, double* jacobian, int row_stride,
                 int column_stride) const {
-    struct Lobe {
-      Eigen::Vector3d u;
-      double inv_norm, a, b, n;
-    };
-    std::array<Lobe, kLobes> lobe;
-    for (int k = 0; k < kLobes; ++k) {
-      const double* p = x + 3 + 6 * k;
-      const Eigen::Vector3d v = frames[k].e3 + p[0] * frames[k].e1 + p[1] * frames[k].e2;
-      lobe[k].inv_norm = 1.0 / v.norm();
-      lobe[k].u = v * lobe[k].inv_norm;
-      lobe[k].a = p[0];
-      lobe[k].b = p[1];
-      lobe[k].n = std::exp(p[2]);
-    }
+    const std::array<LobeGeometry, kLobes> lobe = Geometry(x);
     auto J = [&](int row, int p) -> double& {
       return jacobian[row * row_stride + p * column_stride];
     };
     for (size_t i = 0; i < observations->size(); ++i) {
       const PhongObservation& o = (*observations)[i];
       const double s = o.sqrt_weight * (irls_weight ? std::sqrt((*irls_weight)[i]) : 1.0);
-      // Per lobe: falloff f and its derivatives in (a, b, s).
-      std::array<double, kLobes> f, df_da, df_db, df_ds;
-      for (int k = 0; k < kLobes; ++k) {
-        const Lobe& l = lobe[k];
-        const double c = l.u.dot(o.dir);
-        if (c <= kMinLobeCos) {
-          f[k] = df_da[k] = df_db[k] = df_ds[k] = 0.0;
-          continue;
-        }
-        const double log_c = std::log(c);
-        f[k] = std::exp(l.n * log_c);
-        const double df_dc = l.n * f[k] / c;
-        df_da[k] = df_dc * (o.dir.dot(frames[k].e1) - c * l.a * l.inv_norm) * l.inv_norm;
-        df_db[k] = df_dc * (o.dir.dot(frames[k].e2) - c * l.b * l.inv_norm) * l.inv_norm;
-        df_ds[k] = l.n * f[k] * log_c;
-      }
+      const Falloffs f = FalloffsAt(lobe, o.dir);
       for (int ch = 0; ch < 3; ++ch) {
         const int row = 3 * static_cast<int>(i) + ch;
-        double model = x[ch];
-        for (int k = 0; k < kLobes; ++k) model += x[3 + 6 * k + 3 + ch] * f[k];
+        double model = x[LeafLayout::kBackground + ch];
+        for (int k = 0; k < kLobes; ++k)
+          model += x[LeafLayout::Lobe(k) + LeafLayout::kRgb + ch] * f.f[k];
         double r = model - o.rgb[ch];
         // A clipped observation on its inactive side: residual and derivatives 0.
         const bool active = !(o.clipped && r > 0.0);
         residual[row] = active ? s * r : 0.0;
         if (!jacobian) continue;
         const double g = active ? s : 0.0;
-        for (int p = 0; p < 3; ++p) J(row, p) = p == ch ? g : 0.0;
+        for (int p = 0; p < 3; ++p) J(row, LeafLayout::kBackground + p) = p == ch ? g : 0.0;
         for (int k = 0; k < kLobes; ++k) {
-          const int base = 3 + 6 * k;
-          const double colour = x[base + 3 + ch];
-          J(row, base + 0) = g * colour * df_da[k];
-          J(row, base + 1) = g * colour * df_db[k];
-          J(row, base + 2) = g * colour * df_ds[k];
-          for (int q = 0; q < 3; ++q) J(row, base + 3 + q) = q == ch ? g * f[k] : 0.0;
+          const int base = LeafLayout::Lobe(k);
+          const double colour = x[base + LeafLayout::kRgb + ch];
+          J(row, base + LeafLayout::kTangent) = g * colour * f.df_da[k];
+          J(row, base + LeafLayout::kTangent + 1) = g * colour * f.df_db[k];
+          J(row, base + LeafLayout::kLogExponent) = g * colour * f.df_ds[k];
+          for (int q = 0; q < 3; ++q)
+            J(row, base + LeafLayout::kRgb + q) = q == ch ? g * f.f[k] : 0.0;
         }
       }
     }
     return true;
+  }
+
+  // What Evaluate needs of lobe k once per call, not per observation.
+  struct LobeGeometry {
+    Eigen::Vector3d u;  // unit centre direction
+    double inv_norm, a, b, n;
+  };
+  std::array<LobeGeometry, kLobes> Geometry(const double* x) const {
+    std::array<LobeGeometry, kLobes> lobe;
+    for (int k = 0; k < kLobes; ++k) {
+      const double* p = x + LeafLayout::Lobe(k);
+      const double a = p[LeafLayout::kTangent], b = p[LeafLayout::kTangent + 1];
+      const Eigen::Vector3d v = frames[k].e3 + a * frames[k].e1 + b * frames[k].e2;
+      lobe[k].inv_norm = 1.0 / v.norm();
+      lobe[k].u = v * lobe[k].inv_norm;
+      lobe[k].a = a;
+      lobe[k].b = b;
+      lobe[k].n = std::exp(p[LeafLayout::kLogExponent]);
+    }
+    return lobe;
+  }
+
+  // Per lobe, the falloff f towards `dir` and its derivatives in (a, b, s).
+  struct Falloffs {
+    std::array<double, kLobes> f, df_da, df_db, df_ds;
+  };
+  Falloffs FalloffsAt(const std::array<LobeGeometry, kLobes>& lobe,
+                      const Eigen::Vector3d& dir) const {
+    Falloffs out;
+    for (int k = 0; k < kLobes; ++k) {
+      const LobeGeometry& l = lobe[k];
+      const double c = l.u.dot(dir);
+      if (c <= kMinLobeCos) {
+        out.f[k] = out.df_da[k] = out.df_db[k] = out.df_ds[k] = 0.0;
+        continue;
+      }
+      const double log_c = std::log(c);
+      out.f[k] = std::exp(l.n * log_c);
+      const double df_dc = l.n * out.f[k] / c;
+      out.df_da[k] = df_dc * (dir.dot(frames[k].e1) - c * l.a * l.inv_norm) * l.inv_norm;
+      out.df_db[k] = df_dc * (dir.dot(frames[k].e2) - c * l.b * l.inv_norm) * l.inv_norm;
+      out.df_ds[k] = l.n * out.f[k] * log_c;
+    }
+    return out;
   }
 
   template <typename T>
@@ -186,9 +204,9 @@ struct LeafResiduals {
     std::array<T, kLobes> exponent;
     const T* colour[kLobes];
     for (int k = 0; k < kLobes; ++k) {
-      centre[k] = LobeCentre(frames[k], x + 3 + 6 * k);
-      exponent[k] = exp(x[3 + 6 * k + 2]);
-      colour[k] = x + 3 + 6 * k + 3;
+      centre[k] = LobeCentre(frames[k], x + LeafLayout::Lobe(k) + LeafLayout::kTangent);
+      exponent[k] = exp(x[LeafLayout::Lobe(k) + LeafLayout::kLogExponent]);
+      colour[k] = x + LeafLayout::Lobe(k) + LeafLayout::kRgb;
     }
     for (size_t i = 0; i < observations->size(); ++i) {
       const PhongObservation& o = (*observations)[i];
