@@ -4,6 +4,8 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "util/check.h"
+
 namespace lumitree {
 
 GlobalAppearance::GlobalAppearance(Method method, std::vector<SceneLight> lights,
@@ -14,6 +16,9 @@ GlobalAppearance::GlobalAppearance(Method method, std::vector<SceneLight> lights
 
 void GlobalAppearance::AddLeaf(const Eigen::Vector3f& normal, uint16_t material,
                                uint8_t visible_lights, const std::vector<PhongLobe>& lobes) {
+  // What the reader checks of a model file (ReadLeafData), so that no writer makes one it refuses.
+  LUMITREE_CHECK(material == kNoMaterial || material < materials_.size());
+  LUMITREE_CHECK(lights_.size() >= 8 || (visible_lights >> lights_.size()) == 0);
   if (has_leaf_data()) {
     normal_.push_back(EncodeOctahedral(normal));
     material_.push_back(material);

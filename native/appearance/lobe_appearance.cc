@@ -2,9 +2,13 @@
 
 #include <cmath>
 
+#include "util/check.h"
+
 namespace lumitree {
 
 void LobeAppearance::AddLeaf(const std::vector<PhongLobe>& lobes) {
+  // Stored as a u8 count, which the reader refuses above kMaxLobes.
+  LUMITREE_CHECK(lobes.size() <= static_cast<size_t>(kMaxLobes));
   lobes_.insert(lobes_.end(), lobes.begin(), lobes.end());
   offset_.push_back(static_cast<uint32_t>(lobes_.size()));
   max_lobes_ = std::max(max_lobes_, lobes.size());
@@ -70,7 +74,8 @@ std::vector<std::string> LobeAppearance::PlyLobeColumnNames(size_t slots) {
 }
 
 void LobeAppearance::WritePlyLobes(std::span<const PhongLobe> lobes, size_t slots, float* out) {
-  const size_t n = std::min(lobes.size(), slots);  // callers size `slots` to hold every lobe
+  LUMITREE_CHECK(lobes.size() <= slots);  // callers size `slots` to hold every lobe
+  const size_t n = lobes.size();
   out[0] = static_cast<float>(n);
   for (size_t k = 0; k < slots; ++k) {
     float* o = out + 1 + 7 * k;

@@ -11,6 +11,7 @@
 #include "appearance/appearance.h"
 #include "appearance/background.h"
 #include "appearance/surfels.h"
+#include "util/check.h"
 
 namespace lumitree {
 
@@ -29,6 +30,7 @@ struct Model {
   size_t leaf_count() const { return position_m.size(); }
   // At the leaf's position.
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3d& dir_to_camera_in_world) const {
+    LUMITREE_DCHECK(leaf < leaf_count());
     return appearance->Radiance(leaf, background_rgb[leaf], dir_to_camera_in_world);
   }
   // At tangent offset `uv_m` on the leaf's surfel: the appearance plus the surfel's colour term.

@@ -7,6 +7,7 @@
 
 #include "lightfield/direction_quadtree.h"
 #include "util/atomic_file.h"
+#include "util/check.h"
 #include "util/checksum.h"
 
 namespace lumitree {
@@ -41,11 +42,11 @@ size_t ModelFileBytes(const Model& m) {
 }
 
 Result<std::string> EncodeModel(const std::filesystem::path& path, const Model& model) {
-  if (model.surfels.size() != model.leaf_count()) {
-    return Status::Error(path.string() +
-                         ": internal error: " + std::to_string(model.surfels.size()) +
-                         " surfels for " + std::to_string(model.leaf_count()) + " leaves");
-  }
+  // Every per-leaf array the payload writes is indexed by the same leaves.
+  LUMITREE_CHECK(model.surfels.size() == model.leaf_count());
+  LUMITREE_CHECK(model.background_rgb.size() == model.leaf_count());
+  LUMITREE_CHECK(model.appearance != nullptr && model.appearance->method() == model.method);
+  (void)path;
   const std::string payload = Payload(model);
   ByteWriter w;
   w.PutBytes(kMagic, sizeof(kMagic));

@@ -3,6 +3,7 @@
 #include "appearance/raw_appearance.h"
 #include "fit/leaf_fitter.h"
 #include "lightfield/leaf_normals.h"
+#include "util/check.h"
 #include "util/parallel.h"
 #include "util/progress.h"
 
@@ -102,6 +103,7 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options,
   model.raw_bytes = kModelFixedBytes + leaves * kCommonBytesPerLeaf + model.surfels.PayloadBytes() +
                     RawAppearance::PayloadBytesFor(leaves, elements);
   model.appearance = fitter->Assemble();
+  LUMITREE_CHECK(model.appearance != nullptr);
   model.method = model.appearance->method();
   Report(leaves, counters, report);
   return model;

@@ -13,6 +13,7 @@
 #include "lightfield/leaf_surface.h"
 #include "lightfield/octree.h"
 #include "lightfield/sample.h"
+#include "util/check.h"
 #include "util/status.h"
 
 namespace lumitree {
@@ -48,6 +49,7 @@ struct LightField {
 
   size_t leaf_count() const { return leaf_position_m.size(); }
   std::span<const LightFieldSample> SamplesOf(size_t leaf) const {
+    LUMITREE_DCHECK(leaf + 1 < leaf_offset.size() && leaf_offset[leaf + 1] <= samples.size());
     return {samples.data() + leaf_offset[leaf], samples.data() + leaf_offset[leaf + 1]};
   }
 };

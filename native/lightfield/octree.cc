@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+
+#include "util/check.h"
 
 namespace lumitree {
 namespace {
@@ -80,7 +83,11 @@ Eigen::AlignedBox3d OctreeGrid::CellBox(uint64_t key) const {
 }
 
 Octree::Octree(OctreeGrid grid, std::vector<uint64_t> sorted_unique_keys)
-    : grid_(grid), keys_(std::move(sorted_unique_keys)) {}
+    : grid_(grid), keys_(std::move(sorted_unique_keys)) {
+  // FindKey's binary search and every neighbour walk rely on it.
+  LUMITREE_CHECK(std::adjacent_find(keys_.begin(), keys_.end(), std::greater_equal<>()) ==
+                 keys_.end());
+}
 
 std::optional<size_t> Octree::FindKey(uint64_t key) const {
   auto it = std::lower_bound(keys_.begin(), keys_.end(), key);

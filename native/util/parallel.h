@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <exception>
 #include <thread>
 #include <vector>
 
@@ -16,7 +17,9 @@ inline int ResolveThreads(int requested) {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
-// Calls fn(begin, end, worker) on [0, n) split into `threads` contiguous ranges.
+// Calls fn(begin, end, worker) on [0, n) split into `threads` contiguous ranges. An exception
+// thrown by a worker (bad_alloc, a failed check) is rethrown here once every worker has ended,
+// the first worker's first, instead of ending the process in std::terminate.
 template <typename Fn>
 void ParallelRanges(size_t n, int threads, Fn&& fn) {
   const size_t workers = std::max<size_t>(1, std::min<size_t>(ResolveThreads(threads), n));
@@ -24,14 +27,24 @@ void ParallelRanges(size_t n, int threads, Fn&& fn) {
     fn(size_t{0}, n, 0);
     return;
   }
+  std::vector<std::exception_ptr> failure(workers);
   std::vector<std::thread> pool;
   pool.reserve(workers);
   for (size_t w = 0; w < workers; ++w) {
     const size_t begin = n * w / workers;
     const size_t end = n * (w + 1) / workers;
-    pool.emplace_back([&fn, begin, end, w] { fn(begin, end, static_cast<int>(w)); });
+    pool.emplace_back([&fn, &failure, begin, end, w] {
+      try {
+        fn(begin, end, static_cast<int>(w));
+      } catch (...) {
+        failure[w] = std::current_exception();
+      }
+    });
   }
   for (auto& t : pool) t.join();
+  for (const std::exception_ptr& e : failure) {
+    if (e) std::rethrow_exception(e);
+  }
 }
 
 // Calls fn(i) for every i in [0, n).
