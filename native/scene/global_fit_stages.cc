@@ -1,0 +1,175 @@
+#include "scene/global_fit_stages.h"
+
+#include <algorithm>
+
+#include "fit/leaf_fitter.h"
+#include "scene/light_rays.h"
+#include "util/parallel.h"
+
+namespace lumitree {
+namespace {
+
+SceneLight ToSceneLight(const EstimatedLight& e) {
+  SceneLight l;
+  l.type = e.type;
+  l.position_m = e.position_m.cast<float>();
+  l.direction = e.direction.cast<float>();
+  return l;
+}
+
+}  // namespace
+
+LeafNormals EstimateNormals(const LightField& lf, const FitOptions& options,
+                            const GlobalFitOptions& g) {
+  NormalOptions no = g.normals;
+  no.threads = options.threads;
+  const bool reuse = no.radius_cells == NormalOptions{}.radius_cells &&
+                     no.min_leaves == NormalOptions{}.min_leaves &&
+                     lf.neighbourhood_normals.normal.size() == lf.leaf_count();
+  return reuse ? lf.neighbourhood_normals : EstimateLeafNormals(lf, no);
+}
+
+Status FitPerPoint(const LightField& lf, const FitOptions& options, FitReport* report,
+                   GlobalFitState* s) {
+  const LeafFitterFactory per_point =
+      s->method == Method::kGlobal ? MakePhongFitter : MakeAutoFitter;
+  auto fitted = FitModel(lf, options, per_point, report, s->normals.normal);
+  if (!fitted.ok()) return fitted.status();
+  s->model = std::move(fitted.value());
+  s->lobes.assign(s->leaves(), {});
+  for (size_t i = 0; i < s->leaves(); ++i) s->lobes[i] = s->model.appearance->PerPointLobes(i);
+  return Status::Ok();
+}
+
+void FindLights(const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr) {
+  const std::vector<LightRay> rays =
+      RaysFromLobes(s->model.position_m, s->normals.normal, s->lobes);
+  for (const auto& p : s->model.position_m) s->box.extend(p.cast<double>());
+  LightEstimateOptions lo = g.lights;
+  lo.max_lights = std::min(lo.max_lights, GlobalAppearance::kMaxLights);
+  const LightEstimate estimate = EstimateLights(rays, s->box, lo);
+  gr->rays = rays.size();
+  gr->lights = estimate.lights;
+  for (const auto& e : estimate.lights) s->lights.push_back(ToSceneLight(e));
+}
+
+void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitState* s) {
+  s->clusters = ClusterMaterials(lf.octree, s->model.background_rgb, g.materials);
+  s->members.assign(s->clusters.mean_rgb.size(), {});
+  for (size_t i = 0; i < s->leaves(); ++i) {
+    if (s->clusters.leaf_material[i] != kNoMaterialIndex)
+      s->members[s->clusters.leaf_material[i]].push_back(i);
+  }
+  s->candidate.assign(s->members.size(), false);
+  s->wanted.assign(s->leaves(), false);
+  for (size_t m = 0; m < s->members.size(); ++m) {
+    size_t with_lobe = 0;
+    for (size_t i : s->members[m]) with_lobe += !s->lobes[i].empty();
+    s->candidate[m] = with_lobe >= g.material_fit.min_lobe_leaves;
+    for (size_t i : s->members[m]) s->wanted[i] = s->candidate[m];
+  }
+}
+
+void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                  GlobalFitState* s) {
+  VisibilityOptions vo = g.visibility;
+  vo.threads = options.threads;
+  s->visible =
+      LightVisibility(lf.octree, s->model.position_m, s->normals.normal, s->lights, vo, s->wanted);
+}
+
+void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                  GlobalFitState* s, const std::function<bool(size_t)>& refit) {
+  const MaterialFitInput in = s->MaterialInput();
+  ParallelFor(s->members.size(), options.threads, [&](size_t m) {
+    if (!refit(m)) return;
+    if (!s->candidate[m]) {
+      s->materials[m].diffuse_rgb = s->clusters.mean_rgb[m];
+      s->materials[m].shape = g.material_fit.shape;
+      return;
+    }
+    s->materials[m] =
+        FitMaterial(lf, in, s->members[m], s->clusters.mean_rgb[m], g.material_fit).material;
+  });
+}
+
+namespace {
+
+// Refines light k with every specular material that sees it, where the sharpest of them could
+// show its disc (scene/light_refine.h); marks the materials it refitted.
+void RefineOneLight(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                    size_t k, GlobalFitState* s, std::vector<bool>* refined, GlobalFitReport* gr) {
+  std::vector<size_t> seeing;
+  float sharpest = 0.0f;
+  for (size_t m = 0; m < s->members.size(); ++m) {
+    if (!s->materials[m].specular()) continue;
+    if (std::any_of(s->members[m].begin(), s->members[m].end(),
+                    [&](size_t i) { return (s->visible[i] >> k) & 1u; })) {
+      seeing.push_back(m);
+      sharpest = std::max(sharpest, s->materials[m].exponent);
+    }
+  }
+  if (sharpest < g.light_refine.min_exponent) return;
+  std::vector<RefineMaterial> refine;
+  for (size_t m : seeing) refine.push_back({s->members[m], s->materials[m]});
+  LightRefineOptions ro = g.light_refine;
+  ro.solver.threads = options.threads;
+  const LightRefineResult r = RefineLight(lf, s->MaterialInput(), k, refine, s->box, ro);
+  if (!r.refined) return;
+  s->lights[k] = r.light;
+  for (size_t j = 0; j < seeing.size(); ++j) {
+    s->materials[seeing[j]] = r.materials[j];
+    (*refined)[seeing[j]] = true;
+  }
+  gr->refinements.push_back({k, seeing, r.samples, r.cost_before, r.cost_after, r.light});
+}
+
+}  // namespace
+
+void RefineLights(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                  GlobalFitState* s, GlobalFitReport* gr) {
+  std::vector<bool> refined(s->members.size(), false);
+  for (size_t k = 0; k < s->lights.size(); ++k) RefineOneLight(lf, options, g, k, s, &refined, gr);
+  if (gr->refinements.empty()) return;
+  TraceShadows(lf, options, g, s);
+  FitMaterials(lf, options, g, s, [&](size_t m) { return s->candidate[m] && !refined[m]; });
+}
+
+void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr) {
+  std::vector<bool> used(s->lights.size(), false);
+  for (size_t i = 0; i < s->leaves(); ++i) {
+    const uint16_t m = s->clusters.leaf_material[i];
+    if (m == kNoMaterialIndex || !s->materials[m].specular()) continue;
+    for (size_t k = 0; k < s->lights.size(); ++k) used[k] = used[k] || ((s->visible[i] >> k) & 1u);
+  }
+  std::vector<SceneLight> kept = KeepLights(s->lights, used, &s->visible);
+  gr->lights_dropped = s->lights.size() - kept.size();
+  s->lights = std::move(kept);
+}
+
+Model PerPointOnly(GlobalFitState* s) {
+  auto a = std::make_unique<GlobalAppearance>(s->method, std::vector<SceneLight>{},
+                                              std::vector<SceneMaterial>{}, true);
+  for (size_t i = 0; i < s->leaves(); ++i)
+    a->AddLeaf(s->normals.normal[i], GlobalAppearance::kNoMaterial, 0, s->lobes[i]);
+  s->model.method = s->method;
+  s->model.appearance = std::move(a);
+  s->model.appearance->AttachPositions(s->model.position_m);
+  return std::move(s->model);
+}
+
+Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr) {
+  for (const auto& m : s->materials) gr->specular_materials += m.specular();
+  auto a = std::make_unique<GlobalAppearance>(s->method, s->lights, s->materials,
+                                              s->method == Method::kAuto);
+  for (size_t i = 0; i < s->leaves(); ++i) {
+    a->AddLeaf(s->normals.normal[i], s->clusters.leaf_material[i], s->visible[i], s->lobes[i]);
+    gr->leaves_with_global_lobes += a->UsesGlobalLobes(i);
+  }
+  s->model.method = s->method;
+  s->model.appearance = std::move(a);
+  s->model.appearance->AttachPositions(s->model.position_m);
+  return std::move(s->model);
+}
+
+}  // namespace lumitree

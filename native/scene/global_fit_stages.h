@@ -1,0 +1,65 @@
+// The stages of FitGlobalModel (scene/global_fit.h), each one function over one GlobalFitState,
+// in the order FitGlobalModel runs them. They are declared here so that each can be tested on
+// its own (tests/native/scene/global_fit_stages_test.cc).
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "scene/global_fit.h"
+
+namespace lumitree {
+
+// What the stages of FitGlobalModel hand on, in the order they fill it (native/README.md,
+// "Stages").
+struct GlobalFitState {
+  Method method = Method::kGlobal;
+  Model model;                                // the per-point model; then the global one
+  LeafNormals normals;                        // per leaf, world frame
+  std::vector<std::vector<PhongLobe>> lobes;  // per leaf, the per-point fit's lobes
+  Eigen::AlignedBox3d box;                    // the leaves' bounds, metres
+  std::vector<SceneLight> lights;
+  MaterialClusters clusters;
+  std::vector<std::vector<size_t>> members;  // leaves per material
+  std::vector<bool> candidate;               // per material: may be specular
+  std::vector<bool> wanted;                  // per leaf: needs shadow rays
+  std::vector<uint8_t> visible;              // per leaf, a bit per light
+  std::vector<SceneMaterial> materials;
+
+  size_t leaves() const { return model.leaf_count(); }
+  MaterialFitInput MaterialInput() const {
+    return {model.position_m, normals.normal, model.background_rgb, visible, lobes, lights};
+  }
+};
+
+// The light field's own neighbourhood normals, unless other options were asked for.
+LeafNormals EstimateNormals(const LightField& lf, const FitOptions& options,
+                            const GlobalFitOptions& g);
+// Per-point lobes (phong for global, auto for auto), their quadtrees about the normals when
+// --quadtree-axis normal asks for it.
+Status FitPerPoint(const LightField& lf, const FitOptions& options, FitReport* report,
+                   GlobalFitState* s);
+// Lights from the rays that the per-point lobes reflect (scene/light_estimate.h).
+void FindLights(const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr);
+// Materials by diffuse colour; those where enough leaves had a per-point lobe may be specular
+// (scene/material_fit.h), and only their leaves need shadow rays.
+void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitState* s);
+void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                  GlobalFitState* s);
+// Fits every candidate material for which `refit(m)` holds; a material that cannot be specular
+// keeps its mean diffuse colour.
+void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                  GlobalFitState* s, const std::function<bool(size_t)>& refit);
+// Each light in turn, where the sharpest material that sees it could show its disc
+// (scene/light_refine.h); then shadows again (the lights moved), and every other candidate
+// material again with the refined lights.
+void RefineLights(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                  GlobalFitState* s, GlobalFitReport* gr);
+// A light that no specular material sees explains no highlight: its rays were a chance
+// alignment of stray peaks (Cycles noise). Drops it, and its bit from every leaf.
+void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr);
+// No light: the per-point model stands (global keeps phong's lobes, in a global container).
+Model PerPointOnly(GlobalFitState* s);
+Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr);
+
+}  // namespace lumitree

@@ -1,0 +1,152 @@
+// Each stage of FitGlobalModel on its own, in order, on the synthetic glossy floor: one point
+// light, one Phong material, no occluder (tests/native/lightfield/synthetic_light_field.h). Each
+// stage's output is checked against the floor's truth before the next stage uses it.
+#include "scene/global_fit_stages.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "lightfield/synthetic_light_field.h"
+
+namespace lumitree {
+namespace {
+
+class GlobalFitStages : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    lf_ = floor_.Build();
+    options_.method = Method::kGlobal;
+    options_.progress = false;
+    options_.threads = 1;
+    s_.method = Method::kGlobal;
+    s_.normals = EstimateNormals(lf_, options_, g_);
+  }
+  // The stages up to and including the material fit.
+  void ThroughMaterialFit() {
+    ASSERT_TRUE(FitPerPoint(lf_, options_, nullptr, &s_).ok());
+    FindLights(g_, &s_, &report_);
+    ASSERT_EQ(s_.lights.size(), 1u);
+    GroupMaterials(lf_, g_, &s_);
+    TraceShadows(lf_, options_, g_, &s_);
+    s_.materials.assign(s_.members.size(), SceneMaterial{});
+    FitMaterials(lf_, options_, g_, &s_, [](size_t) { return true; });
+  }
+  double DegreesBetween(const Eigen::Vector3f& a, const Eigen::Vector3d& b) const {
+    return std::acos(std::clamp(a.cast<double>().normalized().dot(b.normalized()), -1.0, 1.0)) *
+           180.0 / M_PI;
+  }
+
+  testing::GlossyFloor floor_;
+  LightField lf_;
+  FitOptions options_;
+  GlobalFitOptions g_;
+  GlobalFitState s_;
+  GlobalFitReport report_;
+};
+
+TEST_F(GlobalFitStages, NormalsAreTheFloors) {
+  ASSERT_EQ(s_.normals.normal.size(), lf_.leaf_count());
+  for (const auto& n : s_.normals.normal) EXPECT_TRUE(n.isApprox(Eigen::Vector3f::UnitZ()));
+}
+
+// Every leaf's highlight is a lobe about its light's mirror direction.
+TEST_F(GlobalFitStages, PerPointLobesPointAtTheMirrorDirections) {
+  ASSERT_TRUE(FitPerPoint(lf_, options_, nullptr, &s_).ok());
+  ASSERT_EQ(s_.lobes.size(), lf_.leaf_count());
+  double worst_deg = 0.0;
+  for (size_t i = 0; i < lf_.leaf_count(); ++i) {
+    ASSERT_EQ(s_.lobes[i].size(), 1u) << i;
+    const Eigen::Vector3d l = (floor_.light_m - lf_.leaf_position_m[i].cast<double>()).normalized();
+    worst_deg =
+        std::max(worst_deg, DegreesBetween(s_.lobes[i][0].centre_dir, {-l.x(), -l.y(), l.z()}));
+  }
+  std::printf("per-point lobes: worst %.3f deg off the mirror direction\n", worst_deg);
+  EXPECT_LT(worst_deg, 1.0);  // measured 0.07
+}
+
+TEST_F(GlobalFitStages, OneLightIsFoundWhereItIs) {
+  ASSERT_TRUE(FitPerPoint(lf_, options_, nullptr, &s_).ok());
+  FindLights(g_, &s_, &report_);
+  ASSERT_EQ(s_.lights.size(), 1u);
+  EXPECT_EQ(report_.rays, lf_.leaf_count());
+  ASSERT_EQ(s_.lights[0].type, LightType::kPoint);
+  const double error_m = (s_.lights[0].position_m.cast<double>() - floor_.light_m).norm();
+  std::printf("light: %.4f m from the truth, %.2f m away\n", error_m, floor_.light_m.norm());
+  EXPECT_LT(error_m, 0.05 * floor_.light_m.norm());  // measured 3.0%: 3.9 cm at 1.3 m
+}
+
+TEST_F(GlobalFitStages, OneMaterialSeesTheLightEverywhere) {
+  ASSERT_TRUE(FitPerPoint(lf_, options_, nullptr, &s_).ok());
+  FindLights(g_, &s_, &report_);
+  GroupMaterials(lf_, g_, &s_);
+  ASSERT_EQ(s_.members.size(), 1u);
+  EXPECT_EQ(s_.members[0].size(), lf_.leaf_count());
+  EXPECT_TRUE(s_.candidate[0]);
+  EXPECT_TRUE(s_.clusters.mean_rgb[0].isApprox(floor_.diffuse_rgb.cast<float>(), 0.02f))
+      << s_.clusters.mean_rgb[0].transpose();
+  TraceShadows(lf_, options_, g_, &s_);
+  ASSERT_EQ(s_.visible.size(), lf_.leaf_count());
+  for (uint8_t v : s_.visible) EXPECT_EQ(v, 1u);  // nothing stands between floor and light
+}
+
+TEST_F(GlobalFitStages, TheMaterialFitRecoversTheExponentAndColour) {
+  ThroughMaterialFit();
+  ASSERT_EQ(s_.materials.size(), 1u);
+  const SceneMaterial& m = s_.materials[0];
+  std::printf("material: n = %.2f (truth %.0f), ks = %.3f %.3f %.3f (truth %.1f)\n", m.exponent,
+              floor_.exponent, m.specular_rgb.x(), m.specular_rgb.y(), m.specular_rgb.z(),
+              floor_.specular_rgb.x());
+  ASSERT_TRUE(m.specular());
+  EXPECT_NEAR(std::log(m.exponent), std::log(floor_.exponent), 0.05);
+  EXPECT_TRUE(m.specular_rgb.isApprox(floor_.specular_rgb.cast<float>(), 0.05f));
+}
+
+// Refinement runs when the material is sharp enough. The rays' light sits 3.9 cm off (measured);
+// fitted to the samples themselves, which are exact, the light moves onto the truth.
+TEST_F(GlobalFitStages, RefinementKeepsAnExactLightAndDropKeepsASeenOne) {
+  ThroughMaterialFit();
+  const double before_m = (s_.lights[0].position_m.cast<double>() - floor_.light_m).norm();
+  g_.light_refine.min_exponent = 1.0;  // refine whatever the material's exponent
+  RefineLights(lf_, options_, g_, &s_, &report_);
+  ASSERT_EQ(report_.refinements.size(), 1u);
+  EXPECT_LE(report_.refinements[0].cost_after, report_.refinements[0].cost_before);
+  const double after_m = (s_.lights[0].position_m.cast<double>() - floor_.light_m).norm();
+  std::printf("refined light: %.4f m from the truth (was %.4f), radius %.4f m\n", after_m, before_m,
+              s_.lights[0].radius_m);
+  EXPECT_LT(after_m, 0.5 * before_m);  // measured 0.1 mm
+  DropUnseenLights(&s_, &report_);
+  EXPECT_EQ(s_.lights.size(), 1u);
+  EXPECT_EQ(report_.lights_dropped, 0u);
+}
+
+TEST_F(GlobalFitStages, ALightNoSpecularMaterialSeesIsDropped) {
+  ThroughMaterialFit();
+  s_.materials[0].specular_rgb.setZero();  // as if the fit had found the floor diffuse
+  DropUnseenLights(&s_, &report_);
+  EXPECT_TRUE(s_.lights.empty());
+  EXPECT_EQ(report_.lights_dropped, 1u);
+  for (uint8_t v : s_.visible) EXPECT_EQ(v, 0u);
+}
+
+// The assembled model predicts the floor's samples from the light, the normal and the material.
+TEST_F(GlobalFitStages, TheAssembledModelReproducesTheSamples) {
+  ThroughMaterialFit();
+  DropUnseenLights(&s_, &report_);
+  const Model m = AssembleGlobalModel(&s_, &report_);
+  EXPECT_EQ(report_.leaves_with_global_lobes, lf_.leaf_count());
+  double sum = 0.0, peak = 0.0;
+  for (size_t i = 0; i < lf_.leaf_count(); ++i) {
+    for (const LightFieldSample& sample : lf_.SamplesOf(i)) {
+      sum += (m.Radiance(i, sample.dir_to_camera.cast<double>()) - sample.rgb).squaredNorm();
+      peak = std::max(peak, static_cast<double>(sample.rgb.maxCoeff()));
+    }
+  }
+  const double rms = std::sqrt(sum / (3.0 * lf_.samples.size()));
+  std::printf("assembled model: sample RMS %.4f (peak %.2f)\n", rms, peak);
+  EXPECT_LT(rms, 0.01);  // measured 0.0028, the registry test's global figure
+}
+
+}  // namespace
+}  // namespace lumitree
