@@ -13,7 +13,9 @@ inline constexpr double kMaxLobeExponent = 2e4;
 inline constexpr double kMaxMaterialExponent = 1e4;
 // A lobe centre moves at most this far from its estimate in the tangent plane: tan(63 deg).
 inline constexpr double kMaxCentreTangentOffset = 2.0;
-// A material's specular colour (linear RGB).
+// A lobe's colour above the background, per-point or a material's (linear RGB). A mirror's
+// highlight reaches about 20 (sharp_highlight); without a cap, a sharp peak that only saturated
+// views saw has nothing to bound it from above.
 inline constexpr double kMaxSpecularRgb = 100.0;
 
 }  // namespace lumitree

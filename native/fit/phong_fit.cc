@@ -184,7 +184,7 @@ bool ClampToBounds(Eigen::Matrix<double, LeafLayout::Size(K), 1>* x) {
     double& log_n = (*x)[o + LeafLayout::kLogExponent];
     log_n = std::clamp(log_n, std::log(kMinExponent), std::log(kMaxLobeExponent));
     x->template segment<3>(o + LeafLayout::kRgb) =
-        x->template segment<3>(o + LeafLayout::kRgb).cwiseMax(0.0);
+        x->template segment<3>(o + LeafLayout::kRgb).cwiseMax(0.0).cwiseMin(kMaxSpecularRgb);
     for (int c = 0; c < 2; ++c) {
       double& t = (*x)[o + LeafLayout::kTangent + c];
       t = std::clamp(t, -kMaxCentreTangentOffset, kMaxCentreTangentOffset);
@@ -231,7 +231,10 @@ bool SolveBounded(const LeafResiduals<K>& f, int max_iterations,
     }
     problem.SetParameterLowerBound(p, o + LeafLayout::kLogExponent, std::log(kMinExponent));
     problem.SetParameterUpperBound(p, o + LeafLayout::kLogExponent, std::log(kMaxLobeExponent));
-    for (int c = 0; c < 3; ++c) problem.SetParameterLowerBound(p, o + LeafLayout::kRgb + c, 0.0);
+    for (int c = 0; c < 3; ++c) {
+      problem.SetParameterLowerBound(p, o + LeafLayout::kRgb + c, 0.0);
+      problem.SetParameterUpperBound(p, o + LeafLayout::kRgb + c, kMaxSpecularRgb);
+    }
   }
   // One thread: leaves are already parallel.
   const SolverOptions options{.max_iterations = max_iterations, .threads = 1};

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "appearance/sh_basis.h"
+#include "fit/bounds.h"
 #include "fit/intuitive_fit.h"
 #include "fit/phong_fit.h"
 #include "fit/sh_fit.h"
@@ -109,6 +110,50 @@ TEST(DegenerateLeaves, NaNFreeOnSaturatedPlateauOnly) {
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> v;
   for (int k = 0; k < 20; ++k) v.push_back({Polar(0.05 * k, 0.3 * k), {1.0, 1.0, 1.0}});
   ExpectSane(FromColours(v), "all clipped");
+}
+
+// A sharp highlight that only saturated views saw: one to four clipped observations within a
+// degree of each other (some with one channel below the clip), a shoulder sample or none, every
+// other view on the background. Nothing bounds the lobe from above there: before the colour had
+// an upper bound, 15 of these 199 leaves fitted colours above 100, up to 1.1e4 (and
+// glossy_spheres captured with sensor_8bit one of 4e4), a firefly in any view near the peak.
+LeafObservations ClippedPeakLeaf(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> v;
+  const Eigen::Vector3d bg(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
+  for (unsigned k = 0; k < 20 + seed % 60; ++k) {
+    v.push_back({Eigen::Vector3d(g(rng), g(rng), std::abs(g(rng))),
+                 bg + 0.003 * Eigen::Vector3d(g(rng), g(rng), g(rng))});
+  }
+  const Eigen::Vector3d c = Polar(0.3 + 0.8 * u(rng), 6 * u(rng));
+  for (unsigned k = 0; k < 1 + seed % 4; ++k) {
+    const Eigen::Vector3d rgb(1.0, seed % 3 ? 1.0 : 0.8 + 0.2 * u(rng),
+                              seed % 5 ? 1.0 : 0.6 + 0.4 * u(rng));
+    v.push_back({c + 0.01 * Eigen::Vector3d(g(rng), g(rng), g(rng)), rgb});
+  }
+  for (unsigned k = 0; k < seed % 3; ++k) {
+    v.push_back({c + 0.05 * Eigen::Vector3d(g(rng), g(rng), g(rng)),
+                 bg + Eigen::Vector3d::Constant(0.3 * u(rng))});
+  }
+  LeafObservations leaf = FromColours(v);
+  PrepareObservations(leaf, BackgroundEstimator::kMedianMad, /*clip_level=*/1.0);
+  return leaf;
+}
+
+TEST(DegenerateLeaves, AClippedPeakWithNoFalloffKeepsABoundedColour) {
+  for (unsigned seed = 1; seed < 200; ++seed) {
+    const LeafObservations leaf = ClippedPeakLeaf(seed);
+    for (bool bic : {false, true}) {
+      PhongFitOptions o;
+      o.select_by_bic = bic;
+      for (const auto& l : FitPhongLeaf(leaf, o, nullptr).lobes) {
+        EXPECT_LE(l.rgb.maxCoeff(), kMaxSpecularRgb) << "seed " << seed << " n " << l.exponent;
+        EXPECT_TRUE(l.rgb.allFinite() && std::isfinite(l.exponent)) << "seed " << seed;
+      }
+    }
+  }
 }
 
 // Diffuse leaves with noise get no lobe in at least 99% of cases (auto).
