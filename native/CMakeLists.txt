@@ -28,7 +28,7 @@ lumitree_library(appearance
   DEPS lumitree_lightfield)
 lumitree_library(fit
   SOURCES fit/observations.cc fit/highlight_graph.cc fit/phong_fit.cc fit/intuitive_fit.cc
-          fit/sh_fit.cc fit/leaf_fitter.cc fit/fit_model.cc fit/colour_term.cc
+          fit/sh_fit.cc fit/leaf_fitter.cc fit/fit_model.cc fit/colour_term.cc fit/terms.cc
   DEPS lumitree_appearance Ceres::ceres nlohmann_json::nlohmann_json)
 lumitree_library(scene
   SOURCES scene/light_rays.cc scene/light_estimate.cc scene/materials.cc scene/visibility.cc

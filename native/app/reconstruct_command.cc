@@ -5,6 +5,7 @@
 
 #include "app/commands.h"
 #include "appearance/model_file.h"
+#include "fit/terms.h"
 #include "io/dataset.h"
 #include "methods/registry.h"
 #include "util/atomic_file.h"
@@ -20,6 +21,7 @@ using Clock = std::chrono::steady_clock;
 struct ReconstructRun {
   LightFieldTimings light_field;
   MethodFitReport method;
+  ReconstructionTerms terms;
   bool consistent = false;  // the method's scene fit ran (global, auto)
   double fit_s = 0, colour_terms_s = 0, write_s = 0, total_s = 0;
   size_t colour_terms = 0, leaves = 0, samples = 0, views = 0;
@@ -80,6 +82,8 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
                  g.material_fit_s);
     PrintLightRefinements(g);
   }
+  for (const std::string& note : r.terms.notes)
+    std::fprintf(stderr, "reconstruct: %s\n", note.c_str());
   std::fprintf(stderr,
                "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
                "%zu leaves with a colour term; load %.2f s, octree %.2f s, fit %.2f s, colour "
@@ -101,16 +105,28 @@ nlohmann::json TimingsJson(const ReconstructOptions& o, const ReconstructRun& r)
                       {"samples", r.samples},
                       {"voxel_m", r.voxel_m},
                       {"method", MethodName(o.fit.method)},
-                      {"fit", r.method.fit.ToJson()}};
+                      {"fit", r.method.fit.ToJson()},
+                      {"terms", r.terms.ToJson()}};
   if (r.consistent) j["global"] = r.method.global.ToJson();
   return j;
 }
 
-// The light field's model by the method's own fit (methods/registry.h), then the colour terms
-// across the surfels.
-Result<Model> FitAll(const ReconstructOptions& o, const MethodEntry& method, const LightField& lf,
-                     ReconstructRun* r) {
+// The options with the terms the dataset's effects call for (fit/terms.h).
+ReconstructOptions WithTerms(ReconstructOptions o, const ReconstructionTerms& terms) {
+  o.fit.clip_level = terms.clip_level;
+  o.global.visibility.trace_shadows = terms.shadow_rays;
+  const double clip = terms.clip_level.value_or(kNoClip);
+  o.global.material_fit.clip_level = o.global.light_refine.clip_level = clip;
+  return o;
+}
+
+// The light field's model by the method's own fit (methods/registry.h), with the terms the
+// dataset's effects call for, then the colour terms across the surfels.
+Result<Model> FitAll(const ReconstructOptions& options, const Dataset& ds,
+                     const MethodEntry& method, const LightField& lf, ReconstructRun* r) {
   const auto t_fit = Clock::now();
+  r->terms = ChooseTerms(ds.effects, lf);
+  const ReconstructOptions o = WithTerms(options, r->terms);
   r->consistent = method.capabilities.scene_fit;
   auto model = method.fit(lf, o.fit, o.global, &r->method);
   if (!model.ok()) return model.status();
@@ -141,7 +157,7 @@ Status RunReconstruct(const ReconstructOptions& o) {
   ReconstructRun run;
   auto lf = BuildLightField(ds.value(), o.light_field, &run.light_field);
   if (!lf.ok()) return lf.status();
-  auto model = FitAll(o, *method, lf.value(), &run);
+  auto model = FitAll(o, ds.value(), *method, lf.value(), &run);
   if (!model.ok()) return model.status();
   const auto t_write = Clock::now();
   auto bytes = EncodeModel(o.output, model.value());

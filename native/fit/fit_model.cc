@@ -66,7 +66,8 @@ uint64_t FitLeaves(const LightField& lf, const FitOptions& options,
           axis.empty() ? DirectionFrame() : DirectionFrame::AboutAxis(axis[i].cast<double>());
       DirectionQuadtree q = DirectionQuadtree::Build(lf.SamplesOf(i), frame, options.quadtree_edge);
       element_count[i] = static_cast<uint32_t>(q.elements().size());
-      const LeafObservations obs = MakeObservations(q, frame, options.background);
+      const LeafObservations obs =
+          MakeObservations(q, frame, options.background, options.clip_level);
       model->background_rgb[i] = fitter.FitLeaf(i, std::move(q), obs).cast<float>();
       if ((i - begin) % 1024 == 0) progress.Advance(std::min<size_t>(1024, end - i));
     }

@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -29,6 +30,9 @@ struct FitOptions {
   int max_iterations = 50;  // Ceres iterations per lobe solve (phong, auto)
   int threads = 0;
   bool progress = true;
+  // The sensor's clip level when the dataset declares one (fit/terms.h); unset: recognised from
+  // plateaus.
+  std::optional<double> clip_level;
 
   Status Check() const;
 };

@@ -6,7 +6,7 @@
 namespace lumitree {
 
 LeafObservations MakeObservations(const DirectionQuadtree& q, const DirectionFrame& frame,
-                                  BackgroundEstimator estimator) {
+                                  BackgroundEstimator estimator, std::optional<double> clip_level) {
   LeafObservations leaf;
   leaf.element_size = 2.0 / q.edge_cells();
   for (const auto& e : q.elements()) {
@@ -17,11 +17,12 @@ LeafObservations MakeObservations(const DirectionQuadtree& q, const DirectionFra
     o.weight = e.count;
     leaf.obs.push_back(o);
   }
-  PrepareObservations(leaf, estimator);
+  PrepareObservations(leaf, estimator, clip_level);
   return leaf;
 }
 
-void PrepareObservations(LeafObservations& leaf, BackgroundEstimator estimator) {
+void PrepareObservations(LeafObservations& leaf, BackgroundEstimator estimator,
+                         std::optional<double> clip_level) {
   std::vector<Eigen::Vector3f> colours;
   double max_channel = 0.0;
   for (const auto& o : leaf.obs) {
@@ -38,7 +39,8 @@ void PrepareObservations(LeafObservations& leaf, BackgroundEstimator estimator) 
   std::vector<double> dev;
   for (auto& o : leaf.obs) {
     o.brightness = o.rgb.mean();
-    o.clipped = has_plateau && o.rgb.maxCoeff() == max_channel;
+    o.clipped = clip_level ? o.rgb.maxCoeff() >= *clip_level - 1e-6
+                           : has_plateau && o.rgb.maxCoeff() == max_channel;
     dev.push_back(std::abs(o.brightness - leaf.background_brightness));
   }
   leaf.sigma = 0.0;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "appearance/background.h"
@@ -30,11 +31,15 @@ struct LeafObservations {
   double element_size = 0.0;  // edge of one quadtree element in disk units (2 / lq)
 };
 
+// `clip_level`: the sensor's, when the dataset declares one (fit/terms.h); an observation whose
+// largest channel reaches it is clipped. Without it, clipping is recognised from plateaus.
 LeafObservations MakeObservations(const DirectionQuadtree& quadtree, const DirectionFrame& frame,
-                                  BackgroundEstimator estimator);
+                                  BackgroundEstimator estimator,
+                                  std::optional<double> clip_level = std::nullopt);
 
 // Fills background, brightness, clipping and sigma from `obs` (dir, disk, rgb, weight set).
 // MakeObservations ends with it; synthetic tests call it directly.
-void PrepareObservations(LeafObservations& leaf, BackgroundEstimator estimator);
+void PrepareObservations(LeafObservations& leaf, BackgroundEstimator estimator,
+                         std::optional<double> clip_level = std::nullopt);
 
 }  // namespace lumitree

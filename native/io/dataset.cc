@@ -20,6 +20,23 @@ constexpr NumberRange kMatrixEntry{-1e7, 1e7};
 constexpr NumberRange kAlphaThreshold{0.0, 1.0, /*lo_open=*/true};
 constexpr NumberRange kDepthSentinelM{0.0, 1e30, /*lo_open=*/true};
 
+// lumitree.effects.simulated, when the capture wrote it: a list of effect names.
+void ReadEffects(const json& lt, JsonFields& r, DatasetEffects* effects) {
+  const json* block = r.Object(lt, "effects", "lumitree.effects", false);
+  if (!block) return;
+  const json* simulated = r.Array(*block, "simulated", "lumitree.effects.simulated", false);
+  if (!simulated) return;
+  effects->declared = true;
+  for (size_t i = 0; i < simulated->size(); ++i) {
+    const json& name = (*simulated)[i];
+    if (!name.is_string()) {
+      r.Fail("lumitree.effects.simulated[" + std::to_string(i) + "]", "expected a string");
+      return;
+    }
+    effects->simulated.push_back(name.get<std::string>());
+  }
+}
+
 Status ReadHeader(const json& doc, JsonFields& r, Dataset* ds) {
   const json* lt = r.Object(doc, "lumitree", "lumitree", true);
   if (!lt) return Status::Error(r.status().message() + " (not a lumitree dataset)");
@@ -40,6 +57,7 @@ Status ReadHeader(const json& doc, JsonFields& r, Dataset* ds) {
   }
   ds->alpha_threshold =
       r.Number(*lt, "alpha_threshold", "lumitree.alpha_threshold", kAlphaThreshold, 0.5);
+  ReadEffects(*lt, r, &ds->effects);
   return r.failed() ? r.status() : Status::Ok();
 }
 

@@ -22,12 +22,28 @@ struct DatasetFrame {
   PinholeCamera camera;
 };
 
+// The effects the capture declares it simulated (`lumitree.effects.simulated`;
+// blender_addon/README.md, "Capture"): which light paths Cycles traced, and whether the sensor
+// clipped. Without the block nothing is declared, and reconstruction assumes any effect.
+struct DatasetEffects {
+  bool declared = false;
+  std::vector<std::string> simulated;  // as written, in order
+
+  bool Has(std::string_view effect) const {
+    for (const auto& e : simulated) {
+      if (e == effect) return true;
+    }
+    return false;
+  }
+};
+
 struct Dataset {
   std::filesystem::path root;
   std::vector<DatasetFrame> frames;
   double depth_background_sentinel = 1e10;  // depth at or above this is background
   double alpha_threshold = 0.5;             // alpha below this is background
   nlohmann::json lumitree;                  // the whole `lumitree` block, for reports
+  DatasetEffects effects;
 
   std::vector<const DatasetFrame*> Split(const std::string& split) const;
   std::filesystem::path PathOf(const DatasetFrame& frame) const { return root / frame.file_path; }

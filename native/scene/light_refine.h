@@ -33,6 +33,7 @@ struct LightRefineOptions {
   // radius reach it: beyond, the refinement has left the basin the rays put it in.
   double max_move_share = 0.5;
   SolverOptions solver{.max_iterations = 100, .threads = 1};
+  double clip_level = kNoClip;  // the sensor's, when the dataset declares one (fit/terms.h)
 };
 
 // A material that sees the light: its leaves, and its lobe as fitted so far.

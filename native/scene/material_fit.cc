@@ -93,7 +93,8 @@ std::optional<SpecularParameters> StartingLobe(const MaterialFitInput& in,
 // One residual block per picked sample; returns the cost of the same samples without a lobe,
 // under the same loss, which a fitted lobe must beat by kMinGain.
 double AddSampleResiduals(const MaterialFitInput& in, std::span<const MaterialSample> picks,
-                          LobeShape shape, SpecularParameters* lobe, ceres::Problem* problem) {
+                          const MaterialFitOptions& o, SpecularParameters* lobe,
+                          ceres::Problem* problem) {
   double cost_without = 0.0;
   ceres::HuberLoss without_loss(kSpecularHuberScale);
   const double no_colour[3] = {0.0, 0.0, 0.0};
@@ -101,14 +102,14 @@ double AddSampleResiduals(const MaterialFitInput& in, std::span<const MaterialSa
     const Eigen::Vector3d bg = in.background_rgb[p.leaf].cast<double>();
     const Eigen::Vector3d obs = p.sample->rgb.cast<double>();
     Eigen::Vector3d without;  // the residual with no lobe
-    CompressedResidual(obs, bg, no_colour, 0.0, without.data());
+    CompressedResidual(obs, bg, no_colour, 0.0, without.data(), o.clip_level);
     double rho[3];
     without_loss.Evaluate(without.squaredNorm(), rho);
     cost_without += 0.5 * rho[0];
     problem->AddResidualBlock(
-        SpecularSampleCost::Create(shape, in.normal[p.leaf].cast<double>(),
+        SpecularSampleCost::Create(o.shape, in.normal[p.leaf].cast<double>(),
                                    LitDirections(in, p.leaf),
-                                   p.sample->dir_to_camera.cast<double>(), bg, obs),
+                                   p.sample->dir_to_camera.cast<double>(), bg, obs, o.clip_level),
         new ceres::HuberLoss(kSpecularHuberScale), lobe->log_exponent, lobe->rgb);
   }
   return cost_without;
@@ -128,7 +129,7 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
   const std::vector<MaterialSample> picks = PickMaterialSamples(lf, in, leaves, o.max_samples);
   if (picks.empty()) return out;
   ceres::Problem problem;
-  const double cost_without = AddSampleResiduals(in, picks, o.shape, &lobe, &problem);
+  const double cost_without = AddSampleResiduals(in, picks, o, &lobe, &problem);
   BoundSpecularLobe(&problem, &lobe);
   lobe.log_exponent[0] =
       std::clamp(lobe.log_exponent[0], std::log(kMinExponent), std::log(kMaxMaterialExponent));

@@ -26,6 +26,7 @@ struct MaterialFitOptions {
   size_t max_samples = 20000;  // per material: all highlight candidates, then a stride of the rest
   size_t min_lobe_leaves = 3;  // leaves with a per-point lobe needed to try a fit
   SolverOptions solver{.max_iterations = 100, .threads = 1};  // one material per thread
+  double clip_level = kNoClip;  // the sensor's, when the dataset declares one (fit/terms.h)
 };
 
 inline constexpr double kMinGain = 0.05;  // relative cost reduction for a material to be specular

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -50,14 +51,21 @@ struct LitDirection {
   double angular_radius_rad = 0.0;
 };
 
-// log(1 + observed) - log(1 + background + ks * falloff), per channel.
+// No clipping sensor: every observed channel is exact.
+inline constexpr double kNoClip = std::numeric_limits<double>::infinity();
+
+// log(1 + observed) - log(1 + background + ks * falloff), per channel. A channel observed at the
+// sensor's clip level (fit/terms.h) only bounds the model from below: a model above it costs
+// nothing (the thesis's virtual colours).
 template <typename T>
 void CompressedResidual(const Eigen::Vector3d& observed, const Eigen::Vector3d& background,
-                        const T* specular_rgb, const T& falloff, T* r) {
+                        const T* specular_rgb, const T& falloff, T* r,
+                        double clip_level = kNoClip) {
   using std::log1p;
   for (int c = 0; c < 3; ++c) {
     r[c] = T(std::log1p(std::max(observed[c], 0.0))) -
            log1p(T(std::max(background[c], 0.0)) + specular_rgb[c] * falloff);
+    if (observed[c] >= clip_level - 1e-6 && r[c] < T(0.0)) r[c] = T(0.0);
   }
 }
 
@@ -79,9 +87,11 @@ struct SpecularSampleCost {
                                      std::vector<LitDirection> lights,
                                      const Eigen::Vector3d& to_camera,
                                      const Eigen::Vector3d& background,
-                                     const Eigen::Vector3d& observed) {
-    return new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(
-        new SpecularSampleCost(shape, normal, std::move(lights), to_camera, background, observed));
+                                     const Eigen::Vector3d& observed, double clip_level = kNoClip) {
+    auto* cost =
+        new SpecularSampleCost(shape, normal, std::move(lights), to_camera, background, observed);
+    cost->clip_level = clip_level;
+    return new ceres::AutoDiffCostFunction<SpecularSampleCost, 3, 1, 3>(cost);
   }
 
   SpecularSampleCost(LobeShape shape, const Eigen::Vector3d& normal,
@@ -100,7 +110,7 @@ struct SpecularSampleCost {
     const T n[3] = {T(normal.x()), T(normal.y()), T(normal.z())};
     const T v[3] = {T(to_camera.x()), T(to_camera.y()), T(to_camera.z())};
     const T falloff = FixedLightsFalloff(shape, n, v, lights, exp(log_exponent[0]));
-    CompressedResidual(observed, background, specular_rgb, falloff, r);
+    CompressedResidual(observed, background, specular_rgb, falloff, r, clip_level);
     return true;
   }
 
@@ -108,6 +118,7 @@ struct SpecularSampleCost {
   Eigen::Vector3d normal;
   std::vector<LitDirection> lights;
   Eigen::Vector3d to_camera, background, observed;
+  double clip_level = kNoClip;
 };
 
 // The same residual with one light free: `light` is a point light's position (metres) or a
@@ -122,9 +133,11 @@ struct LightSampleCost {
                                      std::vector<LitDirection> other_lights,
                                      const Eigen::Vector3d& to_camera,
                                      const Eigen::Vector3d& background,
-                                     const Eigen::Vector3d& observed) {
-    return new ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3>(new LightSampleCost(
-        shape, type, position_m, normal, std::move(other_lights), to_camera, background, observed));
+                                     const Eigen::Vector3d& observed, double clip_level = kNoClip) {
+    auto* cost = new LightSampleCost(shape, type, position_m, normal, std::move(other_lights),
+                                     to_camera, background, observed);
+    cost->clip_level = clip_level;
+    return new ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3>(cost);
   }
 
   LightSampleCost(LobeShape shape, LightType type, const Eigen::Vector3d& position_m,
@@ -161,7 +174,7 @@ struct LightSampleCost {
     const T exponent = exp(log_exponent[0]);
     const T falloff = SpecularFalloff(shape, n, l, v, exponent, beta) +
                       FixedLightsFalloff(shape, n, v, other_lights, exponent);
-    CompressedResidual(observed, background, specular_rgb, falloff, r);
+    CompressedResidual(observed, background, specular_rgb, falloff, r, clip_level);
     return true;
   }
 
@@ -170,6 +183,7 @@ struct LightSampleCost {
   Eigen::Vector3d position_m, normal;
   std::vector<LitDirection> other_lights;
   Eigen::Vector3d to_camera, background, observed;
+  double clip_level = kNoClip;
 };
 
 }  // namespace lumitree

@@ -37,6 +37,10 @@ std::vector<uint8_t> LightVisibility(const Octree& octree, std::span<const Eigen
     for (size_t k = 0; k < nl; ++k) {
       const Eigen::Vector3d l = lights[k].DirectionFrom(pos[i]).cast<double>();
       if (n.dot(l) <= 0.0) continue;  // behind the surface
+      if (!o.trace_shadows) {
+        mask[i] |= static_cast<uint8_t>(1u << k);
+        continue;
+      }
       const double limit = lights[k].type == LightType::kPoint
                                ? (lights[k].position_m.cast<double>() - p0).norm()
                                : std::numeric_limits<double>::infinity();

@@ -15,6 +15,9 @@
 namespace lumitree {
 
 struct VisibilityOptions {
+  // Off where the dataset declares no shadows (fit/terms.h): every light in front of a surface
+  // is visible from it, and no ray is marched.
+  bool trace_shadows = true;
   double start_offset_cells = 1.5;
   double step_cells = 0.5;
   int threads = 0;

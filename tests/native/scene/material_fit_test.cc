@@ -55,6 +55,27 @@ TEST(SpecularCost, GradientChecks) {
   }
 }
 
+// Under a declared 8-bit sensor (fit/terms.h) a channel observed at 1 is a lower bound: a lobe
+// brighter than it costs nothing there, a darker one does; other channels stay two-sided.
+TEST(SpecularCost, AClippedChannelOnlyBoundsTheModelFromBelow) {
+  const Eigen::Vector3d n = Eigen::Vector3d::UnitZ(), l = Eigen::Vector3d(0.6, 0.0, 0.8);
+  const Eigen::Vector3d mirror(-0.6, 0.0, 0.8);
+  const Eigen::Vector3d observed(1.0, 0.5, 1.0);  // red and blue clipped
+  const std::unique_ptr<ceres::CostFunction> cost(SpecularSampleCost::Create(
+      LobeShape::kPhong, n, {{l, 0.0}}, mirror, Eigen::Vector3d(0.1, 0.1, 0.1), observed, 1.0));
+  double log_n = std::log(50.0), r[3];
+  double bright[3] = {3.0, 3.0, 3.0}, dark[3] = {0.2, 0.2, 0.2};
+  const double* above[] = {&log_n, bright};
+  ASSERT_TRUE(cost->Evaluate(above, r, nullptr));
+  EXPECT_EQ(r[0], 0.0);
+  EXPECT_LT(r[1], 0.0);  // green is exact: too bright
+  EXPECT_EQ(r[2], 0.0);
+  const double* below[] = {&log_n, dark};
+  ASSERT_TRUE(cost->Evaluate(below, r, nullptr));
+  EXPECT_GT(r[0], 0.0);
+  EXPECT_GT(r[2], 0.0);
+}
+
 // A material of 200 leaves on a sphere cap lit by one point light, seen from a ring of views:
 // the joint fit recovers the exponent and colour it was rendered with, for both shapes.
 class MaterialFitTest : public ::testing::TestWithParam<std::tuple<LobeShape, double>> {};

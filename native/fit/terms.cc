@@ -1,0 +1,69 @@
+#include "fit/terms.h"
+
+#include <algorithm>
+
+namespace lumitree {
+namespace {
+
+// The effects the capture knows (blender_addon/lumitree/core/effects.py).
+constexpr std::string_view kKnownEffects[] = {"direct_highlights",
+                                              "shadows",
+                                              "diffuse_interreflection",
+                                              "glossy_interreflection",
+                                              "transmission",
+                                              "caustics",
+                                              "sensor_8bit"};
+
+// Samples above the clip level (by more than float rounding) that a clipping sensor could not
+// have recorded.
+size_t SamplesAbove(const LightField& lf, double level) {
+  size_t above = 0;
+  for (const LightFieldSample& s : lf.samples) above += s.rgb.maxCoeff() > level + 1e-6;
+  return above;
+}
+
+void ChooseClipLevel(const DatasetEffects& effects, const LightField& lf, ReconstructionTerms* t) {
+  if (!effects.Has("sensor_8bit")) return;
+  const size_t above = SamplesAbove(lf, 1.0);
+  if (above > 0) {
+    t->notes.push_back("sensor_8bit is declared, but " + std::to_string(above) +
+                       " samples exceed 1: following the samples, clipping is recognised from "
+                       "plateaus");
+    return;
+  }
+  t->clip_level = 1.0;
+  t->notes.push_back("sensor_8bit: samples at 1 bound the model from below (clip level 1)");
+}
+
+}  // namespace
+
+nlohmann::json ReconstructionTerms::ToJson() const {
+  return {{"declared", declared},
+          {"shadow_rays", shadow_rays},
+          {"clip_level", clip_level ? nlohmann::json(*clip_level) : nlohmann::json(nullptr)},
+          {"notes", notes}};
+}
+
+ReconstructionTerms ChooseTerms(const DatasetEffects& effects, const LightField& lf) {
+  ReconstructionTerms t;
+  t.declared = effects.declared;
+  if (!effects.declared) {
+    t.notes.push_back("no effects declared: shadow rays traced, clipping recognised from plateaus");
+    return t;
+  }
+  t.shadow_rays = effects.Has("shadows");
+  if (!t.shadow_rays) t.notes.push_back("shadows not declared: no shadow rays traced");
+  ChooseClipLevel(effects, lf, &t);
+  if (effects.Has("glossy_interreflection")) {
+    t.notes.push_back(
+        "glossy_interreflection is declared, but this build fits no reflected-environment "
+        "term: only the lights' highlights are modelled");
+  }
+  for (const std::string& e : effects.simulated) {
+    if (std::find(std::begin(kKnownEffects), std::end(kKnownEffects), e) == std::end(kKnownEffects))
+      t.notes.push_back("unknown effect " + e + " ignored");
+  }
+  return t;
+}
+
+}  // namespace lumitree

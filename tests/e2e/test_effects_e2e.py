@@ -1,0 +1,71 @@
+"""The dataset's declared effects choose the reconstruction's terms (native/README.md, "Declared
+effects"): undeclared shadows trace no shadow rays, a declared 8-bit sensor makes saturated
+samples lower bounds, and a declaration the samples contradict is said and overruled."""
+import json
+import shutil
+import subprocess
+
+import pytest
+
+from e2e_cli import RENDER_DATASET, ROOT, TINY, lumitree
+
+
+@pytest.fixture(scope="module")
+def no_shadows_8bit(tmp_path_factory):
+    """glossy_spheres captured with direct highlights and an 8-bit sensor, and no shadows."""
+    path = tmp_path_factory.mktemp("effects") / "ds"
+    subprocess.run([RENDER_DATASET, f"{ROOT}/example_scenes/glossy_spheres.py", "-o", str(path),
+                    *TINY, "--effects", "direct_highlights,sensor_8bit"],
+                   check=True, capture_output=True, timeout=900)
+    return path
+
+
+def _reconstruct(ds, tmp_path, method="global"):
+    timings = tmp_path / f"{method}.json"
+    proc = lumitree("reconstruct", ds, "-o", tmp_path / f"{method}.lt", "--method", method,
+                    "--timings", timings)
+    return json.loads(timings.read_text()), proc.stderr
+
+
+def test_declared_effects_choose_the_terms(no_shadows_8bit, tmp_path):
+    timings, stderr = _reconstruct(no_shadows_8bit, tmp_path)
+    terms = timings["terms"]
+    assert terms["declared"] and not terms["shadow_rays"] and terms["clip_level"] == 1.0
+    assert "shadows not declared: no shadow rays traced" in stderr
+    assert "sensor_8bit: samples at 1 bound the model from below" in stderr
+
+
+def test_undeclared_datasets_keep_every_term(datasets, tmp_path):
+    ds = tmp_path / "ds"
+    shutil.copytree(datasets["glossy_spheres"], ds)
+    doc = json.loads((ds / "transforms.json").read_text())
+    del doc["lumitree"]["effects"]
+    (ds / "transforms.json").write_text(json.dumps(doc))
+    timings, stderr = _reconstruct(ds, tmp_path)
+    terms = timings["terms"]
+    assert not terms["declared"] and terms["shadow_rays"] and terms["clip_level"] is None
+    assert "no effects declared: shadow rays traced" in stderr
+
+
+def test_a_contradicted_declaration_is_said_and_the_samples_win(datasets, tmp_path):
+    """glossy_spheres has highlights above 1; declaring an 8-bit sensor there is wrong."""
+    ds = tmp_path / "ds"
+    shutil.copytree(datasets["glossy_spheres"], ds)
+    doc = json.loads((ds / "transforms.json").read_text())
+    doc["lumitree"]["effects"]["simulated"] += ["sensor_8bit", "warp_drive"]
+    (ds / "transforms.json").write_text(json.dumps(doc))
+    timings, stderr = _reconstruct(ds, tmp_path, "phong")
+    assert timings["terms"]["clip_level"] is None
+    assert "sensor_8bit is declared, but" in stderr and "samples exceed 1" in stderr
+    assert "unknown effect warp_drive ignored" in stderr
+
+
+def test_a_malformed_effect_is_one_error_naming_the_field(datasets, tmp_path):
+    ds = tmp_path / "ds"
+    shutil.copytree(datasets["glossy_spheres"], ds)
+    doc = json.loads((ds / "transforms.json").read_text())
+    doc["lumitree"]["effects"]["simulated"] = ["shadows", 7]
+    (ds / "transforms.json").write_text(json.dumps(doc))
+    proc = lumitree("reconstruct", ds, "-o", tmp_path / "m.lt", check=False)
+    assert proc.returncode == 1 and len(proc.stderr.strip().splitlines()) == 1
+    assert "lumitree.effects.simulated[1]: expected a string" in proc.stderr
