@@ -113,27 +113,75 @@ def _input(node, *names):
     return None
 
 
+def _light_truth(obj) -> Dict[str, object]:
+    """One light as Blender has it: its type, where it is, its power and colour, and the size
+    that shapes its highlight (radius, cone, rectangle or disc, angular diameter)."""
+    light = obj.data
+    entry = {
+        "name": obj.name,
+        "type": light.type,
+        "position": list(obj.matrix_world.translation),
+        "energy_w": float(light.energy),
+        "color": list(light.color),
+    }
+    if light.type in {"POINT", "SPOT"}:
+        entry["radius_m"] = float(light.shadow_soft_size)
+    if light.type == "SPOT":
+        entry["spot_angle_rad"] = float(light.spot_size)  # the whole cone
+        entry["spot_blend"] = float(light.spot_blend)
+    if light.type == "AREA":
+        scale = obj.matrix_world.to_scale()
+        rect = light.shape in {"RECTANGLE", "ELLIPSE"}
+        entry["shape"] = light.shape
+        entry["size_m"] = [float(light.size * scale.x),
+                           float((light.size_y if rect else light.size) * scale.y)]
+    if light.type == "SUN":
+        entry["angular_diameter_rad"] = float(light.angle)
+    if light.type in {"SUN", "SPOT", "AREA"}:
+        # Lights shine down their local -Z axis.
+        d = obj.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0))
+        entry["direction"] = list(d.normalized())
+    return entry
+
+
+def _base_colour(node, *names):
+    """The colour socket's value, or None where a texture (any link) drives it."""
+    for name in names:
+        if name in node.inputs:
+            socket = node.inputs[name]
+            return None if socket.is_linked else list(socket.default_value)[:3]
+    return None
+
+
+def _material_truth(mat) -> Optional[Dict[str, object]]:
+    node = _principled(mat)
+    if node is None:
+        diffuse = _diffuse(mat)
+        if diffuse is None:
+            return None
+        return {"type": "diffuse", "base_color": _base_colour(diffuse, "Color"),
+                "base_color_textured": diffuse.inputs["Color"].is_linked,
+                "roughness": float(diffuse.inputs["Roughness"].default_value), "specular": 0.0}
+    roughness = float(_input(node, "Roughness"))
+    # GGX with alpha = roughness^2; the Phong lobe of the same half-maximum width has
+    # n ~ 0.84 / alpha^2 (native/README.md, "Numerics"). Roughness 0 would be a mirror: capped.
+    alpha = max(roughness * roughness, 1e-3)
+    return {
+        "type": "principled",
+        # null where a texture drives it: its unlinked default (0.8 grey) is not what renders.
+        "base_color": _base_colour(node, "Base Color"),
+        "base_color_textured": node.inputs["Base Color"].is_linked,
+        "roughness": roughness,
+        "specular": float(_input(node, "Specular", "Specular IOR Level")),
+        "metallic": float(_input(node, "Metallic")),
+        "phong_exponent_equivalent": 0.84 / (alpha * alpha),
+    }
+
+
 def scene_truth(scene) -> Dict[str, object]:
-    """Lights and Principled materials as authored: used by evaluation and tests, never fitting."""
-    lights = []
-    for obj in scene.objects:
-        if obj.type != "LIGHT" or obj.hide_render:
-            continue
-        light = obj.data
-        entry = {
-            "name": obj.name,
-            "type": light.type,
-            "position": list(obj.matrix_world.translation),
-            "energy_w": float(light.energy),
-            "color": list(light.color),
-        }
-        if light.type in {"POINT", "SPOT"}:
-            entry["radius_m"] = float(light.shadow_soft_size)
-        if light.type in {"SUN", "SPOT", "AREA"}:
-            # Lights shine down their local -Z axis.
-            d = obj.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0))
-            entry["direction"] = list(d.normalized())
-        lights.append(entry)
+    """Lights and materials as authored: used by evaluation and tests, never fitting."""
+    lights = [_light_truth(obj) for obj in scene.objects
+              if obj.type == "LIGHT" and not obj.hide_render]
     materials = {}
     objects = {}
     for obj in _renderable_meshes(scene):
@@ -143,32 +191,10 @@ def scene_truth(scene) -> Dict[str, object]:
             if mat is None:
                 continue
             names.append(mat.name)
-            if mat.name in materials:
-                continue
-            node = _principled(mat)
-            if node is None:
-                diffuse = _diffuse(mat)
-                if diffuse is not None:
-                    materials[mat.name] = {
-                        "type": "diffuse",
-                        "base_color": list(diffuse.inputs["Color"].default_value)[:3],
-                        "roughness": float(diffuse.inputs["Roughness"].default_value),
-                        "specular": 0.0,
-                    }
-                continue
-            roughness = float(_input(node, "Roughness"))
-            # GGX with alpha = roughness^2; the Phong lobe of the same half-maximum width has
-            # n ~ 0.84 / alpha^2 (native/README.md, "Numerics"). Roughness 0 would be a mirror:
-            # capped.
-            alpha = max(roughness * roughness, 1e-3)
-            materials[mat.name] = {
-                "type": "principled",
-                "base_color": list(_input(node, "Base Color"))[:3],
-                "roughness": roughness,
-                "specular": float(_input(node, "Specular", "Specular IOR Level")),
-                "metallic": float(_input(node, "Metallic")),
-                "phong_exponent_equivalent": 0.84 / (alpha * alpha),
-            }
+            if mat.name not in materials:
+                entry = _material_truth(mat)
+                if entry is not None:
+                    materials[mat.name] = entry
         objects[obj.name] = {"materials": names}
     return {"lights": lights, "materials": materials, "objects": objects}
 

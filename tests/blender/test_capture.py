@@ -182,3 +182,49 @@ def test_sensor_8bit_writes_clipped_quantised_colour(empty_scene, tmp_path):
     enc = np.where(rgb <= 0.0031308, 12.92 * rgb, 1.055 * np.power(rgb, 1 / 2.4) - 0.055)
     assert np.allclose(enc * 255, np.round(enc * 255), atol=1e-4)
     assert "Depth.Z" in c and np.all(np.isfinite(c["Depth.Z"]))
+
+
+def _light(scene, name, kind, location, **props):
+    data = bpy.data.lights.new(name, type=kind)
+    for key, value in props.items():
+        setattr(data, key, value)
+    obj = bpy.data.objects.new(name, data)
+    obj.location = location
+    scene.collection.objects.link(obj)
+    return obj
+
+
+def test_truth_records_each_lights_type_and_size_and_textured_colours(empty_scene):
+    """The truth block holds what the estimate is measured against: spot cones, area shapes and
+    sizes (object scale included), the sun's angular diameter; and a textured base colour as
+    textured, not as its unlinked socket's 0.8 grey."""
+    from lumitree.capture import scene_truth
+    _light(empty_scene, "spot", "SPOT", (0, 0, 3), spot_size=0.8, spot_blend=0.2,
+           shadow_soft_size=0.05)
+    area = _light(empty_scene, "area", "AREA", (2, 0, 3), shape="RECTANGLE", size=0.5,
+                  size_y=0.25)
+    area.scale = (2.0, 1.0, 1.0)
+    _light(empty_scene, "sun", "SUN", (0, 0, 10), angle=math.radians(0.53))
+    bpy.ops.mesh.primitive_plane_add()
+    plane = bpy.context.active_object
+    mat = bpy.data.materials.new("textured")
+    mat.use_nodes = True
+    tree = mat.node_tree
+    bsdf = tree.nodes["Principled BSDF"]
+    tree.links.new(tree.nodes.new("ShaderNodeTexChecker").outputs["Color"],
+                   bsdf.inputs["Base Color"])
+    plane.data.materials.append(mat)
+    bpy.context.view_layer.update()
+    truth = scene_truth(empty_scene)
+    lights = {entry["name"]: entry for entry in truth["lights"]}
+    assert lights["spot"]["type"] == "SPOT" and lights["spot"]["radius_m"] == pytest.approx(0.05)
+    assert lights["spot"]["spot_angle_rad"] == pytest.approx(0.8)
+    assert lights["spot"]["spot_blend"] == pytest.approx(0.2)
+    assert lights["area"]["shape"] == "RECTANGLE"
+    assert lights["area"]["size_m"] == pytest.approx([1.0, 0.25])
+    assert lights["sun"]["angular_diameter_rad"] == pytest.approx(math.radians(0.53))
+    for name in ("spot", "area", "sun"):
+        assert lights[name]["direction"] == pytest.approx([0.0, 0.0, -1.0], abs=1e-6)
+    material = truth["materials"]["textured"]
+    assert material["base_color"] is None and material["base_color_textured"] is True
+    json.dumps(truth)  # it goes into transforms.json as it is
