@@ -99,6 +99,12 @@ void AddReconstructSceneOptions(CLI::App* c, ReconstructCli* r) {
       ->capture_default_str()
       ->check(FiniteIn(0.0, 1e300, /*lo_open=*/true));
 
+  c->add_option("--min-material-exponent", r->options.global.material_fit.min_exponent,
+                "global/auto: a material whose fitted lobe is broader than this Phong exponent "
+                "stays diffuse (at 5 the half-width is 31 deg: a diffuse surface brightening "
+                "towards grazing angles, not a highlight)")
+      ->capture_default_str()
+      ->check(FiniteIn(1.0, kMaxMaterialExponent));
   c->add_flag("--no-colour-terms", r->no_colour_terms,
               "no linear colour term across any leaf's surfel (by default a leaf gets one "
               "where its samples show a texture or shadow edge, by the information criterion)");

@@ -11,6 +11,11 @@ inline constexpr double kMaxLobeExponent = 2e4;
 // Scene materials (scene/material_fit.h). A sharper material than this is refined as a light
 // with a size instead (scene/light_refine.h), which is why the two caps differ.
 inline constexpr double kMaxMaterialExponent = 1e4;
+// A scene material whose fitted lobe is broader than this (Phong half-width 31 degrees) stays
+// diffuse: so broad a lobe is a diffuse surface brightening towards grazing angles (Principled
+// BSDF's diffuse term, a rough specular floor), not a highlight. Measured at 128 px: as specular,
+// such a floor cost outdoor_sun_sky 0.9 dB and three_lights 0.9 dB of whole-image PSNR.
+inline constexpr double kMinMaterialExponent = 5.0;
 // A lobe centre moves at most this far from its estimate in the tangent plane: tan(63 deg).
 inline constexpr double kMaxCentreTangentOffset = 2.0;
 // A lobe's colour above the background, per-point or a material's (linear RGB). A mirror's

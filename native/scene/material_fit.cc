@@ -23,6 +23,15 @@ double Median(std::vector<double> v) {
 
 }  // namespace
 
+namespace {
+
+// Blinn-Phong's exponent is about four times the Phong one of the same half-width.
+double PhongEquivalentExponent(LobeShape shape, double exponent) {
+  return shape == LobeShape::kBlinnPhong ? 0.25 * exponent : exponent;
+}
+
+}  // namespace
+
 void BoundSpecularLobe(ceres::Problem* problem, SpecularParameters* lobe) {
   problem->SetParameterLowerBound(lobe->log_exponent, 0, std::log(kMinExponent));
   problem->SetParameterUpperBound(lobe->log_exponent, 0, std::log(kMaxMaterialExponent));
@@ -140,7 +149,8 @@ MaterialFitResult FitMaterial(const LightField& lf, const MaterialFitInput& in,
   out.cost_after = summary.final_cost;
   const bool finite = lobe.AllFinite() && std::isfinite(summary.final_cost);
   if (!finite || !summary.IsSolutionUsable() ||
-      summary.final_cost > (1.0 - kMinGain) * cost_without) {
+      summary.final_cost > (1.0 - kMinGain) * cost_without ||
+      PhongEquivalentExponent(o.shape, std::exp(lobe.log_exponent[0])) < o.min_exponent) {
     return out;  // stays diffuse
   }
   out.fitted = true;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "appearance/global_appearance.h"
+#include "fit/bounds.h"
 #include "fit/solver_options.h"
 #include "lightfield/light_field.h"
 #include "scene/specular_cost.h"
@@ -27,6 +28,7 @@ struct MaterialFitOptions {
   size_t min_lobe_leaves = 3;  // leaves with a per-point lobe needed to try a fit
   SolverOptions solver{.max_iterations = 100, .threads = 1};  // one material per thread
   double clip_level = kNoClip;  // the sensor's, when the dataset declares one (fit/terms.h)
+  double min_exponent = kMinMaterialExponent;  // broader: stays diffuse (fit/bounds.h)
 };
 
 inline constexpr double kMinGain = 0.05;  // relative cost reduction for a material to be specular

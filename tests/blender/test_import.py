@@ -295,7 +295,8 @@ def test_a_three_light_model_shows_every_lobe_live(addon, fixtures):
     ply = read_lumitree_ply(path)
     slots = ply.lobe_slots()
     assert slots == int(ply.columns["lobe_count"].max()) and slots >= 3
-    assert (ply.columns["lobe_count"] >= 3).sum() > 1000
+    # Measured: 1133 of the sphere's 2551 points (the matte floor has no lobes).
+    assert (ply.columns["lobe_count"] >= 3).sum() > 300
     assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
     obj = bpy.data.objects["three_lights"]
     assert obj["lumitree_lobe_slots_shown"] == slots

@@ -176,5 +176,6 @@ def test_every_lobe_a_point_has_reaches_the_ply(datasets, tmp_path, method):
     assert {str(v): int(f) for v, f in zip(values, freq)} == info["lobes_per_leaf_histogram"]
     assert ply.lobe_slots() == max(2, counts.max())
     if method in method_names("scene_fit"):
-        # Measured: 14316 (auto) and 18516 (global) of 21237 points have three or more.
-        assert (counts >= 3).sum() > 5000, np.bincount(counts)
+        # Measured: 357 (auto) and 1133 (global) of the sphere's 2551 points have three or more;
+        # the matte floor has none (a lobe that broad stays diffuse, fit/bounds.h).
+        assert (counts >= 3).sum() > 150, np.bincount(counts)

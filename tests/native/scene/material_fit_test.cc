@@ -77,7 +77,8 @@ TEST(SpecularCost, AClippedChannelOnlyBoundsTheModelFromBelow) {
 }
 
 // A material of 200 leaves on a sphere cap lit by one point light, seen from a ring of views:
-// the joint fit recovers the exponent and colour it was rendered with, for both shapes.
+// the joint fit recovers the exponent and colour it was rendered with, for both shapes; a lobe
+// broader than kMinMaterialExponent leaves the material diffuse.
 class MaterialFitTest : public ::testing::TestWithParam<std::tuple<LobeShape, double>> {};
 
 TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
@@ -125,6 +126,12 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
   MaterialFitOptions o;
   o.shape = shape;
   const MaterialFitResult r = FitMaterial(lf, in, leaves, Eigen::Vector3f(0.2f, 0.1f, 0.05f), o);
+  const double phong_equivalent = shape == LobeShape::kBlinnPhong ? 0.25 * exponent : exponent;
+  if (phong_equivalent < kMinMaterialExponent) {
+    // So broad a lobe is a diffuse surface's grazing-angle brightening: it stays diffuse.
+    EXPECT_FALSE(r.fitted) << r.material.exponent;
+    return;
+  }
   ASSERT_TRUE(r.fitted);
   EXPECT_NEAR(std::log(r.material.exponent), std::log(exponent), 0.02);
   EXPECT_TRUE(r.material.specular_rgb.isApprox(ks.cast<float>(), 0.02f))
@@ -135,7 +142,7 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
 INSTANTIATE_TEST_SUITE_P(Shapes, MaterialFitTest,
                          ::testing::Combine(::testing::Values(LobeShape::kPhong,
                                                               LobeShape::kBlinnPhong),
-                                            ::testing::Values(5.0, 100.0, 3000.0)));
+                                            ::testing::Values(3.0, 6.0, 100.0, 3000.0)));
 
 TEST(MaterialFit, NoPerPointLobesMeansADiffuseMaterial) {
   LightField lf;
