@@ -111,3 +111,28 @@ def checker_principled(name, color_a, color_b, roughness, scale, specular=0.5):
     checker = _checker(mat, color_a, color_b, scale)
     mat.node_tree.links.new(checker.outputs["Color"], node.inputs["Base Color"])
     return mat
+
+
+def sun(name, elevation_deg, azimuth_deg, strength, angle_deg=0.53, color=(1.0, 1.0, 1.0)):
+    """A sun light shining from (elevation, azimuth), with the given angular diameter."""
+    data = bpy.data.lights.new(name, type="SUN")
+    data.energy = strength
+    data.angle = math.radians(angle_deg)
+    data.color = color
+    obj = bpy.data.objects.new(name, data)
+    # A sun shines down its local -Z: turn +Z towards the sun.
+    obj.rotation_euler = (math.radians(90.0 - elevation_deg), 0.0, math.radians(azimuth_deg + 90.0))
+    obj.location = (0.0, 0.0, 10.0)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def sky_world(color, strength=1.0):
+    """A uniform sky: environment light from every direction, reflected by glossy surfaces."""
+    world = bpy.data.worlds.new("lumitree_sky") if bpy.context.scene.world is None \
+        else bpy.context.scene.world
+    bpy.context.scene.world = world
+    world.use_nodes = True
+    bg = world.node_tree.nodes.get("Background")
+    bg.inputs["Color"].default_value = (*color, 1.0)
+    bg.inputs["Strength"].default_value = strength

@@ -179,3 +179,23 @@ def test_every_lobe_a_point_has_reaches_the_ply(datasets, tmp_path, method):
         # Measured: 357 (auto) and 1133 (global) of the sphere's 2551 points have three or more;
         # the matte floor has none (a lobe that broad stays diffuse, fit/bounds.h).
         assert (counts >= 3).sum() > 150, np.bincount(counts)
+
+
+def test_outdoors_the_sun_is_found_and_auto_is_never_worse(datasets, tmp_path):
+    """outdoor_sun_sky: a sun and a blue sky over a rough Principled ground. The ground's
+    grazing-angle brightening must not become a light or a material lobe."""
+    ds = datasets["outdoor_sun_sky"]
+    doc = json.loads((ds / "transforms.json").read_text())
+    (sun,) = doc["lumitree"]["truth"]["lights"]
+    metrics = {m: run(tmp_path, ds, m) for m in ("diffuse", "phong", "auto", "global")}
+    lights = metrics["global"][1]["lights"]
+    assert [light["type"] for light in lights] == ["directional"]
+    found = np.array(lights[0]["direction"]) / np.linalg.norm(lights[0]["direction"])
+    error_deg = np.degrees(np.arccos(np.clip(found @ -np.array(sun["direction"]), -1, 1)))
+    # Measured at 64 px: 3.8 deg (2.2 deg at 128 px; README.md, "Status").
+    assert error_deg < 6.0, error_deg
+    psnr = {m: mean["psnr"] for m, (mean, _) in metrics.items()}
+    hl = {m: mean["highlight_psnr"] for m, (mean, _) in metrics.items()}
+    # Measured: auto 27.25, phong 27.04, diffuse 26.98 dB; highlight global 21.32, phong 19.32.
+    assert psnr["auto"] >= psnr["phong"] and psnr["auto"] >= psnr["diffuse"], psnr
+    assert hl["global"] > hl["phong"] + 1.0, hl
