@@ -7,6 +7,17 @@
 
 namespace lumitree {
 
+namespace {
+
+nlohmann::json HeldOutJson(const std::vector<GlobalFitReport::HeldOut>& held_out) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& h : held_out)
+    j.push_back({{"light", h.light}, {"samples", h.samples}, {"gain", h.gain}});
+  return j;
+}
+
+}  // namespace
+
 nlohmann::json GlobalFitReport::ToJson() const {
   nlohmann::json lj = nlohmann::json::array();
   for (const auto& l : lights) {
@@ -51,7 +62,9 @@ nlohmann::json GlobalFitReport::ToJson() const {
           {"specular_materials", specular_materials},
           {"leaves_with_global_lobes", leaves_with_global_lobes},
           {"refinements", rj},
-          {"lights_dropped", lights_dropped}};
+          {"lights_dropped", lights_dropped},
+          {"lights_unearned", lights_unearned},
+          {"held_out", HeldOutJson(held_out)}};
 }
 
 Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
@@ -89,6 +102,7 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   gr->material_fit_s = SecondsSince(t0);
   t0 = Clock::now();
   RefineLights(lf, options, g, &s, gr);
+  DropUnearnedLights(lf, options, g, &s, gr);
   gr->light_refine_s = SecondsSince(t0);
   DropUnseenLights(&s, gr);
   return s.lights.empty() ? PerPointOnly(&s) : AssembleGlobalModel(&s, gr);

@@ -35,7 +35,14 @@ struct GlobalFitReport {
          material_fit_s = 0, light_refine_s = 0;
   size_t rays = 0, normal_fallbacks = 0, materials = 0, specular_materials = 0,
          leaves_with_global_lobes = 0;
-  size_t lights_dropped = 0;  // estimated, but seen by no specular material
+  size_t lights_dropped = 0;   // estimated, but seen by no specular material
+  size_t lights_unearned = 0;  // dropped: no lower held-out cost with them (scene/light_worth.h)
+  struct HeldOut {
+    size_t light = 0;  // index before any was dropped
+    size_t samples = 0;
+    double gain = 0.0;
+  };
+  std::vector<HeldOut> held_out;
   std::vector<EstimatedLight> lights;
   struct Refinement {
     size_t light = 0;

@@ -4,6 +4,7 @@
 
 #include "fit/leaf_fitter.h"
 #include "scene/light_rays.h"
+#include "scene/light_worth.h"
 #include "util/parallel.h"
 
 namespace lumitree {
@@ -156,6 +157,25 @@ Model PerPointOnly(GlobalFitState* s) {
   s->model.appearance = std::move(a);
   s->model.appearance->AttachPositions(s->model.position_m);
   return std::move(s->model);
+}
+
+void DropUnearnedLights(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                        GlobalFitState* s, GlobalFitReport* gr) {
+  std::vector<bool> keep(s->lights.size(), true);
+  const MaterialFitInput in = s->MaterialInput();
+  for (size_t k = 0; k < s->lights.size(); ++k) {
+    const LightWorth w = MeasureLightWorth(lf, in, k, s->materials, s->clusters.leaf_material,
+                                           g.material_fit.clip_level);
+    gr->held_out.push_back({k, w.samples, w.Gain()});
+    // No held-out sample sees it: nothing to judge by (DropUnseenLights decides).
+    keep[k] = w.samples == 0 || w.Gain() >= kMinLightGain;
+  }
+  if (std::all_of(keep.begin(), keep.end(), [](bool b) { return b; })) return;
+  std::vector<SceneLight> kept = KeepLights(s->lights, keep, &s->visible);
+  gr->lights_unearned = s->lights.size() - kept.size();
+  s->lights = std::move(kept);
+  s->materials.assign(s->members.size(), SceneMaterial{});
+  FitMaterials(lf, options, g, s, [](size_t) { return true; });
 }
 
 Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr) {

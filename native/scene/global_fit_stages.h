@@ -55,6 +55,11 @@ void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalF
 // material again with the refined lights.
 void RefineLights(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                   GlobalFitState* s, GlobalFitReport* gr);
+// A light must earn its place: one whose lobes do not lower the cost of the held-out views'
+// samples by kMinLightGain is dropped (scene/light_worth.h), and the materials are fitted again
+// without it.
+void DropUnearnedLights(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                        GlobalFitState* s, GlobalFitReport* gr);
 // A light that no specular material sees explains no highlight: its rays were a chance
 // alignment of stray peaks (Cycles noise). Drops it, and its bit from every leaf.
 void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr);

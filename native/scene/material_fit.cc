@@ -48,6 +48,7 @@ std::vector<MaterialSample> PickMaterialSamples(const LightField& lf, const Mate
   for (size_t i : leaves) {
     if (in.visible_lights[i] == 0) continue;
     for (const LightFieldSample& s : lf.SamplesOf(i)) {
+      if (IsHeldOutView(s.view)) continue;
       const double excess = (s.rgb - in.background_rgb[i]).maxCoeff();
       (excess > kCandidateExcess ? candidates : others).push_back({i, &s});
     }

@@ -56,9 +56,15 @@ struct MaterialFitResult {
   bool fitted = false;
 };
 
+// Every kHeldOutEvery-th view (view % kHeldOutEvery == kHeldOutEvery - 1) is held out of the
+// material fit and the light refinement, so that a light can be asked to earn its place on
+// samples that did not shape it (scene/light_worth.h).
+inline constexpr uint32_t kHeldOutEvery = 8;
+inline bool IsHeldOutView(uint32_t view) { return view % kHeldOutEvery == kHeldOutEvery - 1; }
+
 // The samples a material's fit uses: every highlight candidate of its lit leaves (more than
 // kCandidateExcess above the background), then an even stride of the others, `max_samples` in
-// all.
+// all; from the views that are not held out.
 struct MaterialSample {
   size_t leaf;
   const LightFieldSample* sample;

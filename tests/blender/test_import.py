@@ -288,15 +288,15 @@ def test_a_global_model_imports_its_normals_materials_and_predicted_lobes(addon,
 
 
 def test_a_three_light_model_shows_every_lobe_live(addon, fixtures):
-    """A global model of three_lights (build_fixtures.py): points lit by three or more lights
-    (one light more was found at 64 px) carry a lobe each, all in the PLY, all in the material."""
+    """A global model of three_lights (build_fixtures.py): points lit by all three lights carry a
+    lobe each, all in the PLY, all in the material."""
     from lumitree.core.ply import read_lumitree_ply
     path = os.path.join(fixtures, "three_lights.ply")
     ply = read_lumitree_ply(path)
     slots = ply.lobe_slots()
     assert slots == int(ply.columns["lobe_count"].max()) and slots >= 3
-    # Measured: 1133 of the sphere's 2551 points (the matte floor has no lobes).
-    assert (ply.columns["lobe_count"] >= 3).sum() > 300
+    # Measured: 277 of the sphere's 2551 points (the matte floor has no lobes).
+    assert (ply.columns["lobe_count"] >= 3).sum() > 100
     assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
     obj = bpy.data.objects["three_lights"]
     assert obj["lumitree_lobe_slots_shown"] == slots

@@ -163,8 +163,8 @@ def test_sharp_highlight_at_128_px_refines_the_light_on_the_mirror(sharp_128, tm
 
 @pytest.mark.parametrize("method", method_names("phong_lobes"))
 def test_every_lobe_a_point_has_reaches_the_ply(datasets, tmp_path, method):
-    """three_lights: the scene-fit methods predict a lobe per light a point sees, three or more
-    (global found a fourth, spurious light at 64 px), and the PLY has a slot for each."""
+    """three_lights: the scene-fit methods predict a lobe per light a point sees, three on the
+    sphere's top, and the PLY has a slot for each."""
     ds = datasets["three_lights"]
     model, ply_path = tmp_path / "m.lt", tmp_path / "m.ply"
     lumitree("reconstruct", ds, "-o", model, "--method", method)
@@ -176,7 +176,7 @@ def test_every_lobe_a_point_has_reaches_the_ply(datasets, tmp_path, method):
     assert {str(v): int(f) for v, f in zip(values, freq)} == info["lobes_per_leaf_histogram"]
     assert ply.lobe_slots() == max(2, counts.max())
     if method in method_names("scene_fit"):
-        # Measured: 357 (auto) and 1133 (global) of the sphere's 2551 points have three or more;
+        # Measured: 357 (auto) and 277 (global) of the sphere's 2551 points have three;
         # the matte floor has none (a lobe that broad stays diffuse, fit/bounds.h).
         assert (counts >= 3).sum() > 150, np.bincount(counts)
 

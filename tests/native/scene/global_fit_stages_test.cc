@@ -121,6 +121,27 @@ TEST_F(GlobalFitStages, RefinementKeepsAnExactLightAndDropKeepsASeenOne) {
   EXPECT_EQ(report_.lights_dropped, 0u);
 }
 
+// A second light that lights nothing in the samples: on the held-out views its lobes predict
+// highlights that are not there, so it is dropped, and the true light stays.
+TEST_F(GlobalFitStages, ALightMustEarnItsPlaceOnTheHeldOutViews) {
+  ThroughMaterialFit();
+  SceneLight stray;
+  stray.position_m = Eigen::Vector3f(-1.0f, 1.0f, 1.5f);
+  s_.lights.push_back(stray);
+  for (uint8_t& v : s_.visible) v |= 2u;
+  DropUnearnedLights(lf_, options_, g_, &s_, &report_);
+  ASSERT_EQ(report_.held_out.size(), 2u);
+  std::printf("held-out gain: true light %.3f, stray light %.3f (%zu samples)\n",
+              report_.held_out[0].gain, report_.held_out[1].gain, report_.held_out[1].samples);
+  EXPECT_GT(report_.held_out[0].gain, 0.3);  // measured 0.90; the stray light -65
+  EXPECT_LT(report_.held_out[1].gain, 0.0);
+  EXPECT_EQ(report_.lights_unearned, 1u);
+  ASSERT_EQ(s_.lights.size(), 1u);
+  EXPECT_LT((s_.lights[0].position_m.cast<double>() - floor_.light_m).norm(), 0.1);
+  for (uint8_t v : s_.visible) EXPECT_EQ(v, 1u);
+  EXPECT_TRUE(s_.materials[0].specular());
+}
+
 TEST_F(GlobalFitStages, ALightNoSpecularMaterialSeesIsDropped) {
   ThroughMaterialFit();
   s_.materials[0].specular_rgb.setZero();  // as if the fit had found the floor diffuse

@@ -1,0 +1,65 @@
+#include "scene/light_worth.h"
+
+#include <ceres/loss_function.h>
+
+#include <algorithm>
+#include <utility>
+#include <vector>
+
+namespace lumitree {
+namespace {
+
+std::vector<std::pair<size_t, const LightFieldSample*>> HeldOutSamples(
+    const LightField& lf, const MaterialFitInput& in, size_t light,
+    std::span<const SceneMaterial> materials, std::span<const uint16_t> leaf_material) {
+  std::vector<std::pair<size_t, const LightFieldSample*>> out;
+  for (size_t i = 0; i < leaf_material.size(); ++i) {
+    const uint16_t m = leaf_material[i];
+    if (m == kNoMaterialIndex || !materials[m].specular()) continue;
+    if (!(in.visible_lights[i] & (1u << light))) continue;
+    for (const LightFieldSample& s : lf.SamplesOf(i)) {
+      if (IsHeldOutView(s.view)) out.push_back({i, &s});
+    }
+  }
+  return out;
+}
+
+// The sample's Huber cost under the leaf's material with its lights, `except` left out.
+double SampleCost(const MaterialFitInput& in, const SceneMaterial& mat, size_t leaf,
+                  const LightFieldSample& s, int except, double clip_level,
+                  const ceres::LossFunction& loss) {
+  const Eigen::Vector3d n = in.normal[leaf].cast<double>();
+  const Eigen::Vector3d v = s.dir_to_camera.cast<double>();
+  const double falloff =
+      FixedLightsFalloff(mat.shape, n.data(), v.data(), LitDirections(in, leaf, except),
+                         static_cast<double>(mat.exponent));
+  const double ks[3] = {mat.specular_rgb[0], mat.specular_rgb[1], mat.specular_rgb[2]};
+  Eigen::Vector3d r;
+  CompressedResidual(s.rgb.cast<double>().eval(), in.background_rgb[leaf].cast<double>().eval(), ks,
+                     falloff, r.data(), clip_level);
+  double rho[3];
+  loss.Evaluate(r.squaredNorm(), rho);
+  return 0.5 * rho[0];
+}
+
+}  // namespace
+
+LightWorth MeasureLightWorth(const LightField& lf, const MaterialFitInput& in, size_t light,
+                             std::span<const SceneMaterial> materials,
+                             std::span<const uint16_t> leaf_material, double clip_level,
+                             size_t max_samples) {
+  const auto picks = HeldOutSamples(lf, in, light, materials, leaf_material);
+  const size_t stride = std::max<size_t>(1, picks.size() / std::max<size_t>(1, max_samples));
+  const ceres::HuberLoss loss(kSpecularHuberScale);
+  LightWorth w;
+  for (size_t k = 0; k < picks.size(); k += stride) {
+    const auto [leaf, sample] = picks[k];
+    const SceneMaterial& mat = materials[leaf_material[leaf]];
+    w.cost_with += SampleCost(in, mat, leaf, *sample, -1, clip_level, loss);
+    w.cost_without += SampleCost(in, mat, leaf, *sample, static_cast<int>(light), clip_level, loss);
+    ++w.samples;
+  }
+  return w;
+}
+
+}  // namespace lumitree

@@ -1,0 +1,34 @@
+// Whether a light earns its place (native/README.md, "Stages"): on the samples of the views that
+// the material fit and the light refinement held out (kHeldOutEvery, scene/material_fit.h), the
+// scene's prediction with the light against the same prediction without it. A light that
+// explains the highlights lowers that cost; one found in a chance alignment of stray peaks, or in
+// a diffuse surface's grazing-angle brightening, does not.
+#pragma once
+
+#include <span>
+
+#include "scene/material_fit.h"
+#include "scene/materials.h"
+
+namespace lumitree {
+
+// The least share of the held-out cost a light must take away to stay: any. Measured on the
+// example scenes (64 and 128 px), true lights take away 3% to 68%; the one light they found
+// that is not in the scene (three_lights, 64 px) added 11%.
+inline constexpr double kMinLightGain = 0.0;
+
+struct LightWorth {
+  size_t samples = 0;  // held-out samples of specular leaves that see the light
+  double cost_with = 0.0, cost_without = 0.0;  // their Huber cost, as the material fit's
+  // The share of the cost without the light that the light takes away.
+  double Gain() const { return cost_without > 0.0 ? 1.0 - cost_with / cost_without : 0.0; }
+};
+
+// `materials` and `leaf_material` as the scene fit has them; at most `max_samples` samples, in an
+// even stride.
+LightWorth MeasureLightWorth(const LightField& light_field, const MaterialFitInput& in,
+                             size_t light, std::span<const SceneMaterial> materials,
+                             std::span<const uint16_t> leaf_material, double clip_level,
+                             size_t max_samples = 20000);
+
+}  // namespace lumitree
