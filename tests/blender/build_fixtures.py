@@ -1,6 +1,7 @@
 """Builds the inputs of the headless Blender tests on the host, once per `tools/test` run:
 a tiny glossy_spheres dataset (64 px, 8 samples), its phong model, the PLY export, the test-view
-renders and `lumitree compare`'s metrics, and the PLY of its global model. The Blender 4.3 tier
+renders and `lumitree compare`'s metrics, the PLY of its global model, and the PLY of a global
+model of three_lights. The Blender 4.3 tier
 runs in a Debian 13 root where build/bin/lumitree (linked against Debian 12's libraries) cannot
 run, so both tiers read these.
 
@@ -21,34 +22,36 @@ def run(*argv):
         sys.exit(f"build_fixtures: {' '.join(map(str, argv))} failed:\n{proc.stderr[-2000:]}")
 
 
+def capture(scene, dataset):
+    """A tiny dataset (64 px, 8 samples) of example_scenes/SCENE.py."""
+    run(os.path.join(ROOT, "tools", "render-dataset"),
+        os.path.join(ROOT, "example_scenes", f"{scene}.py"), "-o", dataset,
+        "--resolution", "64", "--samples", "8")
+
+
+def model_and_ply(dataset, model, ply, method):
+    run(LUMITREE, "-q", "reconstruct", dataset, "-o", model, "--method", method)
+    run(LUMITREE, "-q", "export", model, "-o", ply)
+
+
 def main():
     out = os.path.abspath(sys.argv[1])
     partial = out + ".partial"
     shutil.rmtree(partial, ignore_errors=True)
     os.makedirs(partial)
     dataset = os.path.join(partial, "dataset")
-    run(os.path.join(ROOT, "tools", "render-dataset"),
-        os.path.join(ROOT, "example_scenes", "glossy_spheres.py"), "-o", dataset,
-        "--resolution", "64", "--samples", "8")
+    capture("glossy_spheres", dataset)
     # Model and renders keep their final paths' names: the tests find them relative to `out`.
-    run(LUMITREE, "-q", "reconstruct", dataset, "-o", os.path.join(partial, "model.lumitree"),
-        "--method", "phong")
-    run(LUMITREE, "-q", "export", os.path.join(partial, "model.lumitree"), "-o",
-        os.path.join(partial, "model.ply"))
+    model_and_ply(dataset, os.path.join(partial, "model.lumitree"),
+                  os.path.join(partial, "model.ply"), "phong")
     # The global model too: its PLY adds normal_x/y/z and material to the lobe columns.
-    run(LUMITREE, "-q", "reconstruct", dataset, "-o", os.path.join(partial, "global.lumitree"),
-        "--method", "global")
-    run(LUMITREE, "-q", "export", os.path.join(partial, "global.lumitree"), "-o",
-        os.path.join(partial, "global.ply"))
+    model_and_ply(dataset, os.path.join(partial, "global.lumitree"),
+                  os.path.join(partial, "global.ply"), "global")
     # Three lights: global predicts a lobe per light it sees, more than two slots' worth.
     three = os.path.join(partial, "three_lights")
-    run(os.path.join(ROOT, "tools", "render-dataset"),
-        os.path.join(ROOT, "example_scenes", "three_lights.py"), "-o", three,
-        "--resolution", "64", "--samples", "8")
-    run(LUMITREE, "-q", "reconstruct", three, "-o", os.path.join(partial, "three.lumitree"),
-        "--method", "global")
-    run(LUMITREE, "-q", "export", os.path.join(partial, "three.lumitree"), "-o",
-        os.path.join(partial, "three_lights.ply"))
+    capture("three_lights", three)
+    model_and_ply(three, os.path.join(partial, "three.lumitree"),
+                  os.path.join(partial, "three_lights.ply"), "global")
     run(LUMITREE, "-q", "render", os.path.join(partial, "model.lumitree"), "--dataset", dataset,
         "--split", "test", "-o", os.path.join(partial, "render"), "--no-png")
     run(LUMITREE, "-q", "compare", os.path.join(partial, "render"), "--dataset", dataset,
