@@ -169,12 +169,13 @@ Status RunReconstruct(const ReconstructOptions& o) {
   run.samples = lf->samples.size();
   run.views = lf->views;
   run.voxel_m = lf->voxel_m;
-  PrintSummary(o, run);
   if (timings_file) {
     if (Status s = WriteBytes(*timings_file, TimingsJson(o, run).dump(1) + "\n"); !s.ok()) return s;
     if (Status s = timings_file->Commit(); !s.ok()) return s;
   }
-  return model_file.Commit();
+  if (Status s = model_file.Commit(); !s.ok()) return s;
+  PrintSummary(o, run);  // only for a run whose outputs all exist: a failure is one line
+  return Status::Ok();
 }
 
 }  // namespace lumitree

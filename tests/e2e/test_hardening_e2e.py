@@ -206,6 +206,46 @@ def test_an_unwritable_timings_file_fails_first_and_keeps_the_old_model(case, tm
     assert sorted(os.listdir(tmp_path)) == ["m.lt"]
 
 
+# A shim for LD_PRELOAD that makes rename(2) fail onto any path containing
+# $LUMITREE_TEST_FAIL_RENAME_TO, as a full or foreign file system would at a commit.
+_RENAME_SHIM = r"""
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+int rename(const char* from, const char* to) {
+  const char* fail = getenv("LUMITREE_TEST_FAIL_RENAME_TO");
+  if (fail && strstr(to, fail)) { errno = EXDEV; return -1; }
+  int (*real)(const char*, const char*) =
+      (int (*)(const char*, const char*))dlsym(RTLD_NEXT, "rename");
+  return real(from, to);
+}
+"""
+
+
+def test_a_timings_file_that_fails_at_its_rename_keeps_the_old_model(case, tmp_path):
+    """The last failure path of reconstruct: both outputs written, the timings' rename fails.
+    The model is renamed only after it, so the older model stays and no temporary remains."""
+    ds, _ = case
+    shim_c, shim = tmp_path / "shim.c", tmp_path / "shim.so"
+    shim_c.write_text(_RENAME_SHIM)
+    subprocess.run(["cc", "-shared", "-fPIC", "-o", str(shim), str(shim_c), "-ldl"], check=True)
+    out = tmp_path / "out"
+    out.mkdir()
+    model, timings = out / "m.lt", out / "t.json"
+    model.write_bytes(b"an older model")
+    env = dict(os.environ, LD_PRELOAD=str(shim), LUMITREE_TEST_FAIL_RENAME_TO="t.json",
+               ASAN_OPTIONS="verify_asan_link_order=0")  # the sanitizer tier's build too
+    proc = subprocess.run([LUMITREE, "-q", "reconstruct", str(ds), "-o", str(model),
+                           "--method", "diffuse", "--timings", str(timings)],
+                          capture_output=True, text=True, env=env, timeout=600)
+    line = _one_error_line(proc)
+    assert "t.json: cannot write" in line, line
+    assert model.read_bytes() == b"an older model"
+    assert sorted(os.listdir(out)) == ["m.lt"]
+
+
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_signals_leave_no_temporary_files(datasets, tmp_path, sig, code):
     """The signal lands at several points of a run (some before any output exists, some while
