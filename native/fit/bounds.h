@@ -16,6 +16,9 @@ inline constexpr double kMaxMaterialExponent = 1e4;
 // BSDF's diffuse term, a rough specular floor), not a highlight. Measured at 128 px: as specular,
 // such a floor cost outdoor_sun_sky 0.9 dB and three_lights 0.9 dB of whole-image PSNR.
 inline constexpr double kMinMaterialExponent = 5.0;
+// A sample within this of the sensor's clip level (fit/terms.h) counts as clipped: float
+// rounding of a value the sensor wrote as exactly the level.
+inline constexpr double kClipTolerance = 1e-6;
 // A lobe centre moves at most this far from its estimate in the tangent plane: tan(63 deg).
 inline constexpr double kMaxCentreTangentOffset = 2.0;
 // A lobe's colour above the background, per-point or a material's (linear RGB). A mirror's

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "fit/bounds.h"
+
 namespace lumitree {
 
 LeafObservations MakeObservations(const DirectionQuadtree& q, const DirectionFrame& frame,
@@ -39,7 +41,7 @@ void PrepareObservations(LeafObservations& leaf, BackgroundEstimator estimator,
   std::vector<double> dev;
   for (auto& o : leaf.obs) {
     o.brightness = o.rgb.mean();
-    o.clipped = clip_level ? o.rgb.maxCoeff() >= *clip_level - 1e-6
+    o.clipped = clip_level ? o.rgb.maxCoeff() >= *clip_level - kClipTolerance
                            : has_plateau && o.rgb.maxCoeff() == max_channel;
     dev.push_back(std::abs(o.brightness - leaf.background_brightness));
   }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "fit/bounds.h"
+
 namespace lumitree {
 namespace {
 
@@ -18,7 +20,7 @@ constexpr std::string_view kKnownEffects[] = {"direct_highlights",
 // have recorded.
 size_t SamplesAbove(const LightField& lf, double level) {
   size_t above = 0;
-  for (const LightFieldSample& s : lf.samples) above += s.rgb.maxCoeff() > level + 1e-6;
+  for (const LightFieldSample& s : lf.samples) above += s.rgb.maxCoeff() > level + kClipTolerance;
   return above;
 }
 

@@ -22,6 +22,7 @@
 
 #include "appearance/global_appearance.h"
 #include "appearance/specular_lobe.h"
+#include "fit/bounds.h"
 
 namespace lumitree {
 
@@ -65,7 +66,7 @@ void CompressedResidual(const Eigen::Vector3d& observed, const Eigen::Vector3d& 
   for (int c = 0; c < 3; ++c) {
     r[c] = T(std::log1p(std::max(observed[c], 0.0))) -
            log1p(T(std::max(background[c], 0.0)) + specular_rgb[c] * falloff);
-    if (observed[c] >= clip_level - 1e-6 && r[c] < T(0.0)) r[c] = T(0.0);
+    if (observed[c] >= clip_level - kClipTolerance && r[c] < T(0.0)) r[c] = T(0.0);
   }
 }
 
