@@ -59,9 +59,10 @@ Status RunRender(const RenderCommandOptions& o) {
   using Clock = std::chrono::steady_clock;
   double render_s = 0.0, write_s = 0.0;
   Progress progress("render: views", frames->size(), true);
+  SurfelRenderer renderer(model.value(), o.render);
   for (const DatasetFrame* f : frames.value()) {
     const auto t0 = Clock::now();
-    const RenderedView view = RenderView(model.value(), f->camera, o.render);
+    const RenderedView view = renderer.Render(f->camera);
     const auto t1 = Clock::now();
     render_s += std::chrono::duration<double>(t1 - t0).count();
     std::filesystem::path exr = o.output / f->file_path;

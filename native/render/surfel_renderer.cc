@@ -88,6 +88,38 @@ bool Covers(const Eigen::Vector4f& e, const Eigen::Vector2f& uv) {
   return uv.x() >= e(0) && uv.x() <= e(1) && uv.y() >= e(2) && uv.y() <= e(3);
 }
 
+// Slack for the sphere tests below: they must never reject what the exact test (Project,
+// RowSpan) would draw, whatever the rounding, so the radius grows by a part in 10^4 and the bounds
+// by a twentieth of a pixel.
+constexpr float kSphereRadiusSlack = 1e-4f;
+constexpr float kSphereBoundSlackPx = 0.05f;
+
+// Whether anything inside the sphere (centre in camera axes, radius in metres) may be drawn on a
+// pixel centre: false when it lies wholly behind the eye, or when its projection's bounds hold no
+// pixel centre (with RowSpan's widening). A sphere reaching behind the near depth is kept, and the
+// exact test decides.
+bool SphereMayCoverPixel(const Eigen::Vector3f& centre, float radius_m, const CameraFrame& cf) {
+  const float r = radius_m * (1.0f + kSphereRadiusSlack) + kNearM;
+  const float depth = -centre.z();
+  if (!(depth + r > kNearM)) return false;  // also rejects NaN
+  if (!(depth - r > kNearM)) return true;
+  const float inv_near = 1.0f / (depth - r), inv_far = 1.0f / (depth + r);
+  // The extremes of coordinate / depth over the sphere's bounding box.
+  const auto lo = [&](float a) { return a * (a >= 0.0f ? inv_far : inv_near); };
+  const auto hi = [&](float a) { return a * (a >= 0.0f ? inv_near : inv_far); };
+  const float ua = cf.cx + cf.fx * lo(centre.x() - r), ub = cf.cx + cf.fx * hi(centre.x() + r);
+  const float va = cf.cy - cf.fy * lo(centre.y() - r), vb = cf.cy - cf.fy * hi(centre.y() + r);
+  const float u0 = std::min(ua, ub) - kSphereBoundSlackPx,
+              u1 = std::max(ua, ub) + kSphereBoundSlackPx;
+  const float v0 = std::min(va, vb) - kSphereBoundSlackPx,
+              v1 = std::max(va, vb) + kSphereBoundSlackPx;
+  const float col0 = std::max(0.0f, std::ceil(u0 - 0.51f));
+  const float col1 = std::min(cf.w - 1.0f, std::floor(u1 - 0.49f));
+  const float row0 = std::max(0.0f, std::ceil(v0 - 0.5f));
+  const float row1 = std::min(cf.h - 1.0f, std::floor(v1 - 0.5f));
+  return col0 <= col1 && row0 <= row1;
+}
+
 // The surfel's rectangle projected: a convex quadrilateral in pixel coordinates, its corners in
 // order around it, and the rows whose centres it may cover.
 struct Footprint {
@@ -141,8 +173,14 @@ bool RowSpan(const Footprint& fp, int j, int width, int* i0, int* i1) {
 // Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle. Along
 // a row the ray (planar depth 1) moves by (1 / fx, 0, 0), so its dot products with the normal and
 // the tangent axes are linear in the column: per pixel one division and two multiply-adds.
+// `radius_m` bounds the scaled rectangle about the leaf's position: a cheap test on it skips the
+// leaves that cannot cover a pixel centre.
 template <typename Fn>
-void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale, Fn&& fn) {
+void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale, float radius_m,
+                Fn&& fn) {
+  if (!SphereMayCoverPixel(cf.rotation * model.position_m[l] + cf.translation, radius_m, cf)) {
+    return;
+  }
   const CameraSurfel s = ToCamera(model, cf, l, scale);
   Footprint fp;
   if (!Project(s, cf, &fp)) return;
@@ -173,35 +211,58 @@ struct Fragment {
 };
 
 // What one worker's leaves produce: every hit, and the nearest hit depth per pixel.
-struct WorkerHits {
+struct alignas(64) WorkerHits {
   std::vector<Fragment> fragments;
   std::vector<float> nearest_m;
 };
+
+}  // namespace
+
+struct SurfelRenderer::Scratch {
+  std::vector<WorkerHits> workers;
+};
+
+namespace {
 
 // Two steps. The first casts every leaf once, keeping each hit and the nearest depth per pixel.
 // The second chooses, among the hits within a voxel behind that depth (the same surface:
 // neighbouring surfels overlap by their margins), the one nearest to its leaf's mean point, so
 // each point of the surface takes the leaf that saw it; ties go to the lower leaf index. Both
-// are order-free, so the result does not depend on the thread count.
-HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions& opt) {
+// are order-free, so the result does not depend on the thread count. Worker k takes blocks k,
+// k + workers, ..., which spreads the on-screen blocks evenly.
+HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions& opt,
+                  const std::vector<float>& leaf_radius_m,
+                  const std::vector<Eigen::Vector4f>& block_sphere_m,
+                  std::vector<WorkerHits>* scratch) {
   const size_t n = static_cast<size_t>(cf.w) * cf.h, leaves = model.leaf_count();
+  const size_t blocks = block_sphere_m.size(), per_block = SurfelRenderer::kLeavesPerBlock;
   const float scale = static_cast<float>(opt.splat_scale);
   const float same_surface_m = static_cast<float>(model.voxel_m);
-  std::vector<WorkerHits> workers(WorkerCount(leaves, opt.threads));
-  ParallelRanges(leaves, opt.threads, [&](size_t begin, size_t end, int worker) {
-    WorkerHits& w = workers[worker];
-    w.nearest_m.assign(n, kInf);
-    // Surfels overlap their neighbours, so a pixel gathers a few hits; reserving for four per
-    // pixel of this worker's share avoids most regrowth.
-    w.fragments.reserve(4 * n / workers.size());
-    for (size_t l = begin; l < end; ++l) {
-      ForEachHit(model, cf, l, scale, [&](size_t p, float depth, const Eigen::Vector2f& uv) {
-        w.nearest_m[p] = std::min(w.nearest_m[p], depth);
-        w.fragments.push_back({static_cast<uint32_t>(p), static_cast<uint32_t>(l), depth, uv});
-      });
+  std::vector<WorkerHits>& workers = *scratch;
+  workers.resize(WorkerCount(blocks, opt.threads));
+  const size_t stride = workers.size();
+  ParallelRanges(stride, opt.threads, [&](size_t begin, size_t end, int) {
+    for (size_t k = begin; k < end; ++k) {
+      WorkerHits& w = workers[k];
+      w.nearest_m.assign(n, kInf);
+      w.fragments.clear();
+      for (size_t b = k; b < blocks; b += stride) {
+        const Eigen::Vector4f& sphere = block_sphere_m[b];
+        if (!SphereMayCoverPixel(cf.rotation * sphere.head<3>() + cf.translation, sphere.w(), cf)) {
+          continue;
+        }
+        for (size_t l = b * per_block; l < std::min(leaves, (b + 1) * per_block); ++l) {
+          ForEachHit(model, cf, l, scale, leaf_radius_m[l],
+                     [&](size_t p, float depth, const Eigen::Vector2f& uv) {
+                       w.nearest_m[p] = std::min(w.nearest_m[p], depth);
+                       w.fragments.push_back(
+                           {static_cast<uint32_t>(p), static_cast<uint32_t>(l), depth, uv});
+                     });
+        }
+      }
     }
   });
-  std::vector<float> nearest = std::move(workers[0].nearest_m);
+  std::vector<float> nearest = workers[0].nearest_m;
   for (size_t k = 1; k < workers.size(); ++k) {
     for (size_t p = 0; p < n; ++p) nearest[p] = std::min(nearest[p], workers[k].nearest_m[p]);
   }
@@ -216,6 +277,36 @@ HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions
   }
   hits.depth = std::move(nearest);
   return hits;
+}
+
+// The sphere about each leaf's position that covers its rectangle scaled by `scale`.
+std::vector<float> LeafRadii(const Model& model, float scale) {
+  std::vector<float> radius_m(model.leaf_count());
+  for (size_t l = 0; l < radius_m.size(); ++l) radius_m[l] = scale * model.surfels.DiscRadius(l);
+  return radius_m;
+}
+
+// Per run of SurfelRenderer::kLeavesPerBlock leaves, a sphere holding every leaf's sphere: centred
+// on the box of their positions (finite: the model reader refuses others).
+std::vector<Eigen::Vector4f> BlockSpheres(const Model& model, const std::vector<float>& radius_m) {
+  const size_t per_block = SurfelRenderer::kLeavesPerBlock;
+  const size_t leaves = model.leaf_count(), blocks = (leaves + per_block - 1) / per_block;
+  std::vector<Eigen::Vector4f> sphere_m(blocks);
+  for (size_t b = 0; b < blocks; ++b) {
+    const size_t l0 = b * per_block, l1 = std::min(leaves, l0 + per_block);
+    Eigen::Vector3f lo = model.position_m[l0], hi = lo;
+    for (size_t l = l0; l < l1; ++l) {
+      lo = lo.cwiseMin(model.position_m[l]);
+      hi = hi.cwiseMax(model.position_m[l]);
+    }
+    const Eigen::Vector3f centre = 0.5f * (lo + hi);
+    float radius = 0.0f;
+    for (size_t l = l0; l < l1; ++l) {
+      radius = std::max(radius, (model.position_m[l] - centre).norm() + radius_m[l]);
+    }
+    sphere_m[b] << centre, radius * (1.0f + kSphereRadiusSlack);
+  }
+  return sphere_m;
 }
 
 // Pinholes: an empty pixel mostly surrounded by surface, or a pixel showing a far surface through
@@ -271,10 +362,25 @@ Status RenderOptions::Check() const {
   return Status::Ok();
 }
 
+SurfelRenderer::SurfelRenderer(const Model& model, const RenderOptions& options)
+    : model_(model),
+      options_(options),
+      leaf_radius_m_(LeafRadii(model, static_cast<float>(options.splat_scale))),
+      block_sphere_m_(BlockSpheres(model, leaf_radius_m_)),
+      scratch_(std::make_unique<Scratch>()) {}
+
+SurfelRenderer::~SurfelRenderer() = default;
+
 RenderedView RenderView(const Model& model, const PinholeCamera& cam, const RenderOptions& opt) {
+  return SurfelRenderer(model, opt).Render(cam);
+}
+
+RenderedView SurfelRenderer::Render(const PinholeCamera& cam) {
+  const Model& model = model_;
+  const RenderOptions& opt = options_;
   const CameraFrame cf(cam);
   const size_t n = static_cast<size_t>(cf.w) * cf.h;
-  HitBuffer z = CastAll(model, cf, opt);
+  HitBuffer z = CastAll(model, cf, opt, leaf_radius_m_, block_sphere_m_, &scratch_->workers);
   if (opt.fill_pinholes) FillPinholes(model, cf, opt.threads, &z);
 
   RenderedView out;

@@ -5,6 +5,7 @@
 // mostly surrounded by surface (pinholes) take the nearest neighbouring hit's leaf.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "appearance/model.h"
@@ -29,8 +30,33 @@ struct RenderedView {
   static constexpr uint32_t kNoLeaf = 0xffffffffu;
 };
 
-// Deterministic: every pixel keeps the nearest hit, ties going to the lower leaf index, for any
-// thread count.
+// Renders views of one model. The constructor bounds each leaf's surfel by a sphere and each run
+// of kLeavesPerBlock consecutive leaves (octree order, so spatially compact) by one, which lets a
+// view skip what cannot cover a pixel centre; the buffers are kept from view to view. Not for
+// concurrent Render calls: each call uses every thread itself.
+class SurfelRenderer {
+ public:
+  static constexpr size_t kLeavesPerBlock = 64;
+
+  SurfelRenderer(const Model& model, const RenderOptions& options);
+  ~SurfelRenderer();
+  SurfelRenderer(const SurfelRenderer&) = delete;
+  SurfelRenderer& operator=(const SurfelRenderer&) = delete;
+
+  // Deterministic: every pixel keeps the nearest hit, ties going to the lower leaf index, for any
+  // thread count.
+  RenderedView Render(const PinholeCamera& camera);
+
+ private:
+  struct Scratch;
+  const Model& model_;
+  RenderOptions options_;
+  std::vector<float> leaf_radius_m_;  // sphere about the leaf's position covering its rectangle
+  std::vector<Eigen::Vector4f> block_sphere_m_;  // centre xyz, radius; world frame
+  std::unique_ptr<Scratch> scratch_;
+};
+
+// One view: a SurfelRenderer made for it.
 RenderedView RenderView(const Model& model, const PinholeCamera& camera,
                         const RenderOptions& options);
 
