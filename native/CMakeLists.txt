@@ -11,7 +11,8 @@ lumitree_library(geometry
   SOURCES geometry/camera.cc geometry/direction_map.cc
   DEPS lumitree_util)
 lumitree_library(io
-  SOURCES io/dataset.cc io/json_fields.cc io/exr_view.cc io/image_write.cc io/ply_writer.cc
+  SOURCES io/dataset.cc io/dataset_merge.cc io/json_fields.cc io/exr_view.cc io/image_write.cc
+          io/ply_writer.cc
   DEPS lumitree_geometry nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::OIIO)
 lumitree_library(lightfield
@@ -47,6 +48,7 @@ lumitree_library(metrics
 lumitree_library(app
   SOURCES app/reconstruct_command.cc app/render_command.cc app/compare_command.cc
           app/export_command.cc app/info_command.cc app/normals_command.cc app/methods_command.cc
+          app/dataset_command.cc
   DEPS lumitree_methods lumitree_render lumitree_metrics)
 
 add_executable(lumitree app/main.cc)

@@ -40,6 +40,9 @@ class CaptureSettings:
     target: Optional[Tuple[float, float, float]] = None   # None: from the scene bounds
     effects: Optional[Sequence[str]] = None                # None: the scene's declared effects
     overwrite: bool = False
+    # (I, N): render only share I of N, 1-based: the views whose index n has n % N == I - 1.
+    # `lumitree dataset merge` joins the N shards into the dataset one capture would write.
+    shard: Tuple[int, int] = (1, 1)
 
     def check(self) -> List[str]:
         errors = self.ring.check()
@@ -49,6 +52,11 @@ class CaptureSettings:
             errors.append(f"samples must be positive (got {self.samples})")
         if self.radius_m is not None and not (math.isfinite(self.radius_m) and self.radius_m > 0):
             errors.append(f"radius must be a positive distance in metres (got {self.radius_m})")
+        index, count = self.shard
+        views = self.ring.rings * self.ring.per_ring + self.ring.test_views
+        if not (1 <= count <= max(1, views) and 1 <= index <= count):
+            errors.append(f"shard must be I/N with 1 <= I <= N <= {views} views "
+                          f"(got {index}/{count})")
         return errors
 
 
@@ -275,6 +283,8 @@ def _make_camera(scene, settings: CaptureSettings, r: _Restore):
     data.clip_start = 1e-3
     data.clip_end = 1e6
     cam = bpy.data.objects.new(CAMERA_NAME, data)
+    # Posed by location and quaternion (_pose_camera), never through matrix_world.
+    cam.rotation_mode = "QUATERNION"
     scene.collection.objects.link(cam)
     r.set(scene, "camera", cam)
     return cam
@@ -318,6 +328,7 @@ class _Plan:
     radius: float
     bounds: Tuple[Sequence[float], Sequence[float]]
     poses: list
+    shard: Tuple[int, int]  # (I, N): this capture renders share I of N
 
 
 def _plan(scene, settings: CaptureSettings) -> _Plan:
@@ -344,7 +355,20 @@ def _plan(scene, settings: CaptureSettings) -> _Plan:
         radius = settings.radius_m
     poses = (ring_poses(settings.ring, target, radius)
              + held_out_poses(settings.ring, target, radius))
-    return _Plan(effects, fx.light_paths_for(effects), intr, target, radius, (lo, hi), poses)
+    return _Plan(effects, fx.light_paths_for(effects), intr, target, radius, (lo, hi), poses,
+                 tuple(settings.shard))
+
+
+def _pose_camera(cam, pose) -> None:
+    """Places the camera from the pose alone. Setting matrix_world would decompose the matrix into
+    a rotation made "compatible" with the camera's previous one, so a view's exact matrix would
+    depend on the views rendered before it; this way a shard renders each view from the same
+    camera matrix as the whole capture does."""
+    m = Matrix(pose.cam_to_world)
+    location, rotation, _ = m.decompose()
+    cam.location = location
+    cam.rotation_quaternion = rotation
+    cam.scale = (1.0, 1.0, 1.0)
 
 
 def _render_views(scene, plan: _Plan, tmp_dir: str, view_layer, cam):
@@ -352,11 +376,17 @@ def _render_views(scene, plan: _Plan, tmp_dir: str, view_layer, cam):
     frames = []
     counters = {"train": 0, "test": 0}
     render_seconds = cycles_seconds = 0.0
+    shard_index, shard_count = plan.shard
+    share = [n for n in range(len(plan.poses)) if n % shard_count == shard_index - 1]
     for n, pose in enumerate(plan.poses):
+        # Names and seeds follow the view's place among all views, so a shard's views are the
+        # ones the whole capture would render.
         index = counters[pose.split]
         counters[pose.split] += 1
+        if n % shard_count != shard_index - 1:
+            continue
         rel = f"{pose.split}/{index:03d}.exr"
-        cam.matrix_world = Matrix(pose.cam_to_world)
+        _pose_camera(cam, pose)
         glossy = pose.split == "test"  # the highlight mask (README.md, "Metrics")
         view_layer.use_pass_glossy_direct = glossy
         view_layer.use_pass_glossy_indirect = glossy
@@ -374,7 +404,7 @@ def _render_views(scene, plan: _Plan, tmp_dir: str, view_layer, cam):
         entry = metadata.frame_entry(n, pose, rel)
         entry["render_seconds"] = dt
         frames.append(entry)
-        yield n + 1, len(plan.poses), f"rendered {rel} in {dt:.2f} s"
+        yield len(frames), len(share), f"rendered {rel} in {dt:.2f} s"
     return frames, {"render_seconds": render_seconds,  # wall time inside bpy.ops.render.render
                     "cycles_seconds": cycles_seconds}  # Cycles' own total_time, summed
 
@@ -402,6 +432,9 @@ def _write_transforms(scene, settings: CaptureSettings, plan: _Plan, frames, tim
         samples=settings.samples, effects=plan.effects, light_paths=plan.paths.as_dict(),
         render_bias=bias, truth=scene_truth(scene), ring=ring_info, channels=CHANNELS)
     doc["lumitree"]["timing"] = timing
+    if plan.shard[1] > 1:
+        doc["lumitree"]["shard"] = {"index": plan.shard[0], "count": plan.shard[1],
+                                    "views": len(plan.poses)}
     errors = metadata.validate_transforms(doc)
     if errors:  # a bug on our side: the writer and the schema disagree
         raise CaptureError("transforms.json: " + "; ".join(errors))

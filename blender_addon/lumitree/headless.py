@@ -42,7 +42,19 @@ def _parse(argv):
     p.add_argument("--effects", default=None,
                    help="comma-separated effects to simulate (default: what the scene declares)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset")
+    p.add_argument("--shard", default="1/1", metavar="I/N",
+                   help="render only share I of N (1-based; views n with n %% N == I - 1) into a "
+                        "dataset shard; `lumitree dataset merge` joins the N shards "
+                        "(default 1/1: every view)")
     return p.parse_args(argv)
+
+
+def _parse_shard(text: str):
+    try:
+        index, count = (int(v) for v in text.split("/"))
+        return index, count
+    except ValueError:
+        _fail(f"--shard: expected I/N, two whole numbers (got {text!r})")
 
 
 def _fail(message: str):
@@ -89,7 +101,7 @@ def main(argv):
                           args.stagger, args.test_views),
         resolution=args.resolution, samples=args.samples, radius_m=args.radius, target=target,
         effects=args.effects.split(",") if args.effects is not None else None,
-        overwrite=args.overwrite)
+        overwrite=args.overwrite, shard=_parse_shard(args.shard))
     t0 = time.perf_counter()
     try:
         for done, total, message in capture_steps(bpy.context.scene, args.output, settings):

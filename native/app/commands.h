@@ -9,6 +9,7 @@
 #include "appearance/model.h"
 #include "fit/colour_term.h"
 #include "fit/fit_model.h"
+#include "io/dataset_merge.h"
 #include "lightfield/light_field.h"
 #include "render/surfel_renderer.h"
 #include "scene/global_fit.h"
@@ -70,6 +71,8 @@ struct MethodsOptions {
   bool json = false;  // machine-readable, for the add-on, the sweep and the tests
 };
 Status RunMethods(const MethodsOptions& options);
+
+Status RunDatasetMerge(const MergeShardsOptions& options);
 
 // Frames of `split` ("all" for every frame), or exactly `indices` when given.
 Result<std::vector<const DatasetFrame*>> SelectFrames(const Dataset& ds, const std::string& split,

@@ -210,6 +210,14 @@ void AddNormalsOptions(CLI::App* c, NormalsCli* r) {
   AddThreads(c, &r->threads);
 }
 
+void AddDatasetMergeOptions(CLI::App* c, MergeShardsOptions* o) {
+  c->add_option("shards", o->shards,
+                "the shard folders of one capture (render-dataset --shard I/N), all N of them")
+      ->required();
+  c->add_option("-o,--output", o->output, "dataset folder to write")->required();
+  c->add_flag("--overwrite", o->overwrite, "replace an existing, non-empty output folder");
+}
+
 // Every subcommand's options, and which subcommand the command line chose.
 struct Commands {
   ReconstructCli rec;
@@ -219,8 +227,9 @@ struct Commands {
   InfoOptions info;
   MethodsOptions mth;
   NormalsCli nrm;
+  MergeShardsOptions merge;
   CLI::App *c_rec = nullptr, *c_ren = nullptr, *c_cmp = nullptr, *c_exp = nullptr,
-           *c_info = nullptr, *c_mth = nullptr, *c_nrm = nullptr;
+           *c_info = nullptr, *c_mth = nullptr, *c_nrm = nullptr, *c_merge = nullptr;
 };
 
 void AddCommands(CLI::App* app, Commands* c) {
@@ -240,6 +249,11 @@ void AddCommands(CLI::App* app, Commands* c) {
   c->c_nrm = app->add_subcommand(
       "normals", "estimate leaf normals and check them against the dataset's Normal pass (JSON)");
   AddNormalsOptions(c->c_nrm, &c->nrm);
+  CLI::App* dataset = app->add_subcommand("dataset", "work on datasets: merge");
+  dataset->require_subcommand(1);
+  c->c_merge = dataset->add_subcommand(
+      "merge", "join the shards of one capture (render-dataset --shard I/N) into one dataset");
+  AddDatasetMergeOptions(c->c_merge, &c->merge);
 }
 
 Status RunChosen(Commands& c, bool quiet) {
@@ -250,7 +264,8 @@ Status RunChosen(Commands& c, bool quiet) {
          : *c.c_exp  ? RunExport(c.exp)
          : *c.c_info ? RunInfo(c.info)
          : *c.c_mth  ? RunMethods(c.mth)
-                     : RunNormals(c.nrm.options);
+         : *c.c_nrm  ? RunNormals(c.nrm.options)
+                     : RunDatasetMerge(c.merge);
 }
 
 int Run(int argc, char** argv) {

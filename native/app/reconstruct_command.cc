@@ -148,6 +148,13 @@ Status RunReconstruct(const ReconstructOptions& o) {
   const auto t0 = Clock::now();
   auto ds = LoadDataset(o.dataset);
   if (!ds.ok()) return ds.status();
+  if (ds->shard) {
+    // A model of one share of the views would be a different model; a user who wants one can
+    // capture fewer views.
+    return Status::Error((o.dataset / "transforms.json").string() + ": lumitree.shard: share " +
+                         std::to_string(ds->shard->index) + "/" + std::to_string(ds->shard->count) +
+                         " of a capture; join the shards first (lumitree dataset merge)");
+  }
   if (Status s = CheckOutputs(o, ds.value()); !s.ok()) return s;
   // Both outputs are written to temporary files, and the model is renamed into place last, so
   // that a failing --timings never leaves a model (or replaces an older one).

@@ -19,6 +19,7 @@ constexpr NumberRange kPrincipalPointPx{-1e7, 1e7};
 constexpr NumberRange kMatrixEntry{-1e7, 1e7};
 constexpr NumberRange kAlphaThreshold{0.0, 1.0, /*lo_open=*/true};
 constexpr NumberRange kDepthSentinelM{0.0, 1e30, /*lo_open=*/true};
+constexpr int64_t kMaxShardViews = int64_t{1} << 24;
 
 // lumitree.effects.simulated, when the capture wrote it: a list of effect names.
 void ReadEffects(const json& lt, JsonFields& r, DatasetEffects* effects) {
@@ -35,6 +36,17 @@ void ReadEffects(const json& lt, JsonFields& r, DatasetEffects* effects) {
     }
     effects->simulated.push_back(name.get<std::string>());
   }
+}
+
+// lumitree.shard, when the capture rendered one share of its views.
+void ReadShard(const json& lt, JsonFields& r, Dataset* ds) {
+  const json* block = r.Object(lt, "shard", "lumitree.shard", false);
+  if (!block) return;
+  DatasetShard s;
+  s.views = int(r.Integer(*block, "views", "lumitree.shard.views", 1, kMaxShardViews));
+  s.count = int(r.Integer(*block, "count", "lumitree.shard.count", 1, std::max(1, s.views)));
+  s.index = int(r.Integer(*block, "index", "lumitree.shard.index", 1, std::max(1, s.count)));
+  if (!r.failed()) ds->shard = s;
 }
 
 Status ReadHeader(const json& doc, JsonFields& r, Dataset* ds) {
@@ -58,6 +70,7 @@ Status ReadHeader(const json& doc, JsonFields& r, Dataset* ds) {
   ds->alpha_threshold =
       r.Number(*lt, "alpha_threshold", "lumitree.alpha_threshold", kAlphaThreshold, 0.5);
   ReadEffects(*lt, r, &ds->effects);
+  ReadShard(*lt, r, ds);
   return r.failed() ? r.status() : Status::Ok();
 }
 
@@ -203,7 +216,7 @@ Result<Dataset> ParseDataset(std::string_view text, const std::filesystem::path&
     if (!f.ok()) return f.status();
     ds.frames.push_back(std::move(f.value()));
   }
-  if (ds.Split("train").empty()) {
+  if (!ds.shard && ds.Split("train").empty()) {
     return Status::Error(name + ": frames: no train views (no frame has split \"train\")");
   }
   return ds;

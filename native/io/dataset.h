@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -37,6 +38,14 @@ struct DatasetEffects {
   }
 };
 
+// A shard of a capture (`lumitree.shard`, written by `render-dataset --shard I/N`): share
+// `index` of `count`, 1-based, holding the views n < `views` with n % count == index - 1.
+struct DatasetShard {
+  int index = 1;
+  int count = 1;
+  int views = 0;
+};
+
 struct Dataset {
   std::filesystem::path root;
   std::vector<DatasetFrame> frames;
@@ -44,6 +53,7 @@ struct Dataset {
   double alpha_threshold = 0.5;             // alpha below this is background
   nlohmann::json lumitree;                  // the whole `lumitree` block, for reports
   DatasetEffects effects;
+  std::optional<DatasetShard> shard;  // set for a shard, which may hold no train view
 
   std::vector<const DatasetFrame*> Split(const std::string& split) const;
   std::filesystem::path PathOf(const DatasetFrame& frame) const { return root / frame.file_path; }

@@ -49,6 +49,14 @@ def test_each_schema_problem_names_its_field(mutate, field):
     assert errors and any(e.startswith(field) for e in errors), errors
 
 
+def test_a_shard_may_hold_only_held_out_views():
+    doc = make_doc()
+    doc["frames"] = [f for f in doc["frames"] if f["split"] == "test"]
+    assert metadata.validate_transforms(doc) != []
+    doc["lumitree"]["shard"] = {"index": 2, "count": 4, "views": 8}
+    assert metadata.validate_transforms(doc) == []
+
+
 def test_effects_decide_light_paths():
     direct = effects.light_paths_for([])
     assert direct.max_bounces == 0 and not direct.cast_shadows

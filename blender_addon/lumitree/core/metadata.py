@@ -141,6 +141,8 @@ def validate_transforms(doc: Any) -> List[str]:
         if not isinstance(ring, dict) or not all(
                 _is_finite_number(ring.get(k)) for k in ("elevation_deg", "azimuth_deg", "radius")):
             errors.append(f"{where}.ring: expected elevation_deg, azimuth_deg, radius")
-    if not any(isinstance(f, dict) and f.get("split") == "train" for f in frames):
+    # A shard of a capture (`render-dataset --shard`) may hold only held-out views.
+    shard = lt.get("shard") if isinstance(lt, dict) else None
+    if shard is None and not any(isinstance(f, dict) and f.get("split") == "train" for f in frames):
         errors.append("frames: no frame has split 'train'")
     return errors
