@@ -1,0 +1,131 @@
+"""tools/cluster: the capture shards and the reconstruction as Dask tasks, on a cluster whose
+worker is killed in the middle of a render, and on a local cluster (README.md, "Past one
+machine")."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from e2e_cli import ROOT, lumitree
+
+pytest.importorskip("distributed")
+# Debian 12's tornado warns about an event-loop call that its own distributed makes.
+pytestmark = pytest.mark.filterwarnings("ignore:make_current is deprecated:DeprecationWarning")
+
+CLUSTER = os.path.join(ROOT, "tools", "cluster.py")
+SCENE = os.path.join(ROOT, "example_scenes", "glossy_spheres.py")
+# 10 views of 16 px in 4 shards: each shard is a Blender run of about two seconds.
+CAPTURE = ["--", "--resolution", "16", "--samples", "4", "--rings", "2", "--per-ring", "4",
+           "--test-views", "2"]
+
+
+def children(pid):
+    """The processes whose parent is `pid`, with their command names."""
+    out = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                stat = f.read()
+        except OSError:
+            continue
+        name = stat[stat.index("(") + 1:stat.rindex(")")]
+        ppid = int(stat[stat.rindex(")") + 2:].split()[1])
+        if ppid == pid:
+            out[int(entry)] = name
+    return out
+
+
+def alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.fixture
+def scheduler(tmp_path):
+    """A scheduler and two single-threaded workers without nannies, so that a killed worker
+    stays dead and its task has to move to the other one."""
+    file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen(["dask-scheduler", "--scheduler-file", str(file), "--port", "0",
+                               "--no-dashboard"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    for _ in range(60):
+        if file.exists() and file.read_text().strip():
+            break
+        time.sleep(0.25)
+    workers = [subprocess.Popen(["dask-worker", "--scheduler-file", str(file), "--nthreads", "1",
+                                 "--no-nanny", "--no-dashboard"], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL) for _ in range(2)]
+    procs += workers
+    from distributed import Client
+    address = json.loads(file.read_text())["address"]
+    with Client(address, timeout="30s") as c:
+        c.wait_for_workers(2, timeout=60)
+    yield address, workers
+    for p in procs:
+        p.kill()
+        p.wait()
+
+
+def run_cluster(out, *extra):
+    return subprocess.Popen([sys.executable, CLUSTER, SCENE, "-o", str(out), "--shards", "4",
+                             "--method", "diffuse", *extra, *CAPTURE],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def check_run(out):
+    doc = json.loads((out / "dataset" / "transforms.json").read_text())
+    assert [f["index"] for f in doc["frames"]] == list(range(10))
+    assert "shard" not in doc["lumitree"]
+    assert not [p for p in out.rglob("*") if ".partial-" in p.name]
+    # The model is the one a plain local reconstruct makes of the same dataset, byte for byte.
+    lumitree("reconstruct", out / "dataset", "-o", out / "local.lumitree", "--method", "diffuse")
+    assert (out / "model.lumitree").read_bytes() == (out / "local.lumitree").read_bytes()
+
+
+def test_a_worker_killed_mid_render_has_its_shard_rerun(scheduler, tmp_path):
+    address, workers = scheduler
+    out = tmp_path / "out"
+    proc = run_cluster(out, "--scheduler", address)
+    killed = orphan = None
+    deadline = time.monotonic() + 300
+    while killed is None and proc.poll() is None and time.monotonic() < deadline:
+        for w in workers:
+            renders = [pid for pid, name in children(w.pid).items() if "blender" in name]
+            if renders:
+                w.send_signal(signal.SIGKILL)
+                killed, orphan = w, renders[0]
+                break
+        time.sleep(0.05)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert killed is not None, "no worker was seen rendering"
+    assert proc.returncode == 0, stderr
+    assert stdout.count("rendered in") == 4, stdout
+    # The killed worker's Blender died with it instead of finishing into the shard.
+    for _ in range(100):
+        if not alive(orphan):
+            break
+        time.sleep(0.05)
+    assert not alive(orphan)
+    check_run(out)
+
+
+def test_a_local_cluster_runs_the_same_steps(tmp_path):
+    out = tmp_path / "out"
+    proc = run_cluster(out, "--workers", "2")
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert "2 workers" in stdout and "merged 4 shards" in stdout, stdout
+    check_run(out)
+    # A second run refuses to replace the results unless asked.
+    again = run_cluster(out, "--workers", "1")
+    _, stderr = again.communicate(timeout=300)
+    assert again.returncode == 2 and "use --overwrite" in stderr, stderr
