@@ -16,10 +16,12 @@ namespace {
 std::vector<LightFieldSample> RandomSamples(size_t n, unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<float> g;
-  std::vector<LightFieldSample> s(n);
-  for (auto& x : s) {
-    x.dir_to_camera = Eigen::Vector3f(g(rng), g(rng), std::abs(g(rng))).normalized();
-    x.rgb = Eigen::Vector3f(0.5f, 0.4f, 0.3f) + 0.01f * Eigen::Vector3f(g(rng), g(rng), g(rng));
+  std::vector<LightFieldSample> s;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f dir = Eigen::Vector3f(g(rng), g(rng), std::abs(g(rng))).normalized();
+    s.emplace_back(
+        Eigen::Vector3f(0.5f, 0.4f, 0.3f) + 0.01f * Eigen::Vector3f(g(rng), g(rng), g(rng)), dir,
+        0);
   }
   return s;
 }
@@ -29,7 +31,7 @@ void BM_DirectionToDisk(benchmark::State& state) {
   const DirectionFrame frame;
   for (auto _ : state) {
     for (const auto& s : samples)
-      benchmark::DoNotOptimize(frame.ToDisk(s.dir_to_camera.cast<double>()));
+      benchmark::DoNotOptimize(frame.ToDisk(s.dir_to_camera().cast<double>()));
   }
   state.SetItemsProcessed(state.iterations() * samples.size());
 }

@@ -106,8 +106,8 @@ size_t FitColourTerms(const LightField& lf, const ColourTermOptions& o, Model* m
       residual.clear();
       uv.clear();
       for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
-        residual.push_back(s.rgb - model->Radiance(leaf, s.dir_to_camera.cast<double>()));
-        uv.push_back(s.uv_m);
+        residual.push_back(s.rgb() - model->Radiance(leaf, s.dir_to_camera().cast<double>()));
+        uv.push_back(s.uv_m());
       }
       fits[leaf] = FitColourTerm(residual, uv, lf.voxel_m, o);
     }

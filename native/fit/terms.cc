@@ -20,7 +20,7 @@ constexpr std::string_view kKnownEffects[] = {"direct_highlights",
 // have recorded.
 size_t SamplesAbove(const LightField& lf, double level) {
   size_t above = 0;
-  for (const LightFieldSample& s : lf.samples) above += s.rgb.maxCoeff() > level + kClipTolerance;
+  for (const LightFieldSample& s : lf.samples) above += s.rgb().maxCoeff() > level + kClipTolerance;
   return above;
 }
 

@@ -32,7 +32,7 @@ DirectionQuadtree DirectionQuadtree::Build(std::span<const LightFieldSample> sam
   std::vector<Keyed> keyed(samples.size());
   std::vector<Eigen::Vector2i> cells(samples.size());
   for (size_t i = 0; i < samples.size(); ++i) {
-    cells[i] = ElementOf(frame.ToDisk(samples[i].dir_to_camera.cast<double>()), edge_cells);
+    cells[i] = ElementOf(frame.ToDisk(samples[i].dir_to_camera().cast<double>()), edge_cells);
     keyed[i] = {static_cast<uint32_t>(MortonEncode(cells[i].x(), cells[i].y(), 0)),
                 static_cast<uint32_t>(i)};
   }
@@ -49,8 +49,8 @@ DirectionQuadtree DirectionQuadtree::Build(std::span<const LightFieldSample> sam
       q.elements_.push_back(e);
     }
     QuadtreeElement& e = q.elements_.back();
-    e.rgb += samples[keyed[i].index].rgb;
-    e.dir += samples[keyed[i].index].dir_to_camera;
+    e.rgb += samples[keyed[i].index].rgb();
+    e.dir += samples[keyed[i].index].dir_to_camera();
     ++e.count;
   }
   for (auto& e : q.elements_) {

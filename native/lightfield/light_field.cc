@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "io/exr_view.h"
 #include "lightfield/leaf_normals.h"
@@ -32,9 +33,14 @@ ViewPoints UnprojectView(const Dataset& ds, const DatasetFrame& frame) {
   const PinholeCamera& cam = frame.camera;
   const Eigen::Vector3d eye = cam.CentreInWorld();
   const double focal_px = std::sqrt(cam.fl_x_px * cam.fl_y_px);
-  out.point_m.reserve(view->pixels());
-  out.sample.reserve(view->pixels());
-  out.footprint_m.reserve(view->pixels());
+  // Sized to the surface pixels, not the whole view: memory scales with the samples.
+  size_t surface = 0;
+  for (size_t p = 0; p < view->pixels(); ++p) {
+    surface += IsSurfacePixel(view->alpha[p], view->depth_m[p], ds);
+  }
+  out.point_m.reserve(surface);
+  out.sample.reserve(surface);
+  out.footprint_m.reserve(surface);
   for (int j = 0; j < view->height; ++j) {
     for (int i = 0; i < view->width; ++i) {
       const size_t p = static_cast<size_t>(j) * view->width + i;
@@ -48,59 +54,74 @@ ViewPoints UnprojectView(const Dataset& ds, const DatasetFrame& frame) {
       // fractional alpha (an edge) is un-premultiplied so it carries the surface's colour.
       const float a = view->alpha[p];
       out.point_m.push_back(x.cast<float>());
-      out.sample.push_back(
-          {view->Rgb(p) / a, (to_cam / dist).cast<float>(), static_cast<uint32_t>(frame.index)});
+      out.sample.emplace_back(view->Rgb(p) / a, (to_cam / dist).cast<float>(),
+                              static_cast<uint32_t>(frame.index));
       out.footprint_m.push_back(static_cast<float>(depth_m / focal_px));
     }
   }
   return out;
 }
 
-// A sample's place in the sort: its leaf key and where it sits in its view's arrays.
+// A sample's place in the sort: its leaf key, in two halves so that the record packs into 12
+// bytes, and its place in the views' samples taken one after another (ViewRuns).
 struct Keyed {
-  uint64_t key;
-  uint32_t view;
-  uint32_t k;
+  uint32_t key_hi, key_lo, place;
+  uint64_t key() const { return uint64_t{key_hi} << 32 | key_lo; }
+};
+static_assert(sizeof(Keyed) == 12);
+
+// Where each view's samples start among all of them, and back from a place to (view, index).
+struct ViewRuns {
+  std::vector<uint64_t> start;  // views + 1 entries
+  std::pair<uint32_t, uint32_t> Locate(uint32_t place) const {
+    const auto v = std::upper_bound(start.begin(), start.end(), place) - start.begin() - 1;
+    return {static_cast<uint32_t>(v), static_cast<uint32_t>(place - start[v])};
+  }
 };
 
 // Leaf `leaf` (samples [begin, end) of the sorted order): its samples in order, the mean of
 // their points, and the sum of their directions towards the cameras.
-void GatherLeaf(const std::vector<ViewPoints>& views, const std::vector<Keyed>& keyed, size_t leaf,
-                LightField* lf, Eigen::Vector3f* towards_cameras) {
+void GatherLeaf(const std::vector<ViewPoints>& views, const ViewRuns& runs,
+                const std::vector<Keyed>& keyed, size_t leaf, LightField* lf,
+                Eigen::Vector3f* towards_cameras) {
   const uint64_t begin = lf->leaf_offset[leaf], end = lf->leaf_offset[leaf + 1];
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   *towards_cameras = Eigen::Vector3f::Zero();
   for (uint64_t i = begin; i < end; ++i) {
-    const ViewPoints& v = views[keyed[i].view];
-    lf->samples[i] = v.sample[keyed[i].k];
-    sum += v.point_m[keyed[i].k].cast<double>();
-    *towards_cameras += lf->samples[i].dir_to_camera;
+    const auto [view, k] = runs.Locate(keyed[i].place);
+    const ViewPoints& v = views[view];
+    lf->samples[i] = v.sample[k];
+    sum += v.point_m[k].cast<double>();
+    *towards_cameras += lf->samples[i].dir_to_camera();
   }
   lf->leaf_position_m[leaf] = (sum / static_cast<double>(end - begin)).cast<float>();
 }
 
 // The surfel through leaf `leaf`'s points, and each sample's place on it.
-void FitSurfel(const std::vector<ViewPoints>& views, const std::vector<Keyed>& keyed, size_t leaf,
-               const Eigen::Vector3f& towards_cameras, const Eigen::Vector3f& neighbourhood_normal,
-               const LeafSurfaceOptions& options, std::vector<Eigen::Vector3f>* points,
-               LightField* lf) {
+void FitSurfel(const std::vector<ViewPoints>& views, const ViewRuns& runs,
+               const std::vector<Keyed>& keyed, size_t leaf, const Eigen::Vector3f& towards_cameras,
+               const Eigen::Vector3f& neighbourhood_normal, const LeafSurfaceOptions& options,
+               std::vector<Eigen::Vector3f>* points, LightField* lf) {
   const uint64_t begin = lf->leaf_offset[leaf], end = lf->leaf_offset[leaf + 1];
   points->clear();
-  for (uint64_t i = begin; i < end; ++i)
-    points->push_back(views[keyed[i].view].point_m[keyed[i].k]);
+  for (uint64_t i = begin; i < end; ++i) {
+    const auto [view, k] = runs.Locate(keyed[i].place);
+    points->push_back(views[view].point_m[k]);
+  }
   const Eigen::Vector3f& mean = lf->leaf_position_m[leaf];
   lf->leaf_surface[leaf] =
       FitLeafSurface(*points, mean, towards_cameras, neighbourhood_normal, lf->voxel_m, options);
   const TangentBasis basis = lf->leaf_surface[leaf].Basis();
   for (uint64_t i = begin; i < end; ++i) {
-    lf->samples[i].uv_m = TangentOffset(basis, mean, (*points)[i - begin]);
+    lf->samples[i].set_uv_m(TangentOffset(basis, mean, (*points)[i - begin]));
   }
 }
 
 // Every leaf's surfel, once the octree exists: the neighbourhood normals they fall back on, each
 // leaf's own plane and rectangle, then the rectangles grown towards their neighbours (from the
 // fitted surfels of all leaves, so the growth does not depend on the order of the leaves).
-void FitSurfels(const std::vector<ViewPoints>& views, const std::vector<Keyed>& keyed,
+void FitSurfels(const std::vector<ViewPoints>& views, const ViewRuns& runs,
+                const std::vector<Keyed>& keyed,
                 const std::vector<Eigen::Vector3f>& towards_cameras,
                 const LightFieldOptions& options, LightField* lf) {
   NormalOptions normal_options;
@@ -110,8 +131,8 @@ void FitSurfels(const std::vector<ViewPoints>& views, const std::vector<Keyed>& 
   ParallelRanges(lf->leaf_count(), options.threads, [&](size_t begin, size_t end, int) {
     std::vector<Eigen::Vector3f> points;
     for (size_t leaf = begin; leaf < end; ++leaf) {
-      FitSurfel(views, keyed, leaf, towards_cameras[leaf], lf->neighbourhood_normals.normal[leaf],
-                options.surface, &points, lf);
+      FitSurfel(views, runs, keyed, leaf, towards_cameras[leaf],
+                lf->neighbourhood_normals.normal[leaf], options.surface, &points, lf);
     }
   });
   std::vector<Eigen::Vector4f> extent(lf->leaf_count());
@@ -142,6 +163,12 @@ namespace {
 Result<std::vector<ViewPoints>> LoadViews(const Dataset& ds, const LightFieldOptions& options,
                                           size_t* total) {
   const auto train = ds.Split("train");
+  if (train.empty()) return Status::Error(ds.root.string() + ": no train views");
+  if (train.back()->index >= static_cast<int>(LightFieldSample::kMaxViews)) {
+    return Status::Error(ds.root.string() + ": frames: more than " +
+                         std::to_string(LightFieldSample::kMaxViews) +
+                         " (a sample stores its view in 16 bits)");
+  }
   std::vector<ViewPoints> views(train.size());
   {
     Progress progress("reconstruct: loading train views", train.size(), options.progress);
@@ -162,20 +189,35 @@ Result<std::vector<ViewPoints>> LoadViews(const Dataset& ds, const LightFieldOpt
     return Status::Error(ds.root.string() + ": no surface pixels in any train view (all alpha < " +
                          std::to_string(ds.alpha_threshold) + " or depth at the sentinel)");
   }
+  if (*total > std::numeric_limits<uint32_t>::max()) {
+    return Status::Error(ds.root.string() + ": more than 2^32 surface samples in the train views");
+  }
   return views;
 }
 
-// The given voxel edge, or the median pixel footprint of the train views times the scale.
-double VoxelSize(const std::vector<ViewPoints>& views, size_t total,
-                 const LightFieldOptions& options) {
-  if (options.voxel_m > 0.0) return options.voxel_m;
+// The given voxel edge, or the median pixel footprint of the train views times the scale. The
+// footprints are not needed again: each view's are freed as they are gathered.
+double VoxelSize(std::vector<ViewPoints>* views, size_t total, const LightFieldOptions& options) {
   std::vector<float> footprints;
-  footprints.reserve(total);
-  for (const auto& v : views)
-    footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
+  if (options.voxel_m <= 0.0) footprints.reserve(total);
+  for (auto& v : *views) {
+    if (options.voxel_m <= 0.0) {
+      footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
+    }
+    v.footprint_m = {};
+  }
+  if (options.voxel_m > 0.0) return options.voxel_m;
   auto mid = footprints.begin() + footprints.size() / 2;
   std::nth_element(footprints.begin(), mid, footprints.end());
   return options.voxel_scale * static_cast<double>(*mid);
+}
+
+ViewRuns RunsOf(const std::vector<ViewPoints>& views) {
+  ViewRuns runs{std::vector<uint64_t>(views.size() + 1, 0)};
+  for (size_t v = 0; v < views.size(); ++v) {
+    runs.start[v + 1] = runs.start[v] + views[v].point_m.size();
+  }
+  return runs;
 }
 
 // Every sample keyed by its leaf and ordered by (leaf key, view, pixel): deterministic leaves and
@@ -183,30 +225,32 @@ double VoxelSize(const std::vector<ViewPoints>& views, size_t total,
 // merged pairwise, lower views first; std::merge is stable, so ties keep view order. Runs live
 // side by side in one buffer and merge into a second one, round by round: two allocations in all,
 // which matters at millions of samples (page faults dominated otherwise).
-std::vector<Keyed> SortByLeaf(const std::vector<ViewPoints>& views, size_t total,
+std::vector<Keyed> SortByLeaf(const std::vector<ViewPoints>& views, const ViewRuns& runs,
                               const OctreeGrid& grid, int threads) {
-  const auto by_key = [](const Keyed& a, const Keyed& b) { return a.key < b.key; };
-  std::vector<uint64_t> run_start(views.size() + 1, 0);
-  for (size_t v = 0; v < views.size(); ++v)
-    run_start[v + 1] = run_start[v] + views[v].point_m.size();
+  const auto by_key = [](const Keyed& a, const Keyed& b) {
+    return a.key_hi != b.key_hi ? a.key_hi < b.key_hi : a.key_lo < b.key_lo;
+  };
+  const size_t total = runs.start.back();
+  std::vector<uint64_t> run_start = runs.start;
   std::vector<Keyed> keyed(total), scratch(total);
   ParallelFor(views.size(), threads, [&](size_t v) {
     Keyed* run = keyed.data() + run_start[v];
     for (size_t k = 0; k < views[v].point_m.size(); ++k) {
       // Bounds cover every point, so every key exists.
-      run[k] = {*grid.KeyOf(views[v].point_m[k].cast<double>()), static_cast<uint32_t>(v),
-                static_cast<uint32_t>(k)};
+      const uint64_t key = *grid.KeyOf(views[v].point_m[k].cast<double>());
+      run[k] = {static_cast<uint32_t>(key >> 32), static_cast<uint32_t>(key),
+                static_cast<uint32_t>(run_start[v] + k)};
     }
     std::stable_sort(run, run + views[v].point_m.size(), by_key);
   });
   while (run_start.size() > 2) {
-    const size_t runs = run_start.size() - 1;
+    const size_t count = run_start.size() - 1;
     std::vector<uint64_t> next_start;
-    for (size_t r = 0; r < runs; r += 2) next_start.push_back(run_start[r]);
+    for (size_t r = 0; r < count; r += 2) next_start.push_back(run_start[r]);
     next_start.push_back(total);
-    ParallelFor((runs + 1) / 2, threads, [&](size_t m) {
+    ParallelFor((count + 1) / 2, threads, [&](size_t m) {
       const uint64_t a0 = run_start[2 * m], a1 = run_start[2 * m + 1];
-      const uint64_t b1 = 2 * m + 2 <= runs ? run_start[2 * m + 2] : a1;
+      const uint64_t b1 = 2 * m + 2 <= count ? run_start[2 * m + 2] : a1;
       std::merge(keyed.begin() + a0, keyed.begin() + a1, keyed.begin() + a1, keyed.begin() + b1,
                  scratch.begin() + a0, by_key);
     });
@@ -216,13 +260,16 @@ std::vector<Keyed> SortByLeaf(const std::vector<ViewPoints>& views, size_t total
   return keyed;
 }
 
-// Leaf boundaries, then the samples, mean points and surfels gathered per leaf in parallel.
-void BuildLeaves(const std::vector<ViewPoints>& views, const std::vector<Keyed>& keyed,
-                 const OctreeGrid& grid, const LightFieldOptions& options, LightField* lf) {
+// Leaf boundaries, then the samples, mean points and surfels gathered per leaf in parallel. Once
+// gathered, the views' own samples are freed (the heap reuses them); their points serve the
+// surfels.
+void BuildLeaves(std::vector<ViewPoints>* views, const ViewRuns& runs,
+                 const std::vector<Keyed>& keyed, const OctreeGrid& grid,
+                 const LightFieldOptions& options, LightField* lf) {
   std::vector<uint64_t> keys;
   for (size_t i = 0; i < keyed.size(); ++i) {
-    if (i == 0 || keyed[i].key != keyed[i - 1].key) {
-      keys.push_back(keyed[i].key);
+    if (i == 0 || keyed[i].key() != keyed[i - 1].key()) {
+      keys.push_back(keyed[i].key());
       lf->leaf_offset.push_back(i);
     }
   }
@@ -231,10 +278,12 @@ void BuildLeaves(const std::vector<ViewPoints>& views, const std::vector<Keyed>&
   lf->leaf_position_m.resize(keys.size());
   lf->leaf_surface.resize(keys.size());
   std::vector<Eigen::Vector3f> towards_cameras(keys.size());
-  ParallelFor(keys.size(), options.threads,
-              [&](size_t leaf) { GatherLeaf(views, keyed, leaf, lf, &towards_cameras[leaf]); });
+  ParallelFor(keys.size(), options.threads, [&](size_t leaf) {
+    GatherLeaf(*views, runs, keyed, leaf, lf, &towards_cameras[leaf]);
+  });
+  for (ViewPoints& v : *views) v.sample = {};
   lf->octree = Octree(grid, std::move(keys));
-  FitSurfels(views, keyed, towards_cameras, options, lf);
+  FitSurfels(*views, runs, keyed, towards_cameras, options, lf);
 }
 
 }  // namespace
@@ -250,15 +299,18 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
   const auto t_octree = std::chrono::steady_clock::now();
   LightField lf;
   lf.views = views->size();
-  lf.voxel_m = VoxelSize(views.value(), total, options);
+  lf.voxel_m = VoxelSize(&views.value(), total, options);
   Eigen::AlignedBox3d bounds;
   for (const auto& v : views.value()) {
     for (const auto& p : v.point_m) bounds.extend(p.cast<double>());
   }
   auto grid = OctreeGrid::Covering(bounds, lf.voxel_m);
   if (!grid.ok()) return grid.status();
-  const std::vector<Keyed> keyed = SortByLeaf(views.value(), total, grid.value(), options.threads);
-  BuildLeaves(views.value(), keyed, grid.value(), options, &lf);
+  const ViewRuns runs = RunsOf(views.value());
+  {
+    const std::vector<Keyed> keyed = SortByLeaf(views.value(), runs, grid.value(), options.threads);
+    BuildLeaves(&views.value(), runs, keyed, grid.value(), options, &lf);
+  }
   if (timings) timings->octree_s = SecondsSince(t_octree);
   return lf;
 }

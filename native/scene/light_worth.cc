@@ -18,7 +18,7 @@ std::vector<std::pair<size_t, const LightFieldSample*>> HeldOutSamples(
     if (m == kNoMaterialIndex || !materials[m].specular()) continue;
     if (!(in.visible_lights[i] & (1u << light))) continue;
     for (const LightFieldSample& s : lf.SamplesOf(i)) {
-      if (IsHeldOutView(s.view)) out.push_back({i, &s});
+      if (IsHeldOutView(s.view())) out.push_back({i, &s});
     }
   }
   return out;
@@ -29,14 +29,14 @@ double SampleCost(const MaterialFitInput& in, const SceneMaterial& mat, size_t l
                   const LightFieldSample& s, int except, double clip_level,
                   const ceres::LossFunction& loss) {
   const Eigen::Vector3d n = in.normal[leaf].cast<double>();
-  const Eigen::Vector3d v = s.dir_to_camera.cast<double>();
+  const Eigen::Vector3d v = s.dir_to_camera().cast<double>();
   const double falloff =
       FixedLightsFalloff(mat.shape, n.data(), v.data(), LitDirections(in, leaf, except),
                          static_cast<double>(mat.exponent));
   const double ks[3] = {mat.specular_rgb[0], mat.specular_rgb[1], mat.specular_rgb[2]};
   Eigen::Vector3d r;
-  CompressedResidual(s.rgb.cast<double>().eval(), in.background_rgb[leaf].cast<double>().eval(), ks,
-                     falloff, r.data(), clip_level);
+  CompressedResidual(s.rgb().cast<double>().eval(), in.background_rgb[leaf].cast<double>().eval(),
+                     ks, falloff, r.data(), clip_level);
   double rho[3];
   loss.Evaluate(r.squaredNorm(), rho);
   return 0.5 * rho[0];

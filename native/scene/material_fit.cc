@@ -48,8 +48,8 @@ std::vector<MaterialSample> PickMaterialSamples(const LightField& lf, const Mate
   for (size_t i : leaves) {
     if (in.visible_lights[i] == 0) continue;
     for (const LightFieldSample& s : lf.SamplesOf(i)) {
-      if (IsHeldOutView(s.view)) continue;
-      const double excess = (s.rgb - in.background_rgb[i]).maxCoeff();
+      if (IsHeldOutView(s.view())) continue;
+      const double excess = (s.rgb() - in.background_rgb[i]).maxCoeff();
       (excess > kCandidateExcess ? candidates : others).push_back({i, &s});
     }
   }
@@ -110,7 +110,7 @@ double AddSampleResiduals(const MaterialFitInput& in, std::span<const MaterialSa
   const double no_colour[3] = {0.0, 0.0, 0.0};
   for (const MaterialSample& p : picks) {
     const Eigen::Vector3d bg = in.background_rgb[p.leaf].cast<double>();
-    const Eigen::Vector3d obs = p.sample->rgb.cast<double>();
+    const Eigen::Vector3d obs = p.sample->rgb().cast<double>();
     Eigen::Vector3d without;  // the residual with no lobe
     CompressedResidual(obs, bg, no_colour, 0.0, without.data(), o.clip_level);
     double rho[3];
@@ -119,7 +119,7 @@ double AddSampleResiduals(const MaterialFitInput& in, std::span<const MaterialSa
     problem->AddResidualBlock(
         SpecularSampleCost::Create(o.shape, in.normal[p.leaf].cast<double>(),
                                    LitDirections(in, p.leaf),
-                                   p.sample->dir_to_camera.cast<double>(), bg, obs, o.clip_level),
+                                   p.sample->dir_to_camera().cast<double>(), bg, obs, o.clip_level),
         new ceres::HuberLoss(kSpecularHuberScale), lobe->log_exponent, lobe->rgb);
   }
   return cost_without;

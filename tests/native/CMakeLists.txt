@@ -12,7 +12,7 @@ lumitree_test(io_test
   SOURCES io/dataset_test.cc io/exr_view_test.cc io/json_fields_test.cc
   DEPS lumitree_io PkgConfig::OIIO)
 lumitree_test(lightfield_test
-  SOURCES lightfield/octree_test.cc lightfield/direction_quadtree_test.cc
+  SOURCES lightfield/octree_test.cc lightfield/direction_quadtree_test.cc lightfield/sample_test.cc
           lightfield/leaf_normals_test.cc lightfield/leaf_surface_test.cc
   DEPS lumitree_lightfield)
 lumitree_test(appearance_test

@@ -72,11 +72,8 @@ struct GlossyFloor {
       const Eigen::Vector3d p = lf.octree.grid().CellCentre(key);
       for (size_t v = 0; v < cameras.size(); ++v) {
         const Eigen::Vector3d d = (cameras[v] - p).normalized();
-        LightFieldSample s;
-        s.rgb = Radiance(p, d).cast<float>();
-        s.dir_to_camera = d.cast<float>();
-        s.view = static_cast<uint32_t>(v);
-        lf.samples.push_back(s);
+        lf.samples.emplace_back(Radiance(p, d).cast<float>(), d.cast<float>(),
+                                static_cast<uint32_t>(v));
       }
       lf.leaf_offset.push_back(lf.samples.size());
       lf.leaf_position_m.push_back(p.cast<float>());

@@ -100,7 +100,7 @@ double SampleRms(const Model& m, const LightField& lf) {
   double sum = 0.0;
   for (size_t leaf = 0; leaf < lf.leaf_count(); ++leaf) {
     for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
-      const Eigen::Vector3f e = m.Radiance(leaf, s.dir_to_camera.cast<double>()) - s.rgb;
+      const Eigen::Vector3f e = m.Radiance(leaf, s.dir_to_camera().cast<double>()) - s.rgb();
       sum += e.squaredNorm();
     }
   }

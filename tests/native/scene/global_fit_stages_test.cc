@@ -160,8 +160,8 @@ TEST_F(GlobalFitStages, TheAssembledModelReproducesTheSamples) {
   double sum = 0.0, peak = 0.0;
   for (size_t i = 0; i < lf_.leaf_count(); ++i) {
     for (const LightFieldSample& sample : lf_.SamplesOf(i)) {
-      sum += (m.Radiance(i, sample.dir_to_camera.cast<double>()) - sample.rgb).squaredNorm();
-      peak = std::max(peak, static_cast<double>(sample.rgb.maxCoeff()));
+      sum += (m.Radiance(i, sample.dir_to_camera().cast<double>()) - sample.rgb()).squaredNorm();
+      peak = std::max(peak, static_cast<double>(sample.rgb().maxCoeff()));
     }
   }
   const double rms = std::sqrt(sum / (3.0 * lf_.samples.size()));

@@ -179,13 +179,10 @@ struct RefineScene {
             (mirror + 0.08 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
         const double f =
             SpecularFalloff(LobeShape::kPhong, nrm.data(), l.data(), v.data(), exponent, beta);
-        LightFieldSample s;
-        s.rgb = (diffuse + ks * f + noise * Eigen::Vector3d(g(rng), g(rng), g(rng)))
-                    .cwiseMax(0.0)
-                    .cast<float>();
-        s.dir_to_camera = v.cast<float>();
-        s.view = view;
-        lf.samples.push_back(s);
+        lf.samples.emplace_back((diffuse + ks * f + noise * Eigen::Vector3d(g(rng), g(rng), g(rng)))
+                                    .cwiseMax(0.0)
+                                    .cast<float>(),
+                                v.cast<float>(), view);
       }
       lf.leaf_offset.push_back(lf.samples.size());
       pos.push_back(p.cast<float>());
@@ -253,9 +250,9 @@ TEST(LightRefine, ADirectionalLightKeepsAUnitDirectionAndFindsItsAngularSize) {
           (mirror + 0.08 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
       const double f =
           SpecularFalloff(LobeShape::kPhong, n.data(), l.data(), v.data(), 3000.0, 0.05);
-      s.lf.samples[j].dir_to_camera = v.cast<float>();
-      s.lf.samples[j].rgb =
-          (Eigen::Vector3d(0.05, 0.05, 0.06) + 6.0 * Eigen::Vector3d::Ones() * f).cast<float>();
+      s.lf.samples[j] = LightFieldSample(
+          (Eigen::Vector3d(0.05, 0.05, 0.06) + 6.0 * Eigen::Vector3d::Ones() * f).cast<float>(),
+          v.cast<float>(), s.lf.samples[j].view());
     }
   }
   SceneLight start = sun;

@@ -4,6 +4,7 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 #include <numeric>
 #include <random>
@@ -92,6 +93,10 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
   light.position_m = Eigen::Vector3f(2.0f, -3.0f, 4.0f);
   const Eigen::Vector3d ks(0.6, 0.5, 0.4);
   lf.leaf_offset.push_back(0);
+  // The samples store their direction in 16-bit octahedral form, so even the true material leaves
+  // residuals: the cost it has on every stored sample bounds the fitted optimum from above (the
+  // fit sees a subset, under a Huber loss that is at most the squared residual).
+  double rounding_cost = 0.0;
   for (int i = 0; i < 200; ++i) {
     Eigen::Vector3d n(g(rng), g(rng), std::abs(g(rng)) + 1.0);
     n.normalize();
@@ -103,11 +108,15 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
       const Eigen::Vector3d v =
           (mirror + 0.6 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
       const double f = SpecularFalloff(shape, n.data(), l.data(), v.data(), exponent, 0.0);
-      LightFieldSample s;
-      s.rgb = (Eigen::Vector3d(0.2, 0.1, 0.05) + ks * f).cast<float>();
-      s.dir_to_camera = v.cast<float>();
-      s.view = view;
-      lf.samples.push_back(s);
+      const Eigen::Vector3d exact = Eigen::Vector3d(0.2, 0.1, 0.05) + ks * f;
+      lf.samples.emplace_back(exact.cast<float>(), v.cast<float>(), view);
+      const Eigen::Vector3d stored_v = lf.samples.back().dir_to_camera().cast<double>();
+      const double stored_f =
+          SpecularFalloff(shape, n.data(), l.data(), stored_v.data(), exponent, 0.0);
+      const Eigen::Vector3d truth_on_stored = Eigen::Vector3d(0.2, 0.1, 0.05) + ks * stored_f;
+      for (int c = 0; c < 3; ++c) {
+        rounding_cost += 0.5 * std::pow(std::log1p(exact[c]) - std::log1p(truth_on_stored[c]), 2);
+      }
     }
     lf.leaf_offset.push_back(lf.samples.size());
     pos.push_back(p.cast<float>());
@@ -136,7 +145,7 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
   EXPECT_NEAR(std::log(r.material.exponent), std::log(exponent), 0.02);
   EXPECT_TRUE(r.material.specular_rgb.isApprox(ks.cast<float>(), 0.02f))
       << r.material.specular_rgb.transpose();
-  EXPECT_LT(r.cost_after, 1e-6 * r.cost_before);
+  EXPECT_LT(r.cost_after, rounding_cost + 1e-6 * r.cost_before);
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, MaterialFitTest,
