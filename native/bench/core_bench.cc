@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 #include "appearance/model.h"
 #include "fit/fit_model.h"
@@ -72,6 +73,19 @@ Status TimeLoading(const Dataset& ds, int repeats, nlohmann::json* out) {
   return Status::Ok();
 }
 
+// Only the decoding of every train view's EXR (all channels), in parallel: the floor that
+// tools/bench-scale sets reconstruction beside.
+nlohmann::json TimeDecoding(const Dataset& ds, int repeats) {
+  const auto train = ds.Split("train");
+  std::vector<double> decode_s;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ParallelFor(train.size(), 0, [&](size_t v) { (void)DecodeExrOnly(ds.PathOf(*train[v])); });
+    decode_s.push_back(SecondsSince(t0));
+  }
+  return {{"decode_only_s", Median(decode_s)}, {"train_views", train.size()}};
+}
+
 // The median time to render the first test view, for a few methods.
 Status TimeRendering(const Dataset& ds, int repeats, nlohmann::json* out) {
   LightFieldOptions lo;
@@ -107,13 +121,17 @@ Status TimeRendering(const Dataset& ds, int repeats, nlohmann::json* out) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: lumitree_bench_core DATASET [REPEATS]\n");
+    std::fprintf(stderr, "usage: lumitree_bench_core DATASET [REPEATS] [--decode-only]\n");
     return 2;
   }
   TuneAllocatorForLargeBuffers();  // as lumitree itself does
   const int repeats = argc > 2 ? std::stoi(argv[2]) : 5;
   Progress::SetEnabled(false);
   auto ds = LoadDataset(argv[1]);
+  if (ds.ok() && argc > 3 && std::string_view(argv[3]) == "--decode-only") {
+    std::printf("%s\n", TimeDecoding(ds.value(), repeats).dump().c_str());
+    return 0;
+  }
   nlohmann::json out = {{"dataset", argv[1]}};
   Status s = ds.ok() ? TimeLoading(ds.value(), repeats, &out) : ds.status();
   if (s.ok()) s = TimeRendering(ds.value(), repeats, &out);

@@ -164,11 +164,6 @@ Result<std::vector<ViewPoints>> LoadViews(const Dataset& ds, const LightFieldOpt
                                           size_t* total) {
   const auto train = ds.Split("train");
   if (train.empty()) return Status::Error(ds.root.string() + ": no train views");
-  if (train.back()->index >= static_cast<int>(LightFieldSample::kMaxViews)) {
-    return Status::Error(ds.root.string() + ": frames: more than " +
-                         std::to_string(LightFieldSample::kMaxViews) +
-                         " (a sample stores its view in 16 bits)");
-  }
   std::vector<ViewPoints> views(train.size());
   {
     Progress progress("reconstruct: loading train views", train.size(), options.progress);

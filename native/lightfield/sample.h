@@ -1,4 +1,4 @@
-// One light-field sample (the thesis, §2.3), stored in 24 bytes (native/README.md, "Samples"):
+// One light-field sample (the thesis, §2.3), stored in 28 bytes (native/README.md, "Samples"):
 // there is one per surface pixel of every train view, so the sample is what reconstruction's
 // memory scales with.
 #pragma once
@@ -16,21 +16,20 @@ namespace lumitree {
 //  - Colour: three floats. Half floats were tried and are not enough: rounding to 11 bits makes
 //    over half of a quiet leaf's samples equal, and the robust background (its median and MAD,
 //    appearance/background.h) then sees no spread at all; `sharp_highlight` lost its light.
-//  - Direction: octahedral, 16 bits per axis (Cigolle et al. 2014, "A Survey of Efficient
-//    Representations for Independent Unit Vectors"), the nearest of the four grid points
-//    around it: within 4.3e-5 rad of the direction (tests/native/lightfield/sample_test.cc).
-//  - View: 16 bits, so a dataset has at most kMaxViews frames.
-//  - Surfel offset: two half floats, metres.
+//  - Direction: octahedral, 31 bits per axis (Cigolle et al. 2014, "A Survey of Efficient
+//    Representations for Independent Unit Vectors"): as exact as a float vector, in two thirds
+//    of its bytes. 16 bits per axis (4.3e-5 rad) were tried and are not enough: the fit of a
+//    near-mirror's light (`sharp_highlight`, exponent ~10^5) went elsewhere.
+//  - View: the frame's index, 32 bits.
+//  - Surfel offset: two half floats, metres (11 significant bits of a fraction of a voxel).
 class LightFieldSample {
  public:
-  static constexpr uint32_t kMaxViews = 1u << 16;
-
   LightFieldSample() = default;
   LightFieldSample(const Eigen::Vector3f& rgb, const Eigen::Vector3f& dir_to_camera,
                    uint32_t view) {
     rgb_ = rgb;
     EncodeDirection(dir_to_camera);
-    view_ = static_cast<uint16_t>(view);
+    view_ = view;
   }
 
   const Eigen::Vector3f& rgb() const { return rgb_; }
@@ -48,57 +47,39 @@ class LightFieldSample {
   }
 
  private:
-  static constexpr float kOctSteps = 32767.0f;
+  static constexpr double kOctSteps = 2147483647.0;
 
-  static Eigen::Vector3f Decode(int16_t a, int16_t b) {
-    const float x = a / kOctSteps, y = b / kOctSteps;
-    Eigen::Vector3f d(x, y, 1.0f - std::abs(x) - std::abs(y));
-    if (d.z() < 0.0f) {
-      d.x() = (1.0f - std::abs(y)) * std::copysign(1.0f, x);
-      d.y() = (1.0f - std::abs(x)) * std::copysign(1.0f, y);
+  static Eigen::Vector3f Decode(int32_t a, int32_t b) {
+    const double x = a / kOctSteps, y = b / kOctSteps;
+    Eigen::Vector3d d(x, y, 1.0 - std::abs(x) - std::abs(y));
+    if (d.z() < 0.0) {
+      d.x() = (1.0 - std::abs(y)) * std::copysign(1.0, x);
+      d.y() = (1.0 - std::abs(x)) * std::copysign(1.0, y);
     }
-    return d.normalized();
+    return d.normalized().cast<float>();
   }
 
-  // Of the four grid points around the direction's octahedral coordinates, the one that decodes
-  // nearest to it: rounding each coordinate on its own can be up to twice as far.
-  void EncodeDirection(const Eigen::Vector3f& d) {
-    const Eigen::Vector2f oct = kOctSteps * Octahedral(d);
-    // By distance, not cosine: a float cosine cannot tell angles below about 3e-4 rad apart.
-    float best = std::numeric_limits<float>::infinity();
-    for (int da = 0; da < 2; ++da) {
-      for (int db = 0; db < 2; ++db) {
-        const auto a =
-            static_cast<int16_t>(std::clamp(std::floor(oct.x()) + da, -kOctSteps, kOctSteps));
-        const auto b =
-            static_cast<int16_t>(std::clamp(std::floor(oct.y()) + db, -kOctSteps, kOctSteps));
-        const float distance = (Decode(a, b) - d).squaredNorm();
-        if (distance < best) {
-          best = distance;
-          oct_[0] = a;
-          oct_[1] = b;
-        }
-      }
+  // The direction folded onto the octahedron |x| + |y| + |z| = 1, flattened to [-1, 1]^2, and
+  // rounded to the 31-bit grid.
+  void EncodeDirection(const Eigen::Vector3f& dir) {
+    const Eigen::Vector3d d = dir.cast<double>();
+    const double l1 = std::abs(d.x()) + std::abs(d.y()) + std::abs(d.z());
+    Eigen::Vector2d p(d.x() / l1, d.y() / l1);
+    if (d.z() < 0.0) {
+      p = Eigen::Vector2d((1.0 - std::abs(p.y())) * std::copysign(1.0, p.x()),
+                          (1.0 - std::abs(p.x())) * std::copysign(1.0, p.y()));
     }
-  }
-
-  // The unit vector folded onto the octahedron |x| + |y| + |z| = 1 and flattened to [-1, 1]^2.
-  static Eigen::Vector2f Octahedral(const Eigen::Vector3f& d) {
-    const float l1 = std::abs(d.x()) + std::abs(d.y()) + std::abs(d.z());
-    Eigen::Vector2f p(d.x() / l1, d.y() / l1);
-    if (d.z() < 0.0f) {
-      p = Eigen::Vector2f((1.0f - std::abs(p.y())) * std::copysign(1.0f, p.x()),
-                          (1.0f - std::abs(p.x())) * std::copysign(1.0f, p.y()));
+    for (int a = 0; a < 2; ++a) {
+      oct_[a] = static_cast<int32_t>(std::lround(std::clamp(p[a], -1.0, 1.0) * kOctSteps));
     }
-    return p;
   }
 
   Eigen::Vector3f rgb_ = Eigen::Vector3f::Zero();
-  int16_t oct_[2] = {0, 0};
-  uint16_t view_ = 0;
+  int32_t oct_[2] = {0, 0};
+  uint32_t view_ = 0;
   Eigen::half uv_m_[2] = {Eigen::half(0.0f), Eigen::half(0.0f)};
 };
 
-static_assert(sizeof(LightFieldSample) == 24);
+static_assert(sizeof(LightFieldSample) == 28);
 
 }  // namespace lumitree

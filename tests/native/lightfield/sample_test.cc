@@ -48,9 +48,9 @@ TEST(LightFieldSample, DirectionsComeBackUnitAndWithinTheirQuantisation) {
     EXPECT_NEAR(back.norm(), 1.0f, 1e-6f);
     worst = std::max(worst, AngleRad(d, back));
   }
-  // Measured: 4.3e-5 rad over these directions (6.4e-5 when each coordinate was rounded on its
-  // own); a step of the 16-bit grid is 3.1e-5 in the octahedron's coordinates.
-  EXPECT_LT(worst, 5e-5);
+  // Measured: 4.8e-8 rad over these directions, the rounding of the float vector itself (a
+  // 16-bit grid gave 4.3e-5).
+  EXPECT_LT(worst, 1e-7);
 }
 
 TEST(LightFieldSample, ColourIsKeptExactly) {
@@ -59,14 +59,13 @@ TEST(LightFieldSample, ColourIsKeptExactly) {
 }
 
 TEST(LightFieldSample, ViewAndSurfelOffsetRoundTrip) {
-  LightFieldSample s(Eigen::Vector3f::Ones(), Eigen::Vector3f::UnitX(),
-                     LightFieldSample::kMaxViews - 1);
-  EXPECT_EQ(s.view(), LightFieldSample::kMaxViews - 1);
+  LightFieldSample s(Eigen::Vector3f::Ones(), Eigen::Vector3f::UnitX(), 70000);
+  EXPECT_EQ(s.view(), 70000u);
   EXPECT_EQ(s.uv_m(), Eigen::Vector2f::Zero());
   s.set_uv_m(Eigen::Vector2f(0.0123f, -0.0045f));
   EXPECT_NEAR(s.uv_m().x(), 0.0123f, 0.0123f * 0x1p-11f);
   EXPECT_NEAR(s.uv_m().y(), -0.0045f, 0.0045f * 0x1p-11f);
-  EXPECT_EQ(sizeof(LightFieldSample), 24u);
+  EXPECT_EQ(sizeof(LightFieldSample), 28u);
 }
 
 }  // namespace
