@@ -56,26 +56,39 @@ std::string Short(const ojson& v) {
   return text.size() > 60 ? text.substr(0, 57) + "..." : text;
 }
 
-// The first field (by path) where `a` and `b` differ, or "" where they are equal.
-std::string FirstDifference(const ojson& a, const ojson& b, const std::string& field) {
-  if (a == b) return "";
+// Where two documents first differ: the field's path and the two values there (null where one
+// side lacks the field).
+struct Difference {
+  std::string field;
+  const ojson* a = nullptr;
+  const ojson* b = nullptr;
+};
+
+std::string Join(const std::string& field, const std::string& key) {
+  return field.empty() ? key : field + "." + key;
+}
+
+// The first field (by path) where `a` and `b` differ; an empty field where they are equal.
+Difference FirstDifference(const ojson& a, const ojson& b, const std::string& field) {
+  if (a == b) return {};
   if (a.is_object() && b.is_object()) {
     for (const auto& [key, value] : a.items()) {
-      const std::string at = field.empty() ? key : field + "." + key;
-      if (!b.contains(key)) return at;
-      if (std::string d = FirstDifference(value, b[key], at); !d.empty()) return d;
+      if (!b.contains(key)) return {Join(field, key), &value, nullptr};
+      if (Difference d = FirstDifference(value, b[key], Join(field, key)); !d.field.empty()) {
+        return d;
+      }
     }
     for (const auto& [key, value] : b.items()) {
-      if (!a.contains(key)) return field.empty() ? key : field + "." + key;
+      if (!a.contains(key)) return {Join(field, key), nullptr, &value};
     }
   }
   if (a.is_array() && b.is_array() && a.size() == b.size()) {
     for (size_t i = 0; i < a.size(); ++i) {
       const std::string at = field + "[" + std::to_string(i) + "]";
-      if (std::string d = FirstDifference(a[i], b[i], at); !d.empty()) return d;
+      if (Difference d = FirstDifference(a[i], b[i], at); !d.field.empty()) return d;
     }
   }
-  return field.empty() ? "<root>" : field;
+  return {field.empty() ? "<root>" : field, &a, &b};
 }
 
 // What must agree across the shards: the document without its frames and per-run blocks.
@@ -87,37 +100,14 @@ ojson CaptureDescription(const ojson& doc) {
   return d;
 }
 
-const ojson* FieldAt(const ojson& doc, const std::string& dotted) {
-  const ojson* v = &doc;
-  std::string rest = dotted;
-  while (v) {
-    const size_t dot = rest.find('.');
-    const std::string key = rest.substr(0, dot);
-    const size_t bracket = key.find('[');
-    const std::string name = key.substr(0, bracket);
-    if (!v->is_object() || !v->contains(name)) return nullptr;
-    v = &(*v)[name];
-    for (size_t b = bracket; b != std::string::npos; b = key.find('[', b + 1)) {
-      const size_t i = std::stoul(key.substr(b + 1));
-      if (!v->is_array() || i >= v->size()) return nullptr;
-      v = &(*v)[i];
-    }
-    if (dot == std::string::npos) break;
-    rest = rest.substr(dot + 1);
-  }
-  return v;
-}
-
 Status CheckSameCapture(const std::vector<Shard>& shards) {
   const ojson first = CaptureDescription(shards[0].doc);
   for (size_t k = 1; k < shards.size(); ++k) {
     const ojson other = CaptureDescription(shards[k].doc);
-    const std::string field = FirstDifference(first, other, "");
-    if (field.empty()) continue;
-    const ojson* mine = FieldAt(other, field);
-    const ojson* theirs = FieldAt(first, field);
-    return Status::Error(shards[k].name + ": " + field + ": " + (mine ? Short(*mine) : "missing") +
-                         ", but " + shards[0].name + " has " + (theirs ? Short(*theirs) : "none") +
+    const Difference d = FirstDifference(first, other, "");
+    if (d.field.empty()) continue;
+    return Status::Error(shards[k].name + ": " + d.field + ": " + (d.b ? Short(*d.b) : "missing") +
+                         ", but " + shards[0].name + " has " + (d.a ? Short(*d.a) : "none") +
                          " (the shards are not of one capture)");
   }
   return Status::Ok();

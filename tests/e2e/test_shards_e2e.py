@@ -117,6 +117,9 @@ def test_merge_refuses_what_is_not_one_whole_capture(shards, tmp_path):
     other = edited(s2, work, "other", lambda d: d["lumitree"].update(samples=64))
     light = edited(s3, work, "light",
                    lambda d: d["lumitree"]["truth"]["lights"][0].update(energy_w=1.0))
+    # A key with dots in it, as material names have.
+    rough = edited(s3, work, "rough", lambda d: d["lumitree"]["truth"]["materials"]
+                   ["glossy_r0.55"].update(roughness=0.9))
     stray = edited(s4, work, "stray", lambda d: d["frames"][0].update(index=0))
     lost = edited(s4, work, "lost", lambda d: d["frames"].pop())
     out = str(work / "out")
@@ -125,6 +128,8 @@ def test_merge_refuses_what_is_not_one_whole_capture(shards, tmp_path):
         ((s1, s2, s2, s4), "share 2 given twice"),
         ((s1, other, s3, s4), "other/transforms.json: lumitree.samples: 64, but"),
         ((s1, s2, light, s4), "light/transforms.json: lumitree.truth.lights[0].energy_w: 1.0"),
+        ((s1, s2, rough, s4),
+         "rough/transforms.json: lumitree.truth.materials.glossy_r0.55.roughness: 0.9, but"),
         ((s1, s2, s3, stray),
          "stray/transforms.json: frames[0].index: view 0 belongs to share 1/4"),
         ((s1, s2, s3, lost), "lost/transforms.json: frames: view"),
