@@ -193,15 +193,14 @@ Result<std::vector<ViewPoints>> LoadViews(const Dataset& ds, const LightFieldOpt
 // The given voxel edge, or the median pixel footprint of the train views times the scale. The
 // footprints are not needed again: each view's are freed as they are gathered.
 double VoxelSize(std::vector<ViewPoints>* views, size_t total, const LightFieldOptions& options) {
+  const bool automatic = !(options.voxel_m > 0.0);
   std::vector<float> footprints;
-  if (options.voxel_m <= 0.0) footprints.reserve(total);
+  if (automatic) footprints.reserve(total);
   for (auto& v : *views) {
-    if (options.voxel_m <= 0.0) {
-      footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
-    }
+    if (automatic) footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
     v.footprint_m = {};
   }
-  if (options.voxel_m > 0.0) return options.voxel_m;
+  if (!automatic) return options.voxel_m;
   auto mid = footprints.begin() + footprints.size() / 2;
   std::nth_element(footprints.begin(), mid, footprints.end());
   return options.voxel_scale * static_cast<double>(*mid);
