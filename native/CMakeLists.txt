@@ -16,7 +16,8 @@ lumitree_library(io
   DEPS lumitree_geometry nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::OIIO)
 lumitree_library(lightfield
-  SOURCES lightfield/octree.cc lightfield/direction_quadtree.cc lightfield/light_field.cc
+  SOURCES lightfield/octree.cc lightfield/direction_quadtree.cc lightfield/leaf_order.cc
+          lightfield/light_field.cc
           lightfield/leaf_surface.cc
           lightfield/leaf_normals.cc
   DEPS lumitree_io)

@@ -1,13 +1,14 @@
 #include "lightfield/light_field.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
 
 #include "io/exr_view.h"
 #include "lightfield/leaf_normals.h"
+#include "lightfield/leaf_order.h"
+#include "util/float_rank.h"
 #include "util/parallel.h"
 #include "util/progress.h"
 #include "util/seconds.h"
@@ -15,15 +16,45 @@
 namespace lumitree {
 namespace {
 
-struct ViewPoints {
-  std::vector<Eigen::Vector3f> point_m;
+// A train view's camera as the build needs it, indexed by frame: where a sample's point is
+// recomputed from (its eye, the sample's direction and distance), and its pixel footprint.
+struct ViewCamera {
+  Eigen::Vector3d eye_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d forward = -Eigen::Vector3d::UnitZ();  // the optical axis, world frame
+  double focal_px = 1.0;
+};
+
+std::vector<ViewCamera> CamerasOf(const Dataset& ds) {
+  std::vector<ViewCamera> cameras(ds.frames.size());
+  for (const DatasetFrame& f : ds.frames) {
+    const PinholeCamera& c = f.camera;
+    cameras[f.index] = {c.CentreInWorld(), c.world_from_cam.linear() * -Eigen::Vector3d::UnitZ(),
+                        std::sqrt(c.fl_x_px * c.fl_y_px)};
+  }
+  return cameras;
+}
+
+// The world point a sample was seen at (lightfield/sample.h: before its leaf is built).
+Eigen::Vector3f PointOf(const LightFieldSample& s, const ViewCamera& c) {
+  return (c.eye_m - static_cast<double>(s.distance_m()) * s.dir_to_camera().cast<double>())
+      .cast<float>();
+}
+
+// Planar depth over focal length: the pixel's width on the surface, metres.
+float FootprintOf(const LightFieldSample& s, const ViewCamera& c) {
+  const double depth_m =
+      -static_cast<double>(s.distance_m()) * s.dir_to_camera().cast<double>().dot(c.forward);
+  return static_cast<float>(std::max(0.0, depth_m) / c.focal_px);
+}
+
+struct ViewSamples {
   std::vector<LightFieldSample> sample;
-  std::vector<float> footprint_m;  // depth / focal length: the pixel's width on the surface
+  Eigen::AlignedBox3d bounds;  // of the samples' recomputed points
   Status status = Status::Ok();
 };
 
-ViewPoints UnprojectView(const Dataset& ds, const DatasetFrame& frame) {
-  ViewPoints out;
+ViewSamples UnprojectView(const Dataset& ds, const DatasetFrame& frame, const ViewCamera& camera) {
+  ViewSamples out;
   auto view = ReadViewExr(ds.PathOf(frame), ViewReadOptions{}, frame.camera.width_px,
                           frame.camera.height_px);
   if (!view.ok()) {
@@ -31,82 +62,54 @@ ViewPoints UnprojectView(const Dataset& ds, const DatasetFrame& frame) {
     return out;
   }
   const PinholeCamera& cam = frame.camera;
-  const Eigen::Vector3d eye = cam.CentreInWorld();
-  const double focal_px = std::sqrt(cam.fl_x_px * cam.fl_y_px);
   // Sized to the surface pixels, not the whole view: memory scales with the samples.
   size_t surface = 0;
   for (size_t p = 0; p < view->pixels(); ++p) {
     surface += IsSurfacePixel(view->alpha[p], view->depth_m[p], ds);
   }
-  out.point_m.reserve(surface);
   out.sample.reserve(surface);
-  out.footprint_m.reserve(surface);
   for (int j = 0; j < view->height; ++j) {
     for (int i = 0; i < view->width; ++i) {
       const size_t p = static_cast<size_t>(j) * view->width + i;
       const float depth_m = view->depth_m[p];
       if (!IsSurfacePixel(view->alpha[p], depth_m, ds)) continue;
-      const Eigen::Vector3d x = cam.UnprojectPixel(i, j, depth_m);
-      Eigen::Vector3d to_cam = eye - x;
+      const Eigen::Vector3d to_cam = camera.eye_m - cam.UnprojectPixel(i, j, depth_m);
       const double dist = to_cam.norm();
       if (!(dist > 0.0)) continue;
       // Film-transparent renders store colour premultiplied by alpha; a surface pixel with
       // fractional alpha (an edge) is un-premultiplied so it carries the surface's colour.
       const float a = view->alpha[p];
-      out.point_m.push_back(x.cast<float>());
       out.sample.emplace_back(view->Rgb(p) / a, (to_cam / dist).cast<float>(),
-                              static_cast<uint32_t>(frame.index));
-      out.footprint_m.push_back(static_cast<float>(depth_m / focal_px));
+                              static_cast<uint32_t>(frame.index), static_cast<float>(dist));
+      out.bounds.extend(PointOf(out.sample.back(), camera).cast<double>());
     }
   }
   return out;
 }
 
-// A sample's place in the sort: its leaf key, in two halves so that the record packs into 12
-// bytes, and its place in the views' samples taken one after another (ViewRuns).
-struct Keyed {
-  uint32_t key_hi, key_lo, place;
-  uint64_t key() const { return uint64_t{key_hi} << 32 | key_lo; }
-};
-static_assert(sizeof(Keyed) == 12);
-
-// Where each view's samples start among all of them, and back from a place to (view, index).
-struct ViewRuns {
-  std::vector<uint64_t> start;  // views + 1 entries
-  std::pair<uint32_t, uint32_t> Locate(uint32_t place) const {
-    const auto v = std::upper_bound(start.begin(), start.end(), place) - start.begin() - 1;
-    return {static_cast<uint32_t>(v), static_cast<uint32_t>(place - start[v])};
-  }
-};
-
-// Leaf `leaf` (samples [begin, end) of the sorted order): its samples in order, the mean of
-// their points, and the sum of their directions towards the cameras.
-void GatherLeaf(const std::vector<ViewPoints>& views, const ViewRuns& runs,
-                const std::vector<Keyed>& keyed, size_t leaf, LightField* lf,
+// Leaf `leaf`'s mean point and the sum of its samples' directions towards the cameras.
+void GatherLeaf(const std::vector<ViewCamera>& cameras, size_t leaf, LightField* lf,
                 Eigen::Vector3f* towards_cameras) {
-  const uint64_t begin = lf->leaf_offset[leaf], end = lf->leaf_offset[leaf + 1];
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   *towards_cameras = Eigen::Vector3f::Zero();
-  for (uint64_t i = begin; i < end; ++i) {
-    const auto [view, k] = runs.Locate(keyed[i].place);
-    const ViewPoints& v = views[view];
-    lf->samples[i] = v.sample[k];
-    sum += v.point_m[k].cast<double>();
-    *towards_cameras += lf->samples[i].dir_to_camera();
+  const std::span<const LightFieldSample> samples = lf->SamplesOf(leaf);
+  for (const LightFieldSample& s : samples) {
+    sum += PointOf(s, cameras[s.view()]).cast<double>();
+    *towards_cameras += s.dir_to_camera();
   }
-  lf->leaf_position_m[leaf] = (sum / static_cast<double>(end - begin)).cast<float>();
+  lf->leaf_position_m[leaf] = (sum / static_cast<double>(samples.size())).cast<float>();
 }
 
-// The surfel through leaf `leaf`'s points, and each sample's place on it.
-void FitSurfel(const std::vector<ViewPoints>& views, const ViewRuns& runs,
-               const std::vector<Keyed>& keyed, size_t leaf, const Eigen::Vector3f& towards_cameras,
-               const Eigen::Vector3f& neighbourhood_normal, const LeafSurfaceOptions& options,
-               std::vector<Eigen::Vector3f>* points, LightField* lf) {
+// The surfel through leaf `leaf`'s points, and each sample's place on it (which replaces the
+// sample's distance: lightfield/sample.h).
+void FitSurfel(const std::vector<ViewCamera>& cameras, size_t leaf,
+               const Eigen::Vector3f& towards_cameras, const Eigen::Vector3f& neighbourhood_normal,
+               const LeafSurfaceOptions& options, std::vector<Eigen::Vector3f>* points,
+               LightField* lf) {
   const uint64_t begin = lf->leaf_offset[leaf], end = lf->leaf_offset[leaf + 1];
   points->clear();
   for (uint64_t i = begin; i < end; ++i) {
-    const auto [view, k] = runs.Locate(keyed[i].place);
-    points->push_back(views[view].point_m[k]);
+    points->push_back(PointOf(lf->samples[i], cameras[lf->samples[i].view()]));
   }
   const Eigen::Vector3f& mean = lf->leaf_position_m[leaf];
   lf->leaf_surface[leaf] =
@@ -120,8 +123,7 @@ void FitSurfel(const std::vector<ViewPoints>& views, const ViewRuns& runs,
 // Every leaf's surfel, once the octree exists: the neighbourhood normals they fall back on, each
 // leaf's own plane and rectangle, then the rectangles grown towards their neighbours (from the
 // fitted surfels of all leaves, so the growth does not depend on the order of the leaves).
-void FitSurfels(const std::vector<ViewPoints>& views, const ViewRuns& runs,
-                const std::vector<Keyed>& keyed,
+void FitSurfels(const std::vector<ViewCamera>& cameras,
                 const std::vector<Eigen::Vector3f>& towards_cameras,
                 const LightFieldOptions& options, LightField* lf) {
   NormalOptions normal_options;
@@ -131,8 +133,8 @@ void FitSurfels(const std::vector<ViewPoints>& views, const ViewRuns& runs,
   ParallelRanges(lf->leaf_count(), options.threads, [&](size_t begin, size_t end, int) {
     std::vector<Eigen::Vector3f> points;
     for (size_t leaf = begin; leaf < end; ++leaf) {
-      FitSurfel(views, runs, keyed, leaf, towards_cameras[leaf],
-                lf->neighbourhood_normals.normal[leaf], options.surface, &points, lf);
+      FitSurfel(cameras, leaf, towards_cameras[leaf], lf->neighbourhood_normals.normal[leaf],
+                options.surface, &points, lf);
     }
   });
   std::vector<Eigen::Vector4f> extent(lf->leaf_count());
@@ -158,126 +160,96 @@ Status LightFieldOptions::Check() const {
 
 namespace {
 
-// Decodes and unprojects the train views in parallel; each worker owns whole views, so the
-// result (in view order) does not depend on scheduling.
-Result<std::vector<ViewPoints>> LoadViews(const Dataset& ds, const LightFieldOptions& options,
-                                          size_t* total) {
+// Decodes and unprojects the train views, in parallel batches appended in view order, so that
+// the samples (in view order, then pixel order) do not depend on scheduling. The samples are
+// appended to one array reserved for every pixel: its pages cost memory only once written.
+Status LoadSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
+                   const LightFieldOptions& options, LightField* lf, Eigen::AlignedBox3d* bounds) {
   const auto train = ds.Split("train");
   if (train.empty()) return Status::Error(ds.root.string() + ": no train views");
-  std::vector<ViewPoints> views(train.size());
-  {
-    Progress progress("reconstruct: loading train views", train.size(), options.progress);
-    std::atomic<bool> failed{false};
-    ParallelFor(train.size(), options.threads, [&](size_t v) {
-      if (failed) return;
-      views[v] = UnprojectView(ds, *train[v]);
-      if (!views[v].status.ok()) failed = true;
+  uint64_t pixels = 0;
+  for (const DatasetFrame* f : train) pixels += uint64_t(f->camera.width_px) * f->camera.height_px;
+  lf->samples.reserve(pixels);
+  Progress progress("reconstruct: loading train views", train.size(), options.progress);
+  // A few views per worker, so that a batch's slowest view costs little waiting.
+  const size_t batch = 4 * static_cast<size_t>(ResolveThreads(options.threads));
+  std::vector<ViewSamples> views;
+  for (size_t first = 0; first < train.size(); first += batch) {
+    views.assign(std::min(batch, train.size() - first), {});
+    ParallelFor(views.size(), options.threads, [&](size_t k) {
+      const DatasetFrame& frame = *train[first + k];
+      views[k] = UnprojectView(ds, frame, cameras[frame.index]);
       progress.Advance();
     });
+    for (const ViewSamples& v : views) {
+      if (!v.status.ok()) return v.status;
+      lf->samples.insert(lf->samples.end(), v.sample.begin(), v.sample.end());
+      bounds->extend(v.bounds);
+    }
   }
-  *total = 0;
-  for (const auto& v : views) {
-    if (!v.status.ok()) return v.status;
-    *total += v.sample.size();
-  }
-  if (*total == 0) {
+  lf->views = train.size();
+  if (lf->samples.empty()) {
     return Status::Error(ds.root.string() + ": no surface pixels in any train view (all alpha < " +
                          std::to_string(ds.alpha_threshold) + " or depth at the sentinel)");
   }
-  if (*total > std::numeric_limits<uint32_t>::max()) {
+  if (lf->samples.size() > std::numeric_limits<uint32_t>::max()) {
     return Status::Error(ds.root.string() + ": more than 2^32 surface samples in the train views");
   }
-  return views;
+  return Status::Ok();
 }
 
-// The given voxel edge, or the median pixel footprint of the train views times the scale. The
-// footprints are not needed again: each view's are freed as they are gathered.
-double VoxelSize(std::vector<ViewPoints>* views, size_t total, const LightFieldOptions& options) {
-  const bool automatic = !(options.voxel_m > 0.0);
-  std::vector<float> footprints;
-  if (automatic) footprints.reserve(total);
-  for (auto& v : *views) {
-    if (automatic) footprints.insert(footprints.end(), v.footprint_m.begin(), v.footprint_m.end());
-    v.footprint_m = {};
-  }
-  if (!automatic) return options.voxel_m;
-  auto mid = footprints.begin() + footprints.size() / 2;
-  std::nth_element(footprints.begin(), mid, footprints.end());
-  return options.voxel_scale * static_cast<double>(*mid);
-}
-
-ViewRuns RunsOf(const std::vector<ViewPoints>& views) {
-  ViewRuns runs{std::vector<uint64_t>(views.size() + 1, 0)};
-  for (size_t v = 0; v < views.size(); ++v) {
-    runs.start[v + 1] = runs.start[v] + views[v].point_m.size();
-  }
-  return runs;
-}
-
-// Every sample keyed by its leaf and ordered by (leaf key, view, pixel): deterministic leaves and
-// sample order. Each view is keyed and sorted on its own (in parallel), then the sorted views are
-// merged pairwise, lower views first; std::merge is stable, so ties keep view order. Runs live
-// side by side in one buffer and merge into a second one, round by round: two allocations in all,
-// which matters at millions of samples (page faults dominated otherwise).
-std::vector<Keyed> SortByLeaf(const std::vector<ViewPoints>& views, const ViewRuns& runs,
-                              const OctreeGrid& grid, int threads) {
-  const auto by_key = [](const Keyed& a, const Keyed& b) {
-    return a.key_hi != b.key_hi ? a.key_hi < b.key_hi : a.key_lo < b.key_lo;
+// The given voxel edge, or the median pixel footprint of the train views times the scale.
+double VoxelSize(const LightField& lf, const std::vector<ViewCamera>& cameras,
+                 const LightFieldOptions& options) {
+  if (options.voxel_m > 0.0) return options.voxel_m;
+  const auto footprint = [&](size_t i) {
+    const LightFieldSample& s = lf.samples[i];
+    return FootprintOf(s, cameras[s.view()]);
   };
-  const size_t total = runs.start.back();
-  std::vector<uint64_t> run_start = runs.start;
-  std::vector<Keyed> keyed(total), scratch(total);
-  ParallelFor(views.size(), threads, [&](size_t v) {
-    Keyed* run = keyed.data() + run_start[v];
-    for (size_t k = 0; k < views[v].point_m.size(); ++k) {
-      // Bounds cover every point, so every key exists.
-      const uint64_t key = *grid.KeyOf(views[v].point_m[k].cast<double>());
-      run[k] = {static_cast<uint32_t>(key >> 32), static_cast<uint32_t>(key),
-                static_cast<uint32_t>(run_start[v] + k)};
-    }
-    std::stable_sort(run, run + views[v].point_m.size(), by_key);
+  // The sample of rank n / 2, as std::nth_element would pick, without storing the footprints.
+  return options.voxel_scale *
+         FloatOfRank(lf.samples.size(), lf.samples.size() / 2, footprint, options.threads);
+}
+
+// Every sample keyed by its leaf, in (leaf key, view, pixel) order: deterministic leaves and
+// sample order. The 12-byte keys are the only memory this needs besides the samples.
+std::vector<LeafKeyed> SortByLeaf(const LightField& lf, const std::vector<ViewCamera>& cameras,
+                                  const OctreeGrid& grid, int threads) {
+  std::vector<LeafKeyed> keyed(lf.samples.size());
+  ParallelFor(keyed.size(), threads, [&](size_t i) {
+    const LightFieldSample& s = lf.samples[i];
+    // Bounds cover every recomputed point, so every key exists.
+    const uint64_t key = *grid.KeyOf(PointOf(s, cameras[s.view()]).cast<double>());
+    keyed[i] = {static_cast<uint32_t>(key >> 32), static_cast<uint32_t>(key),
+                static_cast<uint32_t>(i)};
   });
-  while (run_start.size() > 2) {
-    const size_t count = run_start.size() - 1;
-    std::vector<uint64_t> next_start;
-    for (size_t r = 0; r < count; r += 2) next_start.push_back(run_start[r]);
-    next_start.push_back(total);
-    ParallelFor((count + 1) / 2, threads, [&](size_t m) {
-      const uint64_t a0 = run_start[2 * m], a1 = run_start[2 * m + 1];
-      const uint64_t b1 = 2 * m + 2 <= count ? run_start[2 * m + 2] : a1;
-      std::merge(keyed.begin() + a0, keyed.begin() + a1, keyed.begin() + a1, keyed.begin() + b1,
-                 scratch.begin() + a0, by_key);
-    });
-    keyed.swap(scratch);
-    run_start.swap(next_start);
-  }
+  SortLeafKeyed(&keyed, threads);
   return keyed;
 }
 
-// Leaf boundaries, then the samples, mean points and surfels gathered per leaf in parallel. Once
-// gathered, the views' own samples are freed (the heap reuses them); their points serve the
-// surfels.
-void BuildLeaves(std::vector<ViewPoints>* views, const ViewRuns& runs,
-                 const std::vector<Keyed>& keyed, const OctreeGrid& grid,
+// Leaf boundaries, the samples moved into leaf order, then the mean points and surfels
+// gathered per leaf in parallel.
+void BuildLeaves(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
                  const LightFieldOptions& options, LightField* lf) {
   std::vector<uint64_t> keys;
-  for (size_t i = 0; i < keyed.size(); ++i) {
-    if (i == 0 || keyed[i].key() != keyed[i - 1].key()) {
-      keys.push_back(keyed[i].key());
-      lf->leaf_offset.push_back(i);
+  {
+    std::vector<LeafKeyed> keyed = SortByLeaf(*lf, cameras, grid, options.threads);
+    for (size_t i = 0; i < keyed.size(); ++i) {
+      if (i == 0 || keyed[i].key() != keyed[i - 1].key()) {
+        keys.push_back(keyed[i].key());
+        lf->leaf_offset.push_back(i);
+      }
     }
+    lf->leaf_offset.push_back(keyed.size());
+    PermuteIntoKeyOrder(&keyed, &lf->samples, options.threads);
   }
-  lf->leaf_offset.push_back(keyed.size());
-  lf->samples.resize(keyed.size());
   lf->leaf_position_m.resize(keys.size());
   lf->leaf_surface.resize(keys.size());
   std::vector<Eigen::Vector3f> towards_cameras(keys.size());
-  ParallelFor(keys.size(), options.threads, [&](size_t leaf) {
-    GatherLeaf(*views, runs, keyed, leaf, lf, &towards_cameras[leaf]);
-  });
-  for (ViewPoints& v : *views) v.sample = {};
+  ParallelFor(keys.size(), options.threads,
+              [&](size_t leaf) { GatherLeaf(cameras, leaf, lf, &towards_cameras[leaf]); });
   lf->octree = Octree(grid, std::move(keys));
-  FitSurfels(*views, runs, keyed, towards_cameras, options, lf);
+  FitSurfels(cameras, towards_cameras, options, lf);
 }
 
 }  // namespace
@@ -286,25 +258,16 @@ Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& o
                                    LightFieldTimings* timings) {
   if (Status s = options.Check(); !s.ok()) return s;
   const auto t_load = std::chrono::steady_clock::now();
-  size_t total = 0;
-  auto views = LoadViews(ds, options, &total);
-  if (!views.ok()) return views.status();
+  const std::vector<ViewCamera> cameras = CamerasOf(ds);
+  LightField lf;
+  Eigen::AlignedBox3d bounds;
+  if (Status s = LoadSamples(ds, cameras, options, &lf, &bounds); !s.ok()) return s;
   if (timings) timings->load_s = SecondsSince(t_load);
   const auto t_octree = std::chrono::steady_clock::now();
-  LightField lf;
-  lf.views = views->size();
-  lf.voxel_m = VoxelSize(&views.value(), total, options);
-  Eigen::AlignedBox3d bounds;
-  for (const auto& v : views.value()) {
-    for (const auto& p : v.point_m) bounds.extend(p.cast<double>());
-  }
+  lf.voxel_m = VoxelSize(lf, cameras, options);
   auto grid = OctreeGrid::Covering(bounds, lf.voxel_m);
   if (!grid.ok()) return grid.status();
-  const ViewRuns runs = RunsOf(views.value());
-  {
-    const std::vector<Keyed> keyed = SortByLeaf(views.value(), runs, grid.value(), options.threads);
-    BuildLeaves(&views.value(), runs, keyed, grid.value(), options, &lf);
-  }
+  BuildLeaves(cameras, grid.value(), options, &lf);
   if (timings) timings->octree_s = SecondsSince(t_octree);
   return lf;
 }

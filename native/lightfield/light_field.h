@@ -1,7 +1,7 @@
 // Stage 2-3 of reconstruction (the thesis, §2.3; README.md, "Reconstruction"): every surface pixel
 // of every train view unprojected by planar depth into a world point, binned into the leaves of a
 // sparse octree. Each leaf keeps the mean of its points and all of its samples (colour + direction
-// to camera).
+// to camera); the points themselves are not kept (native/README.md, "Samples").
 #pragma once
 
 #include <Eigen/Core>

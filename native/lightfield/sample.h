@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 
@@ -21,6 +22,9 @@ namespace lumitree {
 //    near-mirror's light (`sharp_highlight`, exponent ~10^5) went elsewhere.
 //  - View: the frame's index, 32 bits.
 //  - Surfel offset: two half floats, metres (11 significant bits of a fraction of a voxel).
+//    Until its leaf's surfel exists, the same four bytes hold the float distance from the point
+//    to the camera instead, from which the build recomputes the point (native/README.md,
+//    "Samples"): the build keeps no point of its own.
 class LightFieldSample {
  public:
   LightFieldSample() = default;
@@ -30,6 +34,12 @@ class LightFieldSample {
     EncodeDirection(dir_to_camera);
     view_ = view;
   }
+  // A sample seen at `distance_m` from its camera, before its leaf is built.
+  LightFieldSample(const Eigen::Vector3f& rgb, const Eigen::Vector3f& dir_to_camera, uint32_t view,
+                   float distance_m)
+      : LightFieldSample(rgb, dir_to_camera, view) {
+    surface_bits_ = std::bit_cast<uint32_t>(distance_m);
+  }
 
   const Eigen::Vector3f& rgb() const { return rgb_; }
   // Unit length.
@@ -38,11 +48,15 @@ class LightFieldSample {
   // Where on the leaf's surfel the sample was seen: its offset from the leaf's mean point in the
   // leaf's tangent basis (lightfield/leaf_surface.h), metres. Zero until the leaf is built.
   Eigen::Vector2f uv_m() const {
-    return {static_cast<float>(uv_m_[0]), static_cast<float>(uv_m_[1])};
+    return {
+        static_cast<float>(std::bit_cast<Eigen::half>(static_cast<uint16_t>(surface_bits_))),
+        static_cast<float>(std::bit_cast<Eigen::half>(static_cast<uint16_t>(surface_bits_ >> 16)))};
   }
+  // Only before set_uv_m: the distance from the point to the camera, metres.
+  float distance_m() const { return std::bit_cast<float>(surface_bits_); }
   void set_uv_m(const Eigen::Vector2f& uv_m) {
-    uv_m_[0] = Eigen::half(uv_m.x());
-    uv_m_[1] = Eigen::half(uv_m.y());
+    surface_bits_ = uint32_t{std::bit_cast<uint16_t>(Eigen::half(uv_m.x()))} |
+                    uint32_t{std::bit_cast<uint16_t>(Eigen::half(uv_m.y()))} << 16;
   }
 
  private:
@@ -76,7 +90,8 @@ class LightFieldSample {
   Eigen::Vector3f rgb_ = Eigen::Vector3f::Zero();
   int32_t oct_[2] = {0, 0};
   uint32_t view_ = 0;
-  Eigen::half uv_m_[2] = {Eigen::half(0.0f), Eigen::half(0.0f)};
+  // The surfel offset's two half floats (u low, v high), or the distance as a float.
+  uint32_t surface_bits_ = 0;
 };
 
 static_assert(sizeof(LightFieldSample) == 28);

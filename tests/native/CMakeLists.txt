@@ -3,7 +3,7 @@ add_library(lumitree_test_main STATIC test_main.cc)
 target_link_libraries(lumitree_test_main PUBLIC GTest::gtest)
 
 lumitree_test(util_test
-  SOURCES util/atomic_file_test.cc util/check_test.cc
+  SOURCES util/atomic_file_test.cc util/check_test.cc util/float_rank_test.cc
   DEPS lumitree_util)
 lumitree_test(geometry_test
   SOURCES geometry/camera_test.cc geometry/direction_map_test.cc
@@ -13,6 +13,7 @@ lumitree_test(io_test
   DEPS lumitree_io PkgConfig::OIIO)
 lumitree_test(lightfield_test
   SOURCES lightfield/octree_test.cc lightfield/direction_quadtree_test.cc lightfield/sample_test.cc
+          lightfield/leaf_order_test.cc
           lightfield/leaf_normals_test.cc lightfield/leaf_surface_test.cc
   DEPS lumitree_lightfield)
 lumitree_test(appearance_test

@@ -68,5 +68,16 @@ TEST(LightFieldSample, ViewAndSurfelOffsetRoundTrip) {
   EXPECT_EQ(sizeof(LightFieldSample), 28u);
 }
 
+TEST(LightFieldSample, DistanceIsKeptExactlyUntilTheSurfelOffsetReplacesIt) {
+  for (float d : {0x1p-20f, 0.5f, 3.0f, 1234.5678f}) {
+    LightFieldSample s(Eigen::Vector3f::Ones(), Eigen::Vector3f::UnitY(), 7, d);
+    EXPECT_EQ(s.distance_m(), d);
+    EXPECT_EQ(s.view(), 7u);
+    EXPECT_EQ(s.dir_to_camera(), Eigen::Vector3f::UnitY());
+    s.set_uv_m(Eigen::Vector2f(0.25f, -0.5f));
+    EXPECT_EQ(s.uv_m(), Eigen::Vector2f(0.25f, -0.5f));
+  }
+}
+
 }  // namespace
 }  // namespace lumitree

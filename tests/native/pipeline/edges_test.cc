@@ -15,6 +15,7 @@
 #include "fit/fit_model.h"
 #include "fit/leaf_fitter.h"
 #include "io/dataset.h"
+#include "io/exr_view.h"
 #include "io/fixtures.h"
 #include "lightfield/light_field.h"
 #include "render/surfel_renderer.h"
@@ -307,6 +308,42 @@ TEST_F(EdgesTest, NoHolesInsideSurfaces) {
   }
   EXPECT_GT(inner, kPx * kPx / 4);
   EXPECT_EQ(holes, 0);
+}
+
+// The build keeps no points: it recomputes them from each sample's distance and direction
+// (native/README.md, "Samples"), and finds the median footprint by counting. Checked against the
+// views themselves: one sample per surface pixel, leaves in key order with their samples in view
+// order, each leaf's mean point inside its cell, and the voxel the median footprint.
+TEST(LightFieldBuild, EverySurfacePixelOnceInLeafOrderAndTheMedianFootprint) {
+  const Dataset& ds = EdgeScene().dataset;
+  std::vector<float> footprints_m;
+  for (const DatasetFrame* f : ds.Split("train")) {
+    auto view = ReadViewExr(ds.PathOf(*f), ViewReadOptions{}, kPx, kPx);
+    ASSERT_TRUE(view.ok()) << view.message();
+    for (size_t p = 0; p < view->pixels(); ++p) {
+      if (IsSurfacePixel(view->alpha[p], view->depth_m[p], ds))
+        footprints_m.push_back(static_cast<float>(view->depth_m[p] / kFocalPx));
+    }
+  }
+  LightFieldOptions lo;
+  lo.progress = false;
+  auto lf = BuildLightField(ds, lo);
+  ASSERT_TRUE(lf.ok()) << lf.message();
+  ASSERT_EQ(lf->samples.size(), footprints_m.size());
+  std::nth_element(footprints_m.begin(), footprints_m.begin() + footprints_m.size() / 2,
+                   footprints_m.end());
+  // Recomputed from distance and direction, the footprint differs from depth / focal length by
+  // rounding only (measured: 1.2e-7 relative, one float ulp).
+  EXPECT_NEAR(lf->voxel_m, footprints_m[footprints_m.size() / 2], 1e-6 * lf->voxel_m);
+  const auto& keys = lf->octree.keys();
+  for (size_t leaf = 0; leaf < lf->leaf_count(); ++leaf) {
+    if (leaf > 0) ASSERT_LT(keys[leaf - 1], keys[leaf]);
+    const auto samples = lf->SamplesOf(leaf);
+    ASSERT_FALSE(samples.empty()) << leaf;
+    for (size_t i = 1; i < samples.size(); ++i) ASSERT_LE(samples[i - 1].view(), samples[i].view());
+    const Eigen::AlignedBox3d cell = lf->octree.grid().CellBox(keys[leaf]);
+    ASSERT_LT(cell.exteriorDistance(lf->leaf_position_m[leaf].cast<double>()), 1e-6) << leaf;
+  }
 }
 
 TEST_F(EdgesTest, ModelAndRenderDoNotDependOnThreadCount) {
