@@ -5,6 +5,7 @@
 # fit and scene touch Ceres.
 lumitree_library(util
   SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/output_guard.cc
+          util/scratch_file.cc
           util/progress.cc
   DEPS Eigen3::Eigen Threads::Threads)
 lumitree_library(geometry
@@ -17,7 +18,8 @@ lumitree_library(io
   PRIVATE_DEPS PkgConfig::OIIO)
 lumitree_library(lightfield
   SOURCES lightfield/octree.cc lightfield/direction_quadtree.cc lightfield/leaf_order.cc
-          lightfield/light_field.cc
+          lightfield/light_field.cc lightfield/unproject.cc lightfield/leaf_build.cc
+          lightfield/sample_buckets.cc lightfield/bucketed_build.cc
           lightfield/leaf_surface.cc
           lightfield/leaf_normals.cc
   DEPS lumitree_io)

@@ -25,6 +25,10 @@ struct ReconstructOptions {
   FitOptions fit;
   GlobalFitOptions global;  // global and auto
   ColourTermOptions colour_terms;
+  // The memory budget in MiB for the samples, leaves and model (the process's code and shared
+  // libraries not counted); 0 = half of the machine's memory. A dataset whose samples would not
+  // fit is built in buckets (native/README.md, "Bounded memory").
+  uint64_t max_memory_mib = 0;
 };
 Status RunReconstruct(const ReconstructOptions& options);
 

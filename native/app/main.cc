@@ -74,6 +74,12 @@ void AddReconstructFitOptions(CLI::App* c, ReconstructCli* r) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   c->add_option("--timings", r->options.timings_json, "write stage timings to this JSON file");
+  c->add_option("--max-memory", r->options.max_memory_mib,
+                "memory budget in MiB for samples, leaves and model (not the program's own "
+                "~130 MiB); a dataset whose samples exceed it is reconstructed in buckets of "
+                "leaves through scratch files beside the model; 0 = half the machine's memory")
+      ->capture_default_str()
+      ->check(CLI::Range(uint64_t{0}, uint64_t{1} << 40));
   c->add_option("--quadtree-axis", r->quadtree_axis,
                 "axis of each leaf's direction quadtree: z (the thesis's world +Z) or normal "
                 "(the leaf's estimated normal; not for raw or intuitive)")

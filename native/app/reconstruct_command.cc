@@ -1,3 +1,5 @@
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -7,6 +9,8 @@
 #include "appearance/model_file.h"
 #include "fit/terms.h"
 #include "io/dataset.h"
+#include "lightfield/bucketed_build.h"
+#include "lightfield/leaf_order.h"
 #include "methods/registry.h"
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
@@ -26,7 +30,56 @@ struct ReconstructRun {
   double fit_s = 0, colour_terms_s = 0, write_s = 0, total_s = 0;
   size_t colour_terms = 0, leaves = 0, samples = 0, views = 0;
   double voxel_m = 0;
+  uint64_t budget_mib = 0;
+  size_t buckets = 0;  // 0: every sample in memory
+  uint64_t largest_bucket = 0;
 };
+
+// Peak bytes a sample of the in-memory build costs, leaves included: measured 42-43 on
+// glossy_spheres at 13 M and 54 M samples (native/README.md, "Samples"), with a margin.
+constexpr uint64_t kInMemoryBytesPerSample = 48;
+// A bucket's sample and its sort key.
+constexpr uint64_t kBucketBytesPerSample = sizeof(LightFieldSample) + sizeof(LeafKeyed);
+
+uint64_t BudgetBytes(const ReconstructOptions& o) {
+  if (o.max_memory_mib > 0) return o.max_memory_mib << 20;
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : uint64_t{8} << 30;
+}
+
+// Every sample in memory when a sample for every train pixel would fit the budget; otherwise
+// buckets, whose samples and keys take half of it (the leaves' tables and the model the rest).
+std::optional<BucketOptions> PlanBuckets(const ReconstructOptions& o, const Dataset& ds) {
+  const uint64_t budget = BudgetBytes(o);
+  if (TrainPixels(ds) * kInMemoryBytesPerSample <= budget) return std::nullopt;
+  BucketOptions b;
+  b.max_bucket_samples = std::max<uint64_t>(budget / 2 / kBucketBytesPerSample, 4096);
+  b.scratch_folder = o.output.has_parent_path() ? o.output.parent_path() : ".";
+  return b;
+}
+
+// The light field, in memory or in buckets as the budget allows; a scene fit needs every sample
+// at once.
+Result<LightField> BuildWithinBudget(const ReconstructOptions& o, const Dataset& ds,
+                                     const MethodEntry& method, ReconstructRun* run) {
+  run->budget_mib = BudgetBytes(o) >> 20;
+  const std::optional<BucketOptions> buckets = PlanBuckets(o, ds);
+  if (!buckets) return BuildLightField(ds, o.light_field, &run->light_field);
+  if (method.capabilities.scene_fit) {
+    const uint64_t need_mib = (TrainPixels(ds) * kInMemoryBytesPerSample >> 20) + 1;
+    return Status::Error("--max-memory: " + std::to_string(run->budget_mib) + " MiB is less than " +
+                         std::string(method.name) +
+                         " needs (it fits lights and materials over "
+                         "every sample at once: up to " +
+                         std::to_string(need_mib) +
+                         " MiB here); give more, or choose a per-point method such as phong");
+  }
+  auto lf = BuildLightFieldInBuckets(ds, o.light_field, *buckets, &run->light_field);
+  if (!lf.ok()) return lf.status();
+  run->buckets = lf->buckets->count();
+  run->largest_bucket = lf->buckets->largest();
+  return lf;
+}
 
 // Neither output is an input, both folders exist and are writable, and they differ.
 Status CheckOutputs(const ReconstructOptions& o, const Dataset& ds) {
@@ -82,6 +135,12 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
                  g.material_fit_s);
     PrintLightRefinements(g);
   }
+  if (r.buckets > 0) {
+    std::fprintf(stderr,
+                 "reconstruct: %zu buckets of at most %llu samples, through scratch files "
+                 "(--max-memory %llu MiB)\n",
+                 r.buckets, (unsigned long long)r.largest_bucket, (unsigned long long)r.budget_mib);
+  }
   for (const std::string& note : r.terms.notes)
     std::fprintf(stderr, "reconstruct: %s\n", note.c_str());
   std::fprintf(stderr,
@@ -106,7 +165,10 @@ nlohmann::json TimingsJson(const ReconstructOptions& o, const ReconstructRun& r)
                       {"voxel_m", r.voxel_m},
                       {"method", MethodName(o.fit.method)},
                       {"fit", r.method.fit.ToJson()},
-                      {"terms", r.terms.ToJson()}};
+                      {"terms", r.terms.ToJson()},
+                      {"max_memory_mib", r.budget_mib},
+                      {"buckets", r.buckets},
+                      {"largest_bucket_samples", r.largest_bucket}};
   if (r.consistent) j["global"] = r.method.global.ToJson();
   return j;
 }
@@ -125,14 +187,18 @@ ReconstructOptions WithTerms(ReconstructOptions o, const ReconstructionTerms& te
 Result<Model> FitAll(const ReconstructOptions& options, const Dataset& ds,
                      const MethodEntry& method, const LightField& lf, ReconstructRun* r) {
   const auto t_fit = Clock::now();
-  r->terms = ChooseTerms(ds.effects, lf);
+  auto terms = ChooseTerms(ds.effects, lf);
+  if (!terms.ok()) return terms.status();
+  r->terms = terms.value();
   const ReconstructOptions o = WithTerms(options, r->terms);
   r->consistent = method.capabilities.scene_fit;
   auto model = method.fit(lf, o.fit, o.global, &r->method);
   if (!model.ok()) return model.status();
   r->fit_s = SecondsSince(t_fit);
   const auto t_terms = Clock::now();
-  r->colour_terms = FitColourTerms(lf, o.colour_terms, &model.value());
+  auto colour_terms = FitColourTerms(lf, o.colour_terms, &model.value());
+  if (!colour_terms.ok()) return colour_terms.status();
+  r->colour_terms = colour_terms.value();
   r->colour_terms_s = SecondsSince(t_terms);
   return model;
 }
@@ -162,7 +228,7 @@ Status RunReconstruct(const ReconstructOptions& o) {
   std::optional<AtomicFile> timings_file;
   if (!o.timings_json.empty()) timings_file.emplace(o.timings_json);
   ReconstructRun run;
-  auto lf = BuildLightField(ds.value(), o.light_field, &run.light_field);
+  auto lf = BuildWithinBudget(o, ds.value(), *method, &run);
   if (!lf.ok()) return lf.status();
   auto model = FitAll(o, ds.value(), *method, lf.value(), &run);
   if (!model.ok()) return model.status();
@@ -173,7 +239,7 @@ Status RunReconstruct(const ReconstructOptions& o) {
   run.write_s = SecondsSince(t_write);
   run.total_s = SecondsSince(t0);
   run.leaves = model->leaf_count();
-  run.samples = lf->samples.size();
+  run.samples = lf->sample_count();
   run.views = lf->views;
   run.voxel_m = lf->voxel_m;
   if (timings_file) {

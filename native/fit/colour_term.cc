@@ -95,23 +95,26 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
   return fit;
 }
 
-size_t FitColourTerms(const LightField& lf, const ColourTermOptions& o, Model* model) {
-  if (!o.enabled) return 0;
+Result<size_t> FitColourTerms(const LightField& lf, const ColourTermOptions& o, Model* model) {
+  if (!o.enabled) return size_t{0};
   const size_t leaves = lf.leaf_count();
   std::vector<ColourTermFit> fits(leaves);
-  ParallelRanges(leaves, o.threads, [&](size_t begin, size_t end, int) {
-    std::vector<Eigen::Vector3f> residual;
-    std::vector<Eigen::Vector2f> uv;
-    for (size_t leaf = begin; leaf < end; ++leaf) {
-      residual.clear();
-      uv.clear();
-      for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
-        residual.push_back(s.rgb() - model->Radiance(leaf, s.dir_to_camera().cast<double>()));
-        uv.push_back(s.uv_m());
+  const auto fit_range = [&](size_t range_begin, size_t range_end) {
+    ParallelRanges(range_end - range_begin, o.threads, [&](size_t begin, size_t end, int) {
+      std::vector<Eigen::Vector3f> residual;
+      std::vector<Eigen::Vector2f> uv;
+      for (size_t leaf = range_begin + begin; leaf < range_begin + end; ++leaf) {
+        residual.clear();
+        uv.clear();
+        for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
+          residual.push_back(s.rgb() - model->Radiance(leaf, s.dir_to_camera().cast<double>()));
+          uv.push_back(s.uv_m());
+        }
+        fits[leaf] = FitColourTerm(residual, uv, lf.voxel_m, o);
       }
-      fits[leaf] = FitColourTerm(residual, uv, lf.voxel_m, o);
-    }
-  });
+    });
+  };
+  if (Status s = lf.ForEachLeafRange(fit_range); !s.ok()) return s;
   size_t selected = 0;
   for (size_t leaf = 0; leaf < leaves; ++leaf) {
     if (!fits[leaf].selected) continue;

@@ -40,8 +40,8 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> residual_rgb,
                             const ColourTermOptions& options);
 
 // Every leaf of the fitted model, in parallel; identical for any thread count. Returns the
-// number of leaves that got a term.
-size_t FitColourTerms(const LightField& light_field, const ColourTermOptions& options,
-                      Model* model);
+// number of leaves that got a term, or the failure to read a bucket of samples.
+Result<size_t> FitColourTerms(const LightField& light_field, const ColourTermOptions& options,
+                              Model* model);
 
 }  // namespace lumitree

@@ -33,6 +33,11 @@ std::span<const Eigen::Vector3f> QuadtreeAxes(const LightField& lf, const FitOpt
                                               std::vector<Eigen::Vector3f>* estimated) {
   if (options.quadtree_axis != QuadtreeAxis::kNormal) return {};
   if (leaf_normals.size() == lf.leaf_count()) return leaf_normals;
+  // The build's neighbourhood normals are these (the default NormalOptions; the thread count
+  // changes nothing), and need no samples.
+  if (lf.neighbourhood_normals.normal.size() == lf.leaf_count()) {
+    return lf.neighbourhood_normals.normal;
+  }
   NormalOptions no;
   no.threads = options.threads;
   *estimated = EstimateLeafNormals(lf, no).normal;
@@ -45,7 +50,7 @@ Model ModelSkeleton(const LightField& lf, const FitOptions& options) {
   model.background_estimator = options.background;
   model.voxel_m = lf.voxel_m;
   model.quadtree_edge = options.quadtree_edge;
-  model.sample_count = lf.samples.size();
+  model.sample_count = lf.sample_count();
   model.position_m = lf.leaf_position_m;
   model.background_rgb.resize(lf.leaf_count());
   model.surfels = Surfels(lf.voxel_m);
@@ -53,25 +58,38 @@ Model ModelSkeleton(const LightField& lf, const FitOptions& options) {
   return model;
 }
 
-// Builds each leaf's quadtree and observations and fits it, in parallel over leaves; returns the
-// number of quadtree elements, which sizes the raw model of the same light field.
-uint64_t FitLeaves(const LightField& lf, const FitOptions& options,
-                   std::span<const Eigen::Vector3f> axis, LeafFitter& fitter, Model* model) {
+// Leaves [begin, end) of one worker.
+void FitLeafRange(const LightField& lf, const FitOptions& options,
+                  std::span<const Eigen::Vector3f> axis, size_t begin, size_t end,
+                  LeafFitter& fitter, Progress* progress, std::vector<uint32_t>* element_count,
+                  Model* model) {
+  for (size_t i = begin; i < end; ++i) {
+    const DirectionFrame frame =
+        axis.empty() ? DirectionFrame() : DirectionFrame::AboutAxis(axis[i].cast<double>());
+    DirectionQuadtree q = DirectionQuadtree::Build(lf.SamplesOf(i), frame, options.quadtree_edge);
+    (*element_count)[i] = static_cast<uint32_t>(q.elements().size());
+    const LeafObservations obs = MakeObservations(q, frame, options.background, options.clip_level);
+    model->background_rgb[i] = fitter.FitLeaf(i, std::move(q), obs).cast<float>();
+    if ((i - begin) % 1024 == 0) progress->Advance(std::min<size_t>(1024, end - i));
+  }
+}
+
+// Builds each leaf's quadtree and observations and fits it, in parallel over leaves (a range of
+// leaves whose samples are in memory at a time); returns the number of quadtree elements, which
+// sizes the raw model of the same light field.
+Result<uint64_t> FitLeaves(const LightField& lf, const FitOptions& options,
+                           std::span<const Eigen::Vector3f> axis, LeafFitter& fitter,
+                           Model* model) {
   const size_t leaves = lf.leaf_count();
   std::vector<uint32_t> element_count(leaves);
   Progress progress("reconstruct: fitting leaves", leaves, options.progress);
-  ParallelRanges(leaves, options.threads, [&](size_t begin, size_t end, int) {
-    for (size_t i = begin; i < end; ++i) {
-      const DirectionFrame frame =
-          axis.empty() ? DirectionFrame() : DirectionFrame::AboutAxis(axis[i].cast<double>());
-      DirectionQuadtree q = DirectionQuadtree::Build(lf.SamplesOf(i), frame, options.quadtree_edge);
-      element_count[i] = static_cast<uint32_t>(q.elements().size());
-      const LeafObservations obs =
-          MakeObservations(q, frame, options.background, options.clip_level);
-      model->background_rgb[i] = fitter.FitLeaf(i, std::move(q), obs).cast<float>();
-      if ((i - begin) % 1024 == 0) progress.Advance(std::min<size_t>(1024, end - i));
-    }
-  });
+  const auto fit_range = [&](size_t range_begin, size_t range_end) {
+    ParallelRanges(range_end - range_begin, options.threads, [&](size_t b, size_t e, int) {
+      FitLeafRange(lf, options, axis, range_begin + b, range_begin + e, fitter, &progress,
+                   &element_count, model);
+    });
+  };
+  if (Status s = lf.ForEachLeafRange(fit_range); !s.ok()) return s;
   uint64_t elements = 0;
   for (uint32_t c : element_count) elements += c;
   return elements;
@@ -99,10 +117,11 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options,
   Model model = ModelSkeleton(lf, options);
   FitCounters counters;
   std::unique_ptr<LeafFitter> fitter = make_fitter(options, leaves, &counters);
-  const uint64_t elements = FitLeaves(lf, options, axis, *fitter, &model);
+  const auto elements = FitLeaves(lf, options, axis, *fitter, &model);
+  if (!elements.ok()) return elements.status();
   // The raw model of the same light field, before any colour term (fit/colour_term.h).
   model.raw_bytes = kModelFixedBytes + leaves * kCommonBytesPerLeaf + model.surfels.PayloadBytes() +
-                    RawAppearance::PayloadBytesFor(leaves, elements);
+                    RawAppearance::PayloadBytesFor(leaves, elements.value());
   model.appearance = fitter->Assemble();
   LUMITREE_CHECK(model.appearance != nullptr);
   model.method = model.appearance->method();

@@ -18,23 +18,33 @@ constexpr std::string_view kKnownEffects[] = {"direct_highlights",
 
 // Samples above the clip level (by more than float rounding) that a clipping sensor could not
 // have recorded.
-size_t SamplesAbove(const LightField& lf, double level) {
+Result<size_t> SamplesAbove(const LightField& lf, double level) {
   size_t above = 0;
-  for (const LightFieldSample& s : lf.samples) above += s.rgb().maxCoeff() > level + kClipTolerance;
+  const Status s = lf.ForEachLeafRange([&](size_t begin, size_t end) {
+    for (size_t leaf = begin; leaf < end; ++leaf) {
+      for (const LightFieldSample& x : lf.SamplesOf(leaf))
+        above += x.rgb().maxCoeff() > level + kClipTolerance;
+    }
+  });
+  if (!s.ok()) return s;
   return above;
 }
 
-void ChooseClipLevel(const DatasetEffects& effects, const LightField& lf, ReconstructionTerms* t) {
-  if (!effects.Has("sensor_8bit")) return;
-  const size_t above = SamplesAbove(lf, 1.0);
+Status ChooseClipLevel(const DatasetEffects& effects, const LightField& lf,
+                       ReconstructionTerms* t) {
+  if (!effects.Has("sensor_8bit")) return Status::Ok();
+  const auto counted = SamplesAbove(lf, 1.0);
+  if (!counted.ok()) return counted.status();
+  const size_t above = counted.value();
   if (above > 0) {
     t->notes.push_back("sensor_8bit is declared, but " + std::to_string(above) +
                        " samples exceed 1: following the samples, clipping is recognised from "
                        "plateaus");
-    return;
+    return Status::Ok();
   }
   t->clip_level = 1.0;
   t->notes.push_back("sensor_8bit: samples at 1 bound the model from below (clip level 1)");
+  return Status::Ok();
 }
 
 }  // namespace
@@ -46,7 +56,7 @@ nlohmann::json ReconstructionTerms::ToJson() const {
           {"notes", notes}};
 }
 
-ReconstructionTerms ChooseTerms(const DatasetEffects& effects, const LightField& lf) {
+Result<ReconstructionTerms> ChooseTerms(const DatasetEffects& effects, const LightField& lf) {
   ReconstructionTerms t;
   t.declared = effects.declared;
   if (!effects.declared) {
@@ -55,7 +65,7 @@ ReconstructionTerms ChooseTerms(const DatasetEffects& effects, const LightField&
   }
   t.shadow_rays = effects.Has("shadows");
   if (!t.shadow_rays) t.notes.push_back("shadows not declared: no shadow rays traced");
-  ChooseClipLevel(effects, lf, &t);
+  if (Status s = ChooseClipLevel(effects, lf, &t); !s.ok()) return s;
   if (effects.Has("glossy_interreflection")) {
     t.notes.push_back(
         "glossy_interreflection is declared, but this build fits no reflected-environment "

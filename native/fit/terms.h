@@ -29,6 +29,7 @@ struct ReconstructionTerms {
   nlohmann::json ToJson() const;
 };
 
-ReconstructionTerms ChooseTerms(const DatasetEffects& effects, const LightField& light_field);
+Result<ReconstructionTerms> ChooseTerms(const DatasetEffects& effects,
+                                        const LightField& light_field);
 
 }  // namespace lumitree

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -13,6 +14,8 @@
 #include "lightfield/leaf_surface.h"
 #include "lightfield/octree.h"
 #include "lightfield/sample.h"
+#include "lightfield/sample_buckets.h"
+#include "lightfield/unproject.h"
 #include "util/check.h"
 #include "util/status.h"
 
@@ -43,25 +46,56 @@ struct LightField {
   // NormalOptions, which the surfels fall back on and scene/global_fit.h reuses.
   LeafNormals neighbourhood_normals;
   std::vector<uint64_t> leaf_offset;  // leaf i owns samples [offset[i], offset[i + 1])
-  std::vector<LightFieldSample> samples;
+  // Every sample, or with `buckets` the samples of the bucket in memory, which start at
+  // `samples_begin` (mutable: the bucket in memory is a cache of files the light field owns).
+  mutable std::vector<LightFieldSample> samples;
+  mutable uint64_t samples_begin = 0;
+  // Set by the bounded-memory build (lightfield/bucketed_build.h): the samples live in files, a
+  // bucket of leaves at a time.
+  std::shared_ptr<SampleBuckets> buckets;
   double voxel_m = 0.0;
   size_t views = 0;
 
   size_t leaf_count() const { return leaf_position_m.size(); }
+  uint64_t sample_count() const { return buckets ? buckets->samples() : samples.size(); }
+  // Only for a leaf whose samples are in memory (all of them, or those of ForEachLeafRange's
+  // current range).
   std::span<const LightFieldSample> SamplesOf(size_t leaf) const {
-    LUMITREE_DCHECK(leaf + 1 < leaf_offset.size() && leaf_offset[leaf + 1] <= samples.size());
-    return {samples.data() + leaf_offset[leaf], samples.data() + leaf_offset[leaf + 1]};
+    LUMITREE_DCHECK(leaf + 1 < leaf_offset.size() && leaf_offset[leaf] >= samples_begin &&
+                    leaf_offset[leaf + 1] - samples_begin <= samples.size());
+    return {samples.data() + (leaf_offset[leaf] - samples_begin),
+            samples.data() + (leaf_offset[leaf + 1] - samples_begin)};
+  }
+  std::span<LightFieldSample> MutableSamplesOf(size_t leaf) {
+    const std::span<const LightFieldSample> s = SamplesOf(leaf);
+    return {samples.data() + (s.data() - samples.data()), s.size()};
+  }
+
+  // Calls fn(leaf_begin, leaf_end) for ranges of leaves that cover every leaf in order, with
+  // each range's samples in memory while fn runs: one range of all leaves, or one per bucket.
+  template <typename Fn>
+  Status ForEachLeafRange(Fn&& fn) const {
+    if (!buckets) {
+      fn(size_t{0}, leaf_count());
+      return Status::Ok();
+    }
+    for (size_t b = 0; b < buckets->count(); ++b) {
+      if (Status s = buckets->Read(b, &samples); !s.ok()) return s;
+      samples_begin = buckets->bucket(b).sample_begin;
+      fn(buckets->bucket(b).leaf_begin, buckets->bucket(b).leaf_end);
+    }
+    samples = {};
+    return Status::Ok();
   }
 };
 
-// The surface-sample mask (README.md, "Dataset"): alpha at or above the threshold, depth positive,
-// finite and below the background sentinel.
-inline bool IsSurfacePixel(float alpha, float depth_m, const Dataset& ds) {
-  return alpha >= ds.alpha_threshold && depth_m > 0.0f && std::isfinite(depth_m) &&
-         depth_m < ds.depth_background_sentinel;
-}
-
+// Holds every sample in memory: about 40 bytes a sample at its peak (native/README.md, "Samples").
 Result<LightField> BuildLightField(const Dataset& dataset, const LightFieldOptions& options,
                                    LightFieldTimings* timings = nullptr);
+
+// Both builds: the dataset's train pixels, an upper bound on its samples; and the one-line error
+// for no samples or more than the 32-bit sort keys can hold.
+uint64_t TrainPixels(const Dataset& ds);
+Status CheckSampleCount(const Dataset& ds, uint64_t samples);
 
 }  // namespace lumitree

@@ -62,14 +62,21 @@ class LightFieldSample {
  private:
   static constexpr double kOctSteps = 2147483647.0;
 
+  // Written out, not Eigen's normalized(): Eigen may split a 3-vector's sum of squares at a
+  // runtime alignment boundary, so the same direction could round differently where it is
+  // decoded, and the build recomputes points from directions in several places that must agree
+  // to the bit (native/README.md, "Samples").
   static Eigen::Vector3f Decode(int32_t a, int32_t b) {
-    const double x = a / kOctSteps, y = b / kOctSteps;
-    Eigen::Vector3d d(x, y, 1.0 - std::abs(x) - std::abs(y));
-    if (d.z() < 0.0) {
-      d.x() = (1.0 - std::abs(y)) * std::copysign(1.0, x);
-      d.y() = (1.0 - std::abs(x)) * std::copysign(1.0, y);
+    double x = a / kOctSteps, y = b / kOctSteps;
+    const double z = 1.0 - std::abs(x) - std::abs(y);
+    if (z < 0.0) {
+      const double fx = (1.0 - std::abs(y)) * std::copysign(1.0, x);
+      y = (1.0 - std::abs(x)) * std::copysign(1.0, y);
+      x = fx;
     }
-    return d.normalized().cast<float>();
+    const double norm = std::sqrt((x * x + y * y) + z * z);
+    return {static_cast<float>(x / norm), static_cast<float>(y / norm),
+            static_cast<float>(z / norm)};
   }
 
   // The direction folded onto the octahedron |x| + |y| + |z| = 1, flattened to [-1, 1]^2, and

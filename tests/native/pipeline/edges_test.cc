@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <functional>
 #include <numbers>
 #include <optional>
@@ -17,6 +19,7 @@
 #include "io/dataset.h"
 #include "io/exr_view.h"
 #include "io/fixtures.h"
+#include "lightfield/bucketed_build.h"
 #include "lightfield/light_field.h"
 #include "render/surfel_renderer.h"
 
@@ -164,7 +167,7 @@ Model Reconstruct(const Dataset& ds, int threads) {
   EXPECT_TRUE(model.ok()) << model.message();
   ColourTermOptions co;
   co.threads = threads;
-  FitColourTerms(lf.value(), co, &model.value());
+  EXPECT_TRUE(FitColourTerms(lf.value(), co, &model.value()).ok());
   return std::move(model.value());
 }
 
@@ -337,12 +340,66 @@ TEST(LightFieldBuild, EverySurfacePixelOnceInLeafOrderAndTheMedianFootprint) {
   EXPECT_NEAR(lf->voxel_m, footprints_m[footprints_m.size() / 2], 1e-6 * lf->voxel_m);
   const auto& keys = lf->octree.keys();
   for (size_t leaf = 0; leaf < lf->leaf_count(); ++leaf) {
-    if (leaf > 0) ASSERT_LT(keys[leaf - 1], keys[leaf]);
+    if (leaf > 0) {
+      ASSERT_LT(keys[leaf - 1], keys[leaf]);
+    }
     const auto samples = lf->SamplesOf(leaf);
     ASSERT_FALSE(samples.empty()) << leaf;
     for (size_t i = 1; i < samples.size(); ++i) ASSERT_LE(samples[i - 1].view(), samples[i].view());
     const Eigen::AlignedBox3d cell = lf->octree.grid().CellBox(keys[leaf]);
+    if (cell.exteriorDistance(lf->leaf_position_m[leaf].cast<double>()) > 1e-6) {
+      std::fprintf(stderr, "leaf %zu n=%zu pos %g %g %g cell %g %g %g - %g %g %g\n", leaf,
+                   samples.size(), lf->leaf_position_m[leaf].x(), lf->leaf_position_m[leaf].y(),
+                   lf->leaf_position_m[leaf].z(), cell.min().x(), cell.min().y(), cell.min().z(),
+                   cell.max().x(), cell.max().y(), cell.max().z());
+      for (const auto& x : samples)
+        std::fprintf(stderr, "  view %u dist %g uv %g %g\n", x.view(), x.distance_m(), x.uv_m().x(),
+                     x.uv_m().y());
+    }
     ASSERT_LT(cell.exteriorDistance(lf->leaf_position_m[leaf].cast<double>()), 1e-6) << leaf;
+  }
+}
+
+// The bounded-memory build (native/README.md, "Bounded memory") equals the in-memory one: the same
+// leaves, tables and samples, bucket by bucket. Limits of 5000 samples (about 20 buckets here)
+// and of 1 (every coarse cell its own bucket, each over the limit) force many buckets.
+TEST(LightFieldBuild, BucketsEqualTheInMemoryBuild) {
+  const Dataset& ds = EdgeScene().dataset;
+  LightFieldOptions lo;
+  lo.progress = false;
+  auto whole = BuildLightField(ds, lo);
+  ASSERT_TRUE(whole.ok()) << whole.message();
+  for (uint64_t limit : {uint64_t{5000}, uint64_t{1}}) {
+    BucketOptions bo;
+    bo.max_bucket_samples = limit;
+    bo.scratch_folder = testing::FreshDir("buckets") / "scratch";
+    std::filesystem::create_directories(bo.scratch_folder);
+    auto lf = BuildLightFieldInBuckets(ds, lo, bo);
+    ASSERT_TRUE(lf.ok()) << lf.message();
+    ASSERT_GT(lf->buckets->count(), 10u) << limit;
+    EXPECT_TRUE(std::filesystem::is_empty(bo.scratch_folder)) << "scratch files are unlinked";
+    EXPECT_EQ(lf->sample_count(), whole->samples.size());
+    EXPECT_EQ(lf->voxel_m, whole->voxel_m);
+    EXPECT_EQ(lf->octree.keys(), whole->octree.keys());
+    EXPECT_EQ(lf->leaf_offset, whole->leaf_offset);
+    EXPECT_EQ(lf->leaf_position_m, whole->leaf_position_m);
+    EXPECT_EQ(lf->neighbourhood_normals.normal, whole->neighbourhood_normals.normal);
+    for (size_t i = 0; i < lf->leaf_count(); ++i) {
+      ASSERT_EQ(lf->leaf_surface[i].extent_m, whole->leaf_surface[i].extent_m) << i;
+      ASSERT_EQ(lf->leaf_surface[i].normal, whole->leaf_surface[i].normal) << i;
+    }
+    size_t leaves_seen = 0;
+    const Status s = lf->ForEachLeafRange([&](size_t begin, size_t end) {
+      ASSERT_EQ(begin, leaves_seen);
+      leaves_seen = end;
+      for (size_t leaf = begin; leaf < end; ++leaf) {
+        const auto a = lf->SamplesOf(leaf), b = whole->SamplesOf(leaf);
+        ASSERT_EQ(a.size(), b.size());
+        ASSERT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << leaf;
+      }
+    });
+    EXPECT_TRUE(s.ok()) << s.message();
+    EXPECT_EQ(leaves_seen, lf->leaf_count());
   }
 }
 

@@ -1,0 +1,127 @@
+#include "lightfield/leaf_build.h"
+
+#include <algorithm>
+
+#include "lightfield/leaf_normals.h"
+#include "util/parallel.h"
+#include "util/progress.h"
+
+namespace lumitree {
+namespace {
+
+// Leaf `leaf`'s mean point and the sum of its samples' directions towards the cameras.
+void GatherLeaf(const std::vector<ViewCamera>& cameras, size_t leaf, LightField* lf,
+                Eigen::Vector3f* towards_cameras) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  *towards_cameras = Eigen::Vector3f::Zero();
+  const std::span<const LightFieldSample> samples = lf->SamplesOf(leaf);
+  for (const LightFieldSample& s : samples) {
+    sum += PointOf(s, cameras[s.view()]).cast<double>();
+    *towards_cameras += s.dir_to_camera();
+  }
+  lf->leaf_position_m[leaf] = (sum / static_cast<double>(samples.size())).cast<float>();
+}
+
+// The surfel through leaf `leaf`'s points, and each sample's place on it.
+void FitSurfel(const std::vector<ViewCamera>& cameras, size_t leaf,
+               const Eigen::Vector3f& towards_cameras, const LeafSurfaceOptions& options,
+               std::vector<Eigen::Vector3f>* points, LightField* lf) {
+  const std::span<LightFieldSample> samples = lf->MutableSamplesOf(leaf);
+  points->clear();
+  for (const LightFieldSample& s : samples) points->push_back(PointOf(s, cameras[s.view()]));
+  const Eigen::Vector3f& mean = lf->leaf_position_m[leaf];
+  lf->leaf_surface[leaf] = FitLeafSurface(
+      *points, mean, towards_cameras, lf->neighbourhood_normals.normal[leaf], lf->voxel_m, options);
+  const TangentBasis basis = lf->leaf_surface[leaf].Basis();
+  for (size_t i = 0; i < samples.size(); ++i) {
+    samples[i].set_uv_m(TangentOffset(basis, mean, (*points)[i]));
+  }
+}
+
+}  // namespace
+
+Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
+                      const LightFieldOptions& options,
+                      const std::function<Status(const ViewSamples&)>& sink) {
+  const auto train = ds.Split("train");
+  if (train.empty()) return Status::Error(ds.root.string() + ": no train views");
+  Progress progress("reconstruct: loading train views", train.size(), options.progress);
+  // A few views per worker, so that a batch's slowest view costs little waiting.
+  const size_t batch = 4 * static_cast<size_t>(ResolveThreads(options.threads));
+  std::vector<ViewSamples> views;
+  for (size_t first = 0; first < train.size(); first += batch) {
+    views.assign(std::min(batch, train.size() - first), {});
+    ParallelFor(views.size(), options.threads, [&](size_t k) {
+      const DatasetFrame& frame = *train[first + k];
+      views[k] = UnprojectView(ds, frame, cameras[frame.index]);
+      progress.Advance();
+    });
+    for (const ViewSamples& v : views) {
+      if (!v.status.ok()) return v.status;
+      if (Status s = sink(v); !s.ok()) return s;
+    }
+  }
+  return Status::Ok();
+}
+
+std::vector<LeafKeyed> SortByLeaf(std::span<const LightFieldSample> samples,
+                                  const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
+                                  int threads) {
+  std::vector<LeafKeyed> keyed(samples.size());
+  ParallelFor(keyed.size(), threads, [&](size_t i) {
+    const LightFieldSample& s = samples[i];
+    const uint64_t key = LeafKeyOf(s, cameras, grid);
+    keyed[i] = {static_cast<uint32_t>(key >> 32), static_cast<uint32_t>(key),
+                static_cast<uint32_t>(i)};
+  });
+  SortLeafKeyed(&keyed, threads);
+  return keyed;
+}
+
+void AppendLeaves(const std::vector<LeafKeyed>& keyed, uint64_t first_sample,
+                  std::vector<uint64_t>* keys, LightField* lf) {
+  for (size_t i = 0; i < keyed.size(); ++i) {
+    if (i == 0 || keyed[i].key() != keyed[i - 1].key()) {
+      keys->push_back(keyed[i].key());
+      lf->leaf_offset.push_back(first_sample + i);
+    }
+  }
+}
+
+void GatherLeaves(const std::vector<ViewCamera>& cameras, size_t begin, size_t end, int threads,
+                  LightField* lf, std::vector<Eigen::Vector3f>* towards_cameras) {
+  ParallelFor(end - begin, threads, [&](size_t k) {
+    GatherLeaf(cameras, begin + k, lf, &(*towards_cameras)[begin + k]);
+  });
+}
+
+void FitSurfels(const std::vector<ViewCamera>& cameras, size_t begin, size_t end,
+                const std::vector<Eigen::Vector3f>& towards_cameras,
+                const LightFieldOptions& options, LightField* lf) {
+  ParallelRanges(end - begin, options.threads, [&](size_t b, size_t e, int) {
+    std::vector<Eigen::Vector3f> points;
+    for (size_t leaf = begin + b; leaf < begin + e; ++leaf) {
+      FitSurfel(cameras, leaf, towards_cameras[leaf], options.surface, &points, lf);
+    }
+  });
+}
+
+void EstimateNeighbourhoodNormals(const std::vector<Eigen::Vector3f>& towards_cameras,
+                                  const LightFieldOptions& options, LightField* lf) {
+  NormalOptions normal_options;
+  normal_options.threads = options.threads;
+  lf->neighbourhood_normals =
+      EstimateLeafNormals(lf->octree, lf->leaf_position_m, towards_cameras, normal_options);
+}
+
+void GrowSurfels(const LightFieldOptions& options, LightField* lf) {
+  std::vector<Eigen::Vector4f> extent(lf->leaf_count());
+  ParallelFor(lf->leaf_count(), options.threads, [&](size_t leaf) {
+    extent[leaf] = ExtendTowardsNeighbours(lf->octree, lf->leaf_position_m, lf->leaf_surface, leaf,
+                                           options.surface);
+  });
+  for (size_t leaf = 0; leaf < lf->leaf_count(); ++leaf)
+    lf->leaf_surface[leaf].extent_m = extent[leaf];
+}
+
+}  // namespace lumitree

@@ -1,0 +1,53 @@
+// The steps that turn samples into leaves (native/README.md, "Samples"), shared by the build that
+// holds every sample (lightfield/light_field.h) and the one that holds a bucket of leaves at a
+// time (lightfield/bucketed_build.h). Each step over a range of leaves needs only those leaves'
+// samples; the neighbourhood steps need only the leaves' own tables.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include "lightfield/leaf_order.h"
+#include "lightfield/light_field.h"
+#include "lightfield/unproject.h"
+
+namespace lumitree {
+
+// Decodes and unprojects the train views, in parallel batches handed to `sink` in view order, so
+// that the samples (in view order, then pixel order) do not depend on scheduling. Fails on a
+// view that cannot be read, or on what `sink` returns.
+Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
+                      const LightFieldOptions& options,
+                      const std::function<Status(const ViewSamples&)>& sink);
+
+// The samples' leaf keys and their indices in `samples`, sorted: (leaf key, view, pixel) order.
+std::vector<LeafKeyed> SortByLeaf(std::span<const LightFieldSample> samples,
+                                  const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
+                                  int threads);
+
+// Appends the leaves of sorted `keyed` to `keys` and their first samples to `lf->leaf_offset`,
+// counting from `first_sample`.
+void AppendLeaves(const std::vector<LeafKeyed>& keyed, uint64_t first_sample,
+                  std::vector<uint64_t>* keys, LightField* lf);
+
+// Leaves [begin, end): their mean points, and the sums of their samples' directions towards the
+// cameras.
+void GatherLeaves(const std::vector<ViewCamera>& cameras, size_t begin, size_t end, int threads,
+                  LightField* lf, std::vector<Eigen::Vector3f>* towards_cameras);
+
+// Leaves [begin, end): each leaf's own plane and rectangle, and each sample's offset on it, which
+// replaces the sample's distance (lightfield/sample.h). Needs the neighbourhood normals.
+void FitSurfels(const std::vector<ViewCamera>& cameras, size_t begin, size_t end,
+                const std::vector<Eigen::Vector3f>& towards_cameras,
+                const LightFieldOptions& options, LightField* lf);
+
+// Over every leaf, from the leaves' tables alone: the neighbourhood normals the surfels fall back
+// on (before FitSurfels), and the rectangles grown towards their neighbours (after it, from the
+// fitted surfels of all leaves, so that the growth does not depend on the order of the leaves).
+void EstimateNeighbourhoodNormals(const std::vector<Eigen::Vector3f>& towards_cameras,
+                                  const LightFieldOptions& options, LightField* lf);
+void GrowSurfels(const LightFieldOptions& options, LightField* lf);
+
+}  // namespace lumitree
