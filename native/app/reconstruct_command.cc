@@ -12,6 +12,7 @@
 #include "lightfield/bucketed_build.h"
 #include "lightfield/leaf_order.h"
 #include "methods/registry.h"
+#include "util/allocator.h"
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
 #include "util/seconds.h"
@@ -48,32 +49,24 @@ uint64_t BudgetBytes(const ReconstructOptions& o) {
 }
 
 // Every sample in memory when a sample for every train pixel would fit the budget; otherwise
-// buckets, whose samples and keys take half of it (the leaves' tables and the model the rest).
+// buckets, whose samples and keys take a quarter of it (a scene fit's held samples another
+// quarter, the leaves' tables, the fit's state and the model the rest).
 std::optional<BucketOptions> PlanBuckets(const ReconstructOptions& o, const Dataset& ds) {
   const uint64_t budget = BudgetBytes(o);
   if (TrainPixels(ds) * kInMemoryBytesPerSample <= budget) return std::nullopt;
   BucketOptions b;
-  b.max_bucket_samples = std::max<uint64_t>(budget / 2 / kBucketBytesPerSample, 4096);
+  b.max_bucket_samples = std::max<uint64_t>(budget / 4 / kBucketBytesPerSample, 4096);
   b.scratch_folder = o.output.has_parent_path() ? o.output.parent_path() : ".";
   return b;
 }
 
-// The light field, in memory or in buckets as the budget allows; a scene fit needs every sample
-// at once.
+// The light field, in memory or in buckets as the budget allows.
 Result<LightField> BuildWithinBudget(const ReconstructOptions& o, const Dataset& ds,
-                                     const MethodEntry& method, ReconstructRun* run) {
+                                     ReconstructRun* run) {
   run->budget_mib = BudgetBytes(o) >> 20;
   const std::optional<BucketOptions> buckets = PlanBuckets(o, ds);
   if (!buckets) return BuildLightField(ds, o.light_field, &run->light_field);
-  if (method.capabilities.scene_fit) {
-    const uint64_t need_mib = (TrainPixels(ds) * kInMemoryBytesPerSample >> 20) + 1;
-    return Status::Error("--max-memory: " + std::to_string(run->budget_mib) + " MiB is less than " +
-                         std::string(method.name) +
-                         " needs (it fits lights and materials over "
-                         "every sample at once: up to " +
-                         std::to_string(need_mib) +
-                         " MiB here); give more, or choose a per-point method such as phong");
-  }
+  ReturnFreedMemory();
   auto lf = BuildLightFieldInBuckets(ds, o.light_field, *buckets, &run->light_field);
   if (!lf.ok()) return lf.status();
   run->buckets = lf->buckets->count();
@@ -190,7 +183,10 @@ Result<Model> FitAll(const ReconstructOptions& options, const Dataset& ds,
   auto terms = ChooseTerms(ds.effects, lf);
   if (!terms.ok()) return terms.status();
   r->terms = terms.value();
-  const ReconstructOptions o = WithTerms(options, r->terms);
+  ReconstructOptions o = WithTerms(options, r->terms);
+  // In buckets, the scene fit holds its glossy materials' samples in a quarter of the budget.
+  if (r->buckets > 0)
+    o.global.max_resident_samples = BudgetBytes(options) / 4 / sizeof(LightFieldSample);
   r->consistent = method.capabilities.scene_fit;
   auto model = method.fit(lf, o.fit, o.global, &r->method);
   if (!model.ok()) return model.status();
@@ -228,7 +224,7 @@ Status RunReconstruct(const ReconstructOptions& o) {
   std::optional<AtomicFile> timings_file;
   if (!o.timings_json.empty()) timings_file.emplace(o.timings_json);
   ReconstructRun run;
-  auto lf = BuildWithinBudget(o, ds.value(), *method, &run);
+  auto lf = BuildWithinBudget(o, ds.value(), &run);
   if (!lf.ok()) return lf.status();
   auto model = FitAll(o, ds.value(), *method, lf.value(), &run);
   if (!model.ok()) return model.status();

@@ -250,6 +250,7 @@ Result<LightField> BuildLightFieldInBuckets(const Dataset& ds, const LightFieldO
   EstimateNeighbourhoodNormals(towards_cameras, options, &lf);
   if (Status s = FitBucketSurfels(cameras, towards_cameras, options, &lf); !s.ok()) return s;
   GrowSurfels(options, &lf);
+  lf.leaf_towards_cameras = std::move(towards_cameras);
   if (timings) timings->octree_s = SecondsSince(t_start) - timings->load_s;
   return lf;
 }

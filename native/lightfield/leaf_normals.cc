@@ -65,6 +65,9 @@ LeafNormals EstimateLeafNormals(const Octree& octree,
 }
 
 LeafNormals EstimateLeafNormals(const LightField& lf, const NormalOptions& options) {
+  if (lf.leaf_towards_cameras.size() == lf.leaf_count()) {
+    return EstimateLeafNormals(lf.octree, lf.leaf_position_m, lf.leaf_towards_cameras, options);
+  }
   std::vector<Eigen::Vector3f> towards(lf.leaf_count(), Eigen::Vector3f::Zero());
   ParallelFor(lf.leaf_count(), options.threads, [&](size_t i) {
     for (const LightFieldSample& s : lf.SamplesOf(i)) towards[i] += s.dir_to_camera();

@@ -40,7 +40,8 @@ LeafNormals EstimateLeafNormals(const Octree& octree,
                                 std::span<const Eigen::Vector3f> towards_cameras,
                                 const NormalOptions& options);
 
-// The same, with the directions taken from the light field's samples.
+// The same, with the directions the build summed (LightField::leaf_towards_cameras) or, for a
+// light field made without them, taken from its samples.
 LeafNormals EstimateLeafNormals(const LightField& light_field, const NormalOptions& options);
 
 }  // namespace lumitree

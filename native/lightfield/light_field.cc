@@ -6,6 +6,7 @@
 
 #include "lightfield/leaf_build.h"
 #include "lightfield/leaf_order.h"
+#include "util/check.h"
 #include "util/float_rank.h"
 #include "util/seconds.h"
 
@@ -29,6 +30,40 @@ Status CheckSampleCount(const Dataset& ds, uint64_t samples) {
   if (samples > std::numeric_limits<uint32_t>::max()) {
     return Status::Error(ds.root.string() + ": more than 2^32 surface samples in the train views");
   }
+  return Status::Ok();
+}
+
+Status LightField::HoldResident(const std::vector<bool>& wanted, uint64_t max_samples) const {
+  if (!buckets) return Status::Ok();
+  LUMITREE_CHECK(wanted.size() == leaf_count());
+  uint64_t count = 0;
+  for (size_t i = 0; i < leaf_count(); ++i)
+    count += wanted[i] ? leaf_offset[i + 1] - leaf_offset[i] : 0;
+  if (count > max_samples) {
+    return Status::Error(
+        "--max-memory: the scene fit needs the samples of its glossy materials "
+        "in memory at once: " +
+        std::to_string(count) + " samples (" +
+        std::to_string((count * sizeof(LightFieldSample) >> 20) + 1) +
+        " MiB), more than a quarter of the budget; give at least " +
+        std::to_string((4 * count * sizeof(LightFieldSample) >> 20) + 1) +
+        " MiB, or choose a per-point method such as phong");
+  }
+  std::vector<LightFieldSample> held;
+  held.reserve(count);
+  std::vector<uint64_t> offset(leaf_count() + 1, 0);
+  const Status s = ForEachLeafRange([&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      offset[i] = held.size();
+      if (!wanted[i]) continue;
+      const std::span<const LightFieldSample> leaf = SamplesOf(i);
+      held.insert(held.end(), leaf.begin(), leaf.end());
+    }
+  });
+  if (!s.ok()) return s;
+  offset[leaf_count()] = held.size();
+  samples = std::move(held);
+  resident_offset = std::move(offset);
   return Status::Ok();
 }
 
@@ -88,6 +123,7 @@ void BuildLeaves(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
   EstimateNeighbourhoodNormals(towards_cameras, options, lf);
   FitSurfels(cameras, 0, lf->leaf_count(), towards_cameras, options, lf);
   GrowSurfels(options, lf);
+  lf->leaf_towards_cameras = std::move(towards_cameras);
 }
 
 }  // namespace

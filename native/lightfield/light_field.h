@@ -42,6 +42,9 @@ struct LightField {
   Octree octree{OctreeGrid(Eigen::Vector3d::Zero(), 1.0, 0), {}};
   std::vector<Eigen::Vector3f> leaf_position_m;  // mean of the unprojected points in each leaf
   std::vector<LeafSurface> leaf_surface;         // the surfel those points lie on
+  // The sum of each leaf's samples' directions towards the cameras, in sample order (what the
+  // normals orient by); filled by both builds.
+  std::vector<Eigen::Vector3f> leaf_towards_cameras;
   // The neighbourhood planes' normals (lightfield/leaf_normals.h) with the default
   // NormalOptions, which the surfels fall back on and scene/global_fit.h reuses.
   LeafNormals neighbourhood_normals;
@@ -50,6 +53,9 @@ struct LightField {
   // `samples_begin` (mutable: the bucket in memory is a cache of files the light field owns).
   mutable std::vector<LightFieldSample> samples;
   mutable uint64_t samples_begin = 0;
+  // With buckets, after HoldResident: where each leaf's samples start in `samples` (leaves not
+  // held show none); empty otherwise.
+  mutable std::vector<uint64_t> resident_offset;
   // Set by the bounded-memory build (lightfield/bucketed_build.h): the samples live in files, a
   // bucket of leaves at a time.
   std::shared_ptr<SampleBuckets> buckets;
@@ -61,6 +67,9 @@ struct LightField {
   // Only for a leaf whose samples are in memory (all of them, or those of ForEachLeafRange's
   // current range).
   std::span<const LightFieldSample> SamplesOf(size_t leaf) const {
+    if (!resident_offset.empty()) {
+      return {samples.data() + resident_offset[leaf], samples.data() + resident_offset[leaf + 1]};
+    }
     LUMITREE_DCHECK(leaf + 1 < leaf_offset.size() && leaf_offset[leaf] >= samples_begin &&
                     leaf_offset[leaf + 1] - samples_begin <= samples.size());
     return {samples.data() + (leaf_offset[leaf] - samples_begin),
@@ -79,6 +88,7 @@ struct LightField {
       fn(size_t{0}, leaf_count());
       return Status::Ok();
     }
+    resident_offset = {};
     for (size_t b = 0; b < buckets->count(); ++b) {
       if (Status s = buckets->Read(b, &samples); !s.ok()) return s;
       samples_begin = buckets->bucket(b).sample_begin;
@@ -87,6 +97,11 @@ struct LightField {
     samples = {};
     return Status::Ok();
   }
+
+  // With buckets, keeps the samples of the leaves marked in `wanted` in memory together, for a
+  // stage that needs them at once (the scene fit's materials and lights), until the next
+  // ForEachLeafRange; fails if they are more than `max_samples`. Without buckets, nothing to do.
+  Status HoldResident(const std::vector<bool>& wanted, uint64_t max_samples) const;
 };
 
 // Holds every sample in memory: about 40 bytes a sample at its peak (native/README.md, "Samples").

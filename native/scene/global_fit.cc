@@ -91,6 +91,8 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   if (s.lights.empty()) return PerPointOnly(&s);
   t0 = Clock::now();
   GroupMaterials(lf, g, &s);
+  // From here on the stages read only the samples of the candidate materials' leaves.
+  if (Status st = lf.HoldResident(s.wanted, g.max_resident_samples); !st.ok()) return st;
   gr->materials = s.clusters.mean_rgb.size();
   gr->materials_s = SecondsSince(t0);
   t0 = Clock::now();

@@ -28,6 +28,9 @@ struct GlobalFitOptions {
   MaterialFitOptions material_fit;
   VisibilityOptions visibility;
   LightRefineOptions light_refine;
+  // With a light field in buckets: at most this many samples of the glossy materials' leaves
+  // held in memory at once for the material fit and the lights (LightField::HoldResident).
+  uint64_t max_resident_samples = UINT64_MAX;
 };
 
 struct GlobalFitReport {

@@ -14,4 +14,10 @@ void TuneAllocatorForLargeBuffers() {
   mallopt(M_TOP_PAD, 256 * 1024 * 1024);
 }
 
+void ReturnFreedMemory() {
+  mallopt(M_TRIM_THRESHOLD, 8 * 1024 * 1024);
+  mallopt(M_TOP_PAD, 8 * 1024 * 1024);
+  malloc_trim(0);
+}
+
 }  // namespace lumitree
