@@ -400,6 +400,26 @@ TEST(LightFieldBuild, BucketsEqualTheInMemoryBuild) {
     });
     EXPECT_TRUE(s.ok()) << s.message();
     EXPECT_EQ(leaves_seen, lf->leaf_count());
+    // Every third leaf held at once, as a scene fit holds its glossy leaves; a limit one sample
+    // short of them is refused.
+    std::vector<bool> wanted(lf->leaf_count());
+    uint64_t held = 0;
+    for (size_t i = 0; i < wanted.size(); i += 3) {
+      wanted[i] = true;
+      held += whole->SamplesOf(i).size();
+    }
+    EXPECT_FALSE(lf->HoldResident(wanted, held - 1).ok());
+    ASSERT_TRUE(lf->HoldResident(wanted, held).ok());
+    EXPECT_EQ(lf->samples.size(), held);
+    for (size_t leaf = 0; leaf < lf->leaf_count(); ++leaf) {
+      const auto a = lf->SamplesOf(leaf), b = whole->SamplesOf(leaf);
+      if (!wanted[leaf]) {
+        ASSERT_TRUE(a.empty()) << leaf;
+        continue;
+      }
+      ASSERT_EQ(a.size(), b.size());
+      ASSERT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << leaf;
+    }
   }
 }
 
