@@ -124,7 +124,7 @@ Result<ScratchFile> Distribute(const Spill& spill, const std::vector<ViewCamera>
   auto file = ScratchFile::Create(options.scratch_folder);
   if (!file.ok()) return file.status();
   const size_t buckets = plan.buckets.size();
-  // All buffers together hold at most a quarter of a bucket.
+  // All buffers together hold at most a quarter of a bucket (or 64 samples each).
   const size_t buffer = std::clamp<uint64_t>(options.max_bucket_samples / (4 * buckets), 64, 16384);
   std::vector<std::vector<LightFieldSample>> pending(buckets);
   std::vector<uint64_t> cursor(buckets);
