@@ -30,14 +30,18 @@ struct Spill {
   uint64_t samples = 0;
   Eigen::AlignedBox3d bounds;
 
-  // Calls fn(chunk) over the samples in order, a chunk at a time.
+  bool progress = true;
+
+  // Calls fn(chunk) over the samples in order, a chunk at a time, with progress under `label`.
   template <typename Fn>
-  Status ForEachChunk(Fn&& fn) const {
+  Status ForEachChunk(const char* label, Fn&& fn) const {
+    Progress shown(label, (samples + kChunkSamples - 1) / kChunkSamples, progress);
     std::vector<LightFieldSample> chunk;
     for (uint64_t first = 0; first < samples; first += kChunkSamples) {
       chunk.resize(std::min<uint64_t>(kChunkSamples, samples - first));
       if (Status s = ReadSamples(file, first, &chunk); !s.ok()) return s;
       fn(std::span<const LightFieldSample>(chunk));
+      shown.Advance();
     }
     return Status::Ok();
   }
@@ -47,7 +51,7 @@ Result<Spill> SpillSamples(const Dataset& ds, const std::vector<ViewCamera>& cam
                            const LightFieldOptions& options, const BucketOptions& buckets) {
   auto file = ScratchFile::Create(buckets.scratch_folder);
   if (!file.ok()) return file.status();
-  Spill spill{std::move(file.value()), 0, Eigen::AlignedBox3d()};
+  Spill spill{std::move(file.value()), 0, Eigen::AlignedBox3d(), options.progress};
   const auto append = [&](const ViewSamples& v) {
     const Status s = WriteSamples(spill.file, spill.samples, v.sample);
     spill.samples += v.sample.size();
@@ -65,9 +69,11 @@ Result<double> VoxelSize(const Spill& spill, const std::vector<ViewCamera>& came
   if (options.voxel_m > 0.0) return options.voxel_m;
   Status status = Status::Ok();
   const auto for_each = [&](auto&& visit) {
-    const Status s = spill.ForEachChunk([&](std::span<const LightFieldSample> chunk) {
-      for (const LightFieldSample& x : chunk) visit(0, FootprintOf(x, cameras[x.view()]));
-    });
+    const Status s = spill.ForEachChunk("reconstruct: median footprint (two walks over the spill)",
+                                        [&](std::span<const LightFieldSample> chunk) {
+                                          for (const LightFieldSample& x : chunk)
+                                            visit(0, FootprintOf(x, cameras[x.view()]));
+                                        });
     if (!s.ok()) status = s;
   };
   const std::optional<float> median = FloatOfRank(spill.samples / 2, for_each, 1);
@@ -95,11 +101,12 @@ Result<BucketPlan> PlanBuckets(const Spill& spill, const std::vector<ViewCamera>
   const int coarse = std::min(grid.levels(), kCoarseLevels);
   plan.shift = 3 * (grid.levels() - coarse);
   std::vector<uint64_t> count(size_t{1} << (3 * coarse), 0);
-  const Status s = spill.ForEachChunk([&](std::span<const LightFieldSample> chunk) {
-    for (const LightFieldSample& x : chunk) {
-      ++count[LeafKeyOf(x, cameras, grid) >> plan.shift];
-    }
-  });
+  const Status s = spill.ForEachChunk("reconstruct: planning buckets",
+                                      [&](std::span<const LightFieldSample> chunk) {
+                                        for (const LightFieldSample& x : chunk) {
+                                          ++count[LeafKeyOf(x, cameras, grid) >> plan.shift];
+                                        }
+                                      });
   if (!s.ok()) return s;
   uint64_t begin = 0, in_bucket = 0;
   for (uint64_t cell = 0; cell < count.size(); ++cell) {
@@ -135,13 +142,14 @@ Result<ScratchFile> Distribute(const Spill& spill, const std::vector<ViewCamera>
     cursor[b] += pending[b].size();
     pending[b].clear();
   };
-  const Status s = spill.ForEachChunk([&](std::span<const LightFieldSample> chunk) {
-    for (const LightFieldSample& x : chunk) {
-      const size_t b = plan.BucketOf(LeafKeyOf(x, cameras, grid));
-      pending[b].push_back(x);
-      if (pending[b].size() == buffer) flush(b);
-    }
-  });
+  const Status s = spill.ForEachChunk(
+      "reconstruct: distributing samples to buckets", [&](std::span<const LightFieldSample> chunk) {
+        for (const LightFieldSample& x : chunk) {
+          const size_t b = plan.BucketOf(LeafKeyOf(x, cameras, grid));
+          pending[b].push_back(x);
+          if (pending[b].size() == buffer) flush(b);
+        }
+      });
   for (size_t b = 0; b < buckets; ++b) flush(b);
   if (!s.ok()) return s;
   if (!status.ok()) return status;
