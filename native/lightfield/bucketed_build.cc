@@ -168,11 +168,7 @@ Status BuildBucketLeaves(const ScratchFile& file, const std::vector<ViewCamera>&
     if (Status s = ReadSamples(file, bucket.sample_begin, &lf->samples); !s.ok()) return s;
     lf->samples_begin = bucket.sample_begin;
     bucket.leaf_begin = keys.size();
-    {
-      std::vector<LeafKeyed> keyed = SortByLeaf(lf->samples, cameras, grid, options.threads);
-      AppendLeaves(keyed, bucket.sample_begin, &keys, lf);
-      PermuteIntoKeyOrder(&keyed, &lf->samples, options.threads);
-    }
+    SortIntoLeaves(cameras, grid, bucket.sample_begin, options.threads, &keys, lf);
     bucket.leaf_end = keys.size();
     lf->leaf_offset.push_back(bucket.sample_end);  // the last leaf's end, until the next bucket
     lf->leaf_position_m.resize(keys.size());

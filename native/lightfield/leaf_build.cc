@@ -64,27 +64,54 @@ Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
   return Status::Ok();
 }
 
-std::vector<LeafKeyed> SortByLeaf(std::span<const LightFieldSample> samples,
-                                  const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
-                                  int threads) {
-  std::vector<LeafKeyed> keyed(samples.size());
+namespace {
+
+void SortWideRecords(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
+                     uint64_t first_sample, int threads, std::vector<uint64_t>* keys,
+                     LightField* lf) {
+  std::vector<LeafKeyed> keyed(lf->samples.size());
   ParallelFor(keyed.size(), threads, [&](size_t i) {
-    const LightFieldSample& s = samples[i];
-    const uint64_t key = LeafKeyOf(s, cameras, grid);
+    const uint64_t key = LeafKeyOf(lf->samples[i], cameras, grid);
     keyed[i] = {static_cast<uint32_t>(key >> 32), static_cast<uint32_t>(key),
                 static_cast<uint32_t>(i)};
   });
   SortLeafKeyed(&keyed, threads);
-  return keyed;
-}
-
-void AppendLeaves(const std::vector<LeafKeyed>& keyed, uint64_t first_sample,
-                  std::vector<uint64_t>* keys, LightField* lf) {
   for (size_t i = 0; i < keyed.size(); ++i) {
     if (i == 0 || keyed[i].key() != keyed[i - 1].key()) {
       keys->push_back(keyed[i].key());
       lf->leaf_offset.push_back(first_sample + i);
     }
+  }
+  PermuteIntoKeyOrder(&keyed, &lf->samples, threads);
+}
+
+void SortPackedRecords(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
+                       uint64_t first_sample, int threads, std::vector<uint64_t>* keys,
+                       LightField* lf) {
+  const int place_bits = PlaceBits(lf->samples.size());
+  std::vector<uint64_t> words(lf->samples.size());
+  ParallelFor(words.size(), threads, [&](size_t i) {
+    words[i] = LeafKeyOf(lf->samples[i], cameras, grid) << place_bits | i;
+  });
+  SortPacked(&words, threads);
+  for (size_t i = 0; i < words.size(); ++i) {
+    if (i == 0 || words[i] >> place_bits != words[i - 1] >> place_bits) {
+      keys->push_back(words[i] >> place_bits);
+      lf->leaf_offset.push_back(first_sample + i);
+    }
+  }
+  PermuteIntoPackedOrder(&words, place_bits, &lf->samples, threads);
+}
+
+}  // namespace
+
+void SortIntoLeaves(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
+                    uint64_t first_sample, int threads, std::vector<uint64_t>* keys,
+                    LightField* lf) {
+  if (PackedRecordsFit(3 * grid.levels(), lf->samples.size())) {
+    SortPackedRecords(cameras, grid, first_sample, threads, keys, lf);
+  } else {
+    SortWideRecords(cameras, grid, first_sample, threads, keys, lf);
   }
 }
 

@@ -22,15 +22,13 @@ Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
                       const LightFieldOptions& options,
                       const std::function<Status(const ViewSamples&)>& sink);
 
-// The samples' leaf keys and their indices in `samples`, sorted: (leaf key, view, pixel) order.
-std::vector<LeafKeyed> SortByLeaf(std::span<const LightFieldSample> samples,
-                                  const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
-                                  int threads);
-
-// Appends the leaves of sorted `keyed` to `keys` and their first samples to `lf->leaf_offset`,
-// counting from `first_sample`.
-void AppendLeaves(const std::vector<LeafKeyed>& keyed, uint64_t first_sample,
-                  std::vector<uint64_t>* keys, LightField* lf);
+// Puts `lf->samples` (one range of the samples, in view order, the first being sample
+// `first_sample` of all) into (leaf key, view, pixel) order in place, and appends their leaves'
+// keys to `keys` and first samples to `lf->leaf_offset`. Sorts 8-byte records where the key and
+// the index fit one word, 12-byte ones otherwise (lightfield/leaf_order.h).
+void SortIntoLeaves(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
+                    uint64_t first_sample, int threads, std::vector<uint64_t>* keys,
+                    LightField* lf);
 
 // Leaves [begin, end): their mean points, and the sums of their samples' directions towards the
 // cameras.

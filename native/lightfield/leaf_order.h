@@ -1,7 +1,11 @@
-// Putting the samples into leaf order in place (native/README.md, "Samples"): the sort keys and
-// the permutation are the only memory this needs besides the samples themselves.
+// Putting the samples into leaf order in place (native/README.md, "Samples"): the sort records
+// and the permutation are the only memory this needs besides the samples themselves. A record is
+// 8 bytes (the leaf key above the sample's index, in one word) when 3 bits per octree level and
+// the index's bits fit 64, and 12 bytes (LeafKeyed) otherwise.
 #pragma once
 
+#include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -33,5 +37,18 @@ void SortLeafKeyed(std::vector<LeafKeyed>* keyed, int threads);
 // keys are overwritten (take the leaf boundaries first).
 void PermuteIntoKeyOrder(std::vector<LeafKeyed>* keyed, std::vector<LightFieldSample>* samples,
                          int threads);
+
+// The 8-byte form: word = key << place_bits | place, so that sorting the words sorts by (key,
+// place) as LeafKeyed's order does.
+inline int PlaceBits(uint64_t samples) {
+  return std::max(1, static_cast<int>(std::bit_width(samples)));
+}
+inline bool PackedRecordsFit(int key_bits, uint64_t samples) {
+  return key_bits + PlaceBits(samples) <= 64;
+}
+void SortPacked(std::vector<uint64_t>* words, int threads);
+// As PermuteIntoKeyOrder, for sorted words with `place_bits` of index; uses up `words`.
+void PermuteIntoPackedOrder(std::vector<uint64_t>* words, int place_bits,
+                            std::vector<LightFieldSample>* samples, int threads);
 
 }  // namespace lumitree

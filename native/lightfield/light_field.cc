@@ -109,12 +109,8 @@ double VoxelSize(const LightField& lf, const std::vector<ViewCamera>& cameras,
 void BuildLeaves(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
                  const LightFieldOptions& options, LightField* lf) {
   std::vector<uint64_t> keys;
-  {
-    std::vector<LeafKeyed> keyed = SortByLeaf(lf->samples, cameras, grid, options.threads);
-    AppendLeaves(keyed, 0, &keys, lf);
-    lf->leaf_offset.push_back(keyed.size());
-    PermuteIntoKeyOrder(&keyed, &lf->samples, options.threads);
-  }
+  SortIntoLeaves(cameras, grid, 0, options.threads, &keys, lf);
+  lf->leaf_offset.push_back(lf->samples.size());
   lf->leaf_position_m.resize(keys.size());
   lf->leaf_surface.resize(keys.size());
   std::vector<Eigen::Vector3f> towards_cameras(keys.size());

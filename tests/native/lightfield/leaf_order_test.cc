@@ -69,5 +69,42 @@ TEST(LeafOrder, AlreadyInOrder) {
   for (size_t i = 0; i < c.samples.size(); ++i) ASSERT_EQ(c.samples[i].view(), i);
 }
 
+// The 8-byte records: keys of 30 bits above the index, the same order and moves as the wide
+// ones; for any thread count.
+TEST(LeafOrder, PackedRecordsSortAndMoveLikeWideOnes) {
+  for (size_t n : {size_t{1}, size_t{1000}, size_t{300000}}) {
+    for (int threads : {1, 2, 3}) {
+      std::mt19937_64 rng(n + threads);
+      std::uniform_int_distribution<uint64_t> key(0, (uint64_t{1} << 30) - 1);
+      const int place_bits = PlaceBits(n);
+      ASSERT_TRUE(PackedRecordsFit(30, n));
+      std::vector<uint64_t> words;
+      std::vector<std::pair<uint64_t, uint32_t>> reference;
+      std::vector<LightFieldSample> samples;
+      for (size_t i = 0; i < n; ++i) {
+        // Few distinct keys, so that most are shared and the order within one is tested.
+        const uint64_t k = key(rng) % 997 * 1000003;
+        words.push_back(k << place_bits | i);
+        reference.push_back({k, static_cast<uint32_t>(i)});
+        samples.emplace_back(Eigen::Vector3f::Zero(), Eigen::Vector3f::UnitZ(),
+                             static_cast<uint32_t>(i));
+      }
+      std::stable_sort(reference.begin(), reference.end(),
+                       [](const auto& a, const auto& b) { return a.first < b.first; });
+      SortPacked(&words, threads);
+      for (size_t i = 0; i < n; ++i) ASSERT_EQ(words[i] >> place_bits, reference[i].first);
+      PermuteIntoPackedOrder(&words, place_bits, &samples, threads);
+      for (size_t i = 0; i < n; ++i) ASSERT_EQ(samples[i].view(), reference[i].second) << i;
+    }
+  }
+}
+
+TEST(LeafOrder, PackedRecordsFitOnlyWhenKeyAndIndexShareAWord) {
+  EXPECT_TRUE(PackedRecordsFit(36, uint64_t{1} << 27));   // 1024^2 views: 12 levels, 134 M
+  EXPECT_FALSE(PackedRecordsFit(42, uint64_t{1} << 28));  // 14 levels, 268 M samples
+  EXPECT_EQ(PlaceBits(1), 1);
+  EXPECT_EQ(PlaceBits(300000), 19);
+}
+
 }  // namespace
 }  // namespace lumitree
