@@ -39,6 +39,10 @@ struct ReconstructRun {
 // Peak bytes a sample of the in-memory build costs, leaves included: measured 42-43 on
 // glossy_spheres at 13 M and 54 M samples (native/README.md, "Samples"), with a margin.
 constexpr uint64_t kInMemoryBytesPerSample = 48;
+// What each leaf's own state (its tables, the fit's per-leaf state and the model) costs, which
+// is never bucketed: measured ~400 bytes for phong on glossy_spheres at 53.7 M samples
+// (native/README.md, "Bounded memory").
+constexpr uint64_t kLeafBytes = 400;
 // A bucket's sample and its sort key.
 constexpr uint64_t kBucketBytesPerSample = sizeof(LightFieldSample) + sizeof(LeafKeyed);
 
@@ -105,6 +109,23 @@ void PrintLightRefinements(const GlobalFitReport& global) {
   }
 }
 
+// The buckets of a bounded run, and a warning where the leaves' own state, which is never
+// bucketed, took most of the budget.
+void PrintBuckets(const ReconstructRun& r) {
+  if (r.buckets == 0) return;
+  std::fprintf(stderr,
+               "reconstruct: %zu buckets of at most %llu samples, through scratch files "
+               "(--max-memory %llu MiB)\n",
+               r.buckets, (unsigned long long)r.largest_bucket, (unsigned long long)r.budget_mib);
+  const uint64_t leaf_mib = (r.leaves * kLeafBytes) >> 20;
+  if (leaf_mib > r.budget_mib / 2) {
+    std::fprintf(stderr,
+                 "reconstruct: warning: the %zu leaves' own state (about %llu MiB) is not "
+                 "bucketed and needs more than half the budget; the peak may pass it\n",
+                 r.leaves, (unsigned long long)leaf_mib);
+  }
+}
+
 // The summary lines on stderr (they stay with --quiet, which silences only progress).
 void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
   const FitReport& f = r.method.fit;
@@ -128,12 +149,7 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
                  g.material_fit_s);
     PrintLightRefinements(g);
   }
-  if (r.buckets > 0) {
-    std::fprintf(stderr,
-                 "reconstruct: %zu buckets of at most %llu samples, through scratch files "
-                 "(--max-memory %llu MiB)\n",
-                 r.buckets, (unsigned long long)r.largest_bucket, (unsigned long long)r.budget_mib);
-  }
+  PrintBuckets(r);
   for (const std::string& note : r.terms.notes)
     std::fprintf(stderr, "reconstruct: %s\n", note.c_str());
   std::fprintf(stderr,
