@@ -20,6 +20,7 @@
 #include "io/exr_view.h"
 #include "io/fixtures.h"
 #include "lightfield/bucketed_build.h"
+#include "lightfield/leaf_order.h"
 #include "lightfield/light_field.h"
 #include "render/surfel_renderer.h"
 
@@ -421,6 +422,35 @@ TEST(LightFieldBuild, BucketsEqualTheInMemoryBuild) {
       ASSERT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << leaf;
     }
   }
+}
+
+// A voxel of 20 um makes 17 octree levels: 51 key bits and the index's 17 do not share a word,
+// so both builds sort 12-byte records. Leaves stay in key order with each mean in its cell, and
+// the builds agree.
+TEST(LightFieldBuild, WideRecordsWhereKeyAndIndexDoNotShareAWord) {
+  const Dataset& ds = EdgeScene().dataset;
+  LightFieldOptions lo;
+  lo.progress = false;
+  lo.voxel_m = 2e-5;
+  auto lf = BuildLightField(ds, lo);
+  ASSERT_TRUE(lf.ok()) << lf.message();
+  ASSERT_FALSE(PackedRecordsFit(3 * lf->octree.grid().levels(), lf->samples.size()));
+  const auto& keys = lf->octree.keys();
+  for (size_t leaf = 0; leaf < lf->leaf_count(); ++leaf) {
+    if (leaf > 0) {
+      ASSERT_LT(keys[leaf - 1], keys[leaf]);
+    }
+    const Eigen::AlignedBox3d cell = lf->octree.grid().CellBox(keys[leaf]);
+    ASSERT_LT(cell.exteriorDistance(lf->leaf_position_m[leaf].cast<double>()), 1e-6) << leaf;
+  }
+  BucketOptions bo;
+  bo.max_bucket_samples = 5000;
+  bo.scratch_folder = testing::FreshDir("wide_buckets");
+  auto bucketed = BuildLightFieldInBuckets(ds, lo, bo);
+  ASSERT_TRUE(bucketed.ok()) << bucketed.message();
+  EXPECT_EQ(bucketed->octree.keys(), keys);
+  EXPECT_EQ(bucketed->leaf_offset, lf->leaf_offset);
+  EXPECT_EQ(bucketed->leaf_position_m, lf->leaf_position_m);
 }
 
 TEST_F(EdgesTest, ModelAndRenderDoNotDependOnThreadCount) {
