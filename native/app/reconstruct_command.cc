@@ -12,7 +12,6 @@
 #include "lightfield/bucketed_build.h"
 #include "lightfield/leaf_order.h"
 #include "methods/registry.h"
-#include "util/allocator.h"
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
 #include "util/seconds.h"
@@ -40,9 +39,9 @@ struct ReconstructRun {
 // glossy_spheres at 13 M and 54 M samples (native/README.md, "Samples"), with a margin.
 constexpr uint64_t kInMemoryBytesPerSample = 48;
 // What each leaf's own state (its tables, the fit's per-leaf state and the model) costs, which
-// is never bucketed: measured ~400 bytes for phong on glossy_spheres at 53.7 M samples
-// (native/README.md, "Bounded memory").
-constexpr uint64_t kLeafBytes = 400;
+// is never bucketed: measured ~220 bytes for phong on glossy_spheres at 53.7 M samples
+// (native/README.md, "Bounded memory"), with a margin.
+constexpr uint64_t kLeafBytes = 240;
 // A bucket's sample and its sort key.
 constexpr uint64_t kBucketBytesPerSample = sizeof(LightFieldSample) + sizeof(LeafKeyed);
 
@@ -70,7 +69,6 @@ Result<LightField> BuildWithinBudget(const ReconstructOptions& o, const Dataset&
   run->budget_mib = BudgetBytes(o) >> 20;
   const std::optional<BucketOptions> buckets = PlanBuckets(o, ds);
   if (!buckets) return BuildLightField(ds, o.light_field, &run->light_field);
-  ReturnFreedMemory();
   auto lf = BuildLightFieldInBuckets(ds, o.light_field, *buckets, &run->light_field);
   if (!lf.ok()) return lf.status();
   run->buckets = lf->buckets->count();
@@ -117,11 +115,14 @@ void PrintBuckets(const ReconstructRun& r) {
                "reconstruct: %zu buckets of at most %llu samples, through scratch files "
                "(--max-memory %llu MiB)\n",
                r.buckets, (unsigned long long)r.largest_bucket, (unsigned long long)r.budget_mib);
+  // The leaves' state beside a bucket (a quarter of the budget) and a scene fit's held samples
+  // (another quarter), against the budget and the 20% it may pass by.
   const uint64_t leaf_mib = (r.leaves * kLeafBytes) >> 20;
-  if (leaf_mib > r.budget_mib / 2) {
+  const uint64_t shares_mib = r.budget_mib / 4 * (r.consistent ? 2 : 1);
+  if (leaf_mib + shares_mib > r.budget_mib * 6 / 5) {
     std::fprintf(stderr,
                  "reconstruct: warning: the %zu leaves' own state (about %llu MiB) is not "
-                 "bucketed and needs more than half the budget; the peak may pass it\n",
+                 "bucketed and leaves too little of the budget; the peak may pass it\n",
                  r.leaves, (unsigned long long)leaf_mib);
   }
 }
@@ -215,6 +216,18 @@ Result<Model> FitAll(const ReconstructOptions& options, const Dataset& ds,
   return model;
 }
 
+// The light field and its model. The light field (its samples, or its buckets' files, and its
+// leaf tables) is freed on return, before the model is encoded beside it.
+Result<Model> BuildAndFit(const ReconstructOptions& o, const Dataset& ds, const MethodEntry& method,
+                          ReconstructRun* run) {
+  auto lf = BuildWithinBudget(o, ds, run);
+  if (!lf.ok()) return lf.status();
+  run->samples = lf->sample_count();
+  run->views = lf->views;
+  run->voxel_m = lf->voxel_m;
+  return FitAll(o, ds, method, lf.value(), run);
+}
+
 }  // namespace
 
 Status RunReconstruct(const ReconstructOptions& o) {
@@ -240,9 +253,7 @@ Status RunReconstruct(const ReconstructOptions& o) {
   std::optional<AtomicFile> timings_file;
   if (!o.timings_json.empty()) timings_file.emplace(o.timings_json);
   ReconstructRun run;
-  auto lf = BuildWithinBudget(o, ds.value(), &run);
-  if (!lf.ok()) return lf.status();
-  auto model = FitAll(o, ds.value(), *method, lf.value(), &run);
+  auto model = BuildAndFit(o, ds.value(), *method, &run);
   if (!model.ok()) return model.status();
   const auto t_write = Clock::now();
   auto bytes = EncodeModel(o.output, model.value());
@@ -251,9 +262,6 @@ Status RunReconstruct(const ReconstructOptions& o) {
   run.write_s = SecondsSince(t_write);
   run.total_s = SecondsSince(t0);
   run.leaves = model->leaf_count();
-  run.samples = lf->sample_count();
-  run.views = lf->views;
-  run.voxel_m = lf->voxel_m;
   if (timings_file) {
     if (Status s = WriteBytes(*timings_file, TimingsJson(o, run).dump(1) + "\n"); !s.ok()) return s;
     if (Status s = timings_file->Commit(); !s.ok()) return s;

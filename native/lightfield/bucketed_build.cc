@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "lightfield/leaf_build.h"
+#include "util/allocator.h"
 #include "util/float_rank.h"
 #include "util/progress.h"
 #include "util/seconds.h"
@@ -240,6 +241,9 @@ Result<LightField> BuildLightFieldInBuckets(const Dataset& ds, const LightFieldO
   const std::vector<ViewCamera> cameras = CamerasOf(ds);
   auto bucketed = SpillAndDistribute(ds, cameras, options, bucket_options, timings);
   if (!bucketed.ok()) return bucketed.status();
+  // Decoding is done, and its buffers, reused from view to view, are freed; from here on the
+  // budget counts what stays allocated.
+  ReturnFreedMemory();
   Bucketed& b = bucketed.value();
   LightField lf;
   lf.views = ds.Split("train").size();

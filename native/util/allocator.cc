@@ -15,6 +15,9 @@ void TuneAllocatorForLargeBuffers() {
 }
 
 void ReturnFreedMemory() {
+  // Buffers of a megabyte or more get their own mappings again, and go back whole when freed:
+  // a bucket's buffers would otherwise leave holes in the heap that the budget still counts.
+  mallopt(M_MMAP_THRESHOLD, 1024 * 1024);
   mallopt(M_TRIM_THRESHOLD, 8 * 1024 * 1024);
   mallopt(M_TOP_PAD, 8 * 1024 * 1024);
   malloc_trim(0);

@@ -11,8 +11,9 @@ namespace lumitree {
 
 void TuneAllocatorForLargeBuffers();
 
-// For a run within a memory budget (native/README.md, "Bounded memory"): freed memory goes back
-// to the kernel again, so that what the budget no longer holds stops counting.
+// For the rest of a run within a memory budget, once decoding is done (native/README.md,
+// "Bounded memory"): freed memory goes back to the kernel again, so that what the budget no
+// longer holds stops counting.
 void ReturnFreedMemory();
 
 }  // namespace lumitree
