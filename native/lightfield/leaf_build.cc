@@ -66,6 +66,19 @@ Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
 
 namespace {
 
+// Appends the leaves of n sorted records (record i's leaf key is key_of(i)): their keys to
+// `keys` and their first samples, counting from `first_sample`, to `lf->leaf_offset`.
+template <typename KeyOf>
+void AppendLeafStarts(size_t n, KeyOf&& key_of, uint64_t first_sample, std::vector<uint64_t>* keys,
+                      LightField* lf) {
+  for (size_t i = 0; i < n; ++i) {
+    if (i == 0 || key_of(i) != key_of(i - 1)) {
+      keys->push_back(key_of(i));
+      lf->leaf_offset.push_back(first_sample + i);
+    }
+  }
+}
+
 void SortWideRecords(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
                      uint64_t first_sample, int threads, std::vector<uint64_t>* keys,
                      LightField* lf) {
@@ -76,12 +89,8 @@ void SortWideRecords(const std::vector<ViewCamera>& cameras, const OctreeGrid& g
                 static_cast<uint32_t>(i)};
   });
   SortLeafKeyed(&keyed, threads);
-  for (size_t i = 0; i < keyed.size(); ++i) {
-    if (i == 0 || keyed[i].key() != keyed[i - 1].key()) {
-      keys->push_back(keyed[i].key());
-      lf->leaf_offset.push_back(first_sample + i);
-    }
-  }
+  AppendLeafStarts(
+      keyed.size(), [&](size_t i) { return keyed[i].key(); }, first_sample, keys, lf);
   PermuteIntoKeyOrder(&keyed, &lf->samples, threads);
 }
 
@@ -94,12 +103,8 @@ void SortPackedRecords(const std::vector<ViewCamera>& cameras, const OctreeGrid&
     words[i] = LeafKeyOf(lf->samples[i], cameras, grid) << place_bits | i;
   });
   SortPacked(&words, threads);
-  for (size_t i = 0; i < words.size(); ++i) {
-    if (i == 0 || words[i] >> place_bits != words[i - 1] >> place_bits) {
-      keys->push_back(words[i] >> place_bits);
-      lf->leaf_offset.push_back(first_sample + i);
-    }
-  }
+  AppendLeafStarts(
+      words.size(), [&](size_t i) { return words[i] >> place_bits; }, first_sample, keys, lf);
   PermuteIntoPackedOrder(&words, place_bits, &lf->samples, threads);
 }
 
