@@ -39,6 +39,7 @@ Status RunInfo(const InfoOptions& o) {
       {"surfel_bytes_per_leaf", static_cast<double>(m.surfels.PayloadBytes()) / leaves},
       {"leaves_with_colour_term", m.surfels.colour_terms()},
       {"compression_vs_raw", static_cast<double>(m.raw_bytes) / static_cast<double>(bytes)},
+      {"terms", m.terms.ToJson()},
   };
   m.appearance->DescribeInto(&j);
   std::printf("%s\n", j.dump(2).c_str());

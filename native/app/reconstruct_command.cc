@@ -207,6 +207,9 @@ Result<Model> FitAll(const ReconstructOptions& options, const Dataset& ds,
   r->consistent = method.capabilities.scene_fit;
   auto model = method.fit(lf, o.fit, o.global, &r->method);
   if (!model.ok()) return model.status();
+  // The model records its terms; the raw model of the same light field would record them too.
+  model->raw_bytes += r->terms.PayloadBytes() - model->terms.PayloadBytes();
+  model->terms = r->terms;
   r->fit_s = SecondsSince(t_fit);
   const auto t_terms = Clock::now();
   auto colour_terms = FitColourTerms(lf, o.colour_terms, &model.value());

@@ -10,6 +10,7 @@
 
 #include "appearance/appearance.h"
 #include "appearance/background.h"
+#include "appearance/model_terms.h"
 #include "appearance/surfels.h"
 #include "util/check.h"
 
@@ -22,6 +23,7 @@ struct Model {
   int quadtree_edge = 0;
   uint64_t sample_count = 0;  // light-field samples the model was fitted from
   uint64_t raw_bytes = 0;     // file size of the raw model of the same light field
+  ReconstructionTerms terms;  // what the reconstruction simulated, and why
   std::vector<Eigen::Vector3f> position_m;
   std::vector<Eigen::Vector3f> background_rgb;
   Surfels surfels;  // one per leaf

@@ -23,6 +23,7 @@ std::string Payload(const Model& m) {
   w.Put<uint64_t>(m.sample_count);
   w.Put<uint64_t>(m.raw_bytes);
   w.Put<uint64_t>(m.leaf_count());
+  m.terms.Serialize(w);
   for (size_t i = 0; i < m.leaf_count(); ++i) {
     w.PutBytes(m.position_m[i].data(), 3 * sizeof(float));
     w.PutBytes(m.background_rgb[i].data(), 3 * sizeof(float));
@@ -37,8 +38,8 @@ std::string Payload(const Model& m) {
 size_t ModelFileBytes(const Model& m) {
   static_assert(kModelFixedBytes ==
                 kModelHeaderBytes + 2 * sizeof(uint32_t) + sizeof(double) + 3 * sizeof(uint64_t));
-  return kModelFixedBytes + m.leaf_count() * kCommonBytesPerLeaf + m.surfels.PayloadBytes() +
-         m.appearance->PayloadBytes();
+  return kModelFixedBytes + m.terms.PayloadBytes() + m.leaf_count() * kCommonBytesPerLeaf +
+         m.surfels.PayloadBytes() + m.appearance->PayloadBytes();
 }
 
 Result<std::string> EncodeModel(const std::filesystem::path& path, const Model& model) {
@@ -164,6 +165,9 @@ Result<Model> DecodeModel(std::string_view bytes, const std::string& name,
   ByteReader p(payload.value());
   auto leaves = ReadFixedFields(p, name, &m);
   if (!leaves.ok()) return leaves.status();
+  auto terms = ReconstructionTerms::Deserialize(p);
+  if (!terms.ok()) return Status::Error(name + ": " + terms.message());
+  m.terms = std::move(terms.value());
   if (Status s = ReadLeaves(p, leaves.value(), name, &m); !s.ok()) return s;
   auto surfels = Surfels::Deserialize(p, leaves.value(), m.voxel_m);
   if (!surfels.ok()) return Status::Error(name + ": " + surfels.message());

@@ -10,6 +10,9 @@
 //   32      ...   payload:
 //                   u32 background estimator, u32 quadtree edge,
 //                   f64 voxel edge (m), u64 sample count, u64 raw-model bytes, u64 leaf count,
+//                   terms (appearance/model_terms.h): u32 flags (1 effects declared, 2 shadow
+//                   rays, 4 clip level set), f64 clip level (0 when unset), u32 note count,
+//                   per note u32 bytes and the note in UTF-8,
 //                   leaf count x (f32 x, y, z position (m, world); f32 r, g, b background, linear)
 //                   leaf count x surfel (i16 x 2 octahedral normal; u8 turn of the rectangle in
 //                   1/256 of 90 degrees; i8 u_min, u_max, v_min, v_max
@@ -28,7 +31,8 @@
 namespace lumitree {
 
 // 2: auto models store the global appearance (appearance/global_appearance.h); global added.
-inline constexpr uint32_t kModelFormatVersion = 4;  // 3: lights have a size; 4: surfels
+// 3: lights have a size; 4: surfels; 5: the reconstruction's terms.
+inline constexpr uint32_t kModelFormatVersion = 5;
 inline constexpr size_t kModelHeaderBytes = 32;
 
 // The file's size for this model, without writing it.

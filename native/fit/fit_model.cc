@@ -120,7 +120,8 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options,
   const auto elements = FitLeaves(lf, options, axis, *fitter, &model);
   if (!elements.ok()) return elements.status();
   // The raw model of the same light field, before any colour term (fit/colour_term.h).
-  model.raw_bytes = kModelFixedBytes + leaves * kCommonBytesPerLeaf + model.surfels.PayloadBytes() +
+  model.raw_bytes = kModelFixedBytes + model.terms.PayloadBytes() + leaves * kCommonBytesPerLeaf +
+                    model.surfels.PayloadBytes() +
                     RawAppearance::PayloadBytesFor(leaves, elements.value());
   model.appearance = fitter->Assemble();
   LUMITREE_CHECK(model.appearance != nullptr);

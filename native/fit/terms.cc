@@ -47,14 +47,28 @@ Status ChooseClipLevel(const DatasetEffects& effects, const LightField& lf,
   return Status::Ok();
 }
 
-}  // namespace
-
-nlohmann::json ReconstructionTerms::ToJson() const {
-  return {{"declared", declared},
-          {"shadow_rays", shadow_rays},
-          {"clip_level", clip_level ? nlohmann::json(*clip_level) : nlohmann::json(nullptr)},
-          {"notes", notes}};
+// One note per unknown effect, for the first kListedUnknown, then one for the rest: the notes are
+// stored in the model within ReconstructionTerms' bounds, whatever the dataset declares. A name
+// too long or with control characters is named by its length.
+void NoteUnknownEffects(const DatasetEffects& effects, ReconstructionTerms* t) {
+  constexpr size_t kListedUnknown = 8, kLongestName = 64;
+  size_t unknown = 0;
+  for (const std::string& e : effects.simulated) {
+    if (std::find(std::begin(kKnownEffects), std::end(kKnownEffects), e) != std::end(kKnownEffects))
+      continue;
+    if (++unknown > kListedUnknown) continue;
+    const bool plain = e.size() <= kLongestName &&
+                       std::none_of(e.begin(), e.end(), [](char c) { return uint8_t(c) < 0x20; });
+    const std::string name = plain ? e : "(a name of " + std::to_string(e.size()) + " bytes)";
+    t->notes.push_back("unknown effect " + name + " ignored");
+  }
+  if (unknown > kListedUnknown) {
+    t->notes.push_back("and " + std::to_string(unknown - kListedUnknown) +
+                       " more unknown effects ignored");
+  }
 }
+
+}  // namespace
 
 Result<ReconstructionTerms> ChooseTerms(const DatasetEffects& effects, const LightField& lf) {
   ReconstructionTerms t;
@@ -71,10 +85,7 @@ Result<ReconstructionTerms> ChooseTerms(const DatasetEffects& effects, const Lig
         "glossy_interreflection is declared, but this build fits no reflected-environment "
         "term: only the lights' highlights are modelled");
   }
-  for (const std::string& e : effects.simulated) {
-    if (std::find(std::begin(kKnownEffects), std::end(kKnownEffects), e) == std::end(kKnownEffects))
-      t.notes.push_back("unknown effect " + e + " ignored");
-  }
+  NoteUnknownEffects(effects, &t);
   return t;
 }
 

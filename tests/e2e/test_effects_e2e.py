@@ -33,6 +33,12 @@ def test_declared_effects_choose_the_terms(no_shadows_8bit, tmp_path):
     assert terms["declared"] and not terms["shadow_rays"] and terms["clip_level"] == 1.0
     assert "shadows not declared: no shadow rays traced" in stderr
     assert "sensor_8bit: samples at 1 bound the model from below" in stderr
+    # The model keeps what was chosen and why, and `info` reports it.
+    assert _info_terms(tmp_path / "global.lt") == terms
+
+
+def _info_terms(model):
+    return json.loads(lumitree("info", model).stdout)["terms"]
 
 
 def test_undeclared_datasets_keep_every_term(datasets, tmp_path):
@@ -45,6 +51,7 @@ def test_undeclared_datasets_keep_every_term(datasets, tmp_path):
     terms = timings["terms"]
     assert not terms["declared"] and terms["shadow_rays"] and terms["clip_level"] is None
     assert "no effects declared: shadow rays traced" in stderr
+    assert _info_terms(tmp_path / "global.lt") == terms
 
 
 def test_a_contradicted_declaration_is_said_and_the_samples_win(datasets, tmp_path):
@@ -52,12 +59,20 @@ def test_a_contradicted_declaration_is_said_and_the_samples_win(datasets, tmp_pa
     ds = tmp_path / "ds"
     shutil.copytree(datasets["glossy_spheres"], ds)
     doc = json.loads((ds / "transforms.json").read_text())
-    doc["lumitree"]["effects"]["simulated"] += ["sensor_8bit", "warp_drive"]
+    # Ten unknown effects, one with a newline and one too long to print: the notes stay one
+    # line each and within what a model may store.
+    unknown = ["warp_drive", "two\nlines", "x" * 300] + [f"effect_{k}" for k in range(7)]
+    doc["lumitree"]["effects"]["simulated"] += ["sensor_8bit", *unknown]
     (ds / "transforms.json").write_text(json.dumps(doc))
     timings, stderr = _reconstruct(ds, tmp_path, "phong")
     assert timings["terms"]["clip_level"] is None
     assert "sensor_8bit is declared, but" in stderr and "samples exceed 1" in stderr
     assert "unknown effect warp_drive ignored" in stderr
+    notes = _info_terms(tmp_path / "phong.lt")["notes"]
+    assert notes == timings["terms"]["notes"]
+    assert "unknown effect (a name of 9 bytes) ignored" in notes
+    assert "unknown effect (a name of 300 bytes) ignored" in notes
+    assert notes[-1] == "and 2 more unknown effects ignored"
 
 
 def test_a_malformed_effect_is_one_error_naming_the_field(datasets, tmp_path):

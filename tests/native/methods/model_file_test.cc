@@ -54,6 +54,9 @@ Model MakeRawModel() {
     raw->AddLeaf(DirectionQuadtree::Build(s, DirectionFrame(), 16));
   }
   m.sample_count = 30;
+  m.terms.declared = true;
+  m.terms.shadow_rays = false;
+  m.terms.notes = {"shadows not declared: no shadow rays traced"};
   m.appearance = std::move(raw);
   m.raw_bytes = ModelFileBytes(m);
   return m;
@@ -79,6 +82,7 @@ TEST(ModelFile, RawRoundTripRendersIdentically) {
   ASSERT_EQ(back->leaf_count(), m.leaf_count());
   EXPECT_EQ(back->method, Method::kRaw);
   EXPECT_EQ(back->voxel_m, m.voxel_m);
+  EXPECT_EQ(back->terms.ToJson(), m.terms.ToJson());
   const Eigen::Vector3d dirs[] = {{0, 0, 1}, {1, 0, 0.2}, {-0.3, 0.5, 0.8}};
   for (size_t i = 0; i < m.leaf_count(); ++i) {
     EXPECT_EQ(back->position_m[i], m.position_m[i]);
@@ -103,10 +107,10 @@ TEST(ModelFile, DiffuseRoundTrip) {
   auto back = ReadModel(path);
   ASSERT_TRUE(back.ok()) << back.message();
   EXPECT_EQ(back->Radiance(3, Eigen::Vector3d::UnitZ()), m.background_rgb[3]);
-  // Per leaf the common 24 bytes and a 9-byte surfel; one byte of colour-term bits; two
-  // 12-byte colour terms.
+  // The terms (flags, clip level, note count; one note of 43 bytes and its length); per leaf the
+  // common 24 bytes and a 9-byte surfel; one byte of colour-term bits; two 12-byte colour terms.
   EXPECT_EQ(std::filesystem::file_size(path),
-            kModelFixedBytes + 5 * (kCommonBytesPerLeaf + 9) + 1 + 2 * 12);
+            kModelFixedBytes + 16 + 4 + 43 + 5 * (kCommonBytesPerLeaf + 9) + 1 + 2 * 12);
   std::filesystem::remove(path);
 }
 
