@@ -99,7 +99,8 @@ void AddReconstructSceneOptions(CLI::App* c, ReconstructCli* r) {
   c->add_option("--refine-lights-min-exponent", r->options.global.light_refine.min_exponent,
                 "global/auto: refine each light's position and size (metres) on the samples "
                 "of the specular materials that see it, when the sharpest of them has at "
-                "least this Phong exponent (above " +
+                "least this Phong exponent, keeping it only if it predicts the held-out views "
+                "better (above " +
                     CLI::detail::to_string(kMaxMaterialExponent) +
                     ", the materials' exponent bound: never)")
       ->capture_default_str()

@@ -88,22 +88,27 @@ Status CheckOutputs(const ReconstructOptions& o, const Dataset& ds) {
   return Status::Ok();
 }
 
+// One line per light refinement: where it put the light, and whether the held-out views kept it.
 void PrintLightRefinements(const GlobalFitReport& global) {
   for (const auto& r : global.refinements) {
     const SceneLight& l = r.result;
+    char where[160];
     if (l.type == LightType::kPoint) {
-      std::fprintf(stderr,
-                   "reconstruct: light %zu refined on %zu samples of %zu material(s): at (%.3f, "
-                   "%.3f, %.3f) m, radius %.3f m (%.2f s with shadows and refits)\n",
-                   r.light, r.samples, r.materials.size(), l.position_m.x(), l.position_m.y(),
-                   l.position_m.z(), l.radius_m, global.light_refine_s);
+      std::snprintf(where, sizeof(where), "at (%.3f, %.3f, %.3f) m, radius %.3f m",
+                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.radius_m);
     } else {
-      std::fprintf(stderr,
-                   "reconstruct: light %zu refined on %zu samples of %zu material(s): towards "
-                   "(%.3f, %.3f, %.3f), angular radius %.4f rad (%.2f s with shadows and refits)\n",
-                   r.light, r.samples, r.materials.size(), l.direction.x(), l.direction.y(),
-                   l.direction.z(), l.angular_radius_rad, global.light_refine_s);
+      std::snprintf(where, sizeof(where), "towards (%.3f, %.3f, %.3f), angular radius %.4f rad",
+                    l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);
     }
+    std::fprintf(stderr,
+                 "reconstruct: light %zu refined on %zu samples of %zu material(s): %s; %s "
+                 "(held-out cost %.3g -> %.3g)\n",
+                 r.light, r.samples, r.materials.size(), where, r.kept ? "kept" : "not kept",
+                 r.held_out_before, r.held_out_after);
+  }
+  if (!global.refinements.empty()) {
+    std::fprintf(stderr, "reconstruct: light refinement %.2f s with shadows and refits\n",
+                 global.light_refine_s);
   }
 }
 

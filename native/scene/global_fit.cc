@@ -37,7 +37,10 @@ nlohmann::json GlobalFitReport::ToJson() const {
                         {"materials", r.materials},
                         {"samples", r.samples},
                         {"cost_before", r.cost_before},
-                        {"cost_after", r.cost_after}};
+                        {"cost_after", r.cost_after},
+                        {"held_out_before", r.held_out_before},
+                        {"held_out_after", r.held_out_after},
+                        {"kept", r.kept}};
     if (r.result.type == LightType::kPoint) {
       j["position"] = {r.result.position_m.x(), r.result.position_m.y(), r.result.position_m.z()};
       j["radius_m"] = r.result.radius_m;

@@ -2,10 +2,11 @@
 // global, auto for auto), then what makes highlights consistent across points:
 //   normals (lightfield/leaf_normals.h) -> rays from the per-point peaks (scene/light_rays.h) ->
 //   lights (scene/light_estimate.h) -> materials (scene/materials.h) -> shadows
-//   (scene/visibility.h) -> one lobe per material (scene/material_fit.h) -> where a material is
-//   sharp, each light's position and size refined on its highlights (scene/light_refine.h),
-//   and then the shadows and the other materials again -> lights no specular material sees are
-//   dropped (with none left, the per-point model stands).
+//   (scene/visibility.h) -> one lobe per material (scene/material_fit.h) -> each light's
+//   position and size refined on its highlights (scene/light_refine.h), kept where the held-out
+//   views say it predicts better, and then the shadows and the other materials again -> lights
+//   that do not earn their place on the held-out views, and lights no specular material sees,
+//   are dropped (with none left, the per-point model stands).
 // Without a light, the per-point model stands: global keeps the phong lobes, auto its own.
 #pragma once
 
@@ -52,9 +53,12 @@ struct GlobalFitReport {
     std::vector<size_t> materials;  // refitted with it
     size_t samples = 0;
     double cost_before = 0, cost_after = 0;
+    // On the held-out views (scene/light_worth.h): the refinement stays only if it lowers this.
+    double held_out_before = 0, held_out_after = 0;
+    bool kept = false;
     SceneLight result;
   };
-  std::vector<Refinement> refinements;  // accepted ones
+  std::vector<Refinement> refinements;  // every refinement that converged, kept or not
   nlohmann::json ToJson() const;
 };
 

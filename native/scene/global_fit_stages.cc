@@ -115,14 +115,30 @@ void RefineOneLight(const LightField& lf, const FitOptions& options, const Globa
   for (size_t m : seeing) refine.push_back({s->members[m], s->materials[m]});
   LightRefineOptions ro = g.light_refine;
   ro.solver.threads = options.threads;
-  const LightRefineResult r = RefineLight(lf, s->MaterialInput(), k, refine, s->box, ro);
+  const MaterialFitInput in = s->MaterialInput();
+  const LightRefineResult r = RefineLight(lf, in, k, refine, s->box, ro);
   if (!r.refined) return;
-  s->lights[k] = r.light;
-  for (size_t j = 0; j < seeing.size(); ++j) {
-    s->materials[seeing[j]] = r.materials[j];
-    (*refined)[seeing[j]] = true;
-  }
-  gr->refinements.push_back({k, seeing, r.samples, r.cost_before, r.cost_after, r.light});
+  // The refinement stays only if it predicts the views it did not see better: where the lobes'
+  // shape does not match the surface's, the samples can pull a light off its place.
+  std::vector<SceneLight> lights = s->lights;
+  std::vector<SceneMaterial> materials = s->materials;
+  lights[k] = r.light;
+  for (size_t j = 0; j < seeing.size(); ++j) materials[seeing[j]] = r.materials[j];
+  MaterialFitInput refined_in = in;
+  refined_in.lights = lights;
+  const auto held_out = HeldOutSamples(lf, in, k, s->materials, s->clusters.leaf_material);
+  const double clip = g.material_fit.clip_level;
+  GlobalFitReport::Refinement report{k, seeing, r.samples, r.cost_before, r.cost_after};
+  report.held_out_before = HeldOutCost(in, held_out, s->materials, s->clusters.leaf_material, clip);
+  report.held_out_after =
+      HeldOutCost(refined_in, held_out, materials, s->clusters.leaf_material, clip);
+  report.kept = held_out.empty() || report.held_out_after < report.held_out_before;
+  report.result = r.light;
+  gr->refinements.push_back(report);
+  if (!report.kept) return;
+  s->lights = std::move(lights);
+  s->materials = std::move(materials);
+  for (size_t m : seeing) (*refined)[m] = true;
 }
 
 }  // namespace
@@ -131,7 +147,7 @@ void RefineLights(const LightField& lf, const FitOptions& options, const GlobalF
                   GlobalFitState* s, GlobalFitReport* gr) {
   std::vector<bool> refined(s->members.size(), false);
   for (size_t k = 0; k < s->lights.size(); ++k) RefineOneLight(lf, options, g, k, s, &refined, gr);
-  if (gr->refinements.empty()) return;
+  if (std::none_of(refined.begin(), refined.end(), [](bool b) { return b; })) return;
   TraceShadows(lf, options, g, s);
   FitMaterials(lf, options, g, s, [&](size_t m) { return s->candidate[m] && !refined[m]; });
 }

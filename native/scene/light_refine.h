@@ -10,11 +10,13 @@
 // adjustment. All of them, not only the sharp one: one small mirror sphere alone fixes the
 // light's direction and angular size but hardly its distance (measured on an unseen two-sphere
 // scene at 128 px: the mirror alone took the light from 3.7% to 9% error), while the broader
-// lobes across the scene triangulate it. It runs only where some specular material is at least
-// `min_exponent` sharp: a broad lobe convolved with a small disc looks like a slightly broader
-// lobe, so broad lobes alone fix neither the size nor the position better than the rays did
-// (glossy_spheres, sharpest n = 149: the light went from 1.3% to 4% error), and the scene does
-// not call for it.
+// lobes across the scene triangulate it. It runs for every light a specular material sees (at
+// least `min_exponent` sharp), and the scene fit keeps it only where it predicts the held-out
+// views better (scene/global_fit_stages.cc, RefineOneLight): broad lobes whose shape does not
+// match the surface's can pull a light off its place (glossy_spheres at 256 px, sharpest
+// n = 149: 1.3% to 1.9% error, and a higher held-out cost, so it is not kept), while on a scene
+// whose lights the rays place poorly they fix it (three_lights at 128 px: 36%, 12% and 62% error
+// to 3.8%, 3.7% and 11%; the sun of outdoor_sun_sky from 2.2 to 0.3 degrees).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -27,7 +29,7 @@
 namespace lumitree {
 
 struct LightRefineOptions {
-  double min_exponent = 300.0;  // Phong half-width 3.9 deg and less
+  double min_exponent = kMinMaterialExponent;  // every specular material (fit/bounds.h)
   size_t max_samples = 5000;
   // The position may move at most this share of the light's distance to the scene, and the
   // radius reach it: beyond, the refinement has left the basin the rays put it in.

@@ -9,21 +9,6 @@
 namespace lumitree {
 namespace {
 
-std::vector<std::pair<size_t, const LightFieldSample*>> HeldOutSamples(
-    const LightField& lf, const MaterialFitInput& in, size_t light,
-    std::span<const SceneMaterial> materials, std::span<const uint16_t> leaf_material) {
-  std::vector<std::pair<size_t, const LightFieldSample*>> out;
-  for (size_t i = 0; i < leaf_material.size(); ++i) {
-    const uint16_t m = leaf_material[i];
-    if (m == kNoMaterialIndex || !materials[m].specular()) continue;
-    if (!(in.visible_lights[i] & (1u << light))) continue;
-    for (const LightFieldSample& s : lf.SamplesOf(i)) {
-      if (IsHeldOutView(s.view())) out.push_back({i, &s});
-    }
-  }
-  return out;
-}
-
 // The sample's Huber cost under the leaf's material with its lights, `except` left out.
 double SampleCost(const MaterialFitInput& in, const SceneMaterial& mat, size_t leaf,
                   const LightFieldSample& s, int except, double clip_level,
@@ -44,16 +29,43 @@ double SampleCost(const MaterialFitInput& in, const SceneMaterial& mat, size_t l
 
 }  // namespace
 
+std::vector<HeldOutSample> HeldOutSamples(const LightField& lf, const MaterialFitInput& in,
+                                          size_t light, std::span<const SceneMaterial> materials,
+                                          std::span<const uint16_t> leaf_material,
+                                          size_t max_samples) {
+  std::vector<HeldOutSample> all;
+  for (size_t i = 0; i < leaf_material.size(); ++i) {
+    const uint16_t m = leaf_material[i];
+    if (m == kNoMaterialIndex || !materials[m].specular()) continue;
+    if (!(in.visible_lights[i] & (1u << light))) continue;
+    for (const LightFieldSample& s : lf.SamplesOf(i)) {
+      if (IsHeldOutView(s.view())) all.push_back({i, &s});
+    }
+  }
+  const size_t stride = std::max<size_t>(1, all.size() / std::max<size_t>(1, max_samples));
+  std::vector<HeldOutSample> out;
+  for (size_t k = 0; k < all.size(); k += stride) out.push_back(all[k]);
+  return out;
+}
+
+double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> samples,
+                   std::span<const SceneMaterial> materials,
+                   std::span<const uint16_t> leaf_material, double clip_level) {
+  const ceres::HuberLoss loss(kSpecularHuberScale);
+  double cost = 0.0;
+  for (const auto& [leaf, sample] : samples)
+    cost += SampleCost(in, materials[leaf_material[leaf]], leaf, *sample, -1, clip_level, loss);
+  return cost;
+}
+
 LightWorth MeasureLightWorth(const LightField& lf, const MaterialFitInput& in, size_t light,
                              std::span<const SceneMaterial> materials,
                              std::span<const uint16_t> leaf_material, double clip_level,
                              size_t max_samples) {
-  const auto picks = HeldOutSamples(lf, in, light, materials, leaf_material);
-  const size_t stride = std::max<size_t>(1, picks.size() / std::max<size_t>(1, max_samples));
+  const auto picks = HeldOutSamples(lf, in, light, materials, leaf_material, max_samples);
   const ceres::HuberLoss loss(kSpecularHuberScale);
   LightWorth w;
-  for (size_t k = 0; k < picks.size(); k += stride) {
-    const auto [leaf, sample] = picks[k];
+  for (const auto& [leaf, sample] : picks) {
     const SceneMaterial& mat = materials[leaf_material[leaf]];
     w.cost_with += SampleCost(in, mat, leaf, *sample, -1, clip_level, loss);
     w.cost_without += SampleCost(in, mat, leaf, *sample, static_cast<int>(light), clip_level, loss);

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <span>
+#include <utility>
+#include <vector>
 
 #include "scene/material_fit.h"
 #include "scene/materials.h"
@@ -23,6 +25,19 @@ struct LightWorth {
   // The share of the cost without the light that the light takes away.
   double Gain() const { return cost_without > 0.0 ? 1.0 - cost_with / cost_without : 0.0; }
 };
+
+// The held-out samples of the specular leaves that see `light`, at most `max_samples` of them in
+// an even stride: leaf and sample.
+using HeldOutSample = std::pair<size_t, const LightFieldSample*>;
+std::vector<HeldOutSample> HeldOutSamples(const LightField& light_field, const MaterialFitInput& in,
+                                          size_t light, std::span<const SceneMaterial> materials,
+                                          std::span<const uint16_t> leaf_material,
+                                          size_t max_samples = 20000);
+
+// The Huber cost of `samples` under the scene as `in` (its lights) and `materials` have it.
+double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> samples,
+                   std::span<const SceneMaterial> materials,
+                   std::span<const uint16_t> leaf_material, double clip_level);
 
 // `materials` and `leaf_material` as the scene fit has them; at most `max_samples` samples, in an
 // even stride.

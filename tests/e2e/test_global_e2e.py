@@ -36,11 +36,24 @@ def test_global_finds_both_lights(two_lights, datasets):
     _, truth = _truth_lights(datasets["two_lights"])
     assert len(info["lights"]) == 2
     errors = _relative_errors(info["lights"], truth, np.array([0.0, 0.0, 0.8]))
-    # Measured at 64 px: 20% and 19% of the light's distance. Both estimates sit nearer the
+    # Measured at 64 px: 17% and 14% of the light's distance. Both estimates sit nearer the
     # sphere than the lights (rough GGX lobes peak off the mirror direction, towards grazing).
     # At 256 px (README.md, "Status") the error is 1.3%; the goal there is 5%.
     assert max(errors) < 0.3, errors
     assert any(m["specular"] for m in info["materials"])
+
+
+def test_three_lights_placed_by_their_highlights(datasets, tmp_path):
+    """three_lights: one convex sphere fixes each light's direction but hardly its distance, so
+    the rays of the per-point peaks place two of them far off; refined on the samples, with the
+    held-out views keeping the refinement, each lands near its place."""
+    _, info = run(tmp_path, datasets["three_lights"], "global")
+    _, truth = _truth_lights(datasets["three_lights"])
+    assert [light["type"] for light in info["lights"]] == ["point"] * 3, info["lights"]
+    errors = _relative_errors(info["lights"], truth, np.array([0.0, 0.0, 0.8]))
+    # Measured at 64 px: 5.1%, 6.8% and 9.1% of the light's distance (from the rays alone: 13%,
+    # 64% and 124%).
+    assert max(errors) < 0.15, errors
 
 
 def test_global_beats_phong_on_highlights_in_test_views(two_lights):
@@ -145,8 +158,10 @@ def test_sharp_highlight_at_128_px_refines_the_light_on_the_mirror(sharp_128, tm
     phong, _ = run(tmp_path, sharp_128, "phong")
     glob, info = run(tmp_path, sharp_128, "global")
     timings = json.loads((tmp_path / "global.timings.json").read_text())["global"]
-    # The mirror is sharp enough (n >= 300) for the light to be refined on its samples, with a size.
-    assert len(timings["refinements"]) == 1, timings["refinements"]
+    # The light is refined on the mirror's samples, with a size, and the held-out views keep it
+    # (measured: their cost 2.99 -> 2.54).
+    kept = [r for r in timings["refinements"] if r["kept"]]
+    assert len(kept) == 1 and kept[0]["held_out_after"] < kept[0]["held_out_before"], kept
     assert len(info["lights"]) == 1 and info["lights"][0]["radius_m"] > 0.0, info["lights"]
     _, truth = _truth_lights(sharp_128)
     error = _relative_errors(info["lights"], truth, np.array([0.0, 0.0, 0.7]))[0]
@@ -176,7 +191,7 @@ def test_every_lobe_a_point_has_reaches_the_ply(datasets, tmp_path, method):
     assert {str(v): int(f) for v, f in zip(values, freq)} == info["lobes_per_leaf_histogram"]
     assert ply.lobe_slots() == max(2, counts.max())
     if method in method_names("scene_fit"):
-        # Measured: 357 (auto) and 277 (global) of the sphere's 2551 points have three;
+        # Measured: 303 (auto) and 268 (global) of the sphere's 2551 points have three;
         # the matte floor has none (a lobe that broad stays diffuse, fit/bounds.h).
         assert (counts >= 3).sum() > 150, np.bincount(counts)
 
@@ -192,10 +207,11 @@ def test_outdoors_the_sun_is_found_and_auto_is_never_worse(datasets, tmp_path):
     assert [light["type"] for light in lights] == ["directional"]
     found = np.array(lights[0]["direction"]) / np.linalg.norm(lights[0]["direction"])
     error_deg = np.degrees(np.arccos(np.clip(found @ -np.array(sun["direction"]), -1, 1)))
-    # Measured at 64 px: 3.8 deg (2.2 deg at 128 px; README.md, "Status").
-    assert error_deg < 6.0, error_deg
+    # Measured at 64 px: 1.07 deg, refined on the samples (3.8 deg from the rays alone; 0.3 deg
+    # at 128 px, README.md, "Status").
+    assert error_deg < 2.0, error_deg
     psnr = {m: mean["psnr"] for m, (mean, _) in metrics.items()}
     hl = {m: mean["highlight_psnr"] for m, (mean, _) in metrics.items()}
-    # Measured: auto 27.25, phong 27.04, diffuse 26.98 dB; highlight global 21.32, phong 19.32.
+    # Measured: auto 27.25, phong 27.04, diffuse 26.99 dB; highlight global 21.25, phong 19.32.
     assert psnr["auto"] >= psnr["phong"] and psnr["auto"] >= psnr["diffuse"], psnr
     assert hl["global"] > hl["phong"] + 1.0, hl

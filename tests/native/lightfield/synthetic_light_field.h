@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -25,6 +26,10 @@ struct GlossyFloor {
   std::vector<double> ring_elevation_deg{20, 35, 50, 65};
   int cameras_per_ring = 24;
   double camera_distance_m = 1.5;
+  // Views for which the light stands at other_light_m instead (none by default): a scene whose
+  // views disagree, to test what is decided on held-out views.
+  std::function<bool(uint32_t view)> other_light_in_view;
+  Eigen::Vector3d other_light_m{0.5, -0.2, 1.25};
 
   std::vector<Eigen::Vector3d> CameraCentres() const {
     std::vector<Eigen::Vector3d> c;
@@ -40,9 +45,14 @@ struct GlossyFloor {
     return c;
   }
 
-  // The true radiance from the floor point `p_m` towards `dir_to_camera` (unit).
+  // The true radiance from the floor point `p_m` towards `dir_to_camera` (unit), under the light
+  // at `light` (light_m by default).
   Eigen::Vector3d Radiance(const Eigen::Vector3d& p_m, const Eigen::Vector3d& dir_to_camera) const {
-    const Eigen::Vector3d l = (light_m - p_m).normalized();
+    return Radiance(p_m, dir_to_camera, light_m);
+  }
+  Eigen::Vector3d Radiance(const Eigen::Vector3d& p_m, const Eigen::Vector3d& dir_to_camera,
+                           const Eigen::Vector3d& light) const {
+    const Eigen::Vector3d l = (light - p_m).normalized();
     const Eigen::Vector3d mirror(-l.x(), -l.y(), l.z());  // l reflected about +Z
     const double c = std::max(0.0, mirror.dot(dir_to_camera));
     return diffuse_rgb + specular_rgb * std::pow(c, exponent);
@@ -72,8 +82,9 @@ struct GlossyFloor {
       const Eigen::Vector3d p = lf.octree.grid().CellCentre(key);
       for (size_t v = 0; v < cameras.size(); ++v) {
         const Eigen::Vector3d d = (cameras[v] - p).normalized();
-        lf.samples.emplace_back(Radiance(p, d).cast<float>(), d.cast<float>(),
-                                static_cast<uint32_t>(v));
+        const bool other = other_light_in_view && other_light_in_view(static_cast<uint32_t>(v));
+        lf.samples.emplace_back(Radiance(p, d, other ? other_light_m : light_m).cast<float>(),
+                                d.cast<float>(), static_cast<uint32_t>(v));
       }
       lf.leaf_offset.push_back(lf.samples.size());
       lf.leaf_position_m.push_back(p.cast<float>());

@@ -112,6 +112,9 @@ TEST_F(GlobalFitStages, RefinementKeepsAnExactLightAndDropKeepsASeenOne) {
   RefineLights(lf_, options_, g_, &s_, &report_);
   ASSERT_EQ(report_.refinements.size(), 1u);
   EXPECT_LE(report_.refinements[0].cost_after, report_.refinements[0].cost_before);
+  // Exact samples: the held-out views agree, and keep it.
+  EXPECT_LT(report_.refinements[0].held_out_after, report_.refinements[0].held_out_before);
+  EXPECT_TRUE(report_.refinements[0].kept);
   const double after_m = (s_.lights[0].position_m.cast<double>() - floor_.light_m).norm();
   std::printf("refined light: %.4f m from the truth (was %.4f), radius %.4f m\n", after_m, before_m,
               s_.lights[0].radius_m);
@@ -119,6 +122,35 @@ TEST_F(GlobalFitStages, RefinementKeepsAnExactLightAndDropKeepsASeenOne) {
   DropUnseenLights(&s_, &report_);
   EXPECT_EQ(s_.lights.size(), 1u);
   EXPECT_EQ(report_.lights_dropped, 0u);
+}
+
+// Views that disagree: the held-out ones see the light at other_light_m, 15 cm from where the
+// train views see it. Started there, the refinement moves the light towards the train views'
+// light (to 1 mm, measured), which predicts the held-out views worse (cost 0.21 -> 0.62), so it
+// is not kept and the light stays.
+TEST_F(GlobalFitStages, ARefinementTheHeldOutViewsContradictIsNotKept) {
+  floor_.other_light_in_view = [](uint32_t view) { return IsHeldOutView(view); };
+  lf_ = floor_.Build();
+  s_.normals = EstimateNormals(lf_, options_, g_);
+  // The rays see both lights; the test starts from the held-out views' one alone.
+  ASSERT_TRUE(FitPerPoint(lf_, options_, nullptr, &s_).ok());
+  FindLights(g_, &s_, &report_);
+  s_.lights.assign(1, SceneLight{});
+  s_.lights[0].position_m = floor_.other_light_m.cast<float>();
+  GroupMaterials(lf_, g_, &s_);
+  TraceShadows(lf_, options_, g_, &s_);
+  s_.materials.assign(s_.members.size(), SceneMaterial{});
+  FitMaterials(lf_, options_, g_, &s_, [](size_t) { return true; });
+  RefineLights(lf_, options_, g_, &s_, &report_);
+  ASSERT_EQ(report_.refinements.size(), 1u);
+  const GlobalFitReport::Refinement& r = report_.refinements[0];
+  std::printf("held-out cost %.4f -> %.4f; refined light %.3f m from the train views' light\n",
+              r.held_out_before, r.held_out_after,
+              (r.result.position_m.cast<double>() - floor_.light_m).norm());
+  EXPECT_LT(r.cost_after, r.cost_before);
+  EXPECT_GT(r.held_out_after, r.held_out_before);
+  EXPECT_FALSE(r.kept);
+  EXPECT_EQ(s_.lights[0].position_m, floor_.other_light_m.cast<float>());
 }
 
 // A second light that lights nothing in the samples: on the held-out views its lobes predict
