@@ -27,6 +27,9 @@ class Appearance {
   // given the leaf's background colour. Finite for every unit direction.
   virtual Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                                    const Eigen::Vector3d& dir_to_camera_in_world) const = 0;
+  // Whether Radiance is the background colour plus terms of its own, so that adding to the
+  // background adds the same to every direction's radiance (fit/colour_term.h uses that).
+  virtual bool AddsBackground() const { return true; }
 
   // Models that need the leaves' positions (global: directions towards point lights) keep a view
   // of the model's own; the model outlives its appearance's use.

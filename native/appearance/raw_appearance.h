@@ -22,6 +22,7 @@ class RawAppearance final : public Appearance {
   Method method() const override { return Method::kRaw; }
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
+  bool AddsBackground() const override { return false; }  // its samples hold it
   size_t PayloadBytes() const override;
   static size_t PayloadBytesFor(size_t leaves, size_t elements);
   void Serialize(ByteWriter& out) const override;

@@ -19,6 +19,7 @@ class ShAppearance final : public Appearance {
   Method method() const override { return degree_ == 2 ? Method::kSh2 : Method::kSh3; }
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
+  bool AddsBackground() const override { return false; }  // its coefficients hold it
   size_t PayloadBytes() const override { return coefficients_.size() * sizeof(float); }
   void Serialize(ByteWriter& out) const override;
   static Result<std::unique_ptr<Appearance>> Deserialize(int degree, ByteReader& in, size_t leaves);

@@ -5,12 +5,13 @@
 #include <cmath>
 #include <vector>
 
+#include "lightfield/held_out_views.h"
 #include "util/parallel.h"
 
 namespace lumitree {
 namespace {
 
-constexpr int kTermParameters = 6;  // 3 channels x 2 tangent axes
+constexpr int kSlopeParameters = 6;  // 3 channels x 2 tangent axes
 // A point spread (standard deviation) below this fraction of the voxel along an axis fixes no
 // slope along it, as for the surfel's own plane (lightfield/leaf_surface.h).
 constexpr double kMinSpreadVoxels = 0.1;
@@ -21,26 +22,15 @@ double Median(std::vector<double> v) {
   return *mid;
 }
 
-// Weighted least squares slope: min sum w |r - G uv|^2, over the tangent axes along which the
-// samples spread (their weighted covariance about their own mean, so samples bunched off the
-// leaf's centre fix no slope); along other axes the slope stays zero.
-Eigen::Matrix<double, 3, 2> SolveSlope(std::span<const Eigen::Vector3f> r,
-                                       std::span<const Eigen::Vector2f> uv,
-                                       const std::vector<double>& w, double voxel_m) {
-  Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
-  Eigen::Matrix<double, 3, 2> b = Eigen::Matrix<double, 3, 2>::Zero();
-  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-  double weight = 0.0;
-  for (size_t s = 0; s < r.size(); ++s) {
-    const Eigen::Vector2d x = uv[s].cast<double>();
-    a += w[s] * x * x.transpose();
-    b += w[s] * r[s].cast<double>() * x.transpose();
-    sum += w[s] * x;
-    weight += w[s];
-  }
-  if (!(weight > 0.0)) return Eigen::Matrix<double, 3, 2>::Zero();
-  const Eigen::Vector2d mean = sum / weight;
-  const Eigen::Matrix2d spread = a / weight - mean * mean.transpose();
+struct LinearTerm {
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 3, 2> slope = Eigen::Matrix<double, 3, 2>::Zero();
+  Eigen::Vector3d At(const Eigen::Vector2f& uv) const { return offset + slope * uv.cast<double>(); }
+};
+
+// The tangent axes along which the samples spread (their weighted covariance about their own
+// mean), so that samples bunched off the leaf's centre fix no slope: columns of unit vectors.
+Eigen::Matrix<double, 2, Eigen::Dynamic> SpreadAxes(const Eigen::Matrix2d& spread, double voxel_m) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(spread);
   const double floor = (kMinSpreadVoxels * voxel_m) * (kMinSpreadVoxels * voxel_m);
   Eigen::Matrix<double, 2, Eigen::Dynamic> axes(2, 0);
@@ -50,23 +40,57 @@ Eigen::Matrix<double, 3, 2> SolveSlope(std::span<const Eigen::Vector3f> r,
       axes.col(axes.cols() - 1) = eig.eigenvectors().col(k);
     }
   }
-  if (axes.cols() == 0) return Eigen::Matrix<double, 3, 2>::Zero();
-  const Eigen::MatrixXd reduced = axes.transpose() * a * axes;
-  return (b * axes) * reduced.inverse() * axes.transpose();
+  return axes;
+}
+
+// Weighted least squares, min sum w |r - c - G uv|^2, with the slope G along the axes the
+// samples spread along (zero along the others) and the offset c zero unless `with_offset`.
+LinearTerm SolveLinear(std::span<const Eigen::Vector3f> r, std::span<const Eigen::Vector2f> uv,
+                       const std::vector<double>& w, double voxel_m, bool with_offset) {
+  double weight = 0.0;
+  Eigen::Vector2d uv_sum = Eigen::Vector2d::Zero();
+  Eigen::Vector3d r_sum = Eigen::Vector3d::Zero();
+  for (size_t s = 0; s < r.size(); ++s) {
+    weight += w[s];
+    uv_sum += w[s] * uv[s].cast<double>();
+    r_sum += w[s] * r[s].cast<double>();
+  }
+  LinearTerm t;
+  if (!(weight > 0.0)) return t;
+  const Eigen::Vector2d uv_mean = uv_sum / weight;
+  const Eigen::Vector3d r_mean = r_sum / weight;
+  // Normal equations about the means for the offset fit, about the leaf's position without.
+  const Eigen::Vector2d uv_0 = with_offset ? uv_mean : Eigen::Vector2d::Zero();
+  const Eigen::Vector3d r_0 = with_offset ? r_mean : Eigen::Vector3d::Zero();
+  Eigen::Matrix2d a = Eigen::Matrix2d::Zero(), spread = Eigen::Matrix2d::Zero();
+  Eigen::Matrix<double, 3, 2> b = Eigen::Matrix<double, 3, 2>::Zero();
+  for (size_t s = 0; s < r.size(); ++s) {
+    const Eigen::Vector2d x = uv[s].cast<double>() - uv_0, d = uv[s].cast<double>() - uv_mean;
+    a += w[s] * x * x.transpose();
+    spread += w[s] * d * d.transpose();
+    b += w[s] * (r[s].cast<double>() - r_0) * x.transpose();
+  }
+  const auto axes = SpreadAxes(spread / weight, voxel_m);
+  if (axes.cols() > 0) {
+    const Eigen::MatrixXd reduced = axes.transpose() * a * axes;
+    t.slope = (b * axes) * reduced.inverse() * axes.transpose();
+  }
+  if (with_offset) t.offset = r_mean - t.slope * uv_mean;
+  return t;
 }
 
 }  // namespace
 
 ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const Eigen::Vector2f> uv,
-                            double voxel_m, const ColourTermOptions& o) {
+                            double voxel_m, const ColourTermOptions& o, bool with_offset) {
   ColourTermFit fit;
   const size_t n = r.size();
   // Fewer samples than parameters per channel pair cannot select a term.
   if (n < 3) return fit;
   std::vector<double> w(n, 1.0), e(n);
-  Eigen::Matrix<double, 3, 2> g = Eigen::Matrix<double, 3, 2>::Zero();
+  LinearTerm t;
   auto update_weights = [&]() {
-    for (size_t s = 0; s < n; ++s) e[s] = (r[s].cast<double>() - g * uv[s].cast<double>()).norm();
+    for (size_t s = 0; s < n; ++s) e[s] = (r[s].cast<double>() - t.At(uv[s])).norm();
     // The median residual norm of a 3-D Gaussian is 1.538 sigma.
     const double sigma = std::max(Median(e) / 1.538, o.min_sigma);
     for (size_t s = 0; s < n; ++s)
@@ -74,43 +98,93 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
              : e[s] <= o.reject_k * sigma ? o.huber_k * sigma / e[s]
                                           : 0.0;
   };
+  // From the unweighted fit: weighed against no term at all, the smaller side of an edge lies
+  // beyond reject_k of the larger side's spread and would never be fitted.
+  t = SolveLinear(r, uv, w, voxel_m, with_offset);
   update_weights();
   for (int it = 0; it < o.reweightings; ++it) {
-    g = SolveSlope(r, uv, w, voxel_m);
+    t = SolveLinear(r, uv, w, voxel_m, with_offset);
     update_weights();
   }
-  // The criterion compares the weighted squared residuals with and without the term, under the
-  // final weights: 3n residual components, 6 more parameters.
+  // The criterion compares the weighted squared residuals with and without the slope, under the
+  // final weights: 3n residual components, 6 more parameters. Without the slope the offset is
+  // the residuals' weighted mean, so an offset alone never buys a term.
+  Eigen::Vector3d flat = Eigen::Vector3d::Zero();
+  if (with_offset) {
+    double weight = 0.0;
+    for (size_t s = 0; s < n; ++s) {
+      flat += w[s] * r[s].cast<double>();
+      weight += w[s];
+    }
+    if (weight > 0.0) flat /= weight;
+  }
   double sse0 = 0.0, sse1 = 0.0;
   for (size_t s = 0; s < n; ++s) {
-    sse0 += w[s] * r[s].cast<double>().squaredNorm();
-    sse1 += w[s] * (r[s].cast<double>() - g * uv[s].cast<double>()).squaredNorm();
+    sse0 += w[s] * (r[s].cast<double>() - flat).squaredNorm();
+    sse1 += w[s] * (r[s].cast<double>() - t.At(uv[s])).squaredNorm();
   }
   const double components = 3.0 * static_cast<double>(n);
   const double floor = components * o.min_sigma * o.min_sigma;
   sse0 = std::max(sse0, floor);
   sse1 = std::max(sse1, floor);
-  fit.selected = components * std::log(sse0 / sse1) > kTermParameters * std::log(components);
-  if (fit.selected) fit.rgb_per_m = g.cast<float>();
+  fit.selected = components * std::log(sse0 / sse1) > kSlopeParameters * std::log(components);
+  if (fit.selected) {
+    fit.rgb_per_m = t.slope.cast<float>();
+    fit.offset_rgb = t.offset.cast<float>();
+  }
   return fit;
 }
+
+namespace {
+
+// One leaf's residuals under the fitted model and where on the surfel they were seen: those of
+// the held-out views (lightfield/held_out_views.h) apart.
+struct LeafResiduals {
+  std::vector<Eigen::Vector3f> fit_rgb, held_out_rgb;
+  std::vector<Eigen::Vector2f> fit_uv_m, held_out_uv_m;
+
+  void Gather(const LightField& lf, const Model& model, size_t leaf) {
+    fit_rgb.clear();
+    held_out_rgb.clear();
+    fit_uv_m.clear();
+    held_out_uv_m.clear();
+    for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
+      const Eigen::Vector3f r = s.rgb() - model.Radiance(leaf, s.dir_to_camera().cast<double>());
+      const bool held_out = IsHeldOutView(s.view());
+      (held_out ? held_out_rgb : fit_rgb).push_back(r);
+      (held_out ? held_out_uv_m : fit_uv_m).push_back(s.uv_m());
+    }
+  }
+};
+
+// Whether the held-out views' samples agree with the term: their squared residuals are smaller
+// with it (as the renderer applies it, clamped to the voxel) than without. None to judge by:
+// they agree.
+bool HeldOutViewsAgree(const ColourTermFit& fit, const LeafResiduals& r, double voxel_m) {
+  const float half = 0.5f * static_cast<float>(voxel_m);
+  double with = 0.0, without = 0.0;
+  for (size_t k = 0; k < r.held_out_rgb.size(); ++k) {
+    const Eigen::Vector2f uv = r.held_out_uv_m[k].cwiseMax(-half).cwiseMin(half);
+    with += (r.held_out_rgb[k] - fit.offset_rgb - fit.rgb_per_m * uv).squaredNorm();
+    without += r.held_out_rgb[k].squaredNorm();
+  }
+  return r.held_out_rgb.empty() || with < without;
+}
+
+}  // namespace
 
 Result<size_t> FitColourTerms(const LightField& lf, const ColourTermOptions& o, Model* model) {
   if (!o.enabled) return size_t{0};
   const size_t leaves = lf.leaf_count();
+  const bool with_offset = model->appearance->AddsBackground();
   std::vector<ColourTermFit> fits(leaves);
   const auto fit_range = [&](size_t range_begin, size_t range_end) {
     ParallelRanges(range_end - range_begin, o.threads, [&](size_t begin, size_t end, int) {
-      std::vector<Eigen::Vector3f> residual;
-      std::vector<Eigen::Vector2f> uv;
+      LeafResiduals r;
       for (size_t leaf = range_begin + begin; leaf < range_begin + end; ++leaf) {
-        residual.clear();
-        uv.clear();
-        for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
-          residual.push_back(s.rgb() - model->Radiance(leaf, s.dir_to_camera().cast<double>()));
-          uv.push_back(s.uv_m());
-        }
-        fits[leaf] = FitColourTerm(residual, uv, lf.voxel_m, o);
+        r.Gather(lf, *model, leaf);
+        fits[leaf] = FitColourTerm(r.fit_rgb, r.fit_uv_m, lf.voxel_m, o, with_offset);
+        fits[leaf].selected = fits[leaf].selected && HeldOutViewsAgree(fits[leaf], r, lf.voxel_m);
       }
     });
   };
@@ -119,6 +193,9 @@ Result<size_t> FitColourTerms(const LightField& lf, const ColourTermOptions& o, 
   for (size_t leaf = 0; leaf < leaves; ++leaf) {
     if (!fits[leaf].selected) continue;
     model->surfels.SetColourTerm(leaf, fits[leaf].rgb_per_m);
+    // Not below black: the background is also the point's colour in the PLY and in Blender.
+    model->background_rgb[leaf] =
+        (model->background_rgb[leaf] + fits[leaf].offset_rgb).cwiseMax(0.0f);
     selected += model->surfels.has_colour_term(leaf);
   }
   return selected;

@@ -2,7 +2,10 @@
 // leaf's surfel, fitted to what the method's own model leaves unexplained in the leaf's samples,
 // and kept only where the Bayesian information criterion says the samples call for it. A
 // texture or shadow edge that crosses a leaf then stays an edge instead of the leaf's average.
-// Every method gets it the same way, after its own fit.
+// Every method gets it the same way, after its own fit. With the slope comes an offset at the
+// leaf's position, added to the background where the method adds the background to its own terms
+// (Appearance::AddsBackground): the robust background of a leaf an edge crosses off its centre is
+// the larger side's colour, and a slope through it alone puts the edge a third of a voxel off.
 #pragma once
 
 #include <Eigen/Core>
@@ -29,18 +32,24 @@ struct ColourTermOptions {
 
 struct ColourTermFit {
   Eigen::Matrix<float, 3, 2> rgb_per_m = Eigen::Matrix<float, 3, 2>::Zero();
+  Eigen::Vector3f offset_rgb = Eigen::Vector3f::Zero();  // at the leaf's position
   bool selected = false;
 };
 
 // One leaf. `residual_rgb[s]` is sample s's colour minus the model's prediction at the leaf's
 // position; `uv_m[s]` where on the surfel it was seen. Points along a line fix the term along
-// that line only (the pseudo-inverse of the rank-deficient normal equations).
+// that line only (the pseudo-inverse of the rank-deficient normal equations). `with_offset`
+// fits the offset too; without it the offset stays zero.
 ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> residual_rgb,
                             std::span<const Eigen::Vector2f> uv_m, double voxel_m,
-                            const ColourTermOptions& options);
+                            const ColourTermOptions& options, bool with_offset = true);
 
-// Every leaf of the fitted model, in parallel; identical for any thread count. Returns the
-// number of leaves that got a term, or the failure to read a bucket of samples.
+// Every leaf of the fitted model, in parallel; identical for any thread count. Each term is
+// fitted to the samples of the views that are not held out (lightfield/held_out_views.h), and
+// kept only if the held-out views' samples agree with it: a residual that is view-dependent
+// (a highlight the method left, a diffuse surface's brightening towards grazing angles) fits
+// a spatial term on one set of views and not on the others. Returns the number of leaves that
+// got a term, or the failure to read a bucket of samples.
 Result<size_t> FitColourTerms(const LightField& light_field, const ColourTermOptions& options,
                               Model* model);
 

@@ -1,5 +1,5 @@
 // Whether a light earns its place (native/README.md, "Stages"): on the samples of the views that
-// the material fit and the light refinement held out (kHeldOutEvery, scene/material_fit.h), the
+// the material fit and the light refinement held out (lightfield/held_out_views.h), the
 // scene's prediction with the light against the same prediction without it. A light that
 // explains the highlights lowers that cost; one found in a chance alignment of stray peaks, or in
 // a diffuse surface's grazing-angle brightening, does not.

@@ -13,6 +13,7 @@
 #include "appearance/global_appearance.h"
 #include "fit/bounds.h"
 #include "fit/solver_options.h"
+#include "lightfield/held_out_views.h"
 #include "lightfield/light_field.h"
 #include "scene/specular_cost.h"
 
@@ -55,12 +56,6 @@ struct MaterialFitResult {
   double cost_before = 0.0, cost_after = 0.0;  // without the lobe / with it
   bool fitted = false;
 };
-
-// Every kHeldOutEvery-th view (view % kHeldOutEvery == kHeldOutEvery - 1) is held out of the
-// material fit and the light refinement, so that a light can be asked to earn its place on
-// samples that did not shape it (scene/light_worth.h).
-inline constexpr uint32_t kHeldOutEvery = 8;
-inline bool IsHeldOutView(uint32_t view) { return view % kHeldOutEvery == kHeldOutEvery - 1; }
 
 // The samples a material's fit uses: every highlight candidate of its lit leaves (more than
 // kCandidateExcess above the background), then an even stride of the others, `max_samples` in

@@ -23,7 +23,7 @@ def _mean_psnr(tmp_path, dataset, method, split):
 def test_a_model_gives_back_its_own_train_views(datasets, tmp_path, method):
     psnr = _mean_psnr(tmp_path, datasets["diffuse_only"], method, "train")
     print(f"diffuse_only {method}: train views {psnr:.2f} dB")
-    # Measured at 64 px, 8 spp: raw 32.7 dB, diffuse 31.4 dB (square splats at the leaf
+    # Measured at 64 px, 8 spp: raw 32.8 dB, diffuse 31.9 dB (square splats at the leaf
     # positions gave 26.4 and 26.1 dB). Bounds leave about 1 dB.
     assert psnr > {"raw": 31.7, "diffuse": 30.4}[method]
 
@@ -32,7 +32,7 @@ def test_textured_glossy_auto_beats_the_per_point_and_diffuse_models(datasets, t
     ds = datasets["textured_glossy"]
     psnr = {m: _mean_psnr(tmp_path, ds, m, "test") for m in ("diffuse", "phong", "auto")}
     print(f"textured_glossy test views: {psnr}")
-    # Measured at 64 px, 8 spp: diffuse 28.16, phong 28.18, auto 28.49 dB.
+    # Measured at 64 px, 8 spp: diffuse 28.42, phong 28.18, auto 28.50 dB.
     assert psnr["auto"] >= psnr["diffuse"] and psnr["auto"] >= psnr["phong"]
 
 

@@ -212,6 +212,6 @@ def test_outdoors_the_sun_is_found_and_auto_is_never_worse(datasets, tmp_path):
     assert error_deg < 2.0, error_deg
     psnr = {m: mean["psnr"] for m, (mean, _) in metrics.items()}
     hl = {m: mean["highlight_psnr"] for m, (mean, _) in metrics.items()}
-    # Measured: auto 27.25, phong 27.04, diffuse 26.99 dB; highlight global 21.25, phong 19.32.
+    # Measured: auto 27.30, phong 27.08, diffuse 27.07 dB; highlight global 21.19, phong 19.25.
     assert psnr["auto"] >= psnr["phong"] and psnr["auto"] >= psnr["diffuse"], psnr
     assert hl["global"] > hl["phong"] + 1.0, hl

@@ -51,9 +51,37 @@ TEST(ColourTerm, NoiseAloneIsNotAColourTerm) {
     const Samples s = Ramp(30, Eigen::Matrix<float, 3, 2>::Zero(), 0.02f, seed);
     selected += FitColourTerm(s.residual, s.uv, kVoxel, {}).selected;
   }
-  // The criterion's false-positive rate on pure noise: measured 0 of 50.
+  // The criterion's false-positive rate on pure noise: measured 1 of 50.
   std::printf("pure noise: %d of 50 leaves got a term\n", selected);
   EXPECT_LE(selected, 2);
+}
+
+// An edge a quarter voxel off the leaf's centre: the residuals are 0 on the larger side (the
+// robust background is that side's colour) and -0.4 beyond. With the offset, the fitted ramp
+// crosses half the step 0.12 voxel from the edge (measured; the robust weights hold the smaller
+// side back). A slope through the leaf's position alone fits the larger side and is not kept, so
+// the leaf shows one colour and its edge falls on the leaf's border, 0.25 voxel off.
+TEST(ColourTerm, AnEdgeOffTheCentreIsFittedNearWhereItLies) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> pos(-0.5f * kVoxel, 0.5f * kVoxel);
+  std::normal_distribution<float> g(0.0f, 0.005f);
+  const float edge_u = 0.25f * static_cast<float>(kVoxel), step = 0.4f;
+  Samples s;
+  for (int k = 0; k < 60; ++k) {
+    s.uv.emplace_back(pos(rng), pos(rng));
+    const float r = s.uv.back().x() > edge_u ? -step : 0.0f;
+    s.residual.push_back(Eigen::Vector3f(r, 0.5f * r, 0.25f * r) +
+                         Eigen::Vector3f(g(rng), g(rng), g(rng)));
+  }
+  const ColourTermFit with = FitColourTerm(s.residual, s.uv, kVoxel, {}, true);
+  const ColourTermFit without = FitColourTerm(s.residual, s.uv, kVoxel, {}, false);
+  ASSERT_TRUE(with.selected);
+  const float crossing = (-0.5f * step - with.offset_rgb.x()) / with.rgb_per_m(0, 0);
+  const float error_voxels = std::abs(crossing - edge_u) / static_cast<float>(kVoxel);
+  std::printf("half-step crossing %.3f voxel off the edge\n", error_voxels);
+  EXPECT_LT(error_voxels, 0.16f);
+  EXPECT_FALSE(without.selected);
+  EXPECT_EQ(without.offset_rgb, Eigen::Vector3f::Zero());
 }
 
 TEST(ColourTermDegenerate, PointsAlongALineFixTheSlopeAlongItOnly) {

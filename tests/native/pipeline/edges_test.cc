@@ -250,11 +250,13 @@ class EdgesTest : public ::testing::Test {
   std::vector<Hit> truth_;
 };
 
-// Measured on this scene (64 px, 36 train views, the held-out camera): texture 0.059 px, shadow
-// 0.283 px, occlusion 0.247 px, silhouette 0.096 px. Each bound is its measurement plus about
-// 20%; the goal for every kind is 0.25 px, which the shadow edge misses.
-constexpr double kMaxTextureOffsetPx = 0.08;
-constexpr double kMaxShadowOffsetPx = 0.34;
+// Measured on this scene (64 px, 36 train views, the held-out camera): texture 0.000 px, shadow
+// 0.202 px, occlusion 0.247 px, silhouette 0.096 px (texture 0.059 px and shadow 0.283 px when
+// the colour term had no offset and started from no term). Each bound is its measurement plus
+// about 20%, the texture's a few hundredths of a pixel, the shadow's the goal for every kind,
+// 0.25 px.
+constexpr double kMaxTextureOffsetPx = 0.03;
+constexpr double kMaxShadowOffsetPx = 0.25;
 constexpr double kMaxOcclusionOffsetPx = 0.30;
 constexpr double kMaxSilhouetteOffsetPx = 0.12;
 
