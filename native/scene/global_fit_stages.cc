@@ -96,8 +96,28 @@ void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalF
 
 namespace {
 
-// Refines light k with every specular material that sees it, where the sharpest of them could
-// show its disc (scene/light_refine.h); marks the materials it refitted.
+// Whether a refinement of light k (to `lights` and `materials`) predicts the held-out views'
+// samples of the specular leaves that see it better than the scene as it stands; into `report`.
+// Where the lobes' shape does not match the surface's, the samples can pull a light off its
+// place, and these views, which the refinement did not see, say so.
+void JudgeOnHeldOutViews(const LightField& lf, const GlobalFitOptions& g, size_t k,
+                         const GlobalFitState& s, const std::vector<SceneLight>& lights,
+                         const std::vector<SceneMaterial>& materials,
+                         GlobalFitReport::Refinement* report) {
+  const MaterialFitInput in = s.MaterialInput();
+  MaterialFitInput refined_in = in;
+  refined_in.lights = lights;
+  const auto held_out = HeldOutSamples(lf, in, k, s.materials, s.clusters.leaf_material);
+  const double clip = g.material_fit.clip_level;
+  report->held_out_before = HeldOutCost(in, held_out, s.materials, s.clusters.leaf_material, clip);
+  report->held_out_after =
+      HeldOutCost(refined_in, held_out, materials, s.clusters.leaf_material, clip);
+  report->kept = held_out.empty() || report->held_out_after < report->held_out_before;
+}
+
+// Refines light k with every specular material that sees it, where the sharpest of them is at
+// least min_exponent sharp (scene/light_refine.h), and keeps the refinement where the held-out
+// views agree; marks the materials it refitted.
 void RefineOneLight(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                     size_t k, GlobalFitState* s, std::vector<bool>* refined, GlobalFitReport* gr) {
   std::vector<size_t> seeing;
@@ -115,25 +135,15 @@ void RefineOneLight(const LightField& lf, const FitOptions& options, const Globa
   for (size_t m : seeing) refine.push_back({s->members[m], s->materials[m]});
   LightRefineOptions ro = g.light_refine;
   ro.solver.threads = options.threads;
-  const MaterialFitInput in = s->MaterialInput();
-  const LightRefineResult r = RefineLight(lf, in, k, refine, s->box, ro);
+  const LightRefineResult r = RefineLight(lf, s->MaterialInput(), k, refine, s->box, ro);
   if (!r.refined) return;
-  // The refinement stays only if it predicts the views it did not see better: where the lobes'
-  // shape does not match the surface's, the samples can pull a light off its place.
   std::vector<SceneLight> lights = s->lights;
   std::vector<SceneMaterial> materials = s->materials;
   lights[k] = r.light;
   for (size_t j = 0; j < seeing.size(); ++j) materials[seeing[j]] = r.materials[j];
-  MaterialFitInput refined_in = in;
-  refined_in.lights = lights;
-  const auto held_out = HeldOutSamples(lf, in, k, s->materials, s->clusters.leaf_material);
-  const double clip = g.material_fit.clip_level;
   GlobalFitReport::Refinement report{k, seeing, r.samples, r.cost_before, r.cost_after};
-  report.held_out_before = HeldOutCost(in, held_out, s->materials, s->clusters.leaf_material, clip);
-  report.held_out_after =
-      HeldOutCost(refined_in, held_out, materials, s->clusters.leaf_material, clip);
-  report.kept = held_out.empty() || report.held_out_after < report.held_out_before;
   report.result = r.light;
+  JudgeOnHeldOutViews(lf, g, k, *s, lights, materials, &report);
   gr->refinements.push_back(report);
   if (!report.kept) return;
   s->lights = std::move(lights);

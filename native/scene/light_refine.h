@@ -12,11 +12,9 @@
 // scene at 128 px: the mirror alone took the light from 3.7% to 9% error), while the broader
 // lobes across the scene triangulate it. It runs for every light a specular material sees (at
 // least `min_exponent` sharp), and the scene fit keeps it only where it predicts the held-out
-// views better (scene/global_fit_stages.cc, RefineOneLight): broad lobes whose shape does not
-// match the surface's can pull a light off its place (glossy_spheres at 256 px, sharpest
-// n = 149: 1.3% to 1.9% error, and a higher held-out cost, so it is not kept), while on a scene
-// whose lights the rays place poorly they fix it (three_lights at 128 px: 36%, 12% and 62% error
-// to 3.8%, 3.7% and 11%; the sun of outdoor_sun_sky from 2.2 to 0.3 degrees).
+// views better (scene/global_fit_stages.cc, JudgeOnHeldOutViews): broad lobes whose shape does
+// not match the surface's can pull a light off its place, while where the rays place a light
+// poorly the samples fix it (README.md, "Methods", step 6, has the measurements).
 #pragma once
 
 #include <Eigen/Geometry>
