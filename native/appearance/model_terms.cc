@@ -11,9 +11,10 @@ namespace {
 constexpr uint32_t kDeclared = 1u << 0, kShadowRays = 1u << 1, kClipLevel = 1u << 2;
 constexpr uint32_t kKnownFlags = kDeclared | kShadowRays | kClipLevel;
 
-// A note `info` can print on one line of JSON: UTF-8 (nlohmann's strict dump throws on anything
-// else) and no control characters.
-bool PrintableNote(const std::string& note) {
+}  // namespace
+
+// UTF-8: nlohmann's strict dump throws on anything else.
+bool ReconstructionTerms::IsPrintableNote(const std::string& note) {
   if (std::any_of(note.begin(), note.end(), [](char c) { return uint8_t(c) < 0x20; })) return false;
   try {
     (void)nlohmann::json(note).dump();
@@ -22,8 +23,6 @@ bool PrintableNote(const std::string& note) {
   }
   return true;
 }
-
-}  // namespace
 
 nlohmann::json ReconstructionTerms::ToJson() const {
   return {{"declared", declared},
@@ -79,7 +78,7 @@ Result<ReconstructionTerms> ReconstructionTerms::Deserialize(ByteReader& in) {
     }
     std::string note(size, '\0');
     in.GetBytes(note.data(), size);
-    if (!PrintableNote(note)) {
+    if (!IsPrintableNote(note)) {
       return Status::Error("terms: notes[" + std::to_string(i) +
                            "]: not UTF-8, or holds a control character");
     }

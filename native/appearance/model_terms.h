@@ -29,6 +29,9 @@ struct ReconstructionTerms {
   // One line each, in UTF-8 without control characters: what was decided and why.
   std::vector<std::string> notes;
 
+  // What a note may hold: UTF-8 without control characters, so `info` prints it on one line.
+  static bool IsPrintableNote(const std::string& note);
+
   nlohmann::json ToJson() const;
   void Serialize(ByteWriter& out) const;
   size_t PayloadBytes() const;

@@ -57,8 +57,7 @@ void NoteUnknownEffects(const DatasetEffects& effects, ReconstructionTerms* t) {
     if (std::find(std::begin(kKnownEffects), std::end(kKnownEffects), e) != std::end(kKnownEffects))
       continue;
     if (++unknown > kListedUnknown) continue;
-    const bool plain = e.size() <= kLongestName &&
-                       std::none_of(e.begin(), e.end(), [](char c) { return uint8_t(c) < 0x20; });
+    const bool plain = e.size() <= kLongestName && ReconstructionTerms::IsPrintableNote(e);
     const std::string name = plain ? e : "(a name of " + std::to_string(e.size()) + " bytes)";
     t->notes.push_back("unknown effect " + name + " ignored");
   }

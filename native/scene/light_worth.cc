@@ -50,11 +50,11 @@ std::vector<HeldOutSample> HeldOutSamples(const LightField& lf, const MaterialFi
 
 double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> samples,
                    std::span<const SceneMaterial> materials,
-                   std::span<const uint16_t> leaf_material, double clip_level) {
+                   std::span<const uint16_t> leaf_material, double clip_level, int except) {
   const ceres::HuberLoss loss(kSpecularHuberScale);
   double cost = 0.0;
   for (const auto& [leaf, sample] : samples)
-    cost += SampleCost(in, materials[leaf_material[leaf]], leaf, *sample, -1, clip_level, loss);
+    cost += SampleCost(in, materials[leaf_material[leaf]], leaf, *sample, except, clip_level, loss);
   return cost;
 }
 
@@ -63,14 +63,11 @@ LightWorth MeasureLightWorth(const LightField& lf, const MaterialFitInput& in, s
                              std::span<const uint16_t> leaf_material, double clip_level,
                              size_t max_samples) {
   const auto picks = HeldOutSamples(lf, in, light, materials, leaf_material, max_samples);
-  const ceres::HuberLoss loss(kSpecularHuberScale);
   LightWorth w;
-  for (const auto& [leaf, sample] : picks) {
-    const SceneMaterial& mat = materials[leaf_material[leaf]];
-    w.cost_with += SampleCost(in, mat, leaf, *sample, -1, clip_level, loss);
-    w.cost_without += SampleCost(in, mat, leaf, *sample, static_cast<int>(light), clip_level, loss);
-    ++w.samples;
-  }
+  w.samples = picks.size();
+  w.cost_with = HeldOutCost(in, picks, materials, leaf_material, clip_level);
+  w.cost_without =
+      HeldOutCost(in, picks, materials, leaf_material, clip_level, static_cast<int>(light));
   return w;
 }
 

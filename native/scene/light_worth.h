@@ -34,10 +34,11 @@ std::vector<HeldOutSample> HeldOutSamples(const LightField& light_field, const M
                                           std::span<const uint16_t> leaf_material,
                                           size_t max_samples = 20000);
 
-// The Huber cost of `samples` under the scene as `in` (its lights) and `materials` have it.
+// The Huber cost of `samples` under the scene as `in` (its lights) and `materials` have it;
+// `except` (an index into in.lights) left out.
 double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> samples,
                    std::span<const SceneMaterial> materials,
-                   std::span<const uint16_t> leaf_material, double clip_level);
+                   std::span<const uint16_t> leaf_material, double clip_level, int except = -1);
 
 // `materials` and `leaf_material` as the scene fit has them; at most `max_samples` samples, in an
 // even stride.
