@@ -112,6 +112,20 @@ void PrintLightRefinements(const GlobalFitReport& global) {
   }
 }
 
+// auto: how many materials keep each kind of lobe, as their held-out views chose.
+void PrintLobeChoices(const GlobalFitReport& global) {
+  if (global.lobe_choices.empty()) return;
+  size_t count[3] = {0, 0, 0};
+  for (const LobeChoice& c : global.lobe_choices)
+    count[static_cast<size_t>(c.chosen)] += c.leaves > 0;
+  std::fprintf(stderr,
+               "reconstruct: by their held-out views, %zu material(s) keep the scene's lobes, %zu "
+               "their per-point lobes and %zu none (the leaves in no material count as one; "
+               "%.2f s)\n",
+               count[size_t(LobeSource::kScene)], count[size_t(LobeSource::kPerPoint)],
+               count[size_t(LobeSource::kNone)], global.lobe_choice_s);
+}
+
 // The buckets of a bounded run, and a warning where the leaves' own state, which is never
 // bucketed, took most of the budget.
 void PrintBuckets(const ReconstructRun& r) {
@@ -154,6 +168,7 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
                  g.leaves_with_global_lobes, g.normals_s, g.lights_s, g.materials_s, g.visibility_s,
                  g.material_fit_s);
     PrintLightRefinements(g);
+    PrintLobeChoices(g);
   }
   PrintBuckets(r);
   for (const std::string& note : r.terms.notes)

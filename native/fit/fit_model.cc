@@ -2,6 +2,7 @@
 
 #include "appearance/raw_appearance.h"
 #include "fit/leaf_fitter.h"
+#include "lightfield/held_out_views.h"
 #include "lightfield/leaf_normals.h"
 #include "util/check.h"
 #include "util/parallel.h"
@@ -58,15 +59,29 @@ Model ModelSkeleton(const LightField& lf, const FitOptions& options) {
   return model;
 }
 
+// The leaf's samples, or, with leave_out_held_out_views, those of the other views (in `kept`).
+std::span<const LightFieldSample> SamplesToFit(const LightField& lf, const FitOptions& options,
+                                               size_t leaf, std::vector<LightFieldSample>* kept) {
+  const std::span<const LightFieldSample> samples = lf.SamplesOf(leaf);
+  if (!options.leave_out_held_out_views) return samples;
+  kept->clear();
+  for (const LightFieldSample& s : samples) {
+    if (!IsHeldOutView(s.view())) kept->push_back(s);
+  }
+  return *kept;
+}
+
 // Leaves [begin, end) of one worker.
 void FitLeafRange(const LightField& lf, const FitOptions& options,
                   std::span<const Eigen::Vector3f> axis, size_t begin, size_t end,
                   LeafFitter& fitter, Progress* progress, std::vector<uint32_t>* element_count,
                   Model* model) {
+  std::vector<LightFieldSample> kept;
   for (size_t i = begin; i < end; ++i) {
     const DirectionFrame frame =
         axis.empty() ? DirectionFrame() : DirectionFrame::AboutAxis(axis[i].cast<double>());
-    DirectionQuadtree q = DirectionQuadtree::Build(lf.SamplesOf(i), frame, options.quadtree_edge);
+    DirectionQuadtree q =
+        DirectionQuadtree::Build(SamplesToFit(lf, options, i, &kept), frame, options.quadtree_edge);
     (*element_count)[i] = static_cast<uint32_t>(q.elements().size());
     const LeafObservations obs = MakeObservations(q, frame, options.background, options.clip_level);
     model->background_rgb[i] = fitter.FitLeaf(i, std::move(q), obs).cast<float>();

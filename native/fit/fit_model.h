@@ -33,6 +33,9 @@ struct FitOptions {
   // The sensor's clip level when the dataset declares one (fit/terms.h); unset: recognised from
   // plateaus.
   std::optional<double> clip_level;
+  // Leaves the held-out views' samples (lightfield/held_out_views.h) out of every leaf's fit, so
+  // that those views can judge it (scene/lobe_choice.h).
+  bool leave_out_held_out_views = false;
 
   Status Check() const;
 };

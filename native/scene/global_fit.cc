@@ -16,6 +16,38 @@ nlohmann::json HeldOutJson(const std::vector<GlobalFitReport::HeldOut>& held_out
   return j;
 }
 
+nlohmann::json LobeChoicesJson(const std::vector<LobeChoice>& choices) {
+  nlohmann::json j = nlohmann::json::array();
+  for (size_t m = 0; m < choices.size(); ++m) {
+    const LobeChoice& c = choices[m];
+    j.push_back({{"material", m + 1 == choices.size() ? nlohmann::json() : nlohmann::json(m)},
+                 {"leaves", c.leaves},
+                 {"samples", c.samples},
+                 {"cost_none", c.cost_none},
+                 {"cost_per_point", c.cost_per_point},
+                 {"cost_scene", c.scene_specular ? nlohmann::json(c.cost_scene) : nlohmann::json()},
+                 {"chosen", LobeSourceName(c.chosen)}});
+  }
+  return j;
+}
+
+// For auto, each material keeps the lobes its held-out samples call for (with no light, the
+// materials are grouped for that alone); then the model, with the scene's lobes or without.
+Result<Model> Finish(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                     GlobalFitState* s, GlobalFitReport* gr) {
+  if (s->method == Method::kAuto) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (s->clusters.leaf_material.empty()) {
+      GroupMaterials(lf, g, s);
+      s->materials.assign(s->members.size(), SceneMaterial{});
+    }
+    if (Status st = ChooseLobeSources(lf, options, g, s, gr); !st.ok()) return st;
+    DropUnseenLights(s, gr);
+    gr->lobe_choice_s = SecondsSince(t0);
+  }
+  return s->lights.empty() ? PerPointOnly(s) : AssembleGlobalModel(s, gr);
+}
+
 }  // namespace
 
 nlohmann::json GlobalFitReport::ToJson() const {
@@ -57,7 +89,8 @@ nlohmann::json GlobalFitReport::ToJson() const {
             {"materials", materials_s},
             {"visibility", visibility_s},
             {"material_fit", material_fit_s},
-            {"light_refine", light_refine_s}}},
+            {"light_refine", light_refine_s},
+            {"lobe_choice", lobe_choice_s}}},
           {"rays", rays},
           {"normal_fallbacks", normal_fallbacks},
           {"lights", lj},
@@ -67,7 +100,8 @@ nlohmann::json GlobalFitReport::ToJson() const {
           {"refinements", rj},
           {"lights_dropped", lights_dropped},
           {"lights_unearned", lights_unearned},
-          {"held_out", HeldOutJson(held_out)}};
+          {"held_out", HeldOutJson(held_out)},
+          {"lobe_choices", LobeChoicesJson(lobe_choices)}};
 }
 
 Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
@@ -91,7 +125,7 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   t0 = Clock::now();
   FindLights(g, &s, gr);
   gr->lights_s = SecondsSince(t0);
-  if (s.lights.empty()) return PerPointOnly(&s);
+  if (s.lights.empty()) return Finish(lf, options, g, &s, gr);
   t0 = Clock::now();
   GroupMaterials(lf, g, &s);
   // From here on the stages read only the samples of the candidate materials' leaves.
@@ -110,7 +144,7 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   DropUnearnedLights(lf, options, g, &s, gr);
   gr->light_refine_s = SecondsSince(t0);
   DropUnseenLights(&s, gr);
-  return s.lights.empty() ? PerPointOnly(&s) : AssembleGlobalModel(&s, gr);
+  return Finish(lf, options, g, &s, gr);
 }
 
 }  // namespace lumitree

@@ -6,7 +6,9 @@
 //   position and size refined on its highlights (scene/light_refine.h), kept where the held-out
 //   views say it predicts better, and then the shadows and the other materials again -> lights
 //   that do not earn their place on the held-out views, and lights no specular material sees,
-//   are dropped (with none left, the per-point model stands).
+//   are dropped (with none left, the per-point model stands) -> for auto, each material keeps
+//   the lobes that predict its held-out samples best: the scene's, its per-point ones, or none
+//   (scene/lobe_choice.h).
 // Without a light, the per-point model stands: global keeps the phong lobes, auto its own.
 #pragma once
 
@@ -16,6 +18,7 @@
 #include "lightfield/leaf_normals.h"
 #include "scene/light_estimate.h"
 #include "scene/light_refine.h"
+#include "scene/lobe_choice.h"
 #include "scene/material_fit.h"
 #include "scene/materials.h"
 #include "scene/visibility.h"
@@ -36,7 +39,7 @@ struct GlobalFitOptions {
 
 struct GlobalFitReport {
   double per_point_s = 0, normals_s = 0, lights_s = 0, materials_s = 0, visibility_s = 0,
-         material_fit_s = 0, light_refine_s = 0;
+         material_fit_s = 0, light_refine_s = 0, lobe_choice_s = 0;
   size_t rays = 0, normal_fallbacks = 0, materials = 0, specular_materials = 0,
          leaves_with_global_lobes = 0;
   size_t lights_dropped = 0;   // estimated, but seen by no specular material
@@ -59,6 +62,8 @@ struct GlobalFitReport {
     SceneLight result;
   };
   std::vector<Refinement> refinements;  // every refinement that converged, kept or not
+  // auto: per material, then the leaves in no material (scene/lobe_choice.h).
+  std::vector<LobeChoice> lobe_choices;
   nlohmann::json ToJson() const;
 };
 

@@ -174,6 +174,34 @@ void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr) {
   s->lights = std::move(kept);
 }
 
+Status ChooseLobeSources(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                         GlobalFitState* s, GlobalFitReport* gr) {
+  FitOptions without_held_out = options;
+  without_held_out.leave_out_held_out_views = true;
+  without_held_out.progress = false;
+  auto judge = FitModel(lf, without_held_out, MakeAutoFitter, nullptr, s->normals.normal);
+  if (!judge.ok()) return judge.status();
+  const MaterialFitInput scene = s->MaterialInput();
+  const LobeChoiceInput in{scene,
+                           s->materials,
+                           s->clusters.leaf_material,
+                           judge.value(),
+                           g.material_fit.clip_level,
+                           options.threads};
+  auto choices = ChooseLobes(lf, in);
+  if (!choices.ok()) return choices.status();
+  gr->lobe_choices = std::move(choices.value());
+  for (size_t m = 0; m < s->materials.size(); ++m) {
+    if (gr->lobe_choices[m].chosen != LobeSource::kScene) s->materials[m].specular_rgb.setZero();
+  }
+  for (size_t i = 0; i < s->leaves(); ++i) {
+    const uint16_t m = s->clusters.leaf_material[i];
+    const LobeChoice& c = gr->lobe_choices[m == kNoMaterialIndex ? s->materials.size() : m];
+    if (c.chosen != LobeSource::kPerPoint) s->lobes[i].clear();
+  }
+  return Status::Ok();
+}
+
 Model PerPointOnly(GlobalFitState* s) {
   auto a = std::make_unique<GlobalAppearance>(s->method, std::vector<SceneLight>{},
                                               std::vector<SceneMaterial>{}, true);

@@ -63,6 +63,11 @@ void DropUnearnedLights(const LightField& lf, const FitOptions& options, const G
 // A light that no specular material sees explains no highlight: its rays were a chance
 // alignment of stray peaks (Cycles noise). Drops it, and its bit from every leaf.
 void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr);
+// auto: each material's leaves keep the lobes that predict their held-out samples best
+// (scene/lobe_choice.h). A specular material that loses to its per-point lobes or to none stops
+// being specular; a leaf that keeps no per-point lobes loses them.
+Status ChooseLobeSources(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                         GlobalFitState* s, GlobalFitReport* gr);
 // No light: the per-point model stands (global keeps phong's lobes, in a global container).
 Model PerPointOnly(GlobalFitState* s);
 Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr);

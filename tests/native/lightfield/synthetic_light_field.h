@@ -8,6 +8,7 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <random>
 #include <utility>
 #include <vector>
 
@@ -30,6 +31,9 @@ struct GlossyFloor {
   // views disagree, to test what is decided on held-out views.
   std::function<bool(uint32_t view)> other_light_in_view;
   Eigen::Vector3d other_light_m{0.5, -0.2, 1.25};
+  // Gaussian noise of this standard deviation on every channel of every sample, as a renderer's
+  // few samples per pixel leave it; a fixed seed, so every run sees the same samples.
+  double noise_sd = 0.0;
 
   std::vector<Eigen::Vector3d> CameraCentres() const {
     std::vector<Eigen::Vector3d> c;
@@ -78,13 +82,20 @@ struct GlossyFloor {
     const std::vector<Eigen::Vector3d> cameras = CameraCentres();
     lf.views = cameras.size();
     lf.leaf_offset.push_back(0);
+    std::mt19937 rng(1);
+    std::normal_distribution<double> noise(0.0, noise_sd > 0.0 ? noise_sd : 1.0);
+    const auto noisy = [&](Eigen::Vector3d c) {
+      if (noise_sd > 0.0) c += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      return c.cwiseMax(0.0);
+    };
     for (const auto& [key, ij] : cells) {
       const Eigen::Vector3d p = lf.octree.grid().CellCentre(key);
       for (size_t v = 0; v < cameras.size(); ++v) {
         const Eigen::Vector3d d = (cameras[v] - p).normalized();
         const bool other = other_light_in_view && other_light_in_view(static_cast<uint32_t>(v));
-        lf.samples.emplace_back(Radiance(p, d, other ? other_light_m : light_m).cast<float>(),
-                                d.cast<float>(), static_cast<uint32_t>(v));
+        lf.samples.emplace_back(
+            noisy(Radiance(p, d, other ? other_light_m : light_m)).cast<float>(), d.cast<float>(),
+            static_cast<uint32_t>(v));
       }
       lf.leaf_offset.push_back(lf.samples.size());
       lf.leaf_position_m.push_back(p.cast<float>());

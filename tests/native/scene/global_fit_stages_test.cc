@@ -201,5 +201,106 @@ TEST_F(GlobalFitStages, TheAssembledModelReproducesTheSamples) {
   EXPECT_LT(rms, 0.01);  // measured 0.0028, the registry test's global figure
 }
 
+// auto, on a floor whose samples carry noise (0.05 a channel): each leaf's own lobes follow
+// its samples' noise, and the scene's one lobe, fitted to every leaf at once, predicts the
+// held-out views better (Huber cost 1.56 against 1.58, measured; no lobe 3.80); the material
+// keeps it, and its leaves' own lobes go.
+TEST_F(GlobalFitStages, AutoKeepsTheSceneLobesWhereTheyPredictTheHeldOutViewsBest) {
+  floor_.noise_sd = 0.05;
+  lf_ = floor_.Build();
+  options_.method = Method::kAuto;
+  s_.method = Method::kAuto;
+  ThroughMaterialFit();
+  ASSERT_TRUE(ChooseLobeSources(lf_, options_, g_, &s_, &report_).ok());
+  ASSERT_EQ(report_.lobe_choices.size(), 2u);  // the floor, then the leaves in no material
+  const LobeChoice& c = report_.lobe_choices[0];
+  std::printf("noisy floor: %zu held-out samples, cost none %.4f, per-point %.4f, scene %.4f\n",
+              c.samples, c.cost_none, c.cost_per_point, c.cost_scene);
+  EXPECT_EQ(c.leaves, lf_.leaf_count());
+  EXPECT_EQ(c.samples, lf_.leaf_count() * lf_.views / kHeldOutEvery);
+  EXPECT_EQ(c.chosen, LobeSource::kScene);
+  EXPECT_TRUE(s_.materials[0].specular());
+  for (const auto& lobes : s_.lobes) EXPECT_TRUE(lobes.empty());
+  EXPECT_EQ(report_.lobe_choices[1].leaves, 0u);
+}
+
+// On exact samples each leaf's own Phong lobe is the truth, while the scene's light, from the
+// rays alone, sits 3.9 cm off: the per-point lobes predict the held-out views better, so the
+// material falls back to them, and then no specular material sees the light.
+TEST_F(GlobalFitStages, AutoFallsBackToPerPointLobesThatPredictBetter) {
+  options_.method = Method::kAuto;
+  s_.method = Method::kAuto;
+  ThroughMaterialFit();
+  ASSERT_TRUE(ChooseLobeSources(lf_, options_, g_, &s_, &report_).ok());
+  const LobeChoice& c = report_.lobe_choices[0];
+  std::printf("exact floor: cost none %.4f, per-point %.6f, scene %.4f\n", c.cost_none,
+              c.cost_per_point, c.cost_scene);
+  EXPECT_EQ(c.chosen, LobeSource::kPerPoint);
+  EXPECT_FALSE(s_.materials[0].specular());
+  size_t with_lobes = 0;
+  for (const auto& lobes : s_.lobes) with_lobes += !lobes.empty();
+  EXPECT_EQ(with_lobes, lf_.leaf_count());
+  DropUnseenLights(&s_, &report_);
+  EXPECT_TRUE(s_.lights.empty());
+}
+
+// With no light, auto judges the leaves' own lobes alone: on the floor they predict the
+// held-out views' highlight and stay; where the held-out views see the light on the other side
+// of the floor, the lobes predict highlights those views do not show, and the leaves lose them.
+TEST_F(GlobalFitStages, AutoDropsPerPointLobesTheHeldOutViewsContradict) {
+  options_.method = Method::kAuto;
+  s_.method = Method::kAuto;
+  for (const bool contradicted : {false, true}) {
+    if (contradicted) {
+      floor_.other_light_in_view = [](uint32_t view) { return IsHeldOutView(view); };
+      floor_.other_light_m = Eigen::Vector3d(-0.6, 0.5, 1.2);
+    }
+    lf_ = floor_.Build();
+    GlobalFitState s;
+    s.method = Method::kAuto;
+    s.normals = EstimateNormals(lf_, options_, g_);
+    ASSERT_TRUE(FitPerPoint(lf_, options_, nullptr, &s).ok());
+    GroupMaterials(lf_, g_, &s);
+    s.materials.assign(s.members.size(), SceneMaterial{});
+    GlobalFitReport report;
+    ASSERT_TRUE(ChooseLobeSources(lf_, options_, g_, &s, &report).ok());
+    const LobeChoice& c = report.lobe_choices[0];
+    std::printf("%s: cost none %.4f, per-point %.4f -> %s\n",
+                contradicted ? "contradicted" : "agreeing", c.cost_none, c.cost_per_point,
+                LobeSourceName(c.chosen));
+    size_t with_lobes = 0;
+    for (const auto& lobes : s.lobes) with_lobes += !lobes.empty();
+    if (contradicted) {
+      EXPECT_EQ(c.chosen, LobeSource::kNone);
+      EXPECT_EQ(with_lobes, 0u);
+    } else {
+      EXPECT_EQ(c.chosen, LobeSource::kPerPoint);
+      EXPECT_GT(with_lobes, lf_.leaf_count() / 2);
+    }
+  }
+}
+
+// The costs are summed in leaf order: the same for any thread count.
+TEST_F(GlobalFitStages, TheLobeChoiceIsTheSameForAnyThreadCount) {
+  options_.method = Method::kAuto;
+  std::vector<LobeChoice> by_threads[2];
+  for (int t : {1, 2}) {
+    s_ = GlobalFitState{};
+    s_.method = Method::kAuto;
+    s_.normals = EstimateNormals(lf_, options_, g_);
+    options_.threads = t;
+    ThroughMaterialFit();
+    GlobalFitReport report;
+    ASSERT_TRUE(ChooseLobeSources(lf_, options_, g_, &s_, &report).ok());
+    by_threads[t - 1] = report.lobe_choices;
+  }
+  ASSERT_EQ(by_threads[0].size(), by_threads[1].size());
+  for (size_t m = 0; m < by_threads[0].size(); ++m) {
+    EXPECT_EQ(by_threads[0][m].cost_none, by_threads[1][m].cost_none);
+    EXPECT_EQ(by_threads[0][m].cost_per_point, by_threads[1][m].cost_per_point);
+    EXPECT_EQ(by_threads[0][m].cost_scene, by_threads[1][m].cost_scene);
+  }
+}
+
 }  // namespace
 }  // namespace lumitree
