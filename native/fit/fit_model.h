@@ -34,7 +34,8 @@ struct FitOptions {
   // plateaus.
   std::optional<double> clip_level;
   // Leaves the held-out views' samples (lightfield/held_out_views.h) out of every leaf's fit, so
-  // that those views can judge it (scene/lobe_choice.h).
+  // that those views can judge it (scene/lobe_choice.h). Such a model is judged, not rendered:
+  // it carries no surfels, which would weigh more than its lobes.
   bool leave_out_held_out_views = false;
 
   Status Check() const;

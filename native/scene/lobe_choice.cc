@@ -10,10 +10,11 @@
 namespace lumitree {
 namespace {
 
-// A leaf's held-out samples and their costs under each source.
+// A leaf's held-out samples and their costs under each source, in single precision: a leaf's
+// few held-out samples need no more, and a table of them is kept for every leaf.
 struct LeafCost {
-  size_t samples = 0;
-  std::array<double, 3> cost{};  // indexed by LobeSource
+  uint32_t samples = 0;
+  std::array<float, 3> cost{};  // indexed by LobeSource
 };
 
 double Huber(const Eigen::Vector3d& r, const ceres::LossFunction& loss) {
@@ -33,7 +34,8 @@ Eigen::Vector3d Residual(const Eigen::Vector3d& observed, const Eigen::Vector3d&
 
 LeafCost CostOfLeaf(const LightField& lf, const LobeChoiceInput& in, size_t leaf,
                     const ceres::LossFunction& loss) {
-  LeafCost c;
+  uint32_t samples = 0;
+  std::array<double, 3> cost{};
   const uint16_t m = in.leaf_material[leaf];
   const SceneMaterial* mat =
       m != kNoMaterialIndex && in.materials[m].specular() ? &in.materials[m] : nullptr;
@@ -44,22 +46,25 @@ LeafCost CostOfLeaf(const LightField& lf, const LobeChoiceInput& in, size_t leaf
       mat ? LitDirections(in.scene, leaf) : std::vector<LitDirection>{};
   for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
     if (!IsHeldOutView(s.view())) continue;
-    ++c.samples;
+    ++samples;
     const Eigen::Vector3d obs = s.rgb().cast<double>();
     const Eigen::Vector3d v = s.dir_to_camera().cast<double>();
-    c.cost[size_t(LobeSource::kNone)] +=
+    cost[size_t(LobeSource::kNone)] +=
         Huber(Residual(obs, bg_d, Eigen::Vector3d::Zero(), in.clip_level), loss);
     const Eigen::Vector3d per_point =
         (in.judge.appearance->Radiance(leaf, bg, v) - bg).cast<double>();
-    c.cost[size_t(LobeSource::kPerPoint)] +=
+    cost[size_t(LobeSource::kPerPoint)] +=
         Huber(Residual(obs, bg_d, per_point, in.clip_level), loss);
     if (!mat) continue;
     const double falloff =
         FixedLightsFalloff(mat->shape, n.data(), v.data(), lit, static_cast<double>(mat->exponent));
-    c.cost[size_t(LobeSource::kScene)] += Huber(
+    cost[size_t(LobeSource::kScene)] += Huber(
         Residual(obs, bg_d, (mat->specular_rgb.cast<double>() * falloff).eval(), in.clip_level),
         loss);
   }
+  LeafCost c;
+  c.samples = samples;
+  for (size_t k = 0; k < cost.size(); ++k) c.cost[k] = static_cast<float>(cost[k]);
   return c;
 }
 
