@@ -63,6 +63,34 @@ def test_auto_stores_almost_no_lobes_on_a_diffuse_scene(datasets, tmp_path):
     assert timings["fit"]["fallbacks"] == 0
 
 
+def test_auto_is_never_below_diffuse_or_phong(glossy):
+    psnr = {m: glossy[m][0]["psnr"] for m in ("diffuse", "phong", "auto")}
+    print(f"glossy_spheres test views: {psnr}")
+    # Measured at 64 px, 8 spp: diffuse 28.63, phong 28.23, auto 28.96 dB. Before auto chose each
+    # material's lobes on the held-out views (scene/lobe_choice.h) it scored 28.41, below diffuse.
+    assert psnr["auto"] >= psnr["diffuse"] and psnr["auto"] >= psnr["phong"], psnr
+
+
+def test_auto_keeps_only_the_lobes_the_held_out_views_prefer(datasets, tmp_path):
+    ds = datasets["diffuse_only"]
+    psnr = {m: run(tmp_path, ds, m)[0]["psnr"] for m in ("diffuse", "auto")}
+    choices = json.loads((tmp_path / "auto.timings.json").read_text())["global"]["lobe_choices"]
+    # One choice per material, and one for the leaves in no material (material null); each
+    # judged one takes its cheapest source.
+    assert choices and choices[-1]["material"] is None
+    for c in choices:
+        costs = {"none": c["cost_none"], "per_point": c["cost_per_point"]}
+        if c["cost_scene"] is not None:
+            costs["scene"] = c["cost_scene"]
+        if c["samples"] > 0:
+            assert costs[c["chosen"]] == min(costs.values()), c
+    assert any(c["chosen"] == "none" and c["cost_per_point"] > c["cost_none"] for c in choices)
+    print(f"diffuse_only test views: {psnr}")
+    # Measured at 64 px, 8 spp: diffuse 30.50, auto 30.56 dB (29.92 when auto kept every leaf's
+    # per-point lobes: lobes on shadow edges lit stray specks in the test views).
+    assert psnr["auto"] >= psnr["diffuse"], psnr
+
+
 def test_lobe_export_carries_every_parameter(datasets, tmp_path):
     model = tmp_path / "auto.lumitree"
     lumitree("reconstruct", datasets["glossy_spheres"], "-o", model, "--method", "auto")
