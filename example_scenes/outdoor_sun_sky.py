@@ -8,7 +8,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _scene_kit as kit  # noqa: E402
 
-EFFECTS = ["direct_highlights", "shadows"]
+EFFECTS = ["direct_highlights", "shadows", "environment_light"]
 
 kit.sky_world((0.30, 0.42, 0.65), strength=0.6)
 ground = kit.floor()

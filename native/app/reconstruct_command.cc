@@ -112,6 +112,20 @@ void PrintLightRefinements(const GlobalFitReport& global) {
   }
 }
 
+// How many specular materials keep a reflected environment, as their held-out views chose.
+void PrintEnvironments(const GlobalFitReport& global) {
+  size_t fitted = 0, kept = 0;
+  for (const MaterialEnvironment& e : global.environments) {
+    fitted += e.term.present || e.held_out_samples > 0;
+    kept += e.kept;
+  }
+  if (fitted == 0) return;
+  std::fprintf(stderr,
+               "reconstruct: reflected environment kept by %zu of %zu specular material(s) "
+               "(held-out views; %.2f s)\n",
+               kept, fitted, global.environment_s);
+}
+
 // auto: how many materials keep each kind of lobe, as their held-out views chose.
 void PrintLobeChoices(const GlobalFitReport& global) {
   if (global.lobe_choices.empty()) return;
@@ -169,6 +183,7 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
                  g.material_fit_s);
     PrintLightRefinements(g);
     PrintLobeChoices(g);
+    PrintEnvironments(g);
   }
   PrintBuckets(r);
   for (const std::string& note : r.terms.notes)
@@ -207,6 +222,7 @@ nlohmann::json TimingsJson(const ReconstructOptions& o, const ReconstructRun& r)
 ReconstructOptions WithTerms(ReconstructOptions o, const ReconstructionTerms& terms) {
   o.fit.clip_level = terms.clip_level;
   o.global.visibility.trace_shadows = terms.shadow_rays;
+  o.global.fit_environment = terms.environment;
   const double clip = terms.clip_level.value_or(kNoClip);
   o.global.material_fit.clip_level = o.global.light_refine.clip_level = clip;
   return o;

@@ -28,6 +28,13 @@ void GlobalAppearance::AddLeaf(const Eigen::Vector3f& normal, uint16_t material,
     fallback_->AddLeaf(UsesGlobalLobesFor(material) ? std::vector<PhongLobe>{} : lobes);
 }
 
+void GlobalAppearance::SetEnvironment(std::vector<EnvironmentTerm> environment) {
+  LUMITREE_CHECK(environment.empty() || environment.size() == materials_.size());
+  const bool any = std::any_of(environment.begin(), environment.end(),
+                               [](const EnvironmentTerm& e) { return e.present; });
+  environment_ = any ? std::move(environment) : std::vector<EnvironmentTerm>{};
+}
+
 bool GlobalAppearance::UsesGlobalLobes(size_t leaf) const {
   return has_leaf_data() && UsesGlobalLobesFor(material_[leaf]);
 }
@@ -99,6 +106,8 @@ Eigen::Vector3f GlobalAppearance::Radiance(size_t leaf, const Eigen::Vector3f& b
                         static_cast<double>(lights_[k].AngularRadiusFrom(p)));
     out += m.specular_rgb * static_cast<float>(f);
   }
+  if (const EnvironmentTerm* env = environment(material_[leaf]))
+    out += ReflectedEnvironment(*env, n, dir);
   return out;
 }
 
@@ -106,12 +115,15 @@ size_t GlobalAppearance::PayloadBytes() const {
   size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * kBytesPerLight +
              materials_.size() * kBytesPerMaterial;
   b += normal_.size() * kBytesPerLeaf;
+  for (const EnvironmentTerm& e : environment_)
+    b += sizeof(uint8_t) + (e.present ? kEnvironmentCoefficients * 3 * sizeof(float) : 0);
   if (fallback_) b += fallback_->PayloadBytes();
   return b;
 }
 
 void GlobalAppearance::Serialize(ByteWriter& out) const {
-  out.Put<uint8_t>(static_cast<uint8_t>((fallback_ ? 1 : 0) | (has_leaf_data() ? 2 : 0)));
+  out.Put<uint8_t>(static_cast<uint8_t>((fallback_ ? 1 : 0) | (has_leaf_data() ? 2 : 0) |
+                                        (environment_.empty() ? 0 : 4)));
   out.Put<uint8_t>(static_cast<uint8_t>(lights_.size()));
   out.Put<uint16_t>(static_cast<uint16_t>(materials_.size()));
   for (const SceneLight& l : lights_) {
@@ -126,6 +138,11 @@ void GlobalAppearance::Serialize(ByteWriter& out) const {
     out.Put<float>(m.exponent);
     out.Put<uint8_t>(static_cast<uint8_t>(m.shape));
     out.PutBytes(m.diffuse_rgb.data(), 3 * sizeof(float));
+  }
+  for (const EnvironmentTerm& e : environment_) {
+    out.Put<uint8_t>(e.present ? 1 : 0);
+    if (!e.present) continue;
+    for (const Eigen::Vector3f& c : e.sh_rgb) out.PutBytes(c.data(), 3 * sizeof(float));
   }
   for (size_t i = 0; i < normal_.size(); ++i) {
     out.Put<int16_t>(normal_[i].x());
@@ -168,6 +185,21 @@ Status ReadMaterial(ByteReader& in, SceneMaterial* m) {
   return Status::Ok();
 }
 
+Status ReadEnvironment(ByteReader& in, EnvironmentTerm* env) {
+  uint8_t present = 0;
+  if (!in.Get(&present) || present > 1)
+    return Status::Error("global payload: truncated or invalid environment");
+  if (!present) return Status::Ok();
+  for (Eigen::Vector3f& c : env->sh_rgb) {
+    if (!in.GetBytes(c.data(), 3 * sizeof(float)))
+      return Status::Error("global payload: truncated environment");
+    if (!c.allFinite() || c.cwiseAbs().maxCoeff() > 1e6f)
+      return Status::Error("global payload: invalid environment");
+  }
+  env->present = true;
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status GlobalAppearance::ReadLeafData(ByteReader& in, size_t leaves) {
@@ -196,7 +228,7 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   uint16_t nm = 0;
   if (!in.Get(&flags) || !in.Get(&nl) || !in.Get(&nm))
     return Status::Error("global payload: truncated header");
-  if (flags > 3 || nl > kMaxLights)
+  if (flags > 7 || nl > kMaxLights)
     return Status::Error("global payload: bad flags or light count");
   if (((flags & 2) != 0) != (nl > 0))
     return Status::Error("global payload: leaf data without lights");
@@ -210,6 +242,12 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   }
   auto a = std::make_unique<GlobalAppearance>(method, std::move(lights), std::move(materials),
                                               (flags & 1) != 0);
+  if (flags & 4) {
+    a->environment_.resize(nm);
+    for (EnvironmentTerm& e : a->environment_) {
+      if (Status s = ReadEnvironment(in, &e); !s.ok()) return s;
+    }
+  }
   if (flags & 2) {
     if (Status s = a->ReadLeafData(in, leaves); !s.ok()) return s;
   }
@@ -277,7 +315,8 @@ void GlobalAppearance::DescribeInto(nlohmann::json* info) const {
          {"specular", mat.specular()},
          {"specular_rgb", {mat.specular_rgb.x(), mat.specular_rgb.y(), mat.specular_rgb.z()}},
          {"exponent", mat.exponent},
-         {"shape", LobeShapeName(mat.shape)}});
+         {"shape", LobeShapeName(mat.shape)},
+         {"environment", environment(k) != nullptr}});
   }
   (*info)["lights"] = light_list;
   (*info)["materials"] = material_list;

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "appearance/appearance.h"
+#include "appearance/environment_term.h"
 #include "appearance/lobe_appearance.h"
 #include "appearance/specular_lobe.h"
 #include "geometry/octahedral.h"
@@ -77,6 +78,15 @@ class GlobalAppearance final : public Appearance {
   void AddLeaf(const Eigen::Vector3f& normal, uint16_t material, uint8_t visible_lights,
                const std::vector<PhongLobe>& fallback_lobes);
 
+  // Per material, the reflected environment it adds (appearance/environment_term.h): empty, or
+  // one (maybe absent) term per material.
+  void SetEnvironment(std::vector<EnvironmentTerm> environment);
+  const EnvironmentTerm* environment(size_t material) const {
+    return material < environment_.size() && environment_[material].present
+               ? &environment_[material]
+               : nullptr;
+  }
+
   Method method() const override { return method_; }
   // Also sizes the PLY's lobe slots, which depend on the lights each leaf faces.
   void AttachPositions(std::span<const Eigen::Vector3f> position_m) override;
@@ -128,6 +138,7 @@ class GlobalAppearance final : public Appearance {
   std::vector<uint16_t> material_;
   std::vector<uint8_t> visible_;
   std::optional<LobeAppearance> fallback_;
+  std::vector<EnvironmentTerm> environment_;
   std::span<const Eigen::Vector3f> position_m_;
   size_t ply_slots_ = LobeAppearance::kMinPlyLobes;  // the most display lobes of any leaf
 };

@@ -8,8 +8,9 @@
 namespace lumitree {
 namespace {
 
-constexpr uint32_t kDeclared = 1u << 0, kShadowRays = 1u << 1, kClipLevel = 1u << 2;
-constexpr uint32_t kKnownFlags = kDeclared | kShadowRays | kClipLevel;
+constexpr uint32_t kDeclared = 1u << 0, kShadowRays = 1u << 1, kClipLevel = 1u << 2,
+                   kEnvironment = 1u << 3;
+constexpr uint32_t kKnownFlags = kDeclared | kShadowRays | kClipLevel | kEnvironment;
 
 }  // namespace
 
@@ -27,14 +28,15 @@ bool ReconstructionTerms::IsPrintableNote(const std::string& note) {
 nlohmann::json ReconstructionTerms::ToJson() const {
   return {{"declared", declared},
           {"shadow_rays", shadow_rays},
+          {"environment", environment},
           {"clip_level", clip_level ? nlohmann::json(*clip_level) : nlohmann::json(nullptr)},
           {"notes", notes}};
 }
 
 void ReconstructionTerms::Serialize(ByteWriter& out) const {
   LUMITREE_CHECK(notes.size() <= kMaxNotes);
-  const uint32_t flags =
-      (declared ? kDeclared : 0) | (shadow_rays ? kShadowRays : 0) | (clip_level ? kClipLevel : 0);
+  const uint32_t flags = (declared ? kDeclared : 0) | (shadow_rays ? kShadowRays : 0) |
+                         (clip_level ? kClipLevel : 0) | (environment ? kEnvironment : 0);
   out.Put<uint32_t>(flags);
   out.Put<double>(clip_level.value_or(0.0));
   out.Put<uint32_t>(static_cast<uint32_t>(notes.size()));
@@ -60,6 +62,7 @@ Result<ReconstructionTerms> ReconstructionTerms::Deserialize(ByteReader& in) {
   if (flags & ~kKnownFlags) return Status::Error("terms: unknown flags " + std::to_string(flags));
   t.declared = flags & kDeclared;
   t.shadow_rays = flags & kShadowRays;
+  t.environment = flags & kEnvironment;
   if (flags & kClipLevel) {
     if (!(std::isfinite(clip) && clip > 0.0)) {
       return Status::Error("terms: clip_level: expected a positive finite level");

@@ -26,6 +26,9 @@ struct ReconstructionTerms {
   // below (the thesis's virtual colours). Unset: clipping is recognised from plateaus instead
   // (fit/observations.h).
   std::optional<double> clip_level;
+  // A reflected-environment term for each glossy material (scene/environment_fit.h): on when
+  // environment_light or glossy_interreflection is declared, or nothing is.
+  bool environment = true;
   // One line each, in UTF-8 without control characters: what was decided and why.
   std::vector<std::string> notes;
 

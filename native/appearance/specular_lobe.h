@@ -21,6 +21,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -34,6 +35,10 @@ enum class LobeShape : uint8_t { kPhong = 0, kBlinnPhong = 1 };
 
 inline std::string_view LobeShapeName(LobeShape s) {
   return s == LobeShape::kBlinnPhong ? "blinn-phong" : "phong";
+}
+// Blinn-Phong's exponent is about four times the Phong one of the same half-width; at least 1.
+inline double PhongEquivalentExponent(LobeShape shape, double exponent) {
+  return shape == LobeShape::kBlinnPhong ? std::max(1.0, 0.25 * exponent) : exponent;
 }
 inline std::optional<LobeShape> ParseLobeShape(std::string_view s) {
   if (s == "phong") return LobeShape::kPhong;

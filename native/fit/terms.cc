@@ -14,7 +14,8 @@ constexpr std::string_view kKnownEffects[] = {"direct_highlights",
                                               "glossy_interreflection",
                                               "transmission",
                                               "caustics",
-                                              "sensor_8bit"};
+                                              "sensor_8bit",
+                                              "environment_light"};
 
 // Samples above the clip level (by more than float rounding) that a clipping sensor could not
 // have recorded.
@@ -73,16 +74,19 @@ Result<ReconstructionTerms> ChooseTerms(const DatasetEffects& effects, const Lig
   ReconstructionTerms t;
   t.declared = effects.declared;
   if (!effects.declared) {
-    t.notes.push_back("no effects declared: shadow rays traced, clipping recognised from plateaus");
+    t.notes.push_back(
+        "no effects declared: shadow rays traced, clipping recognised from plateaus, reflected "
+        "environment fitted where the held-out views call for it");
     return t;
   }
   t.shadow_rays = effects.Has("shadows");
   if (!t.shadow_rays) t.notes.push_back("shadows not declared: no shadow rays traced");
   if (Status s = ChooseClipLevel(effects, lf, &t); !s.ok()) return s;
-  if (effects.Has("glossy_interreflection")) {
+  t.environment = effects.Has("environment_light") || effects.Has("glossy_interreflection");
+  if (!t.environment) {
     t.notes.push_back(
-        "glossy_interreflection is declared, but this build fits no reflected-environment "
-        "term: only the lights' highlights are modelled");
+        "neither environment_light nor glossy_interreflection declared: no reflected "
+        "environment fitted");
   }
   NoteUnknownEffects(effects, &t);
   return t;

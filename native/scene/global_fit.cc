@@ -32,7 +32,8 @@ nlohmann::json LobeChoicesJson(const std::vector<LobeChoice>& choices) {
 }
 
 // For auto, each material keeps the lobes its held-out samples call for (with no light, the
-// materials are grouped for that alone); then the model, with the scene's lobes or without.
+// materials are grouped for that alone); where declared, each specular material's reflected
+// environment; then the model, with the scene's lobes or without.
 Result<Model> Finish(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                      GlobalFitState* s, GlobalFitReport* gr) {
   if (s->method == Method::kAuto) {
@@ -45,7 +46,27 @@ Result<Model> Finish(const LightField& lf, const FitOptions& options, const Glob
     DropUnseenLights(s, gr);
     gr->lobe_choice_s = SecondsSince(t0);
   }
+  if (g.fit_environment && !s->lights.empty()) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (Status st = FitEnvironmentTerms(lf, options, g, s, gr); !st.ok()) return st;
+    gr->environment_s = SecondsSince(t0);
+  }
   return s->lights.empty() ? PerPointOnly(s) : AssembleGlobalModel(s, gr);
+}
+
+nlohmann::json EnvironmentsJson(const std::vector<MaterialEnvironment>& environments) {
+  nlohmann::json j = nlohmann::json::array();
+  for (size_t m = 0; m < environments.size(); ++m) {
+    const MaterialEnvironment& e = environments[m];
+    if (e.samples == 0) continue;
+    j.push_back({{"material", m},
+                 {"samples", e.samples},
+                 {"held_out_samples", e.held_out_samples},
+                 {"held_out_before", e.held_out_before},
+                 {"held_out_after", e.held_out_after},
+                 {"kept", e.kept}});
+  }
+  return j;
 }
 
 }  // namespace
@@ -90,7 +111,8 @@ nlohmann::json GlobalFitReport::ToJson() const {
             {"visibility", visibility_s},
             {"material_fit", material_fit_s},
             {"light_refine", light_refine_s},
-            {"lobe_choice", lobe_choice_s}}},
+            {"lobe_choice", lobe_choice_s},
+            {"environment", environment_s}}},
           {"rays", rays},
           {"normal_fallbacks", normal_fallbacks},
           {"lights", lj},
@@ -101,7 +123,8 @@ nlohmann::json GlobalFitReport::ToJson() const {
           {"lights_dropped", lights_dropped},
           {"lights_unearned", lights_unearned},
           {"held_out", HeldOutJson(held_out)},
-          {"lobe_choices", LobeChoicesJson(lobe_choices)}};
+          {"lobe_choices", LobeChoicesJson(lobe_choices)},
+          {"environments", EnvironmentsJson(environments)}};
 }
 
 Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,

@@ -16,6 +16,7 @@
 
 #include "fit/fit_model.h"
 #include "lightfield/leaf_normals.h"
+#include "scene/environment_fit.h"
 #include "scene/light_estimate.h"
 #include "scene/light_refine.h"
 #include "scene/lobe_choice.h"
@@ -35,6 +36,8 @@ struct GlobalFitOptions {
   // With a light field in buckets: at most this many samples of the glossy materials' leaves
   // held in memory at once for the material fit and the lights (LightField::HoldResident).
   uint64_t max_resident_samples = UINT64_MAX;
+  // Each specular material's reflected environment (scene/environment_fit.h), where declared.
+  bool fit_environment = true;
 };
 
 struct GlobalFitReport {
@@ -64,6 +67,9 @@ struct GlobalFitReport {
   std::vector<Refinement> refinements;  // every refinement that converged, kept or not
   // auto: per material, then the leaves in no material (scene/lobe_choice.h).
   std::vector<LobeChoice> lobe_choices;
+  // Per material, its reflected environment's fit (scene/environment_fit.h); empty when not fitted.
+  std::vector<MaterialEnvironment> environments;
+  double environment_s = 0;
   nlohmann::json ToJson() const;
 };
 

@@ -202,6 +202,23 @@ Status ChooseLobeSources(const LightField& lf, const FitOptions& options, const 
   return Status::Ok();
 }
 
+Status FitEnvironmentTerms(const LightField& lf, const FitOptions& options,
+                           const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr) {
+  // The samples of the candidate materials' leaves again: the lobe choice read every bucket.
+  if (Status st = lf.HoldResident(s->wanted, g.max_resident_samples); !st.ok()) return st;
+  const MaterialFitInput scene = s->MaterialInput();
+  gr->environments = FitEnvironments(
+      lf, {scene, s->materials, s->members, g.material_fit.clip_level, options.threads});
+  s->environment.assign(s->materials.size(), EnvironmentTerm{});
+  for (size_t m = 0; m < gr->environments.size(); ++m) {
+    const MaterialEnvironment& e = gr->environments[m];
+    if (!e.kept) continue;
+    for (const auto& [leaf, shift] : e.background_shift) s->model.background_rgb[leaf] -= shift;
+    s->environment[m] = e.term;
+  }
+  return Status::Ok();
+}
+
 Model PerPointOnly(GlobalFitState* s) {
   auto a = std::make_unique<GlobalAppearance>(s->method, std::vector<SceneLight>{},
                                               std::vector<SceneMaterial>{}, true);
@@ -236,6 +253,7 @@ Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr) {
   for (const auto& m : s->materials) gr->specular_materials += m.specular();
   auto a = std::make_unique<GlobalAppearance>(s->method, s->lights, s->materials,
                                               s->method == Method::kAuto);
+  a->SetEnvironment(s->environment);
   for (size_t i = 0; i < s->leaves(); ++i) {
     a->AddLeaf(s->normals.normal[i], s->clusters.leaf_material[i], s->visible[i], s->lobes[i]);
     gr->leaves_with_global_lobes += a->UsesGlobalLobes(i);

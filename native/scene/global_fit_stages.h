@@ -6,6 +6,7 @@
 #include <functional>
 #include <vector>
 
+#include "appearance/environment_term.h"
 #include "scene/global_fit.h"
 
 namespace lumitree {
@@ -25,6 +26,7 @@ struct GlobalFitState {
   std::vector<bool> wanted;                  // per leaf: needs shadow rays
   std::vector<uint8_t> visible;              // per leaf, a bit per light
   std::vector<SceneMaterial> materials;
+  std::vector<EnvironmentTerm> environment;  // per material: its reflected environment, if kept
 
   size_t leaves() const { return model.leaf_count(); }
   MaterialFitInput MaterialInput() const {
@@ -68,6 +70,11 @@ void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr);
 // being specular; a leaf that keeps no per-point lobes loses them.
 Status ChooseLobeSources(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                          GlobalFitState* s, GlobalFitReport* gr);
+// Each specular material's reflected environment (scene/environment_fit.h), kept where its
+// held-out views predict better with it; a kept term takes its mean over each leaf's samples out
+// of the leaf's background.
+Status FitEnvironmentTerms(const LightField& lf, const FitOptions& options,
+                           const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr);
 // No light: the per-point model stands (global keeps phong's lobes, in a global container).
 Model PerPointOnly(GlobalFitState* s);
 Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr);

@@ -23,15 +23,6 @@ double Median(std::vector<double> v) {
 
 }  // namespace
 
-namespace {
-
-// Blinn-Phong's exponent is about four times the Phong one of the same half-width.
-double PhongEquivalentExponent(LobeShape shape, double exponent) {
-  return shape == LobeShape::kBlinnPhong ? 0.25 * exponent : exponent;
-}
-
-}  // namespace
-
 void BoundSpecularLobe(ceres::Problem* problem, SpecularParameters* lobe) {
   problem->SetParameterLowerBound(lobe->log_exponent, 0, std::log(kMinExponent));
   problem->SetParameterUpperBound(lobe->log_exponent, 0, std::log(kMaxMaterialExponent));

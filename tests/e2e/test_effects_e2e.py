@@ -84,3 +84,27 @@ def test_a_malformed_effect_is_one_error_naming_the_field(datasets, tmp_path):
     proc = lumitree("reconstruct", ds, "-o", tmp_path / "m.lt", check=False)
     assert proc.returncode == 1 and len(proc.stderr.strip().splitlines()) == 1
     assert "lumitree.effects.simulated[1]: expected a string" in proc.stderr
+
+
+def test_a_declared_environment_light_fits_a_reflected_environment(datasets, tmp_path):
+    """outdoor_sun_sky declares environment_light (its sky): each specular material's reflected
+    environment is fitted, and kept where the held-out views predict better with it.
+    glossy_spheres declares neither it nor glossy_interreflection: no term is fitted."""
+    timings, _ = _reconstruct(datasets["outdoor_sun_sky"], tmp_path)
+    assert timings["terms"]["environment"]
+    fits = timings["global"]["environments"]
+    assert fits
+    for f in fits:
+        assert f["held_out_samples"] > 0
+        assert f["kept"] == (f["held_out_after"] < f["held_out_before"]), f
+    kept = {f["material"] for f in fits if f["kept"]}
+    print(f"environment kept by materials {sorted(kept)} of {[f['material'] for f in fits]}")
+    # Measured at 64 px: kept by both specular materials (held-out cost 0.4% and 0.7% lower).
+    assert kept
+    info = json.loads(lumitree("info", tmp_path / "global.lt").stdout)
+    assert {m["index"] for m in info["materials"] if m["environment"]} == kept
+    other = tmp_path / "undeclared"
+    other.mkdir()
+    timings, stderr = _reconstruct(datasets["glossy_spheres"], other)
+    assert not timings["terms"]["environment"] and timings["global"]["environments"] == []
+    assert "neither environment_light nor glossy_interreflection declared" in stderr

@@ -19,6 +19,8 @@ KNOWN_EFFECTS: Dict[str, str] = {
     "glossy_interreflection": "surfaces mirrored in glossy surfaces",
     "transmission": "light refracted through transmissive materials",
     "caustics": "light focused by glossy or refractive paths onto diffuse surfaces",
+    "environment_light": "the world (a sky or an environment map) lights the scene, and glossy "
+                         "surfaces reflect it (direct light: traced whenever the world emits)",
     "sensor_8bit": "an 8-bit sensor: colour clipped to [0, 1] and quantised to 8-bit sRGB "
                    "(after rendering), which makes the thesis's saturated plateaus",
 }

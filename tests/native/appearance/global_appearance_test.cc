@@ -54,6 +54,23 @@ TEST_F(GlobalAppearanceTest, ShadowedOrBackFacingGivesTheBackground) {
   EXPECT_EQ(lit.Radiance(0, bg_, Eigen::Vector3d(0.0, 0.0, -1.0)), bg_);  // viewer below
 }
 
+// A reflected environment adds its harmonics at the view's mirror direction, for the leaves of
+// its material only; a material without one, or a model with none, adds nothing.
+TEST_F(GlobalAppearanceTest, AReflectedEnvironmentAddsItsHarmonicsAtTheMirrorDirection) {
+  GlobalAppearance a = Make(LobeShape::kPhong, 0);  // shadowed: the light adds nothing
+  std::vector<EnvironmentTerm> env(1);
+  env[0].present = true;
+  env[0].sh_rgb[2] = Eigen::Vector3f(0.2f, 0.1f, 0.0f);  // Y_1,0 = 0.4886 z
+  a.SetEnvironment(env);
+  ASSERT_NE(a.environment(0), nullptr);
+  const Eigen::Vector3d v = Eigen::Vector3d(0.6, 0.0, 0.8);  // mirror direction (-0.6, 0, 0.8)
+  const Eigen::Vector3f expected = bg_ + 0.4886025f * 0.8f * Eigen::Vector3f(0.2f, 0.1f, 0.0f);
+  EXPECT_TRUE(a.Radiance(0, bg_, v).isApprox(expected, 1e-5f));
+  a.SetEnvironment(std::vector<EnvironmentTerm>(1));  // no term present: none kept
+  EXPECT_EQ(a.environment(0), nullptr);
+  EXPECT_EQ(a.Radiance(0, bg_, v), bg_);
+}
+
 // A sphere light of radius 0.5 m at 5 m subtends beta = asin(0.1) = 5.74 deg. A sharp lobe
 // (n = 1e4) is flat at its peak up to nearly beta from the mirror direction, then cos^n(theta - b).
 TEST(DiscFalloff, FlatOverTheDiscThenThePhongBellFromItsEdge) {

@@ -11,6 +11,7 @@ ReconstructionTerms Declared() {
   ReconstructionTerms t;
   t.declared = true;
   t.shadow_rays = false;
+  t.environment = false;
   t.clip_level = 1.0;
   t.notes = {"shadows not declared: no shadow rays traced", "unknown effect µ-warp ignored", ""};
   return t;
@@ -32,6 +33,7 @@ TEST(ModelTerms, RoundTripKeepsEveryFieldAndNote) {
     ASSERT_TRUE(back.ok()) << back.message();
     EXPECT_EQ(back->declared, t.declared);
     EXPECT_EQ(back->shadow_rays, t.shadow_rays);
+    EXPECT_EQ(back->environment, t.environment);
     EXPECT_EQ(back->clip_level, t.clip_level);
     EXPECT_EQ(back->notes, t.notes);
     EXPECT_EQ(back->ToJson(), t.ToJson());
@@ -64,7 +66,8 @@ std::string Refusal(const std::string& bytes) {
 TEST(ModelTerms, HostileRecordsAreRefusedNamingTheField) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(Refusal(Record(3, 0.0, {"fine"})), "accepted");
-  EXPECT_NE(Refusal(Record(8, 0.0, {})).find("terms: unknown flags 8"), std::string::npos);
+  EXPECT_EQ(Refusal(Record(8, 0.0, {})), "accepted");  // the environment term
+  EXPECT_NE(Refusal(Record(16, 0.0, {})).find("terms: unknown flags 16"), std::string::npos);
   EXPECT_NE(Refusal(Record(4, nan, {})).find("terms: clip_level"), std::string::npos);
   EXPECT_NE(Refusal(Record(4, -1.0, {})).find("terms: clip_level"), std::string::npos);
   // A clip level without its flag is ignored, as the writer stores 0 there.

@@ -34,6 +34,9 @@ struct GlossyFloor {
   // Gaussian noise of this standard deviation on every channel of every sample, as a renderer's
   // few samples per pixel leave it; a fixed seed, so every run sees the same samples.
   double noise_sd = 0.0;
+  // A sky reflected in the floor: this much radiance per unit of the mirror direction's x (the
+  // mirror direction of a view towards d is (-d.x, -d.y, d.z)), zero by default.
+  Eigen::Vector3d sky_gradient_rgb = Eigen::Vector3d::Zero();
 
   std::vector<Eigen::Vector3d> CameraCentres() const {
     std::vector<Eigen::Vector3d> c;
@@ -59,7 +62,8 @@ struct GlossyFloor {
     const Eigen::Vector3d l = (light - p_m).normalized();
     const Eigen::Vector3d mirror(-l.x(), -l.y(), l.z());  // l reflected about +Z
     const double c = std::max(0.0, mirror.dot(dir_to_camera));
-    return diffuse_rgb + specular_rgb * std::pow(c, exponent);
+    return diffuse_rgb + specular_rgb * std::pow(c, exponent) -
+           sky_gradient_rgb * dir_to_camera.x();
   }
 
   LightField Build() const {

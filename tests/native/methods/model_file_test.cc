@@ -135,6 +135,12 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
   auto global =
       std::make_unique<GlobalAppearance>(Method::kGlobal, std::vector<SceneLight>{point, sun},
                                          std::vector<SceneMaterial>{phong, blinn}, false);
+  // A reflected environment on the second material only.
+  std::vector<EnvironmentTerm> environment(2);
+  environment[1].present = true;
+  for (int k = 1; k < kEnvironmentCoefficients; ++k)
+    environment[1].sh_rgb[k] = Eigen::Vector3f(0.01f * k, -0.02f, 0.005f * k);
+  global->SetEnvironment(environment);
   auto hybrid =
       std::make_unique<GlobalAppearance>(Method::kAuto, std::vector<SceneLight>{point},
                                          std::vector<SceneMaterial>{phong, SceneMaterial{}}, true);

@@ -302,5 +302,41 @@ TEST_F(GlobalFitStages, TheLobeChoiceIsTheSameForAnyThreadCount) {
   }
 }
 
+// A sky reflected in the floor, brighter towards +x: the environment term finds it, the held-out
+// views keep it, and the backgrounds give up its mean, so that the model gives the samples back.
+// Without a sky there is nothing to find.
+TEST_F(GlobalFitStages, AReflectedSkyIsFittedAndKept) {
+  for (const double sky : {0.0, 0.1}) {
+    floor_.sky_gradient_rgb = Eigen::Vector3d(sky, 0.5 * sky, 0.25 * sky);
+    lf_ = floor_.Build();
+    s_ = GlobalFitState{};
+    s_.normals = EstimateNormals(lf_, options_, g_);
+    ThroughMaterialFit();
+    g_.light_refine.min_exponent = 1.0;  // the light on the truth, so the lobe leaves no residual
+    RefineLights(lf_, options_, g_, &s_, &report_);
+    ASSERT_TRUE(FitEnvironmentTerms(lf_, options_, g_, &s_, &report_).ok());
+    ASSERT_EQ(report_.environments.size(), 1u);
+    const MaterialEnvironment e = report_.environments[0];
+    const Model m = AssembleGlobalModel(&s_, &report_);
+    double sum = 0.0;
+    for (size_t i = 0; i < lf_.leaf_count(); ++i) {
+      for (const LightFieldSample& x : lf_.SamplesOf(i))
+        sum += (m.Radiance(i, x.dir_to_camera().cast<double>()) - x.rgb()).squaredNorm();
+    }
+    const double rms = std::sqrt(sum / (3.0 * lf_.samples.size()));
+    std::printf("sky %.2f: held-out cost %.5f -> %.5f, kept %d; model sample RMS %.4f\n", sky,
+                e.held_out_before, e.held_out_after, e.kept, rms);
+    if (sky == 0.0) {
+      for (const Eigen::Vector3f& c : e.term.sh_rgb) EXPECT_LT(c.norm(), 1e-3f);
+      continue;
+    }
+    ASSERT_TRUE(e.kept);
+    EXPECT_LT(e.held_out_after, 0.1 * e.held_out_before);  // measured 0.043 against 0.760
+    // The sky alone spans up to +-0.09 in red across a leaf's views; measured 0.0079 (the lobe
+    // and the light refit beside it).
+    EXPECT_LT(rms, 0.015);
+  }
+}
+
 }  // namespace
 }  // namespace lumitree
