@@ -6,12 +6,17 @@
 // were, so highlights appear at viewing directions no train view sampled.
 //
 // Leaves the global model does not explain keep per-point Phong lobes (the fallback): in `auto`
-// every leaf outside a specular material, and in `global` every leaf when no light was found.
+// the leaves of the materials whose held-out views chose them (scene/lobe_choice.h), and in
+// `global` every leaf when no light was found. A specular material may add a reflected
+// environment (appearance/environment_term.h).
 //
-// Stored: a flags byte, the light and material tables (33 and 29 bytes each), then per leaf,
-// when there are lights, the normal (2 x int16, octahedral), the material (uint16) and the
-// visible-light mask (uint8): 7 bytes a leaf; then, when present, the fallback lobes as
-// appearance/lobe_appearance.h stores them.
+// Stored: a flags byte (1: fallback lobes, 2: leaf data, 4: environments), the light and
+// material tables (33 and 29 bytes each); with flag 4, per material a byte (1: a term follows)
+// and 27 floats; then per leaf, when there are lights, the normal (2 x int16, octahedral), the
+// material (uint16) and the visible-light mask (uint8): 7 bytes a leaf; then, when present, the
+// fallback lobes as appearance/lobe_appearance.h stores them. Flag 4 came within format 5:
+// a model without environments is byte for byte what the format had, and a reader built before
+// refuses one with them as "bad flags".
 #pragma once
 
 #include <cmath>
