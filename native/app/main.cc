@@ -43,7 +43,7 @@ void AddThreads(CLI::App* c, int* threads) {
 struct ReconstructCli {
   ReconstructOptions options;
   std::string method{kDefaultMethod}, background = "median-mad", quadtree_axis = "z",
-                                      lobe = "phong";
+                                      lobe = "ggx-or-phong";
   bool no_colour_terms = false;
   int threads = 0;
 };
@@ -90,7 +90,9 @@ void AddReconstructFitOptions(CLI::App* c, ReconstructCli* r) {
 // The scene fit (global, auto) and the surfels.
 void AddReconstructSceneOptions(CLI::App* c, ReconstructCli* r) {
   c->add_option("--lobe", r->lobe,
-                "global/auto material lobe: phong (the thesis, §3.3) or blinn-phong (half vector)")
+                "global/auto material lobe: ggx-or-phong (each material the one its held-out "
+                "views prefer), ggx (Principled BSDF's microfacet distribution, about the mirror "
+                "direction), phong (the thesis, §3.3) or blinn-phong (half vector)")
       ->capture_default_str();
   c->add_option("--max-lights", r->options.global.lights.max_lights,
                 "global/auto: at most this many lights (1 to 8)")
@@ -135,11 +137,17 @@ Status RunReconstructCli(ReconstructCli& r, bool quiet) {
     return Status::Error("--method: unknown method " + r.method + " (" + MethodNames() + ")");
   const auto background = ParseBackgroundEstimator(r.background);
   if (!background) return Status::Error("--background: unknown estimator " + r.background);
-  const auto shape = ParseLobeShape(r.lobe);
-  if (!shape) return Status::Error("--lobe: unknown shape " + r.lobe + " (phong, blinn-phong)");
+  const bool either = r.lobe == "ggx-or-phong";
+  const auto shape = either ? std::optional<LobeShape>(LobeShape::kGgx) : ParseLobeShape(r.lobe);
+  if (!shape) {
+    return Status::Error("--lobe: unknown shape " + r.lobe +
+                         " (ggx-or-phong, ggx, phong, blinn-phong)");
+  }
   o.fit.method = method->id;
   o.fit.quadtree_axis = r.quadtree_axis == "normal" ? QuadtreeAxis::kNormal : QuadtreeAxis::kWorldZ;
   o.global.material_fit.shape = *shape;
+  o.global.material_fit.alternative =
+      either ? std::optional<LobeShape>(LobeShape::kPhong) : std::nullopt;
   o.fit.background = *background;
   o.fit.threads = o.light_field.threads = o.colour_terms.threads = r.threads;
   o.colour_terms.enabled = !r.no_colour_terms;

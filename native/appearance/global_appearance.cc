@@ -177,7 +177,7 @@ Status ReadMaterial(ByteReader& in, SceneMaterial* m) {
       !in.Get(&shape) || !in.GetBytes(m->diffuse_rgb.data(), 3 * sizeof(float))) {
     return Status::Error("global payload: truncated materials");
   }
-  if (shape > 1 || !m->specular_rgb.allFinite() || !m->diffuse_rgb.allFinite() ||
+  if (shape > 2 || !m->specular_rgb.allFinite() || !m->diffuse_rgb.allFinite() ||
       !std::isfinite(m->exponent) || m->exponent < 0) {
     return Status::Error("global payload: invalid material");
   }

@@ -31,18 +31,29 @@
 
 namespace lumitree {
 
-enum class LobeShape : uint8_t { kPhong = 0, kBlinnPhong = 1 };
+enum class LobeShape : uint8_t { kPhong = 0, kBlinnPhong = 1, kGgx = 2 };
 
 inline std::string_view LobeShapeName(LobeShape s) {
-  return s == LobeShape::kBlinnPhong ? "blinn-phong" : "phong";
+  switch (s) {
+    case LobeShape::kBlinnPhong:
+      return "blinn-phong";
+    case LobeShape::kGgx:
+      return "ggx";
+    default:
+      return "phong";
+  }
 }
+// Whether the exponent is of a half-angle (Blinn-Phong's, GGX's): about four times a Phong
+// exponent of the same width.
+inline bool UsesHalfVector(LobeShape s) { return s != LobeShape::kPhong; }
 // Blinn-Phong's exponent is about four times the Phong one of the same half-width; at least 1.
 inline double PhongEquivalentExponent(LobeShape shape, double exponent) {
-  return shape == LobeShape::kBlinnPhong ? std::max(1.0, 0.25 * exponent) : exponent;
+  return UsesHalfVector(shape) ? std::max(1.0, 0.25 * exponent) : exponent;
 }
 inline std::optional<LobeShape> ParseLobeShape(std::string_view s) {
   if (s == "phong") return LobeShape::kPhong;
   if (s == "blinn-phong") return LobeShape::kBlinnPhong;
+  if (s == "ggx") return LobeShape::kGgx;
   return std::nullopt;
 }
 
@@ -65,21 +76,52 @@ T FlatTopRad(const T& beta_rad, const T& exponent) {
   return beta_rad * beta_rad * beta_rad / (beta_rad * beta_rad + T(1.0) / exponent);
 }
 
-// cos^n(max(0, theta - b)) from c = cos(theta), b = FlatTopRad(beta, n): 1 over the flat top
-// (theta <= b), and beyond it cos(theta - b) = c cos(b) + sin(theta) sin(b). sin(theta) =
-// sqrt(1 - c^2) is only taken where c < cos(b) < 1, so its derivative stays finite.
+// The GGX (Trowbridge-Reitz) distribution over its peak, of the cosine c of a half-angle: with
+// alpha^2 = 2 / (n + 2), the roughness at which Beckmann's distribution has Blinn-Phong's
+// exponent n (Walter et al. 2007), it is (alpha^2 / (c^2 (alpha^2 - 1) + 1))^2. Near its peak it
+// is Blinn-Phong's bell; away from it its tail falls as an inverse square, where the bell falls
+// as a Gaussian. Principled BSDF's specular is GGX.
 template <typename T>
-T DiscFalloff(const T& c, const T& exponent, const T& beta_rad) {
-  if (!(beta_rad > T(0.0))) return PhongFalloff(c, exponent);
+T GgxFalloff(const T& c, const T& exponent) {
+  if (c <= T(0.0)) return T(0.0);
+  const T a2 = T(2.0) / (exponent + T(2.0));
+  const T d = a2 / (c * c * (a2 - T(1.0)) + T(1.0));
+  return d * d;
+}
+
+// cos(max(0, theta - b)) from c = cos(theta): 1 within b, and beyond it c cos(b) + sin(theta)
+// sin(b). sin(theta) = sqrt(1 - c^2) is only taken where c < cos(b) < 1, so its derivative stays
+// finite.
+template <typename T>
+T ShiftedCos(const T& c, const T& b) {
+  if (!(b > T(0.0))) return c;
   using std::cos;
   using std::sin;
   using std::sqrt;
-  const T beta = FlatTopRad(beta_rad, exponent);
-  const T cos_beta = cos(beta);
-  if (c >= cos_beta) return T(1.0);
-  if (c <= T(-1.0)) return T(0.0);  // rounding past the antipode; the lobe is 0 there anyway
-  const T sin_theta = sqrt(T(1.0) - c * c);
-  return PhongFalloff(c * cos_beta + sin_theta * sin(beta), exponent);
+  const T cos_b = cos(b);
+  if (c >= cos_b) return T(1.0);
+  if (c <= T(-1.0)) return T(-1.0);  // rounding past the antipode; every lobe is 0 there
+  return c * cos_b + sqrt(T(1.0) - c * c) * sin(b);
+}
+
+// cos^n(max(0, theta - b)) from c = cos(theta), b = FlatTopRad(beta, n): 1 over the flat top
+// (theta <= b), then the bell from its edge.
+template <typename T>
+T DiscFalloff(const T& c, const T& exponent, const T& beta_rad) {
+  if (!(beta_rad > T(0.0))) return PhongFalloff(c, exponent);
+  return PhongFalloff(ShiftedCos(c, FlatTopRad(beta_rad, exponent)), exponent);
+}
+
+// GGX about the mirror direction: theta, the angle between the view and the light's mirror
+// direction, is about twice the half vector's angle from the normal, so the distribution takes
+// the cosine of theta / 2, from the flat top's edge. Measured against the half vector's own GGX
+// on the example scenes (128 px), this one fits Cycles' highlights better.
+template <typename T>
+T MirrorGgxFalloff(const T& c, const T& exponent, const T& beta_rad) {
+  using std::sqrt;
+  const T shifted = beta_rad > T(0.0) ? ShiftedCos(c, FlatTopRad(beta_rad, T(0.25) * exponent)) : c;
+  if (shifted <= T(-1.0)) return T(0.0);
+  return GgxFalloff(sqrt((T(1.0) + shifted) * T(0.5)), exponent);
 }
 
 // n, l, v: unit normal, unit direction towards the light (its centre), unit direction towards
@@ -91,10 +133,11 @@ T SpecularFalloff(LobeShape shape, const T* n, const T* l, const T* v, const T& 
   const T nl = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
   const T nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
   if (nl <= T(0.0) || nv <= T(0.0)) return T(0.0);
-  if (shape == LobeShape::kPhong) {
+  if (shape != LobeShape::kBlinnPhong) {
     // v . (2 (n.l) n - l)
     const T c = T(2.0) * nl * nv - (l[0] * v[0] + l[1] * v[1] + l[2] * v[2]);
-    return DiscFalloff(c, exponent, angular_radius_rad);
+    return shape == LobeShape::kPhong ? DiscFalloff(c, exponent, angular_radius_rad)
+                                      : MirrorGgxFalloff(c, exponent, angular_radius_rad);
   }
   const T h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
   const T len_sq = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];

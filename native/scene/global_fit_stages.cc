@@ -79,18 +79,46 @@ void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalF
       LightVisibility(lf.octree, s->model.position_m, s->normals.normal, s->lights, vo, s->wanted);
 }
 
+namespace {
+
+// The material fitted with each shape the options allow; the one whose held-out samples cost
+// less (ties: the options' own shape).
+SceneMaterial FitChoosingShape(const LightField& lf, const MaterialFitInput& in,
+                               const GlobalFitOptions& g, const GlobalFitState& s, size_t m) {
+  const MaterialFitOptions& o = g.material_fit;
+  SceneMaterial best = FitMaterial(lf, in, s.members[m], s.clusters.mean_rgb[m], o).material;
+  if (!o.alternative || *o.alternative == o.shape) return best;
+  MaterialFitOptions other = o;
+  other.shape = *o.alternative;
+  const SceneMaterial alt =
+      FitMaterial(lf, in, s.members[m], s.clusters.mean_rgb[m], other).material;
+  const double best_cost = MaterialHeldOutCost(lf, in, s.members[m], best, o.clip_level);
+  const double alt_cost = MaterialHeldOutCost(lf, in, s.members[m], alt, o.clip_level);
+  return alt_cost < best_cost ? alt : best;
+}
+
+}  // namespace
+
 void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                   GlobalFitState* s, const std::function<bool(size_t)>& refit) {
   const MaterialFitInput in = s->MaterialInput();
+  const bool choose = s->shape.size() != s->members.size();
+  if (choose) s->shape.assign(s->members.size(), g.material_fit.shape);
   ParallelFor(s->members.size(), options.threads, [&](size_t m) {
     if (!refit(m)) return;
     if (!s->candidate[m]) {
       s->materials[m].diffuse_rgb = s->clusters.mean_rgb[m];
-      s->materials[m].shape = g.material_fit.shape;
+      s->materials[m].shape = s->shape[m];
       return;
     }
-    s->materials[m] =
-        FitMaterial(lf, in, s->members[m], s->clusters.mean_rgb[m], g.material_fit).material;
+    if (choose) {
+      s->materials[m] = FitChoosingShape(lf, in, g, *s, m);
+      s->shape[m] = s->materials[m].shape;
+      return;
+    }
+    MaterialFitOptions o = g.material_fit;
+    o.shape = s->shape[m];
+    s->materials[m] = FitMaterial(lf, in, s->members[m], s->clusters.mean_rgb[m], o).material;
   });
 }
 

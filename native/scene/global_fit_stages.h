@@ -26,6 +26,7 @@ struct GlobalFitState {
   std::vector<bool> wanted;                  // per leaf: needs shadow rays
   std::vector<uint8_t> visible;              // per leaf, a bit per light
   std::vector<SceneMaterial> materials;
+  std::vector<LobeShape> shape;              // per material, once FitMaterials has chosen it
   std::vector<EnvironmentTerm> environment;  // per material: its reflected environment, if kept
 
   size_t leaves() const { return model.leaf_count(); }
@@ -49,7 +50,8 @@ void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitSt
 void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                   GlobalFitState* s);
 // Fits every candidate material for which `refit(m)` holds; a material that cannot be specular
-// keeps its mean diffuse colour.
+// keeps its mean diffuse colour. The first call fits each with the option's shape and its
+// alternative, and keeps the one whose held-out samples cost less; later calls keep that shape.
 void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                   GlobalFitState* s, const std::function<bool(size_t)>& refit);
 // Each light in turn, where the sharpest material that sees it could show its disc

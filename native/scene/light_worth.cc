@@ -58,6 +58,19 @@ double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> sa
   return cost;
 }
 
+double MaterialHeldOutCost(const LightField& lf, const MaterialFitInput& in,
+                           std::span<const size_t> leaves, const SceneMaterial& material,
+                           double clip_level) {
+  const ceres::HuberLoss loss(kSpecularHuberScale);
+  double cost = 0.0;
+  for (size_t leaf : leaves) {
+    for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
+      if (IsHeldOutView(s.view())) cost += SampleCost(in, material, leaf, s, -1, clip_level, loss);
+    }
+  }
+  return cost;
+}
+
 LightWorth MeasureLightWorth(const LightField& lf, const MaterialFitInput& in, size_t light,
                              std::span<const SceneMaterial> materials,
                              std::span<const uint16_t> leaf_material, double clip_level,

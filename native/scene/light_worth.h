@@ -40,6 +40,11 @@ double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> sa
                    std::span<const SceneMaterial> materials,
                    std::span<const uint16_t> leaf_material, double clip_level, int except = -1);
 
+// The Huber cost of the held-out samples of `leaves` under `material` and the leaves' lights.
+double MaterialHeldOutCost(const LightField& light_field, const MaterialFitInput& in,
+                           std::span<const size_t> leaves, const SceneMaterial& material,
+                           double clip_level);
+
 // `materials` and `leaf_material` as the scene fit has them; at most `max_samples` samples, in an
 // even stride.
 LightWorth MeasureLightWorth(const LightField& light_field, const MaterialFitInput& in,

@@ -87,7 +87,7 @@ std::optional<SpecularParameters> StartingLobe(const MaterialFitInput& in,
   }
   if (lobe_leaves < o.min_lobe_leaves) return std::nullopt;  // no evidence of a highlight
   double log_n = Median(exponents);
-  if (o.shape == LobeShape::kBlinnPhong) log_n += std::log(4.0);  // Blinn's n ~ 4 x Phong's
+  if (UsesHalfVector(o.shape)) log_n += std::log(4.0);  // Blinn's n ~ 4 x Phong's
   return SpecularParameters{{log_n}, {Median(colours[0]), Median(colours[1]), Median(colours[2])}};
 }
 

@@ -7,6 +7,7 @@
 // and stays diffuse, as does one whose fit does not lower the cost by kMinGain.
 #pragma once
 
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -24,7 +25,10 @@ class Problem;
 namespace lumitree {
 
 struct MaterialFitOptions {
-  LobeShape shape = LobeShape::kPhong;
+  LobeShape shape = LobeShape::kGgx;  // Principled BSDF's; README.md, "Methods"
+  // Also fitted with this shape, kept per material where the held-out views prefer it
+  // (scene/global_fit_stages.h, FitMaterials); unset: `shape` alone.
+  std::optional<LobeShape> alternative = LobeShape::kPhong;
   size_t max_samples = 20000;  // per material: all highlight candidates, then a stride of the rest
   size_t min_lobe_leaves = 3;  // leaves with a per-point lobe needed to try a fit
   SolverOptions solver{.max_iterations = 100, .threads = 1};  // one material per thread

@@ -20,6 +20,7 @@ class GlobalFitStages : public ::testing::Test {
     options_.method = Method::kGlobal;
     options_.progress = false;
     options_.threads = 1;
+    g_.material_fit.shape = LobeShape::kPhong;  // the floor's own lobe
     s_.method = Method::kGlobal;
     s_.normals = EstimateNormals(lf_, options_, g_);
   }

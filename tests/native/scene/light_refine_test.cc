@@ -50,7 +50,7 @@ TEST(LightSampleCost, GradientChecks) {
   nd.ridders_relative_initial_step_size = 1e-4;
   const std::vector<LitDirection> other = {{Eigen::Vector3d(-0.5, 0.2, 0.84).normalized(), 0.02}};
   int checked = 0;
-  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
+  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
     for (LightType type : {LightType::kPoint, LightType::kDirectional}) {
       double light[3] = {2.0, -3.0, 4.0};
       const Eigen::Vector3d l = type == LightType::kPoint
@@ -98,7 +98,7 @@ TEST(LightSampleCost, GradientChecks) {
     for (int c = 0; c < 3; ++c) light[c] = 5.0 * l[c];
     const Eigen::Vector3d v =
         Eigen::Vector3d(-std::cos(4.0 * M_PI / 180), 0.01, std::sin(4.0 * M_PI / 180)).normalized();
-    for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
+    for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
       const std::unique_ptr<ceres::CostFunction> cost(
           LightSampleCost::Create(shape, LightType::kPoint, Eigen::Vector3d::Zero(), nz, {}, v,
                                   Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));

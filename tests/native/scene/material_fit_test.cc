@@ -37,7 +37,7 @@ TEST(SpecularCost, GradientChecks) {
   ceres::NumericDiffOptions nd;
   nd.ridders_relative_initial_step_size = 1e-4;
   // Near the peak, 20 deg off it, grazing (viewer at 85 deg), and huge exponents.
-  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong}) {
+  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
     for (const Eigen::Vector3d& v :
          {Eigen::Vector3d(-0.55, -0.1, 0.83), Eigen::Vector3d(-0.2, 0.1, 0.97),
           Eigen::Vector3d(-0.99, 0.0, 0.087)}) {
@@ -135,7 +135,7 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
   MaterialFitOptions o;
   o.shape = shape;
   const MaterialFitResult r = FitMaterial(lf, in, leaves, Eigen::Vector3f(0.2f, 0.1f, 0.05f), o);
-  const double phong_equivalent = shape == LobeShape::kBlinnPhong ? 0.25 * exponent : exponent;
+  const double phong_equivalent = PhongEquivalentExponent(shape, exponent);
   if (phong_equivalent < kMinMaterialExponent) {
     // So broad a lobe is a diffuse surface's grazing-angle brightening: it stays diffuse.
     EXPECT_FALSE(r.fitted) << r.material.exponent;
@@ -150,7 +150,8 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
 
 INSTANTIATE_TEST_SUITE_P(Shapes, MaterialFitTest,
                          ::testing::Combine(::testing::Values(LobeShape::kPhong,
-                                                              LobeShape::kBlinnPhong),
+                                                              LobeShape::kBlinnPhong,
+                                                              LobeShape::kGgx),
                                             ::testing::Values(3.0, 6.0, 100.0, 3000.0)));
 
 TEST(MaterialFit, NoPerPointLobesMeansADiffuseMaterial) {
