@@ -3,21 +3,21 @@
 #include <ceres/loss_function.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <utility>
 #include <vector>
 
 namespace lumitree {
 namespace {
 
-// The sample's Huber cost under the leaf's material with its lights, `except` left out.
+// The sample's Huber cost under the leaf's material with `lit`, the leaf's lights.
 double SampleCost(const MaterialFitInput& in, const SceneMaterial& mat, size_t leaf,
-                  const LightFieldSample& s, int except, double clip_level,
-                  const ceres::LossFunction& loss) {
+                  const LightFieldSample& s, const std::vector<LitDirection>& lit,
+                  double clip_level, const ceres::LossFunction& loss) {
   const Eigen::Vector3d n = in.normal[leaf].cast<double>();
   const Eigen::Vector3d v = s.dir_to_camera().cast<double>();
   const double falloff =
-      FixedLightsFalloff(mat.shape, n.data(), v.data(), LitDirections(in, leaf, except),
-                         static_cast<double>(mat.exponent));
+      FixedLightsFalloff(mat.shape, n.data(), v.data(), lit, static_cast<double>(mat.exponent));
   const double ks[3] = {mat.specular_rgb[0], mat.specular_rgb[1], mat.specular_rgb[2]};
   Eigen::Vector3d r;
   CompressedResidual(s.rgb().cast<double>().eval(), in.background_rgb[leaf].cast<double>().eval(),
@@ -53,8 +53,15 @@ double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> sa
                    std::span<const uint16_t> leaf_material, double clip_level, int except) {
   const ceres::HuberLoss loss(kSpecularHuberScale);
   double cost = 0.0;
-  for (const auto& [leaf, sample] : samples)
-    cost += SampleCost(in, materials[leaf_material[leaf]], leaf, *sample, except, clip_level, loss);
+  size_t lit_leaf = SIZE_MAX;  // the samples come leaf by leaf: each leaf's lights once
+  std::vector<LitDirection> lit;
+  for (const auto& [leaf, sample] : samples) {
+    if (leaf != lit_leaf) {
+      lit = LitDirections(in, leaf, except);
+      lit_leaf = leaf;
+    }
+    cost += SampleCost(in, materials[leaf_material[leaf]], leaf, *sample, lit, clip_level, loss);
+  }
   return cost;
 }
 
@@ -64,8 +71,9 @@ double MaterialHeldOutCost(const LightField& lf, const MaterialFitInput& in,
   const ceres::HuberLoss loss(kSpecularHuberScale);
   double cost = 0.0;
   for (size_t leaf : leaves) {
+    const std::vector<LitDirection> lit = LitDirections(in, leaf);
     for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
-      if (IsHeldOutView(s.view())) cost += SampleCost(in, material, leaf, s, -1, clip_level, loss);
+      if (IsHeldOutView(s.view())) cost += SampleCost(in, material, leaf, s, lit, clip_level, loss);
     }
   }
   return cost;
