@@ -61,8 +61,9 @@ std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf,
     PhongLobe lobe;
     lobe.centre_dir = Reflect(l, n).normalized();
     lobe.rgb = m.specular_rgb;
-    // Blinn-Phong as Phong: a quarter of the exponent. The flat top then comes out the same as
-    // the half-vector lobe's (FlatTopRad(beta, n / 4) = 2 FlatTopRad(beta / 2, n)).
+    // Blinn-Phong and GGX as Phong: a quarter of the exponent. The flat top then comes out the
+    // same as the half-vector lobe's (FlatTopRad(beta, n / 4) = 2 FlatTopRad(beta / 2, n)) and
+    // as GGX's; GGX's longer tails are not shown.
     lobe.exponent = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
     out.push_back(lobe);
     if (flat_top_rad) {
