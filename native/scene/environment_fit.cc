@@ -101,7 +101,6 @@ Eigen::Matrix<double, kFree, 3> Solve(const std::vector<LeafSamples>& leaves,
       rhs += weight[j][k] * d * (leaves[j].fit[k].x - x_mean).transpose();
     }
   }
-  // A small ridge keeps directions no view reflects to at zero.
   normal.diagonal().array() += kRidge * std::max(normal.trace(), 1e-30) / kFree;
   return normal.ldlt().solve(rhs);
 }
@@ -121,12 +120,6 @@ void Reweight(const std::vector<LeafSamples>& leaves, const Eigen::Matrix<double
   }
 }
 
-double Huber(const Eigen::Vector3d& r, const ceres::LossFunction& loss) {
-  double rho[3];
-  loss.Evaluate(r.squaredNorm(), rho);
-  return 0.5 * rho[0];
-}
-
 // The held-out samples' cost without the term and with it (the background shifted).
 void Judge(const LightField& lf, const EnvironmentFitInput& in,
            const std::vector<LeafSamples>& leaves, MaterialEnvironment* out) {
@@ -144,9 +137,9 @@ void Judge(const LightField& lf, const EnvironmentFitInput& in,
           lights + ReflectedEnvironment(out->term, ctx.normal, v).cast<double>();
       Eigen::Vector3d r;
       CompressedResidual(obs, ctx.background, lights.data(), one, r.data(), in.clip_level);
-      out->held_out_before += Huber(r, loss);
+      out->held_out_before += LossCost(r, loss);
       CompressedResidual(obs, shifted, with.data(), one, r.data(), in.clip_level);
-      out->held_out_after += Huber(r, loss);
+      out->held_out_after += LossCost(r, loss);
     }
   }
 }

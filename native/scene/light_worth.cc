@@ -22,9 +22,7 @@ double SampleCost(const MaterialFitInput& in, const SceneMaterial& mat, size_t l
   Eigen::Vector3d r;
   CompressedResidual(s.rgb().cast<double>().eval(), in.background_rgb[leaf].cast<double>().eval(),
                      ks, falloff, r.data(), clip_level);
-  double rho[3];
-  loss.Evaluate(r.squaredNorm(), rho);
-  return 0.5 * rho[0];
+  return LossCost(r, loss);
 }
 
 }  // namespace

@@ -17,12 +17,6 @@ struct LeafCost {
   std::array<float, 3> cost{};  // indexed by LobeSource
 };
 
-double Huber(const Eigen::Vector3d& r, const ceres::LossFunction& loss) {
-  double rho[3];
-  loss.Evaluate(r.squaredNorm(), rho);
-  return 0.5 * rho[0];
-}
-
 // The residual of `observed` against background + added, both linear RGB.
 Eigen::Vector3d Residual(const Eigen::Vector3d& observed, const Eigen::Vector3d& background,
                          const Eigen::Vector3d& added, double clip_level) {
@@ -50,15 +44,15 @@ LeafCost CostOfLeaf(const LightField& lf, const LobeChoiceInput& in, size_t leaf
     const Eigen::Vector3d obs = s.rgb().cast<double>();
     const Eigen::Vector3d v = s.dir_to_camera().cast<double>();
     cost[size_t(LobeSource::kNone)] +=
-        Huber(Residual(obs, bg_d, Eigen::Vector3d::Zero(), in.clip_level), loss);
+        LossCost(Residual(obs, bg_d, Eigen::Vector3d::Zero(), in.clip_level), loss);
     const Eigen::Vector3d per_point =
         (in.judge.appearance->Radiance(leaf, bg, v) - bg).cast<double>();
     cost[size_t(LobeSource::kPerPoint)] +=
-        Huber(Residual(obs, bg_d, per_point, in.clip_level), loss);
+        LossCost(Residual(obs, bg_d, per_point, in.clip_level), loss);
     if (!mat) continue;
     const double falloff =
         FixedLightsFalloff(mat->shape, n.data(), v.data(), lit, static_cast<double>(mat->exponent));
-    cost[size_t(LobeSource::kScene)] += Huber(
+    cost[size_t(LobeSource::kScene)] += LossCost(
         Residual(obs, bg_d, (mat->specular_rgb.cast<double>() * falloff).eval(), in.clip_level),
         loss);
   }

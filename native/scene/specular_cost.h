@@ -11,6 +11,7 @@
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/loss_function.h>
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -68,6 +69,14 @@ void CompressedResidual(const Eigen::Vector3d& observed, const Eigen::Vector3d& 
            log1p(T(std::max(background[c], 0.0)) + specular_rgb[c] * falloff);
     if (observed[c] >= clip_level - kClipTolerance && r[c] < T(0.0)) r[c] = T(0.0);
   }
+}
+
+// A residual's cost under `loss` as Ceres counts it: half of rho(|r|^2). The held-out
+// judgements (scene/light_worth.h, lobe_choice.h, environment_fit.h) sum it.
+inline double LossCost(const Eigen::Vector3d& r, const ceres::LossFunction& loss) {
+  double rho[3];
+  loss.Evaluate(r.squaredNorm(), rho);
+  return 0.5 * rho[0];
 }
 
 // The summed falloff of lights held fixed.
