@@ -41,6 +41,7 @@ Result<Model> Finish(const LightField& lf, const FitOptions& options, const Glob
     if (s->clusters.leaf_material.empty()) {
       GroupMaterials(lf, g, s);
       s->materials.assign(s->members.size(), SceneMaterial{});
+      gr->materials = s->members.size();
     }
     if (Status st = ChooseLobeSources(lf, options, g, s, gr); !st.ok()) return st;
     DropUnseenLights(s, gr);
