@@ -246,6 +246,33 @@ TEST(ModelFile, SurfelsRoundOutwardsAndBadVoxelIsAnError) {
   std::filesystem::remove(path);
 }
 
+// A reflected environment that is not finite is refused, naming the field and the file.
+TEST(ModelFile, ANonFiniteEnvironmentIsAnError) {
+  SceneLight light;
+  light.position_m = Eigen::Vector3f(2.0f, -3.0f, 4.0f);
+  SceneMaterial glossy;
+  glossy.specular_rgb = Eigen::Vector3f(0.5f, 0.4f, 0.3f);
+  glossy.exponent = 120.0f;
+  auto global = std::make_unique<GlobalAppearance>(Method::kGlobal, std::vector<SceneLight>{light},
+                                                   std::vector<SceneMaterial>{glossy}, false);
+  Model m = MakeRawModel();
+  for (size_t i = 0; i < m.leaf_count(); ++i) global->AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
+  std::vector<EnvironmentTerm> env(1);
+  env[0].present = true;
+  env[0].sh_rgb[4] = Eigen::Vector3f(0.1f, std::numeric_limits<float>::quiet_NaN(), 0.0f);
+  global->SetEnvironment(env);
+  m.method = Method::kGlobal;
+  m.appearance = std::move(global);
+  m.appearance->AttachPositions(m.position_m);
+  const auto path = TempPath("nan_environment.lumitree");
+  ASSERT_TRUE(WriteModel(path, m).ok());
+  const auto r = ReadModel(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("invalid environment"), std::string::npos) << r.message();
+  EXPECT_NE(r.message().find(path.string()), std::string::npos) << r.message();
+  std::filesystem::remove(path);
+}
+
 TEST(ModelFile, FailedWriteLeavesNothing) {
   const auto dir = TempPath("no_such_dir");
   EXPECT_FALSE(WriteModel(dir / "m.lumitree", MakeRawModel()).ok());
