@@ -1,7 +1,8 @@
 // A glossy material's reflected environment (native/README.md, "Stages"): a sky, or any light
 // too broad to be a point or a sun, as degree-2 spherical harmonics of the direction a view
-// reflects to. Each material has its own, fitted as its lobe blurs and its albedo scales it; the
-// constant band is the leaf's background, which already holds a view's mean.
+// reflects to. Each material has its own, fitted to its samples (scene/environment_fit.h), so
+// its lobe's blur and its albedo are in the coefficients; the constant band is the leaves'
+// backgrounds', which already hold the mean of what it adds.
 #pragma once
 
 #include <Eigen/Core>

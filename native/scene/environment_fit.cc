@@ -124,7 +124,6 @@ void Reweight(const std::vector<LeafSamples>& leaves, const Eigen::Matrix<double
 void Judge(const LightField& lf, const EnvironmentFitInput& in,
            const std::vector<LeafSamples>& leaves, MaterialEnvironment* out) {
   const ceres::HuberLoss loss(kSpecularHuberScale);
-  const double one = 1.0;
   for (size_t j = 0; j < leaves.size(); ++j) {
     const LeafContext& ctx = leaves[j].ctx;
     const Eigen::Vector3d shifted = ctx.background - out->background_shift[j].second.cast<double>();
@@ -135,11 +134,10 @@ void Judge(const LightField& lf, const EnvironmentFitInput& in,
       const Eigen::Vector3d lights = ctx.Lights(v);
       const Eigen::Vector3d with =
           lights + ReflectedEnvironment(out->term, ctx.normal, v).cast<double>();
-      Eigen::Vector3d r;
-      CompressedResidual(obs, ctx.background, lights.data(), one, r.data(), in.clip_level);
-      out->held_out_before += LossCost(r, loss);
-      CompressedResidual(obs, shifted, with.data(), one, r.data(), in.clip_level);
-      out->held_out_after += LossCost(r, loss);
+      out->held_out_before +=
+          LossCost(CompressedResidualOf(obs, ctx.background, lights, in.clip_level), loss);
+      out->held_out_after +=
+          LossCost(CompressedResidualOf(obs, shifted, with, in.clip_level), loss);
     }
   }
 }

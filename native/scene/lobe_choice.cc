@@ -17,15 +17,6 @@ struct LeafCost {
   std::array<float, 3> cost{};  // indexed by LobeSource
 };
 
-// The residual of `observed` against background + added, both linear RGB.
-Eigen::Vector3d Residual(const Eigen::Vector3d& observed, const Eigen::Vector3d& background,
-                         const Eigen::Vector3d& added, double clip_level) {
-  Eigen::Vector3d r;
-  const double one = 1.0;
-  CompressedResidual(observed, background, added.data(), one, r.data(), clip_level);
-  return r;
-}
-
 LeafCost CostOfLeaf(const LightField& lf, const LobeChoiceInput& in, size_t leaf,
                     const ceres::LossFunction& loss) {
   uint32_t samples = 0;
@@ -44,17 +35,18 @@ LeafCost CostOfLeaf(const LightField& lf, const LobeChoiceInput& in, size_t leaf
     const Eigen::Vector3d obs = s.rgb().cast<double>();
     const Eigen::Vector3d v = s.dir_to_camera().cast<double>();
     cost[size_t(LobeSource::kNone)] +=
-        LossCost(Residual(obs, bg_d, Eigen::Vector3d::Zero(), in.clip_level), loss);
+        LossCost(CompressedResidualOf(obs, bg_d, Eigen::Vector3d::Zero(), in.clip_level), loss);
     const Eigen::Vector3d per_point =
         (in.judge.appearance->Radiance(leaf, bg, v) - bg).cast<double>();
     cost[size_t(LobeSource::kPerPoint)] +=
-        LossCost(Residual(obs, bg_d, per_point, in.clip_level), loss);
+        LossCost(CompressedResidualOf(obs, bg_d, per_point, in.clip_level), loss);
     if (!mat) continue;
     const double falloff =
         FixedLightsFalloff(mat->shape, n.data(), v.data(), lit, static_cast<double>(mat->exponent));
-    cost[size_t(LobeSource::kScene)] += LossCost(
-        Residual(obs, bg_d, (mat->specular_rgb.cast<double>() * falloff).eval(), in.clip_level),
-        loss);
+    cost[size_t(LobeSource::kScene)] +=
+        LossCost(CompressedResidualOf(
+                     obs, bg_d, (mat->specular_rgb.cast<double>() * falloff).eval(), in.clip_level),
+                 loss);
   }
   LeafCost c;
   c.samples = samples;

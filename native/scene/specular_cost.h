@@ -71,6 +71,17 @@ void CompressedResidual(const Eigen::Vector3d& observed, const Eigen::Vector3d& 
   }
 }
 
+// The same residual for a prediction of background + `added` (linear RGB, per channel).
+inline Eigen::Vector3d CompressedResidualOf(const Eigen::Vector3d& observed,
+                                            const Eigen::Vector3d& background,
+                                            const Eigen::Vector3d& added,
+                                            double clip_level = kNoClip) {
+  Eigen::Vector3d r;
+  const double one = 1.0;
+  CompressedResidual(observed, background, added.data(), one, r.data(), clip_level);
+  return r;
+}
+
 // A residual's cost under `loss` as Ceres counts it: half of rho(|r|^2). The held-out
 // judgements (scene/light_worth.h, lobe_choice.h, environment_fit.h) sum it.
 inline double LossCost(const Eigen::Vector3d& r, const ceres::LossFunction& loss) {
