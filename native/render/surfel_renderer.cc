@@ -15,6 +15,17 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // Surfels closer to the eye than this (planar depth, metres) are not drawn.
 constexpr float kNearM = 1e-6f;
 
+// floor and ceil of a value already clamped to a few pixels beyond the image, as an int. Without
+// SSE4.1 (the x86-64 baseline) std::floor is a library call, and these run several times a leaf.
+int FloorToInt(float x) {
+  const int t = static_cast<int>(x);  // rounds towards zero
+  return t - (static_cast<float>(t) > x);
+}
+int CeilToInt(float x) {
+  const int t = static_cast<int>(x);
+  return t + (static_cast<float>(t) < x);
+}
+
 // The chosen hit per pixel, and where on its surfel it lies.
 struct HitBuffer {
   std::vector<float> depth;
@@ -88,21 +99,29 @@ bool Covers(const Eigen::Vector4f& e, const Eigen::Vector2f& uv) {
   return uv.x() >= e(0) && uv.x() <= e(1) && uv.y() >= e(2) && uv.y() <= e(3);
 }
 
-// Slack for the sphere tests below: they must never reject what the exact test (Project,
-// RowSpan) would draw, whatever the rounding, so the radius grows by a part in 10^4 and the bounds
-// by a twentieth of a pixel.
+// Slack for the sphere tests below: they must never reject what the exact test (ForEachHit's
+// ray-rectangle test) would draw, whatever the rounding, so the radius grows by a part in 10^4 and
+// the bounds by a twentieth of a pixel.
 constexpr float kSphereRadiusSlack = 1e-4f;
 constexpr float kSphereBoundSlackPx = 0.05f;
 
+// Pixels whose centres a sphere's projection may cover, inclusive.
+struct PixelBox {
+  int col0, col1, row0, row1;
+};
+
+enum class SphereView { kOff, kOn, kReachesNearPlane };
+
 // Whether anything inside the sphere (centre in camera axes, radius in metres) may be drawn on a
-// pixel centre: false when it lies wholly behind the eye, or when its projection's bounds hold no
-// pixel centre (with RowSpan's widening). A sphere reaching behind the near depth is kept, and the
-// exact test decides.
-bool SphereMayCoverPixel(const Eigen::Vector3f& centre, float radius_m, const CameraFrame& cf) {
+// pixel centre: kOff when it lies wholly behind the eye, or when its projection's bounds hold no
+// pixel centre; kOn with those bounds; kReachesNearPlane when part of it lies nearer than
+// kNearM, where its projection has no bounds.
+SphereView SpherePixels(const Eigen::Vector3f& centre, float radius_m, const CameraFrame& cf,
+                        PixelBox* box) {
   const float r = radius_m * (1.0f + kSphereRadiusSlack) + kNearM;
   const float depth = -centre.z();
-  if (!(depth + r > kNearM)) return false;  // also rejects NaN
-  if (!(depth - r > kNearM)) return true;
+  if (!(depth + r > kNearM)) return SphereView::kOff;  // also rejects NaN
+  if (!(depth - r > kNearM)) return SphereView::kReachesNearPlane;
   const float inv_near = 1.0f / (depth - r), inv_far = 1.0f / (depth + r);
   // The extremes of coordinate / depth over the sphere's bounding box.
   const auto lo = [&](float a) { return a * (a >= 0.0f ? inv_far : inv_near); };
@@ -113,90 +132,106 @@ bool SphereMayCoverPixel(const Eigen::Vector3f& centre, float radius_m, const Ca
               u1 = std::max(ua, ub) + kSphereBoundSlackPx;
   const float v0 = std::min(va, vb) - kSphereBoundSlackPx,
               v1 = std::max(va, vb) + kSphereBoundSlackPx;
-  const float col0 = std::max(0.0f, std::ceil(u0 - 0.51f));
-  const float col1 = std::min(cf.w - 1.0f, std::floor(u1 - 0.49f));
-  const float row0 = std::max(0.0f, std::ceil(v0 - 0.5f));
-  const float row1 = std::min(cf.h - 1.0f, std::floor(v1 - 0.5f));
-  return col0 <= col1 && row0 <= row1;
+  // Pixel centres i + 0.5 in [u0, u1]. Clamped to just outside the image before rounding, so the
+  // conversion to int cannot overflow.
+  const auto clamp = [](float x, int n) { return std::clamp(x, -2.0f, n + 2.0f); };
+  box->col0 = std::max(0, CeilToInt(clamp(u0 - 0.5f, cf.w)));
+  box->col1 = std::min(cf.w - 1, FloorToInt(clamp(u1 - 0.5f, cf.w)));
+  box->row0 = std::max(0, CeilToInt(clamp(v0 - 0.5f, cf.h)));
+  box->row1 = std::min(cf.h - 1, FloorToInt(clamp(v1 - 0.5f, cf.h)));
+  if (!(box->col0 <= box->col1 && box->row0 <= box->row1)) return SphereView::kOff;
+  return SphereView::kOn;
 }
 
-// The surfel's rectangle projected: a convex quadrilateral in pixel coordinates, its corners in
-// order around it, and the rows whose centres it may cover.
-struct Footprint {
-  std::array<Eigen::Vector2f, 4> corner_px;
-  int row0, row1;
+// The ray through pixel (i, j) (camera axes, planar depth 1) is affine in i and j, and so is its
+// dot product with any fixed vector: a(i, j) = a00 + i di + j dj.
+struct PixelAffine {
+  float a00, di, dj;
+  PixelAffine(const Eigen::Vector3f& vec, const CameraFrame& cf)
+      : a00(vec.dot(cf.Ray(0, 0))), di(vec.x() / cf.fx), dj(-vec.y() / cf.fy) {}
+  PixelAffine(float a, float i, float j) : a00(a), di(i), dj(j) {}
+  float At(int i, int j) const {
+    return a00 + static_cast<float>(i) * di + static_cast<float>(j) * dj;
+  }
+  PixelAffine operator*(float k) const { return {k * a00, k * di, k * dj}; }
+  PixelAffine operator-(const PixelAffine& o) const { return {a00 - o.a00, di - o.di, dj - o.dj}; }
 };
 
-// False when the surfel is off screen or reaches behind the eye.
-bool Project(const CameraSurfel& s, const CameraFrame& cf, Footprint* fp) {
-  float u0 = kInf, u1 = -kInf, v0 = kInf, v1 = -kInf;
-  // (u_min, v_min), (u_max, v_min), (u_max, v_max), (u_min, v_max): around the rectangle.
-  constexpr int kU[4] = {0, 1, 1, 0}, kV[4] = {2, 2, 3, 3};
-  for (int c = 0; c < 4; ++c) {
-    const Eigen::Vector3f p = s.centre + s.u * s.extent_m(kU[c]) + s.v * s.extent_m(kV[c]);
-    const float depth = -p.z();
-    if (!(depth > kNearM)) return false;
-    fp->corner_px[c] =
-        Eigen::Vector2f(cf.cx + cf.fx * p.x() / depth, cf.cy - cf.fy * p.y() / depth);
-    u0 = std::min(u0, fp->corner_px[c].x());
-    u1 = std::max(u1, fp->corner_px[c].x());
-    v0 = std::min(v0, fp->corner_px[c].y());
-    v1 = std::max(v1, fp->corner_px[c].y());
+// The columns of row j where every edge function is at least zero: each edge with a slope
+// along the row bounds the column from one side, at its root; one without either holds the
+// whole row or none of it. The reciprocal slopes are taken once per leaf.
+class EdgeSpans {
+ public:
+  explicit EdgeSpans(const std::array<PixelAffine, 4>& edge) : edge_(edge) {
+    for (size_t k = 0; k < 4; ++k) neg_inv_di_[k] = edge[k].di != 0.0f ? -1.0f / edge[k].di : 0.0f;
   }
-  if (!(u1 >= 0.0f && v1 >= 0.0f && u0 <= cf.w && v0 <= cf.h)) return false;  // also rejects NaN
-  // Rows whose centres j + 0.5 lie inside [v0, v1].
-  fp->row0 = std::max(0, static_cast<int>(std::ceil(v0 - 0.5f)));
-  fp->row1 = std::min(cf.h - 1, static_cast<int>(std::floor(v1 - 0.5f)));
-  return true;
-}
-
-// The columns whose centres on row j may lie inside the quadrilateral: where the row's centre
-// line crosses its edges, widened by a hundredth of a pixel (the ray-plane test decides).
-bool RowSpan(const Footprint& fp, int j, int width, int* i0, int* i1) {
-  const float y = j + 0.5f;
-  float x0 = kInf, x1 = -kInf;
-  for (int e = 0; e < 4; ++e) {
-    const Eigen::Vector2f& a = fp.corner_px[e];
-    const Eigen::Vector2f& b = fp.corner_px[(e + 1) % 4];
-    if ((y < a.y() && y < b.y()) || (y > a.y() && y > b.y())) continue;
-    const float dy = b.y() - a.y();
-    const float x = std::abs(dy) > 1e-12f ? a.x() + (y - a.y()) / dy * (b.x() - a.x()) : a.x();
-    x0 = std::min({x0, x, std::abs(dy) > 1e-12f ? x : b.x()});
-    x1 = std::max({x1, x, std::abs(dy) > 1e-12f ? x : b.x()});
+  bool Row(int j, const PixelBox& box, int* i0, int* i1) const {
+    float lo = static_cast<float>(box.col0), hi = static_cast<float>(box.col1);
+    for (size_t k = 0; k < 4; ++k) {
+      const float at_col0 = edge_[k].a00 + static_cast<float>(j) * edge_[k].dj;
+      const float root = at_col0 * neg_inv_di_[k];
+      if (edge_[k].di > 0.0f) {
+        lo = std::max(lo, root);
+      } else if (edge_[k].di < 0.0f) {
+        hi = std::min(hi, root);
+      } else if (!(at_col0 >= 0.0f)) {
+        return false;
+      }
+    }
+    if (!(lo <= hi)) return false;
+    *i0 = CeilToInt(lo);
+    *i1 = FloorToInt(hi);
+    return *i0 <= *i1;
   }
-  if (!(x0 <= x1)) return false;
-  *i0 = std::max(0, static_cast<int>(std::ceil(x0 - 0.51f)));
-  *i1 = std::min(width - 1, static_cast<int>(std::floor(x1 - 0.49f)));
-  return *i0 <= *i1;
-}
 
-// Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle. Along
-// a row the ray (planar depth 1) moves by (1 / fx, 0, 0), so its dot products with the normal and
-// the tangent axes are linear in the column: per pixel one division and two multiply-adds.
-// `radius_m` bounds the scaled rectangle about the leaf's position: a cheap test on it skips the
-// leaves that cannot cover a pixel centre.
+ private:
+  std::array<PixelAffine, 4> edge_;
+  std::array<float, 4> neg_inv_di_;
+};
+
+// Relative slack of the edge tests, which only prefilter: a pixel they pass still takes the exact
+// ray-rectangle test, so they must never reject what that test accepts. A tenth of a per cent of
+// the leaf's extent is far beyond float rounding.
+constexpr float kEdgeSlack = 1e-3f;
+
+// Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle. The ray
+// through a pixel meets the plane at planar depth t = (n . c) / (n . ray) and tangent offset
+// u = t (u . ray) - u . c; each of the rectangle's four bounds, u >= u_min and so on, becomes the
+// sign of an affine function of the pixel once multiplied by n . ray, whose sign is that of n . c
+// for every hit in front of the eye. So the pixels of the sphere's box are first tested on those
+// four edge functions (rasterisation without a division) and only the pixels inside take the
+// exact test. A leaf whose sphere reaches the near plane (within a voxel or so of the eye) is not
+// drawn. `radius_m` bounds the scaled rectangle about the leaf's position.
 template <typename Fn>
 void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale, float radius_m,
                 Fn&& fn) {
-  if (!SphereMayCoverPixel(cf.rotation * model.position_m[l] + cf.translation, radius_m, cf)) {
+  PixelBox box;
+  if (SpherePixels(cf.rotation * model.position_m[l] + cf.translation, radius_m, cf, &box) !=
+      SphereView::kOn) {
     return;
   }
   const CameraSurfel s = ToCamera(model, cf, l, scale);
-  Footprint fp;
-  if (!Project(s, cf, &fp)) return;
   const float nc = s.normal.dot(s.centre), uc = s.u.dot(s.centre), vc = s.v.dot(s.centre);
-  const Eigen::Vector3f step(s.normal.x() / cf.fx, s.u.x() / cf.fx, s.v.x() / cf.fx);
-  for (int j = fp.row0; j <= fp.row1; ++j) {
+  if (!(std::abs(nc) > 0.0f)) return;  // the plane passes through the eye: seen edge-on
+  const float sign = nc > 0.0f ? 1.0f : -1.0f;
+  const PixelAffine an(s.normal, cf), au(s.u, cf), av(s.v, cf);
+  // sign * (nc * a_u - (uc + bound) * a_n) >= 0 and the like, each loosened by the slack times
+  // the rectangle's size along that axis.
+  const Eigen::Vector4f& e = s.extent_m;
+  const float slack_u = kEdgeSlack * (e(1) - e(0)), slack_v = kEdgeSlack * (e(3) - e(2));
+  const std::array<PixelAffine, 4> edge = {
+      (au * nc - an * (uc + e(0) - slack_u)) * sign, (an * (uc + e(1) + slack_u) - au * nc) * sign,
+      (av * nc - an * (vc + e(2) - slack_v)) * sign, (an * (vc + e(3) + slack_v) - av * nc) * sign};
+  const EdgeSpans spans(edge);
+  for (int j = box.row0; j <= box.row1; ++j) {
     int i0, i1;
-    if (!RowSpan(fp, j, cf.w, &i0, &i1)) continue;
-    const Eigen::Vector3f ray = cf.Ray(i0, j);
-    const Eigen::Vector3f start(s.normal.dot(ray), s.u.dot(ray), s.v.dot(ray));
+    if (!spans.Row(j, box, &i0, &i1)) continue;
     for (int i = i0; i <= i1; ++i) {
-      const Eigen::Vector3f a = start + static_cast<float>(i - i0) * step;
-      if (!(std::abs(a.x()) > 1e-7f)) continue;  // the ray runs along the plane
-      const float t = nc / a.x();                // planar depth, since ray.z = -1
+      const float along = an.At(i, j);
+      if (!(std::abs(along) > 1e-7f)) continue;  // the ray runs along the plane
+      const float t = nc / along;                // planar depth, since ray.z = -1
       if (!(t > kNearM) || !(t < kInf)) continue;
-      const Eigen::Vector2f uv(t * a.y() - uc, t * a.z() - vc);
+      const Eigen::Vector2f uv(t * au.At(i, j) - uc, t * av.At(i, j) - vc);
       if (Covers(s.extent_m, uv)) fn(static_cast<size_t>(j) * cf.w + i, t, uv);
     }
   }
@@ -248,7 +283,9 @@ HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions
       w.fragments.clear();
       for (size_t b = k; b < blocks; b += stride) {
         const Eigen::Vector4f& sphere = block_sphere_m[b];
-        if (!SphereMayCoverPixel(cf.rotation * sphere.head<3>() + cf.translation, sphere.w(), cf)) {
+        PixelBox box;
+        if (SpherePixels(cf.rotation * sphere.head<3>() + cf.translation, sphere.w(), cf, &box) ==
+            SphereView::kOff) {
           continue;
         }
         for (size_t l = b * per_block; l < std::min(leaves, (b + 1) * per_block); ++l) {
@@ -304,7 +341,8 @@ std::vector<Eigen::Vector4f> BlockSpheres(const Model& model, const std::vector<
     for (size_t l = l0; l < l1; ++l) {
       radius = std::max(radius, (model.position_m[l] - centre).norm() + radius_m[l]);
     }
-    sphere_m[b] << centre, radius * (1.0f + kSphereRadiusSlack);
+    sphere_m[b] =
+        Eigen::Vector4f(centre.x(), centre.y(), centre.z(), radius * (1.0f + kSphereRadiusSlack));
   }
   return sphere_m;
 }
