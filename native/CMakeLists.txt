@@ -27,7 +27,7 @@ lumitree_library(appearance
   SOURCES appearance/background.cc appearance/raw_appearance.cc
           appearance/diffuse_appearance.cc appearance/lobe_appearance.cc
           appearance/intuitive_appearance.cc appearance/sh_appearance.cc
-          appearance/global_appearance.cc
+          appearance/global_appearance.cc appearance/normal_gradients.cc
           appearance/model_file.cc appearance/model_terms.cc appearance/surfels.cc
   DEPS lumitree_lightfield)
 lumitree_library(fit

@@ -27,13 +27,22 @@ class Appearance {
   // given the leaf's background colour. Finite for every unit direction.
   virtual Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                                    const Eigen::Vector3d& dir_to_camera_in_world) const = 0;
+  // The same at a point `offset_m` (world frame, metres) from the leaf's position on its surface,
+  // as the renderer's hit: models whose terms vary across a leaf override it.
+  virtual Eigen::Vector3f RadianceAt(size_t leaf, const Eigen::Vector3f& background_rgb,
+                                     const Eigen::Vector3d& dir_to_camera_in_world,
+                                     const Eigen::Vector3f& /*offset_m*/) const {
+    return Radiance(leaf, background_rgb, dir_to_camera_in_world);
+  }
   // Whether Radiance is the background colour plus terms of its own, so that adding to the
   // background adds the same to every direction's radiance (fit/colour_term.h uses that).
   virtual bool AddsBackground() const { return true; }
 
-  // Models that need the leaves' positions (global: directions towards point lights) keep a view
-  // of the model's own; the model outlives its appearance's use.
-  virtual void AttachPositions(std::span<const Eigen::Vector3f> /*position_m*/) {}
+  // Models that need the leaves' positions (global: directions towards point lights, and the
+  // normal's turn across each leaf) keep a view of the model's own; the model outlives its
+  // appearance's use. `voxel_m` is the octree's leaf size.
+  virtual void AttachPositions(std::span<const Eigen::Vector3f> /*position_m*/,
+                               double /*voxel_m*/) {}
 
   // Highlights (lobes) stored for the leaf; 0 for models without lobes.
   virtual size_t LobeCount(size_t /*leaf*/) const { return 0; }

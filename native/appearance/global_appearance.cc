@@ -95,9 +95,22 @@ size_t GlobalAppearance::LobeCount(size_t leaf) const { return DisplayLobes(leaf
 Eigen::Vector3f GlobalAppearance::Radiance(size_t leaf, const Eigen::Vector3f& bg,
                                            const Eigen::Vector3d& dir) const {
   if (!UsesGlobalLobes(leaf)) return fallback_ ? fallback_->Radiance(leaf, bg, dir) : bg;
+  return Shade(leaf, bg, dir, normal(leaf), PositionOf(leaf));
+}
+
+Eigen::Vector3f GlobalAppearance::RadianceAt(size_t leaf, const Eigen::Vector3f& bg,
+                                             const Eigen::Vector3d& dir,
+                                             const Eigen::Vector3f& offset_m) const {
+  if (!UsesGlobalLobes(leaf)) return fallback_ ? fallback_->Radiance(leaf, bg, dir) : bg;
+  return Shade(leaf, bg, dir, normal_gradients_.NormalAt(leaf, normal(leaf), offset_m),
+               PositionOf(leaf) + offset_m);
+}
+
+Eigen::Vector3f GlobalAppearance::Shade(size_t leaf, const Eigen::Vector3f& bg,
+                                        const Eigen::Vector3d& dir, const Eigen::Vector3f& normal,
+                                        const Eigen::Vector3f& p) const {
   const SceneMaterial& m = materials_[material_[leaf]];
-  const Eigen::Vector3d n = normal(leaf).cast<double>();
-  const Eigen::Vector3f p = PositionOf(leaf);
+  const Eigen::Vector3d n = normal.cast<double>();
   Eigen::Vector3f out = bg;
   for (size_t k = 0; k < lights_.size(); ++k) {
     if (!(visible_[leaf] & (1u << k))) continue;
@@ -260,8 +273,17 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   return std::unique_ptr<Appearance>(std::move(a));
 }
 
-void GlobalAppearance::AttachPositions(std::span<const Eigen::Vector3f> position_m) {
+void GlobalAppearance::AttachPositions(std::span<const Eigen::Vector3f> position_m,
+                                       double voxel_m) {
   position_m_ = position_m;
+  std::vector<Eigen::Vector3f> normals(position_m.size(), Eigen::Vector3f::Zero());
+  std::vector<uint16_t> group(position_m.size(), NormalGradients::kNoGroup);
+  for (size_t i = 0; i < position_m.size() && has_leaf_data(); ++i) {
+    if (!UsesGlobalLobes(i)) continue;
+    normals[i] = normal(i);
+    group[i] = material_[i];
+  }
+  normal_gradients_ = NormalGradients(position_m, normals, group, voxel_m);
   ply_slots_ = LobeAppearance::kMinPlyLobes;
   for (size_t i = 0; i < position_m.size(); ++i) ply_slots_ = std::max(ply_slots_, LobeCount(i));
 }

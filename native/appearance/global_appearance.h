@@ -27,6 +27,7 @@
 #include "appearance/appearance.h"
 #include "appearance/environment_term.h"
 #include "appearance/lobe_appearance.h"
+#include "appearance/normal_gradients.h"
 #include "appearance/specular_lobe.h"
 #include "geometry/octahedral.h"
 
@@ -94,9 +95,16 @@ class GlobalAppearance final : public Appearance {
 
   Method method() const override { return method_; }
   // Also sizes the PLY's lobe slots, which depend on the lights each leaf faces.
-  void AttachPositions(std::span<const Eigen::Vector3f> position_m) override;
+  // Also fits how each leaf's normal turns across its surfel (appearance/normal_gradients.h),
+  // from the leaves of its material, which RadianceAt follows.
+  void AttachPositions(std::span<const Eigen::Vector3f> position_m, double voxel_m) override;
+  // At the leaf's position, with its normal: what the fit and the held-out judgements use.
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
+  // At the hit: the normal turned across the surfel and the lights seen from that point.
+  Eigen::Vector3f RadianceAt(size_t leaf, const Eigen::Vector3f& background_rgb,
+                             const Eigen::Vector3d& dir_to_camera_in_world,
+                             const Eigen::Vector3f& offset_m) const override;
   size_t LobeCount(size_t leaf) const override;
   size_t PayloadBytes() const override;
   void Serialize(ByteWriter& out) const override;
@@ -131,6 +139,11 @@ class GlobalAppearance final : public Appearance {
   Eigen::Vector3f PositionOf(size_t leaf) const {
     return leaf < position_m_.size() ? position_m_[leaf] : Eigen::Vector3f::Zero();
   }
+  // The scene's lobes and the environment of a leaf with global lobes, for the normal and the
+  // point given.
+  Eigen::Vector3f Shade(size_t leaf, const Eigen::Vector3f& background_rgb,
+                        const Eigen::Vector3d& dir_to_camera_in_world,
+                        const Eigen::Vector3f& normal, const Eigen::Vector3f& point_m) const;
   bool UsesGlobalLobesFor(uint16_t material) const {
     return material != kNoMaterial && material < materials_.size() &&
            materials_[material].specular();
@@ -145,6 +158,7 @@ class GlobalAppearance final : public Appearance {
   std::optional<LobeAppearance> fallback_;
   std::vector<EnvironmentTerm> environment_;
   std::span<const Eigen::Vector3f> position_m_;
+  NormalGradients normal_gradients_;
   size_t ply_slots_ = LobeAppearance::kMinPlyLobes;  // the most display lobes of any leaf
 };
 

@@ -35,10 +35,18 @@ struct Model {
     LUMITREE_DCHECK(leaf < leaf_count());
     return appearance->Radiance(leaf, background_rgb[leaf], dir_to_camera_in_world);
   }
-  // At tangent offset `uv_m` on the leaf's surfel: the appearance plus the surfel's colour term.
+  // The appearance at tangent offset `uv_m` on the leaf's surfel, without its colour term.
+  Eigen::Vector3f AppearanceAt(size_t leaf, const Eigen::Vector2f& uv_m,
+                               const Eigen::Vector3d& dir_to_camera_in_world) const {
+    LUMITREE_DCHECK(leaf < leaf_count());
+    return appearance->RadianceAt(leaf, background_rgb[leaf], dir_to_camera_in_world,
+                                  surfels.OffsetOf(leaf, uv_m));
+  }
+  // At tangent offset `uv_m` on the leaf's surfel: the appearance there plus the surfel's colour
+  // term.
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector2f& uv_m,
                            const Eigen::Vector3d& dir_to_camera_in_world) const {
-    return Radiance(leaf, dir_to_camera_in_world) + surfels.ColourDetail(leaf, uv_m);
+    return AppearanceAt(leaf, uv_m, dir_to_camera_in_world) + surfels.ColourDetail(leaf, uv_m);
   }
 };
 

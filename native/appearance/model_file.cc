@@ -176,7 +176,7 @@ Result<Model> DecodeModel(std::string_view bytes, const std::string& name,
   if (!appearance.ok()) return Status::Error(name + ": " + appearance.message());
   if (p.remaining() != 0) return Status::Error(name + ": trailing bytes after the payload");
   m.appearance = std::move(appearance.value());
-  m.appearance->AttachPositions(m.position_m);
+  m.appearance->AttachPositions(m.position_m, m.voxel_m);
   return m;
 }
 

@@ -51,6 +51,10 @@ class Surfels {
     const float half = 0.5f * voxel_m_;
     return term_[t] * uv_m.cwiseMax(-half).cwiseMin(half);
   }
+  // World-frame offset of tangent offset `uv_m` from the leaf's position.
+  Eigen::Vector3f OffsetOf(size_t leaf, const Eigen::Vector2f& uv_m) const {
+    return basis_[leaf].u * uv_m.x() + basis_[leaf].v * uv_m.y();
+  }
   // Radius of the disc about the leaf's position that covers its extent.
   float DiscRadius(size_t leaf) const;
 

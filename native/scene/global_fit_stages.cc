@@ -254,7 +254,7 @@ Model PerPointOnly(GlobalFitState* s) {
     a->AddLeaf(s->normals.normal[i], GlobalAppearance::kNoMaterial, 0, s->lobes[i]);
   s->model.method = s->method;
   s->model.appearance = std::move(a);
-  s->model.appearance->AttachPositions(s->model.position_m);
+  s->model.appearance->AttachPositions(s->model.position_m, s->model.voxel_m);
   return std::move(s->model);
 }
 
@@ -288,7 +288,7 @@ Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr) {
   }
   s->model.method = s->method;
   s->model.appearance = std::move(a);
-  s->model.appearance->AttachPositions(s->model.position_m);
+  s->model.appearance->AttachPositions(s->model.position_m, s->model.voxel_m);
   return std::move(s->model);
 }
 

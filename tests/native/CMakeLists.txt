@@ -18,7 +18,7 @@ lumitree_test(lightfield_test
   DEPS lumitree_lightfield)
 lumitree_test(appearance_test
   SOURCES appearance/background_test.cc appearance/global_appearance_test.cc
-          appearance/model_terms_test.cc
+          appearance/model_terms_test.cc appearance/normal_gradients_test.cc
   DEPS lumitree_appearance)
 lumitree_test(render_test
   SOURCES render/surfel_renderer_test.cc

@@ -21,7 +21,7 @@ class GlobalAppearanceTest : public ::testing::Test {
     m.shape = shape;
     GlobalAppearance a(Method::kGlobal, {light}, {m}, false);
     a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, visible, {});
-    a.AttachPositions(position_);
+    a.AttachPositions(position_, 0.1);
     return a;
   }
   std::vector<Eigen::Vector3f> position_{Eigen::Vector3f::Zero()};
@@ -52,6 +52,46 @@ TEST_F(GlobalAppearanceTest, ShadowedOrBackFacingGivesTheBackground) {
   EXPECT_TRUE(shadowed.EffectiveLobes(0).empty());
   const GlobalAppearance lit = Make(LobeShape::kPhong, 1);
   EXPECT_EQ(lit.Radiance(0, bg_, Eigen::Vector3d(0.0, 0.0, -1.0)), bg_);  // viewer below
+}
+
+// On a curved surface the hit's own normal moves the highlight within a leaf: leaves on a
+// sphere's cap (radius 0.5 m, 0.05 m apart) with a directional light straight above. At the
+// centre leaf, a view straight down sees the peak at the leaf's position; at an offset of 0.02 m
+// the normal there has turned by 2.3 degrees, the mirror direction by twice that, and the view
+// straight down is off the peak by as much.
+TEST(GlobalAppearance, RadianceAtFollowsTheNormalAcrossTheLeaf) {
+  SceneLight sun;
+  sun.type = LightType::kDirectional;
+  sun.direction = Eigen::Vector3f::UnitZ();
+  SceneMaterial m;
+  m.specular_rgb = Eigen::Vector3f::Ones();
+  m.exponent = 1000.0f;
+  GlobalAppearance a(Method::kGlobal, {sun}, {m}, false);
+  std::vector<Eigen::Vector3f> position;
+  const float radius = 0.5f, spacing = 0.05f;
+  for (int i = -2; i <= 2; ++i) {
+    for (int j = -2; j <= 2; ++j) {
+      const float x = i * spacing, y = j * spacing;
+      const Eigen::Vector3f n(x / radius, y / radius,
+                              std::sqrt(1 - (x * x + y * y) / (radius * radius)));
+      position.push_back(radius * n);
+      a.AddLeaf(n, 0, 1, {});
+    }
+  }
+  a.AttachPositions(position, spacing);
+  const size_t centre = 12;
+  const Eigen::Vector3f bg = Eigen::Vector3f::Zero();
+  const Eigen::Vector3d down_view = Eigen::Vector3d::UnitZ();  // towards a camera above
+  EXPECT_NEAR(a.RadianceAt(centre, bg, down_view, Eigen::Vector3f::Zero()).x(),
+              a.Radiance(centre, bg, down_view).x(), 1e-6);
+  EXPECT_NEAR(a.Radiance(centre, bg, down_view).x(), 1.0, 1e-5);
+  const Eigen::Vector3f offset(0.02f, 0.0f, 0.0f);
+  const double turn = 2.0 * std::asin(0.02 / 0.5);  // the mirror direction turns by twice
+  EXPECT_NEAR(a.RadianceAt(centre, bg, down_view, offset).x(), std::pow(std::cos(turn), 1000.0),
+              0.01);
+  // The view along the turned mirror direction sees the peak again.
+  const Eigen::Vector3d turned(std::sin(turn), 0.0, std::cos(turn));
+  EXPECT_NEAR(a.RadianceAt(centre, bg, turned, offset).x(), 1.0, 0.01);
 }
 
 // A reflected environment adds its harmonics at the view's mirror direction, for the leaves of
@@ -114,7 +154,7 @@ TEST_F(GlobalAppearanceTest, ASizedLightGivesAFlatToppedHighlight) {
   m.exponent = 5000.0f;  // flat top 5.68 deg
   GlobalAppearance a(Method::kGlobal, {light}, {m}, false);
   a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
-  a.AttachPositions(position_);
+  a.AttachPositions(position_, 0.1);
   const double base = std::atan2(0.8, -0.6);
   auto at = [&](double off_deg) {
     const double t = base + off_deg * M_PI / 180;
@@ -157,7 +197,7 @@ TEST(GlobalAppearancePly, HasASlotForEveryLobeOfTheFullestLeaf) {
   a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 0xFF, {});  // sees all eight
   a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 0x01, {});  // sees one
   const std::vector<Eigen::Vector3f> position(2, Eigen::Vector3f::Zero());
-  a.AttachPositions(position);
+  a.AttachPositions(position, 0.1);
   const std::vector<std::string> names = a.PlyFloatNames();
   EXPECT_NE(std::find(names.begin(), names.end(), "lobe7_exponent"), names.end());
   EXPECT_EQ(std::find(names.begin(), names.end(), "lobe8_exponent"), names.end());

@@ -181,7 +181,7 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
     Model m = MakeRawModel();
     m.method = a->method();
     m.appearance = std::move(a);
-    m.appearance->AttachPositions(m.position_m);
+    m.appearance->AttachPositions(m.position_m, m.voxel_m);
     const auto path = TempPath(std::string(MethodName(m.method)) +
                                std::to_string(m.appearance->PayloadBytes()) + ".lumitree");
     ASSERT_TRUE(WriteModel(path, m).ok());
@@ -263,7 +263,7 @@ TEST(ModelFile, ANonFiniteEnvironmentIsAnError) {
   global->SetEnvironment(env);
   m.method = Method::kGlobal;
   m.appearance = std::move(global);
-  m.appearance->AttachPositions(m.position_m);
+  m.appearance->AttachPositions(m.position_m, m.voxel_m);
   const auto path = TempPath("nan_environment.lumitree");
   ASSERT_TRUE(WriteModel(path, m).ok());
   const auto r = ReadModel(path);
