@@ -149,7 +149,8 @@ struct LeafResiduals {
     fit_uv_m.clear();
     held_out_uv_m.clear();
     for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
-      const Eigen::Vector3f r = s.rgb() - model.Radiance(leaf, s.dir_to_camera().cast<double>());
+      const Eigen::Vector3f r =
+          s.rgb() - model.AppearanceAt(leaf, s.uv_m(), s.dir_to_camera().cast<double>());
       const bool held_out = IsHeldOutView(s.view());
       (held_out ? held_out_rgb : fit_rgb).push_back(r);
       (held_out ? held_out_uv_m : fit_uv_m).push_back(s.uv_m());
