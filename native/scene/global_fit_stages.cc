@@ -69,6 +69,14 @@ void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitSt
     s->candidate[m] = with_lobe >= g.material_fit.min_lobe_leaves;
     for (size_t i : s->members[m]) s->wanted[i] = s->candidate[m];
   }
+  // The candidates' leaves, each from its own material's neighbours, as the global model will
+  // turn them when it renders.
+  std::vector<uint16_t> group(s->leaves(), NormalGradients::kNoGroup);
+  for (size_t i = 0; i < s->leaves(); ++i) {
+    if (s->wanted[i]) group[i] = s->clusters.leaf_material[i];
+  }
+  s->normal_gradients =
+      NormalGradients(s->model.position_m, s->normals.normal, group, s->model.voxel_m);
 }
 
 void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,

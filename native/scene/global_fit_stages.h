@@ -28,10 +28,12 @@ struct GlobalFitState {
   std::vector<SceneMaterial> materials;
   std::vector<LobeShape> shape;              // per material, once FitMaterials has chosen it
   std::vector<EnvironmentTerm> environment;  // per material: its reflected environment, if kept
+  NormalGradients normal_gradients;          // once the materials are grouped
 
   size_t leaves() const { return model.leaf_count(); }
   MaterialFitInput MaterialInput() const {
-    return {model.position_m, normals.normal, model.background_rgb, visible, lobes, lights};
+    return {model.position_m, normals.normal,    model.background_rgb, visible, lobes,
+            lights,           &normal_gradients, &model.surfels};
   }
 };
 

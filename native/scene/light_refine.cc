@@ -52,11 +52,12 @@ size_t AddMaterialSamples(const LightField& lf, const MaterialFitInput& in, size
   const LightType type = in.lights[light].type;
   for (const MaterialSample& s : picks) {
     problem->AddResidualBlock(
-        LightSampleCost::Create(
-            mat.shape, type, in.position_m[s.leaf].cast<double>(), in.normal[s.leaf].cast<double>(),
-            LitDirections(in, s.leaf, static_cast<int>(light)),
-            s.sample->dir_to_camera().cast<double>(), in.background_rgb[s.leaf].cast<double>(),
-            s.sample->rgb().cast<double>(), o.clip_level),
+        LightSampleCost::Create(mat.shape, type, in.position_m[s.leaf].cast<double>(),
+                                in.NormalAt(s.leaf, *s.sample).cast<double>(),
+                                LitDirections(in, s.leaf, static_cast<int>(light)),
+                                s.sample->dir_to_camera().cast<double>(),
+                                in.background_rgb[s.leaf].cast<double>(),
+                                s.sample->rgb().cast<double>(), o.clip_level),
         new ceres::HuberLoss(kSpecularHuberScale), p->x, p->size, lobe->log_exponent, lobe->rgb);
   }
   if (!picks.empty()) BoundSpecularLobe(problem, lobe);

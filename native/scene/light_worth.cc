@@ -14,7 +14,7 @@ namespace {
 double SampleCost(const MaterialFitInput& in, const SceneMaterial& mat, size_t leaf,
                   const LightFieldSample& s, const std::vector<LitDirection>& lit,
                   double clip_level, const ceres::LossFunction& loss) {
-  const Eigen::Vector3d n = in.normal[leaf].cast<double>();
+  const Eigen::Vector3d n = in.NormalAt(leaf, s).cast<double>();
   const Eigen::Vector3d v = s.dir_to_camera().cast<double>();
   const double falloff =
       FixedLightsFalloff(mat.shape, n.data(), v.data(), lit, static_cast<double>(mat.exponent));

@@ -26,7 +26,6 @@ LeafCost CostOfLeaf(const LightField& lf, const LobeChoiceInput& in, size_t leaf
       m != kNoMaterialIndex && in.materials[m].specular() ? &in.materials[m] : nullptr;
   const Eigen::Vector3f bg = in.judge.background_rgb[leaf];
   const Eigen::Vector3d bg_d = bg.cast<double>();
-  const Eigen::Vector3d n = in.scene.normal[leaf].cast<double>();
   const std::vector<LitDirection> lit =
       mat ? LitDirections(in.scene, leaf) : std::vector<LitDirection>{};
   for (const LightFieldSample& s : lf.SamplesOf(leaf)) {
@@ -41,6 +40,7 @@ LeafCost CostOfLeaf(const LightField& lf, const LobeChoiceInput& in, size_t leaf
     cost[size_t(LobeSource::kPerPoint)] +=
         LossCost(CompressedResidualOf(obs, bg_d, per_point, in.clip_level), loss);
     if (!mat) continue;
+    const Eigen::Vector3d n = in.scene.NormalAt(leaf, s).cast<double>();
     const double falloff =
         FixedLightsFalloff(mat->shape, n.data(), v.data(), lit, static_cast<double>(mat->exponent));
     cost[size_t(LobeSource::kScene)] +=

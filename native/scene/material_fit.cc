@@ -108,7 +108,7 @@ double AddSampleResiduals(const MaterialFitInput& in, std::span<const MaterialSa
     without_loss.Evaluate(without.squaredNorm(), rho);
     cost_without += 0.5 * rho[0];
     problem->AddResidualBlock(
-        SpecularSampleCost::Create(o.shape, in.normal[p.leaf].cast<double>(),
+        SpecularSampleCost::Create(o.shape, in.NormalAt(p.leaf, *p.sample).cast<double>(),
                                    LitDirections(in, p.leaf),
                                    p.sample->dir_to_camera().cast<double>(), bg, obs, o.clip_level),
         new ceres::HuberLoss(kSpecularHuberScale), lobe->log_exponent, lobe->rgb);

@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "appearance/global_appearance.h"
+#include "appearance/normal_gradients.h"
+#include "appearance/surfels.h"
 #include "fit/bounds.h"
 #include "fit/solver_options.h"
 #include "lightfield/held_out_views.h"
@@ -52,6 +54,17 @@ struct MaterialFitInput {
   std::span<const uint8_t> visible_lights;
   std::span<const std::vector<PhongLobe>> per_point_lobes;
   std::span<const SceneLight> lights;
+  // How each leaf's normal turns across its surfel, and the surfels that place each sample on
+  // it: the sample costs then use the normal where the sample was seen, as the renderer does
+  // (appearance/normal_gradients.h). Unset: every sample takes its leaf's normal.
+  const NormalGradients* normal_gradients = nullptr;
+  const Surfels* surfels = nullptr;
+
+  // The unit normal, world frame, where `sample` of `leaf` was seen.
+  Eigen::Vector3f NormalAt(size_t leaf, const LightFieldSample& sample) const {
+    if (!normal_gradients || !surfels || leaf >= surfels->size()) return normal[leaf];
+    return normal_gradients->NormalAt(leaf, normal[leaf], surfels->OffsetOf(leaf, sample.uv_m()));
+  }
 };
 
 struct MaterialFitResult {

@@ -154,6 +154,78 @@ INSTANTIATE_TEST_SUITE_P(Shapes, MaterialFitTest,
                                                               LobeShape::kGgx),
                                             ::testing::Values(3.0, 6.0, 100.0, 3000.0)));
 
+// Leaves a voxel apart on a sphere 5 voxels in radius, each seen at points spread across its
+// surfel, rendered with the sphere's normal at each point: across one leaf the normal turns by
+// up to 6 degrees. With the normal turned across the surfel (appearance/normal_gradients.h) the
+// fit recovers the exponent; with each leaf's one normal, the turn blurs the lobe and the fit
+// takes a far broader one.
+TEST(MaterialFit, TheNormalTurnedAcrossEachSurfelKeepsASharpExponent) {
+  const float voxel = 0.02f, radius = 5 * voxel;
+  const double exponent = 2000.0;
+  const Eigen::Vector3d ks(1.0, 1.0, 1.0), bg_d(0.1, 0.1, 0.1);
+  SceneLight sun;
+  sun.type = LightType::kDirectional;
+  sun.direction = Eigen::Vector3f(0.0f, 0.0f, 1.0f);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> along(-0.5f * voxel, 0.5f * voxel);
+  std::normal_distribution<double> g(0.0, 1.0);
+  LightField lf;
+  lf.leaf_offset.push_back(0);
+  std::vector<Eigen::Vector3f> pos, normal, bg;
+  std::vector<uint16_t> group;
+  std::vector<std::vector<PhongLobe>> lobes;
+  Surfels surfels(voxel);
+  for (int i = -3; i <= 3; ++i) {
+    for (int j = -3; j <= 3; ++j) {
+      const Eigen::Vector3f leaf_n =
+          Eigen::Vector3f(i * voxel / radius, j * voxel / radius, 1.0f).normalized();
+      const Eigen::Vector3f p = radius * leaf_n;  // the sphere is centred on the origin
+      surfels.Add({leaf_n, 0, Eigen::Vector4f(-0.6f, 0.6f, -0.6f, 0.6f) * voxel});
+      const TangentBasis b = surfels.basis(surfels.size() - 1);
+      for (int k = 0; k < 60; ++k) {
+        const Eigen::Vector2f uv(along(rng), along(rng));
+        const Eigen::Vector3d true_n =
+            (p + b.u * uv.x() + b.v * uv.y()).normalized().cast<double>();
+        const Eigen::Vector3d l = sun.direction.cast<double>();
+        const Eigen::Vector3d mirror = 2.0 * true_n.dot(l) * true_n - l;
+        const Eigen::Vector3d v =
+            (mirror + 0.05 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+        const double f =
+            SpecularFalloff(LobeShape::kPhong, true_n.data(), l.data(), v.data(), exponent, 0.0);
+        lf.samples.emplace_back((bg_d + ks * f).cast<float>(), v.cast<float>(), k);
+        lf.samples.back().set_uv_m(uv);
+      }
+      lf.leaf_offset.push_back(lf.samples.size());
+      pos.push_back(p);
+      normal.push_back(leaf_n);
+      bg.push_back(bg_d.cast<float>());
+      group.push_back(0);
+      PhongLobe start;
+      start.exponent = 300.0f;
+      start.rgb = Eigen::Vector3f::Constant(0.5f);
+      lobes.push_back({start});
+    }
+  }
+  std::vector<uint8_t> visible(pos.size(), 1);
+  std::vector<SceneLight> lights = {sun};
+  std::vector<size_t> leaves(pos.size());
+  std::iota(leaves.begin(), leaves.end(), 0);
+  MaterialFitOptions o;
+  o.shape = LobeShape::kPhong;
+  const MaterialFitInput flat{pos, normal, bg, visible, lobes, lights};
+  const NormalGradients turned(pos, normal, group, voxel);
+  MaterialFitInput curved = flat;
+  curved.normal_gradients = &turned;
+  curved.surfels = &surfels;
+  const MaterialFitResult with = FitMaterial(lf, curved, leaves, bg[0], o);
+  const MaterialFitResult without = FitMaterial(lf, flat, leaves, bg[0], o);
+  ASSERT_TRUE(with.fitted);
+  ASSERT_TRUE(without.fitted);
+  // Measured: 2000.09 with the turned normals (the samples are exact), 20.5 without them.
+  EXPECT_NEAR(std::log(with.material.exponent), std::log(exponent), 0.01);
+  EXPECT_LT(without.material.exponent, 0.1 * exponent);
+}
+
 TEST(MaterialFit, NoPerPointLobesMeansADiffuseMaterial) {
   LightField lf;
   lf.leaf_offset = {0, 0};
