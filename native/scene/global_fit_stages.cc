@@ -1,6 +1,7 @@
 #include "scene/global_fit_stages.h"
 
 #include <algorithm>
+#include <array>
 
 #include "fit/leaf_fitter.h"
 #include "scene/light_rays.h"
@@ -54,6 +55,70 @@ void FindLights(const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* g
   for (const auto& e : estimate.lights) s->lights.push_back(ToSceneLight(e));
 }
 
+namespace {
+
+// A leaf in no material that is brighter than the leaves of a candidate material about it saw
+// that material's highlight: a highlight, or a silhouette pixel's mix with what lay behind, made
+// its background too bright and too white to join its surface by colour. Most such leaves hold
+// one or two samples. It joins the material its neighbours share (at least
+// kMinAdoptingNeighbours of them, one cell about it), and takes their median background, so that
+// the material's lobes, not a background, explain what it saw.
+constexpr int kMinAdoptingNeighbours = 3;
+
+void AdoptHighlightLeaves(const LightField& lf, GlobalFitState* s) {
+  std::vector<std::pair<size_t, uint16_t>> adopted;
+  std::vector<Eigen::Vector3f> adopted_rgb;
+  for (size_t i = 0; i < s->leaves(); ++i) {
+    if (s->clusters.leaf_material[i] != kNoMaterialIndex) continue;
+    std::vector<std::pair<uint16_t, size_t>> around;  // (material, leaf)
+    lf.octree.ForEachNeighbour(i, 1, [&](size_t j, const Eigen::Vector3i&) {
+      const uint16_t m = s->clusters.leaf_material[j];
+      if (j != i && m != kNoMaterialIndex && s->candidate[m]) around.emplace_back(m, j);
+    });
+    if (around.size() < static_cast<size_t>(kMinAdoptingNeighbours)) continue;
+    // The most common material about it; ties to the lower index.
+    std::sort(around.begin(), around.end());
+    uint16_t best = around[0].first;
+    size_t best_count = 0;
+    for (size_t a = 0; a < around.size();) {
+      size_t b = a;
+      while (b < around.size() && around[b].first == around[a].first) ++b;
+      if (b - a > best_count) {
+        best = around[a].first;
+        best_count = b - a;
+      }
+      a = b;
+    }
+    if (best_count < static_cast<size_t>(kMinAdoptingNeighbours)) continue;
+    std::array<std::vector<float>, 3> channel;
+    for (const auto& [m, j] : around) {
+      if (m != best) continue;
+      for (int c = 0; c < 3; ++c) channel[c].push_back(s->model.background_rgb[j][c]);
+    }
+    Eigen::Vector3f median;
+    for (int c = 0; c < 3; ++c) {
+      auto mid = channel[c].begin() + channel[c].size() / 2;
+      std::nth_element(channel[c].begin(), mid, channel[c].end());
+      median[c] = *mid;
+    }
+    if (!(s->model.background_rgb[i].sum() > median.sum())) continue;
+    adopted.emplace_back(i, best);
+    adopted_rgb.push_back(median);
+  }
+  // Applied after the scan, so that no leaf's adoption depends on another's.
+  for (size_t k = 0; k < adopted.size(); ++k) {
+    const auto [i, m] = adopted[k];
+    s->clusters.leaf_material[i] = m;
+    s->members[m].push_back(i);
+    ++s->clusters.leaves[m];
+    s->wanted[i] = true;
+    s->model.background_rgb[i] = adopted_rgb[k];
+  }
+  for (auto& members : s->members) std::sort(members.begin(), members.end());
+}
+
+}  // namespace
+
 void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitState* s) {
   s->clusters = ClusterMaterials(lf.octree, s->model.background_rgb, g.materials);
   s->members.assign(s->clusters.mean_rgb.size(), {});
@@ -69,6 +134,7 @@ void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitSt
     s->candidate[m] = with_lobe >= g.material_fit.min_lobe_leaves;
     for (size_t i : s->members[m]) s->wanted[i] = s->candidate[m];
   }
+  AdoptHighlightLeaves(lf, s);
   // The candidates' leaves, each from its own material's neighbours, as the global model will
   // turn them when it renders.
   std::vector<uint16_t> group(s->leaves(), NormalGradients::kNoGroup);

@@ -47,7 +47,9 @@ Status FitPerPoint(const LightField& lf, const FitOptions& options, FitReport* r
 // Lights from the rays that the per-point lobes reflect (scene/light_estimate.h).
 void FindLights(const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr);
 // Materials by diffuse colour; those where enough leaves had a per-point lobe may be specular
-// (scene/material_fit.h), and only their leaves need shadow rays.
+// (scene/material_fit.h), and only their leaves need shadow rays. A leaf in no material that is
+// brighter than the candidate material about it joins it (native/README.md, "Stages"). Then
+// how each candidate leaf's normal turns across its surfel (appearance/normal_gradients.h).
 void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitState* s);
 void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                   GlobalFitState* s);

@@ -92,6 +92,33 @@ TEST_F(GlobalFitStages, OneMaterialSeesTheLightEverywhere) {
   for (uint8_t v : s_.visible) EXPECT_EQ(v, 1u);  // nothing stands between floor and light
 }
 
+// Leaves whose backgrounds took a highlight (or a silhouette's mix) are too bright and too white
+// to join the floor by colour; they join it anyway, with their neighbours' median background.
+// A leaf darker than the floor about it is another surface as far as colour tells, and stays
+// out.
+TEST_F(GlobalFitStages, BrightLeavesInNoMaterialJoinTheMaterialAboutThem) {
+  ASSERT_TRUE(FitPerPoint(lf_, options_, nullptr, &s_).ok());
+  FindLights(g_, &s_, &report_);
+  const size_t n = lf_.leaf_count();
+  const std::vector<size_t> bright = {n / 5, 2 * n / 5, 3 * n / 5};
+  const size_t dark = 4 * n / 5;
+  const Eigen::Vector3f floor_rgb = floor_.diffuse_rgb.cast<float>();
+  for (size_t i : bright) s_.model.background_rgb[i] = 2.0f * floor_rgb + Eigen::Vector3f::Ones();
+  s_.model.background_rgb[dark] = 0.3f * floor_rgb;
+  GroupMaterials(lf_, g_, &s_);
+  ASSERT_EQ(s_.members.size(), 1u);
+  for (size_t i : bright) {
+    EXPECT_EQ(s_.clusters.leaf_material[i], 0u) << i;
+    EXPECT_TRUE(s_.wanted[i]);
+    // The floor's backgrounds, each within the per-point fit's noise of its colour.
+    EXPECT_TRUE(s_.model.background_rgb[i].isApprox(floor_rgb, 0.02f))
+        << s_.model.background_rgb[i].transpose();
+  }
+  EXPECT_EQ(s_.clusters.leaf_material[dark], kNoMaterialIndex);
+  EXPECT_EQ(s_.members[0].size(), n - 1);
+  EXPECT_TRUE(std::is_sorted(s_.members[0].begin(), s_.members[0].end()));
+}
+
 TEST_F(GlobalFitStages, TheMaterialFitRecoversTheExponentAndColour) {
   ThroughMaterialFit();
   ASSERT_EQ(s_.materials.size(), 1u);
