@@ -36,7 +36,9 @@ lumitree_library(fit
   DEPS lumitree_appearance Ceres::ceres nlohmann_json::nlohmann_json)
 lumitree_library(scene
   SOURCES scene/light_rays.cc scene/light_estimate.cc scene/materials.cc scene/visibility.cc
-          scene/material_fit.cc scene/light_refine.cc scene/light_worth.cc scene/lobe_choice.cc scene/environment_fit.cc scene/global_fit_stages.cc scene/global_fit.cc
+          scene/material_fit.cc scene/light_refine.cc scene/light_worth.cc scene/lobe_choice.cc
+          scene/environment_fit.cc scene/shading_light_fit.cc scene/global_fit_stages.cc
+          scene/global_fit.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)
 lumitree_library(methods
   SOURCES methods/registry.cc methods/model_reader.cc

@@ -106,6 +106,14 @@ void PrintLightRefinements(const GlobalFitReport& global) {
                  r.light, r.samples, r.materials.size(), where, r.kept ? "kept" : "not kept",
                  r.held_out_before, r.held_out_after);
   }
+  const GlobalFitReport::Shading& sh = global.shading;
+  if (sh.fitted) {
+    std::fprintf(stderr,
+                 "reconstruct: point lights placed by the diffuse shading of %zu leaves (cost "
+                 "%.3g -> %.3g); %s (held-out cost %.3g -> %.3g)\n",
+                 sh.leaves, sh.cost_before, sh.cost_after, sh.kept ? "kept" : "not kept",
+                 sh.held_out_before, sh.held_out_after);
+  }
   if (!global.refinements.empty()) {
     std::fprintf(stderr, "reconstruct: light refinement %.2f s with shadows and refits\n",
                  global.light_refine_s);

@@ -70,6 +70,22 @@ nlohmann::json EnvironmentsJson(const std::vector<MaterialEnvironment>& environm
   return j;
 }
 
+nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
+  nlohmann::json lights = nlohmann::json::array();
+  for (const SceneLight& l : s.result) {
+    if (l.type == LightType::kPoint)
+      lights.push_back({{"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}}});
+  }
+  return {{"fitted", s.fitted},
+          {"kept", s.kept},
+          {"leaves", s.leaves},
+          {"cost_before", s.cost_before},
+          {"cost_after", s.cost_after},
+          {"held_out_before", s.held_out_before},
+          {"held_out_after", s.held_out_after},
+          {"point_lights", lights}};
+}
+
 }  // namespace
 
 nlohmann::json GlobalFitReport::ToJson() const {
@@ -113,6 +129,7 @@ nlohmann::json GlobalFitReport::ToJson() const {
             {"material_fit", material_fit_s},
             {"light_refine", light_refine_s},
             {"lobe_choice", lobe_choice_s},
+            {"shading_lights", shading_s},
             {"environment", environment_s}}},
           {"rays", rays},
           {"normal_fallbacks", normal_fallbacks},
@@ -121,6 +138,7 @@ nlohmann::json GlobalFitReport::ToJson() const {
           {"specular_materials", specular_materials},
           {"leaves_with_global_lobes", leaves_with_global_lobes},
           {"refinements", rj},
+          {"shading", ShadingJson(shading)},
           {"lights_dropped", lights_dropped},
           {"lights_unearned", lights_unearned},
           {"held_out", HeldOutJson(held_out)},
@@ -165,6 +183,9 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   gr->material_fit_s = SecondsSince(t0);
   t0 = Clock::now();
   RefineLights(lf, options, g, &s, gr);
+  const auto t_shading = Clock::now();
+  RefineLightsByShading(lf, options, g, &s, gr);
+  gr->shading_s = SecondsSince(t_shading);
   DropUnearnedLights(lf, options, g, &s, gr);
   gr->light_refine_s = SecondsSince(t0);
   DropUnseenLights(&s, gr);

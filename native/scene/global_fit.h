@@ -22,6 +22,7 @@
 #include "scene/lobe_choice.h"
 #include "scene/material_fit.h"
 #include "scene/materials.h"
+#include "scene/shading_light_fit.h"
 #include "scene/visibility.h"
 
 namespace lumitree {
@@ -33,6 +34,7 @@ struct GlobalFitOptions {
   MaterialFitOptions material_fit;
   VisibilityOptions visibility;
   LightRefineOptions light_refine;
+  ShadingFitOptions shading;
   // With a light field in buckets: at most this many samples of the glossy materials' leaves
   // held in memory at once for the material fit and the lights (LightField::HoldResident).
   uint64_t max_resident_samples = UINT64_MAX;
@@ -43,6 +45,7 @@ struct GlobalFitOptions {
 struct GlobalFitReport {
   double per_point_s = 0, normals_s = 0, lights_s = 0, materials_s = 0, visibility_s = 0,
          material_fit_s = 0, light_refine_s = 0, lobe_choice_s = 0;
+  double shading_s = 0;  // within light_refine_s
   size_t rays = 0, normal_fallbacks = 0, materials = 0, specular_materials = 0,
          leaves_with_global_lobes = 0;
   size_t lights_dropped = 0;   // estimated, but seen by no specular material
@@ -65,6 +68,15 @@ struct GlobalFitReport {
     SceneLight result;
   };
   std::vector<Refinement> refinements;  // every refinement that converged, kept or not
+  // The point lights placed by the diffuse shading (scene/shading_light_fit.h), and whether the
+  // held-out views' highlights kept them.
+  struct Shading {
+    bool fitted = false, kept = false;
+    size_t leaves = 0;
+    double cost_before = 0, cost_after = 0, held_out_before = 0, held_out_after = 0;
+    std::vector<SceneLight> result;
+  };
+  Shading shading;
   // auto: per material, then the leaves in no material (scene/lobe_choice.h).
   std::vector<LobeChoice> lobe_choices;
   // Per material, its reflected environment's fit (scene/environment_fit.h); empty when not fitted.

@@ -264,6 +264,63 @@ void RefineLights(const LightField& lf, const FitOptions& options, const GlobalF
   FitMaterials(lf, options, g, s, [&](size_t m) { return s->candidate[m] && !refined[m]; });
 }
 
+namespace {
+
+// The held-out samples' cost over every material that is specular in either fit.
+double SpecularHeldOutCost(const LightField& lf, const GlobalFitOptions& g, const GlobalFitState& s,
+                           const std::vector<SceneMaterial>& other) {
+  const MaterialFitInput in = s.MaterialInput();
+  double cost = 0.0;
+  for (size_t m = 0; m < s.members.size(); ++m) {
+    if (!s.materials[m].specular() && !other[m].specular()) continue;
+    cost += MaterialHeldOutCost(lf, in, s.members[m], s.materials[m], g.material_fit.clip_level);
+  }
+  return cost;
+}
+
+}  // namespace
+
+void RefineLightsByShading(const LightField& lf, const FitOptions& options,
+                           const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr) {
+  const std::vector<size_t> leaves =
+      ShadingLeaves(s->clusters.leaf_material, s->members.size(), g.shading);
+  if (leaves.empty() || s->lights.empty()) return;
+  std::vector<bool> traced(s->leaves(), false);
+  for (size_t i : leaves) traced[i] = true;
+  VisibilityOptions vo = g.visibility;
+  vo.threads = options.threads;
+  const std::vector<uint8_t> visible =
+      LightVisibility(lf.octree, s->model.position_m, s->normals.normal, s->lights, vo, traced);
+  const ShadingFitInput in{s->model.position_m,       s->normals.normal, s->model.background_rgb,
+                           s->clusters.leaf_material, visible,           s->lights};
+  ShadingFitOptions so = g.shading;
+  so.solver.threads = options.threads;
+  const ShadingFitResult r = FitLightsToShading(in, leaves, so);
+  GlobalFitReport::Shading& report = gr->shading;
+  report = {r.fitted, false, r.leaves, r.cost_before, r.cost_after, 0.0, 0.0, r.lights};
+  if (!r.fitted) return;
+  // The moved lights with their shadows and refitted materials, against the lights as they were.
+  std::vector<SceneLight> lights = s->lights;
+  std::vector<uint8_t> visible_before = s->visible;
+  std::vector<SceneMaterial> materials = s->materials;
+  s->lights = r.lights;
+  TraceShadows(lf, options, g, s);
+  FitMaterials(lf, options, g, s, [&](size_t m) { return s->candidate[m]; });
+  report.held_out_after = SpecularHeldOutCost(lf, g, *s, materials);
+  std::swap(s->lights, lights);
+  std::swap(s->visible, visible_before);
+  std::swap(s->materials, materials);
+  // Now `lights`, `visible_before` and `materials` hold the moved fit.
+  report.held_out_before = SpecularHeldOutCost(lf, g, *s, materials);
+  report.kept =
+      r.cost_after <= (1.0 - g.shading.min_cost_drop) * r.cost_before &&
+      report.held_out_after <= (1.0 + g.shading.max_held_out_rise) * report.held_out_before;
+  if (!report.kept) return;
+  s->lights = std::move(lights);
+  s->visible = std::move(visible_before);
+  s->materials = std::move(materials);
+}
+
 void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr) {
   std::vector<bool> used(s->lights.size(), false);
   for (size_t i = 0; i < s->leaves(); ++i) {

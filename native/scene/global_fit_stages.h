@@ -68,6 +68,11 @@ void RefineLights(const LightField& lf, const FitOptions& options, const GlobalF
 // without it.
 void DropUnearnedLights(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                         GlobalFitState* s, GlobalFitReport* gr);
+// The point lights moved to where the diffuse shading puts them (scene/shading_light_fit.h);
+// then shadows and the candidate materials again. Kept only where the held-out views'
+// highlights cost no more than with the lights as they were.
+void RefineLightsByShading(const LightField& lf, const FitOptions& options,
+                           const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr);
 // A light that no specular material sees explains no highlight: its rays were a chance
 // alignment of stray peaks (Cycles noise). Drops it, and its bit from every leaf.
 void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr);

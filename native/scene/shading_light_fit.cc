@@ -1,0 +1,166 @@
+#include "scene/shading_light_fit.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "scene/materials.h"
+
+namespace lumitree {
+
+template <typename T>
+bool ShadingCost::operator()(T const* const* p, T* residual) const {
+  const T* coefficient = p[0];
+  T predicted[3] = {coefficient[0], coefficient[1], coefficient[2]};
+  for (size_t k = 0; k < visible.size(); ++k) {
+    if (!visible[k]) continue;
+    T falloff(fixed_cosine[k]);
+    if (point_light[k] >= 0) {
+      const T* light_m = p[1 + point_light[k]];
+      T d[3], facing(0.0), dist2(0.0);
+      for (int a = 0; a < 3; ++a) {
+        d[a] = light_m[a] - position_m[a];
+        facing += normal[a] * d[a];
+        dist2 += d[a] * d[a];
+      }
+      falloff = facing > T(0.0) ? facing / (dist2 * sqrt(dist2)) : T(0.0);
+    }
+    for (int c = 0; c < 3; ++c) predicted[c] += coefficient[3 * (1 + k) + c] * falloff;
+  }
+  for (int c = 0; c < 3; ++c) residual[c] = predicted[c] - background_rgb[c];
+  return true;
+}
+
+ceres::CostFunction* ShadingCost::Create(ShadingCost cost, size_t point_lights) {
+  const int coefficients = static_cast<int>(3 * (1 + cost.visible.size()));
+  auto* f =
+      new ceres::DynamicAutoDiffCostFunction<ShadingCost, 4>(new ShadingCost(std::move(cost)));
+  f->AddParameterBlock(coefficients);
+  for (size_t k = 0; k < point_lights; ++k) f->AddParameterBlock(3);
+  f->SetNumResiduals(3);
+  return f;
+}
+
+namespace {
+
+// The problem's parameters: per used material its coefficients, per point light its position.
+struct ShadingParameters {
+  std::vector<int> material_slot;  // per material index: its slot, or -1
+  std::vector<std::vector<double>> coefficient;
+  std::vector<int> point_light;  // per light: index among the point lights, or -1
+  std::vector<std::array<double, 3>> position_m;
+};
+
+ShadingParameters StartingParameters(const ShadingFitInput& in, std::span<const size_t> leaves) {
+  ShadingParameters p;
+  for (size_t i : leaves) {
+    const uint16_t m = in.leaf_material[i];
+    if (m >= p.material_slot.size()) p.material_slot.resize(m + 1, -1);
+    if (p.material_slot[m] >= 0) continue;
+    p.material_slot[m] = static_cast<int>(p.coefficient.size());
+    // A start the solver leaves quickly: no light from elsewhere, and each light bright enough
+    // to give the material's mean background from a few metres.
+    p.coefficient.emplace_back(3 * (1 + in.lights.size()), 1.0);
+    for (int c = 0; c < 3; ++c) p.coefficient.back()[c] = 0.0;
+  }
+  for (const SceneLight& l : in.lights) {
+    p.point_light.push_back(l.type == LightType::kPoint ? static_cast<int>(p.position_m.size())
+                                                        : -1);
+    if (l.type == LightType::kPoint)
+      p.position_m.push_back({l.position_m.x(), l.position_m.y(), l.position_m.z()});
+  }
+  return p;
+}
+
+ShadingCost CostOfLeaf(const ShadingFitInput& in, const ShadingParameters& p, size_t i) {
+  ShadingCost c;
+  c.position_m = in.position_m[i].cast<double>();
+  c.normal = in.normal[i].cast<double>();
+  c.background_rgb = in.background_rgb[i].cast<double>();
+  c.point_light = p.point_light;
+  for (size_t k = 0; k < in.lights.size(); ++k) {
+    c.visible.push_back(((in.visible_lights[i] >> k) & 1u) != 0);
+    const SceneLight& l = in.lights[k];
+    c.fixed_cosine.push_back(l.type == LightType::kPoint
+                                 ? 0.0
+                                 : std::max(0.0, c.normal.dot(l.direction.cast<double>())));
+  }
+  return c;
+}
+
+// Coefficients are albedos times powers, and light from elsewhere: none is negative. A point
+// light stays within max_move_share of its distance to the leaves' centre, along each axis.
+void BoundParameters(const ShadingFitInput& in, std::span<const size_t> leaves,
+                     const ShadingFitOptions& o, ShadingParameters* p, ceres::Problem* problem) {
+  for (auto& c : p->coefficient) {
+    for (size_t j = 0; j < c.size(); ++j) problem->SetParameterLowerBound(c.data(), j, 0.0);
+  }
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (size_t i : leaves) centre += in.position_m[i].cast<double>();
+  centre /= static_cast<double>(leaves.size());
+  for (auto& x : p->position_m) {
+    const Eigen::Vector3d start(x[0], x[1], x[2]);
+    const double reach = o.max_move_share * (start - centre).norm();
+    for (int a = 0; a < 3; ++a) {
+      problem->SetParameterLowerBound(x.data(), a, start[a] - reach);
+      problem->SetParameterUpperBound(x.data(), a, start[a] + reach);
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<size_t> ShadingLeaves(std::span<const uint16_t> leaf_material, size_t materials,
+                                  const ShadingFitOptions& o) {
+  std::vector<size_t> count(materials, 0);
+  for (uint16_t m : leaf_material) {
+    if (m != kNoMaterialIndex && m < materials) ++count[m];
+  }
+  std::vector<size_t> all;
+  for (size_t i = 0; i < leaf_material.size(); ++i) {
+    const uint16_t m = leaf_material[i];
+    if (m != kNoMaterialIndex && m < materials && count[m] >= o.min_material_leaves)
+      all.push_back(i);
+  }
+  const size_t stride = std::max<size_t>(1, (all.size() + o.max_leaves - 1) / o.max_leaves);
+  std::vector<size_t> out;
+  for (size_t k = 0; k < all.size(); k += stride) out.push_back(all[k]);
+  return out;
+}
+
+ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const size_t> leaves,
+                                    const ShadingFitOptions& o) {
+  ShadingFitResult out;
+  out.lights.assign(in.lights.begin(), in.lights.end());
+  out.leaves = leaves.size();
+  ShadingParameters p = StartingParameters(in, leaves);
+  if (leaves.empty() || p.position_m.empty()) return out;
+  ceres::Problem problem;
+  for (size_t i : leaves) {
+    std::vector<double*> blocks = {p.coefficient[p.material_slot[in.leaf_material[i]]].data()};
+    for (auto& x : p.position_m) blocks.push_back(x.data());
+    problem.AddResidualBlock(ShadingCost::Create(CostOfLeaf(in, p, i), p.position_m.size()),
+                             new ceres::HuberLoss(o.huber_scale), blocks);
+  }
+  BoundParameters(in, leaves, o, &p, &problem);
+  // First the coefficients alone, for the starting lights' own best cost; then everything.
+  for (auto& x : p.position_m) problem.SetParameterBlockConstant(x.data());
+  ceres::Solver::Summary before, after;
+  ceres::Solve(o.solver.ToCeres(), &problem, &before);
+  for (auto& x : p.position_m) problem.SetParameterBlockVariable(x.data());
+  ceres::Solve(o.solver.ToCeres(), &problem, &after);
+  out.cost_before = before.final_cost;
+  out.cost_after = after.final_cost;
+  out.fitted = after.IsSolutionUsable() && after.final_cost < before.final_cost;
+  if (!out.fitted) return out;
+  for (size_t k = 0; k < out.lights.size(); ++k) {
+    if (p.point_light[k] < 0) continue;
+    const auto& x = p.position_m[p.point_light[k]];
+    out.lights[k].position_m = Eigen::Vector3d(x[0], x[1], x[2]).cast<float>();
+  }
+  return out;
+}
+
+}  // namespace lumitree

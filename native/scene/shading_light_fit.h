@@ -1,0 +1,83 @@
+// Point lights placed by the diffuse shading they cast (native/README.md, "Stages").
+//
+// A highlight fixes a light's direction well and its distance poorly: on one convex object the
+// highlight's place changes little as the light moves along its ray. The shading it casts on the
+// scene's diffuse surfaces changes a great deal: a Lambertian leaf lit by a point light at
+// offset d is albedo x power x (n . d) / |d|^3, so over a floor the brightness falls off with
+// the cube of the distance and turns with the angle. Each leaf's background (the diffuse part of
+// its samples) is fitted as, per material m and channel, a_m0 + sum over the lights k it sees
+// (shadow rays) of a_mk (n . d_k)+ / |d_k|^3 for a point light or a_mk (n . l_k)+ for a
+// directional one, with a_mk >= 0 the material's albedo times light k's power and a_m0 the
+// light from everywhere else; the point lights' positions and every a are fitted jointly by
+// nonlinear least squares (Ceres, Huber loss), from the lights the highlights gave. The scene
+// fit keeps the moved lights only where the held-out views' highlights agree
+// (scene/global_fit_stages.cc, RefineLightsByShading).
+#pragma once
+
+#include <ceres/dynamic_autodiff_cost_function.h>
+
+#include <span>
+#include <vector>
+
+#include "appearance/global_appearance.h"
+#include "fit/solver_options.h"
+
+namespace lumitree {
+
+struct ShadingFitOptions {
+  size_t min_material_leaves = 500;  // smaller materials say little about the falloff
+  size_t max_leaves = 20000;         // in an even stride over the materials' leaves
+  // A point light may move at most this share of its distance to the leaves' centre.
+  double max_move_share = 0.3;
+  // Huber's threshold on the linear background residual: a leaf further off is a texture, a
+  // shadow edge or inter-reflected light, not the falloff.
+  double huber_scale = 0.02;
+  SolverOptions solver{.max_iterations = 100, .threads = 1};
+  // The scene fit keeps the moved lights where the shading's cost falls by at least this share
+  // (measured at 128²: 8-72% where the shading placed the lights within 2.3% of their distance,
+  // 0.3% on a checker-textured floor, which it cannot explain) and the held-out views'
+  // highlights cost at most this share more (measured: -6% to +0.7% on those scenes, +9.4% on
+  // the textured one): a highlight hardly says how far its light is, only where it lies.
+  double min_cost_drop = 0.05;
+  double max_held_out_rise = 0.02;
+};
+
+struct ShadingFitInput {
+  std::span<const Eigen::Vector3f> position_m, normal, background_rgb;
+  std::span<const uint16_t> leaf_material;  // index, or kNoMaterialIndex
+  std::span<const uint8_t> visible_lights;  // per leaf, a bit per light, for the leaves used
+  std::span<const SceneLight> lights;
+};
+
+struct ShadingFitResult {
+  bool fitted = false;
+  std::vector<SceneLight> lights;  // point lights moved; the others as they were
+  size_t leaves = 0;
+  double cost_before = 0.0, cost_after = 0.0;  // with the starting lights' best coefficients
+};
+
+// The leaves the fit uses: those of materials with at least min_material_leaves leaves, at most
+// max_leaves of them in an even stride, in leaf order.
+std::vector<size_t> ShadingLeaves(std::span<const uint16_t> leaf_material, size_t materials,
+                                  const ShadingFitOptions& options);
+
+// Fits in.lights' point-light positions to the backgrounds of `leaves`.
+ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const size_t> leaves,
+                                    const ShadingFitOptions& options);
+
+// One leaf's residual, linear RGB: the shading model minus the background. Parameter blocks: the
+// leaf's material's coefficients (3 x (1 + lights): ambient first, then per light), then one
+// position (3) per point light. Directional lights enter through their fixed cosines.
+struct ShadingCost {
+  Eigen::Vector3d position_m, normal, background_rgb;
+  std::vector<int> point_light;      // per light: index among the point lights, or -1
+  std::vector<double> fixed_cosine;  // per light: (n . l)+ of a directional light, else 0
+  std::vector<bool> visible;         // per light
+
+  template <typename T>
+  bool operator()(T const* const* p, T* residual) const;
+  // The cost function for Ceres, with its parameter block sizes.
+  static ceres::CostFunction* Create(ShadingCost cost, size_t point_lights);
+};
+
+}  // namespace lumitree
