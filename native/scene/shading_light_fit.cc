@@ -3,8 +3,9 @@
 #include <ceres/ceres.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
-#include <memory>
+#include <utility>
 
 #include "scene/materials.h"
 
@@ -60,8 +61,8 @@ ShadingParameters StartingParameters(const ShadingFitInput& in, std::span<const 
     if (m >= p.material_slot.size()) p.material_slot.resize(m + 1, -1);
     if (p.material_slot[m] >= 0) continue;
     p.material_slot[m] = static_cast<int>(p.coefficient.size());
-    // A start the solver leaves quickly: no light from elsewhere, and each light bright enough
-    // to give the material's mean background from a few metres.
+    // No light from elsewhere and a unit coefficient per light: the first solve, with the
+    // lights held, is linear in the coefficients and leaves this start at once.
     p.coefficient.emplace_back(3 * (1 + in.lights.size()), 1.0);
     for (int c = 0; c < 3; ++c) p.coefficient.back()[c] = 0.0;
   }
