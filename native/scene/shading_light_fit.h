@@ -26,7 +26,7 @@ namespace lumitree {
 
 struct ShadingFitOptions {
   size_t min_material_leaves = 500;  // smaller materials say little about the falloff
-  size_t max_leaves = 20000;         // in an even stride over the materials' leaves
+  size_t max_leaves = 5000;          // in an even stride over the materials' leaves
   // A point light may move at most this share of its distance to the leaves' centre.
   double max_move_share = 0.3;
   // Huber's threshold on the linear background residual: a leaf further off is a texture, a
