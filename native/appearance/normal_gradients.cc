@@ -28,8 +28,11 @@ CellKey KeyOf(const Eigen::Vector3i& c) {
   return axis(c.x()) | (axis(c.y()) << 21) | (axis(c.z()) << 42);
 }
 
+// Clamped to the packed range first: a model file may hold any finite position, and a float
+// beyond int's range does not convert.
 Eigen::Vector3i CellOf(const Eigen::Vector3f& p_m, float cell_m) {
-  return (p_m / cell_m).array().floor().cast<int>();
+  constexpr float kLimit = static_cast<float>((1 << 20) - 2);
+  return (p_m / cell_m).array().floor().max(-kLimit).min(kLimit).cast<int>();
 }
 
 }  // namespace

@@ -114,5 +114,17 @@ TEST(NormalGradients, OtherGroupsAndCreasesAreNotNeighbours) {
   EXPECT_EQ(skipped.NormalAt(centre, cap.normal[centre], offset), cap.normal[centre]);
 }
 
+// Positions far beyond any capture (a model file may hold any finite value) share clamped cells
+// and fit nothing wrong: no overflow, and no gradient where the neighbours are not within reach.
+TEST(NormalGradients, FarPositionsAreClampedNotOverflowed) {
+  const std::vector<Eigen::Vector3f> position = {
+      {1e30f, -1e30f, 0.0f}, {1e30f, -1e30f, 1e25f}, {-3e38f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}};
+  const std::vector<Eigen::Vector3f> normal(4, Eigen::Vector3f::UnitZ());
+  const std::vector<uint16_t> group(4, 0);
+  const NormalGradients g(position, normal, group, 1e-6);
+  EXPECT_EQ(g.fitted(), 0u);
+  EXPECT_EQ(g.NormalAt(0, normal[0], {1.0f, 0.0f, 0.0f}), normal[0]);
+}
+
 }  // namespace
 }  // namespace lumitree
