@@ -107,7 +107,12 @@ void PrintLightRefinements(const GlobalFitReport& global) {
                  r.held_out_before, r.held_out_after);
   }
   const GlobalFitReport::Shading& sh = global.shading;
-  if (sh.fitted) {
+  if (sh.fitted && !sh.judged) {
+    std::fprintf(stderr,
+                 "reconstruct: point lights placed by the diffuse shading of %zu leaves (cost "
+                 "%.3g -> %.3g): not kept, the shading explains too little\n",
+                 sh.leaves, sh.cost_before, sh.cost_after);
+  } else if (sh.fitted) {
     std::fprintf(stderr,
                  "reconstruct: point lights placed by the diffuse shading of %zu leaves (cost "
                  "%.3g -> %.3g); %s (held-out cost %.3g -> %.3g)\n",

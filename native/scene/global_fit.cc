@@ -77,6 +77,7 @@ nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
       lights.push_back({{"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}}});
   }
   return {{"fitted", s.fitted},
+          {"judged", s.judged},
           {"kept", s.kept},
           {"leaves", s.leaves},
           {"cost_before", s.cost_before},

@@ -71,7 +71,9 @@ struct GlobalFitReport {
   // The point lights placed by the diffuse shading (scene/shading_light_fit.h), and whether the
   // held-out views' highlights kept them.
   struct Shading {
-    bool fitted = false, kept = false;
+    bool fitted = false;
+    bool judged = false;  // the shading's cost fell enough to ask the held-out views
+    bool kept = false;
     size_t leaves = 0;
     double cost_before = 0, cost_after = 0, held_out_before = 0, held_out_after = 0;
     std::vector<SceneLight> result;

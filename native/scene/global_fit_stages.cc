@@ -266,6 +266,21 @@ void RefineLights(const LightField& lf, const FitOptions& options, const GlobalF
 
 namespace {
 
+// What moving the lights changes in the scene fit.
+struct LightedScene {
+  std::vector<SceneLight> lights;
+  std::vector<uint8_t> visible;
+  std::vector<SceneMaterial> materials;
+};
+
+LightedScene LightedSceneOf(const GlobalFitState& s) { return {s.lights, s.visible, s.materials}; }
+
+void Restore(LightedScene&& scene, GlobalFitState* s) {
+  s->lights = std::move(scene.lights);
+  s->visible = std::move(scene.visible);
+  s->materials = std::move(scene.materials);
+}
+
 // The held-out samples' cost over every material that is specular in either fit.
 double SpecularHeldOutCost(const LightField& lf, const GlobalFitOptions& g, const GlobalFitState& s,
                            const std::vector<SceneMaterial>& other) {
@@ -297,28 +312,23 @@ void RefineLightsByShading(const LightField& lf, const FitOptions& options,
   so.solver.threads = options.threads;
   const ShadingFitResult r = FitLightsToShading(in, leaves, so);
   GlobalFitReport::Shading& report = gr->shading;
-  report = {r.fitted, false, r.leaves, r.cost_before, r.cost_after, 0.0, 0.0, r.lights};
-  if (!r.fitted) return;
+  report = {r.fitted, false, false, r.leaves, r.cost_before, r.cost_after, 0.0, 0.0, r.lights};
+  // The shading must explain the backgrounds before the highlights are asked: a texture it
+  // cannot explain needs no shadows traced and no materials refitted to be turned down.
+  if (!r.fitted || !(r.cost_after <= (1.0 - g.shading.min_cost_drop) * r.cost_before)) return;
   // The moved lights with their shadows and refitted materials, against the lights as they were.
-  std::vector<SceneLight> lights = s->lights;
-  std::vector<uint8_t> visible_before = s->visible;
-  std::vector<SceneMaterial> materials = s->materials;
+  LightedScene before = LightedSceneOf(*s);
   s->lights = r.lights;
   TraceShadows(lf, options, g, s);
   FitMaterials(lf, options, g, s, [&](size_t m) { return s->candidate[m]; });
-  report.held_out_after = SpecularHeldOutCost(lf, g, *s, materials);
-  std::swap(s->lights, lights);
-  std::swap(s->visible, visible_before);
-  std::swap(s->materials, materials);
-  // Now `lights`, `visible_before` and `materials` hold the moved fit.
-  report.held_out_before = SpecularHeldOutCost(lf, g, *s, materials);
+  report.held_out_after = SpecularHeldOutCost(lf, g, *s, before.materials);
+  LightedScene moved = LightedSceneOf(*s);
+  Restore(std::move(before), s);
+  report.held_out_before = SpecularHeldOutCost(lf, g, *s, moved.materials);
+  report.judged = true;
   report.kept =
-      r.cost_after <= (1.0 - g.shading.min_cost_drop) * r.cost_before &&
       report.held_out_after <= (1.0 + g.shading.max_held_out_rise) * report.held_out_before;
-  if (!report.kept) return;
-  s->lights = std::move(lights);
-  s->visible = std::move(visible_before);
-  s->materials = std::move(materials);
+  if (report.kept) Restore(std::move(moved), s);
 }
 
 void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr) {
