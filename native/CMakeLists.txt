@@ -44,8 +44,12 @@ lumitree_library(methods
   SOURCES methods/registry.cc methods/model_reader.cc
   DEPS lumitree_scene nlohmann_json::nlohmann_json)
 lumitree_library(render
-  SOURCES render/surfel_renderer.cc
+  SOURCES render/surfel_renderer.cc render/surfel_lanes.cc
   DEPS lumitree_appearance)
+# The cast's per-lane loops select between computed floats; GCC keeps such selects as branches
+# (and the loops scalar) while floating-point traps are observable. Nothing here reads the FP
+# status flags, and the flag changes no result.
+target_compile_options(lumitree_render PRIVATE -fno-trapping-math)
 lumitree_library(metrics
   SOURCES metrics/image_metrics.cc metrics/yee.cc
   DEPS lumitree_util

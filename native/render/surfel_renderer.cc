@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "render/surfel_lanes.h"
+#include "render/view_geometry.h"
 #include "util/parallel.h"
 
 namespace lumitree {
@@ -12,19 +14,6 @@ namespace {
 
 constexpr uint32_t kNoLeaf = RenderedView::kNoLeaf;
 constexpr float kInf = std::numeric_limits<float>::infinity();
-// Surfels closer to the eye than this (planar depth, metres) are not drawn.
-constexpr float kNearM = 1e-6f;
-
-// floor and ceil of a value already clamped to a few pixels beyond the image, as an int. Without
-// SSE4.1 (the x86-64 baseline) std::floor is a library call, and these run several times a leaf.
-int FloorToInt(float x) {
-  const int t = static_cast<int>(x);  // rounds towards zero
-  return t - (static_cast<float>(t) > x);
-}
-int CeilToInt(float x) {
-  const int t = static_cast<int>(x);
-  return t + (static_cast<float>(t) < x);
-}
 
 // The chosen hit per pixel, and where on its surfel it lies.
 struct HitBuffer {
@@ -41,31 +30,6 @@ struct HitBuffer {
       leaf[p] = l;
       uv_m[p] = uv;
     }
-  }
-};
-
-// The camera in single precision: positions are float32 already, and float keeps
-// sub-millimetre accuracy at the depths of a capture.
-struct CameraFrame {
-  Eigen::Matrix3f rotation;  // camera from world
-  Eigen::Vector3f translation;
-  float fx, fy, cx, cy;
-  int w, h;
-
-  explicit CameraFrame(const PinholeCamera& cam) {
-    const Eigen::Isometry3d cam_from_world = cam.world_from_cam.inverse();
-    rotation = cam_from_world.linear().cast<float>();
-    translation = cam_from_world.translation().cast<float>();
-    fx = static_cast<float>(cam.fl_x_px);
-    fy = static_cast<float>(cam.fl_y_px);
-    cx = static_cast<float>(cam.cx_px);
-    cy = static_cast<float>(cam.cy_px);
-    w = cam.width_px;
-    h = cam.height_px;
-  }
-  // The ray through the centre of pixel (i, j) in camera axes, scaled to planar depth 1.
-  Eigen::Vector3f Ray(int i, int j) const {
-    return {(i + 0.5f - cx) / fx, -(j + 0.5f - cy) / fy, -1.0f};
   }
 };
 
@@ -99,63 +63,21 @@ bool Covers(const Eigen::Vector4f& e, const Eigen::Vector2f& uv) {
   return uv.x() >= e(0) && uv.x() <= e(1) && uv.y() >= e(2) && uv.y() <= e(3);
 }
 
-// Slack for the sphere tests below: they must never reject what the exact test (ForEachHit's
-// ray-rectangle test) would draw, whatever the rounding, so the radius grows by a part in 10^4 and
-// the bounds by a twentieth of a pixel.
-constexpr float kSphereRadiusSlack = 1e-4f;
-constexpr float kSphereBoundSlackPx = 0.05f;
-
-// Pixels whose centres a sphere's projection may cover, inclusive.
-struct PixelBox {
-  int col0, col1, row0, row1;
-};
-
-enum class SphereView { kOff, kOn, kReachesNearPlane };
-
-// Whether anything inside the sphere (centre in camera axes, radius in metres) may be drawn on a
-// pixel centre: kOff when it lies wholly behind the eye, or when its projection's bounds hold no
-// pixel centre; kOn with those bounds; kReachesNearPlane when part of it lies nearer than
-// kNearM, where its projection has no bounds.
-SphereView SpherePixels(const Eigen::Vector3f& centre, float radius_m, const CameraFrame& cf,
-                        PixelBox* box) {
-  const float r = radius_m * (1.0f + kSphereRadiusSlack) + kNearM;
-  const float depth = -centre.z();
-  if (!(depth + r > kNearM)) return SphereView::kOff;  // also rejects NaN
-  if (!(depth - r > kNearM)) return SphereView::kReachesNearPlane;
-  const float inv_near = 1.0f / (depth - r), inv_far = 1.0f / (depth + r);
-  // The extremes of coordinate / depth over the sphere's bounding box.
-  const auto lo = [&](float a) { return a * (a >= 0.0f ? inv_far : inv_near); };
-  const auto hi = [&](float a) { return a * (a >= 0.0f ? inv_near : inv_far); };
-  const float ua = cf.cx + cf.fx * lo(centre.x() - r), ub = cf.cx + cf.fx * hi(centre.x() + r);
-  const float va = cf.cy - cf.fy * lo(centre.y() - r), vb = cf.cy - cf.fy * hi(centre.y() + r);
-  const float u0 = std::min(ua, ub) - kSphereBoundSlackPx,
-              u1 = std::max(ua, ub) + kSphereBoundSlackPx;
-  const float v0 = std::min(va, vb) - kSphereBoundSlackPx,
-              v1 = std::max(va, vb) + kSphereBoundSlackPx;
-  // Pixel centres i + 0.5 in [u0, u1]. Clamped to just outside the image before rounding, so the
-  // conversion to int cannot overflow.
-  const auto clamp = [](float x, int n) { return std::clamp(x, -2.0f, n + 2.0f); };
-  box->col0 = std::max(0, CeilToInt(clamp(u0 - 0.5f, cf.w)));
-  box->col1 = std::min(cf.w - 1, FloorToInt(clamp(u1 - 0.5f, cf.w)));
-  box->row0 = std::max(0, CeilToInt(clamp(v0 - 0.5f, cf.h)));
-  box->row1 = std::min(cf.h - 1, FloorToInt(clamp(v1 - 0.5f, cf.h)));
-  if (!(box->col0 <= box->col1 && box->row0 <= box->row1)) return SphereView::kOff;
-  return SphereView::kOn;
+// Whether anything in a block's sphere (world frame: centre, radius) may be drawn on a pixel
+// centre: not when it lies wholly behind the eye, nor when it lies beyond the near plane with no
+// pixel centre in its box. A block that reaches the near plane is cast leaf by leaf.
+bool BlockMayShow(const Eigen::Vector4f& sphere_m, const CameraFrame& cf) {
+  const Eigen::Vector3f c = cf.rotation * sphere_m.head<3>() + cf.translation;
+  const float r = sphere_m.w() * (1.0f + kSphereRadiusSlack) + kNearM;
+  if (!(-c.z() + r > kNearM)) return false;  // wholly behind the eye; also rejects NaN
+  PixelBox box;
+  return !SphereBox(c.x(), c.y(), c.z(), sphere_m.w(), cf, &box) || !Empty(box);
 }
 
-// The ray through pixel (i, j) (camera axes, planar depth 1) is affine in i and j, and so is its
-// dot product with any fixed vector: a(i, j) = a00 + i di + j dj.
-struct PixelAffine {
-  float a00, di, dj;
-  PixelAffine(const Eigen::Vector3f& vec, const CameraFrame& cf)
-      : a00(vec.dot(cf.Ray(0, 0))), di(vec.x() / cf.fx), dj(-vec.y() / cf.fy) {}
-  PixelAffine(float a, float i, float j) : a00(a), di(i), dj(j) {}
-  float At(int i, int j) const {
-    return a00 + static_cast<float>(i) * di + static_cast<float>(j) * dj;
-  }
-  PixelAffine operator*(float k) const { return {k * a00, k * di, k * dj}; }
-  PixelAffine operator-(const PixelAffine& o) const { return {a00 - o.a00, di - o.di, dj - o.dj}; }
-};
+// Relative slack of the edge tests, which only prefilter: a pixel they pass still takes the exact
+// ray-rectangle test, so they must never reject what that test accepts. A tenth of a per cent of
+// the leaf's extent is far beyond float rounding.
+constexpr float kEdgeSlack = 1e-3f;
 
 // The columns of row j where every edge function is at least zero: each edge with a slope
 // along the row bounds the column from one side, at its root; one without either holds the
@@ -168,13 +90,13 @@ class EdgeSpans {
   bool Row(int j, const PixelBox& box, int* i0, int* i1) const {
     float lo = static_cast<float>(box.col0), hi = static_cast<float>(box.col1);
     for (size_t k = 0; k < 4; ++k) {
-      const float at_col0 = edge_[k].a00 + static_cast<float>(j) * edge_[k].dj;
-      const float root = at_col0 * neg_inv_di_[k];
+      const float at_col_zero = edge_[k].a00 + static_cast<float>(j) * edge_[k].dj;
+      const float root = at_col_zero * neg_inv_di_[k];
       if (edge_[k].di > 0.0f) {
         lo = std::max(lo, root);
       } else if (edge_[k].di < 0.0f) {
         hi = std::min(hi, root);
-      } else if (!(at_col0 >= 0.0f)) {
+      } else if (!(at_col_zero >= 0.0f)) {
         return false;
       }
     }
@@ -185,44 +107,51 @@ class EdgeSpans {
   }
 
  private:
-  std::array<PixelAffine, 4> edge_;
+  std::array<PixelAffine, 4> edge_{PixelAffine(0, 0, 0), PixelAffine(0, 0, 0), PixelAffine(0, 0, 0),
+                                   PixelAffine(0, 0, 0)};
   std::array<float, 4> neg_inv_di_;
 };
 
-// Relative slack of the edge tests, which only prefilter: a pixel they pass still takes the exact
-// ray-rectangle test, so they must never reject what that test accepts. A tenth of a per cent of
-// the leaf's extent is far beyond float rounding.
-constexpr float kEdgeSlack = 1e-3f;
-
-// Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle. The ray
-// through a pixel meets the plane at planar depth t = (n . c) / (n . ray) and tangent offset
-// u = t (u . ray) - u . c; each of the rectangle's four bounds, u >= u_min and so on, becomes the
-// sign of an affine function of the pixel once multiplied by n . ray, whose sign is that of n . c
-// for every hit in front of the eye. So the pixels of the sphere's box are first tested on those
-// four edge functions (rasterisation without a division) and only the pixels inside take the
-// exact test. A leaf whose sphere reaches the near plane (within a voxel or so of the eye) is not
-// drawn. `radius_m` bounds the scaled rectangle about the leaf's position.
+// Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle (lane k
+// of the block, leaf l). The ray through a pixel meets the plane at planar depth
+// t = (n . c) / (n . ray) and tangent offset u = t (u . ray) - u . c; each of the rectangle's four
+// bounds, u >= u_min and so on, becomes the sign of an affine function of the pixel once
+// multiplied by n . ray, whose sign is that of n . c for every hit in front of the eye. So the
+// pixels of the sphere's box are first tested on those four edge functions (rasterisation without
+// a division) and only the pixels inside take the exact test. A leaf whose sphere reaches the
+// near plane (within a voxel or so of the eye) is not drawn.
 template <typename Fn>
-void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale, float radius_m,
-                Fn&& fn) {
-  PixelBox box;
-  if (SpherePixels(cf.rotation * model.position_m[l] + cf.translation, radius_m, cf, &box) !=
-      SphereView::kOn) {
+void CastLeaf(const SurfelColumns& columns, const CameraFrame& cf, const BlockInCamera& b, size_t k,
+              size_t l, Fn&& fn) {
+  if (b.window_fits[k]) {
+    for (int hits = b.window_hits[k]; hits != 0; hits &= hits - 1) {
+      const int w = __builtin_ctz(hits);
+      const int i = b.col0[k] + w % BlockInCamera::kWindow,
+                j = b.row0[k] + w / BlockInCamera::kWindow;
+      fn(static_cast<size_t>(j) * cf.w + i, b.window_t[w][k],
+         Eigen::Vector2f(b.window_u[w][k], b.window_v[w][k]));
+    }
     return;
   }
-  const CameraSurfel s = ToCamera(model, cf, l, scale);
-  const float nc = s.normal.dot(s.centre), uc = s.u.dot(s.centre), vc = s.v.dot(s.centre);
+  const PixelBox box{b.col0[k], b.col1[k], b.row0[k], b.row1[k]};
+  if (Empty(box)) return;
+  using C = SurfelColumns;
+  const Eigen::Vector4f e(*columns(C::kU0, l), *columns(C::kU1, l), *columns(C::kV0, l),
+                          *columns(C::kV1, l));
+  const float nc = b.nc[k], uc = b.uc[k], vc = b.vc[k];
+  const auto affine = [&](const float(*a)[BlockInCamera::kLanes]) {
+    return PixelAffine(a[0][k], a[1][k], a[2][k]);
+  };
+  const PixelAffine an = affine(b.ray_dot[0]), au = affine(b.ray_dot[1]), av = affine(b.ray_dot[2]);
   if (!(std::abs(nc) > 0.0f)) return;  // the plane passes through the eye: seen edge-on
   const float sign = nc > 0.0f ? 1.0f : -1.0f;
-  const PixelAffine an(s.normal, cf), au(s.u, cf), av(s.v, cf);
   // sign * (nc * a_u - (uc + bound) * a_n) >= 0 and the like, each loosened by the slack times
   // the rectangle's size along that axis.
-  const Eigen::Vector4f& e = s.extent_m;
   const float slack_u = kEdgeSlack * (e(1) - e(0)), slack_v = kEdgeSlack * (e(3) - e(2));
-  const std::array<PixelAffine, 4> edge = {
-      (au * nc - an * (uc + e(0) - slack_u)) * sign, (an * (uc + e(1) + slack_u) - au * nc) * sign,
-      (av * nc - an * (vc + e(2) - slack_v)) * sign, (an * (vc + e(3) + slack_v) - av * nc) * sign};
-  const EdgeSpans spans(edge);
+  const EdgeSpans spans(std::array<PixelAffine, 4>{(au * nc - an * (uc + e(0) - slack_u)) * sign,
+                                                   (an * (uc + e(1) + slack_u) - au * nc) * sign,
+                                                   (av * nc - an * (vc + e(2) - slack_v)) * sign,
+                                                   (an * (vc + e(3) + slack_v) - av * nc) * sign});
   for (int j = box.row0; j <= box.row1; ++j) {
     int i0, i1;
     if (!spans.Row(j, box, &i0, &i1)) continue;
@@ -232,7 +161,7 @@ void ForEachHit(const Model& model, const CameraFrame& cf, size_t l, float scale
       const float t = nc / along;                // planar depth, since ray.z = -1
       if (!(t > kNearM) || !(t < kInf)) continue;
       const Eigen::Vector2f uv(t * au.At(i, j) - uc, t * av.At(i, j) - vc);
-      if (Covers(s.extent_m, uv)) fn(static_cast<size_t>(j) * cf.w + i, t, uv);
+      if (Covers(e, uv)) fn(static_cast<size_t>(j) * cf.w + i, t, uv);
     }
   }
 }
@@ -245,87 +174,112 @@ struct Fragment {
   Eigen::Vector2f uv_m;
 };
 
-// What one worker's leaves produce: every hit, and the nearest hit depth per pixel.
+// What one worker's leaves produce: every hit, by band of pixels (PixelBands), and the nearest
+// hit depth per pixel.
 struct alignas(64) WorkerHits {
-  std::vector<Fragment> fragments;
+  std::vector<std::vector<Fragment>> band_fragments;
   std::vector<float> nearest_m;
 };
 
 }  // namespace
 
+static_assert(SurfelRenderer::kLeavesPerBlock == BlockInCamera::kLanes,
+              "a block of leaves is cast as one BlockInCamera");
+
 struct SurfelRenderer::Scratch {
+  SurfelColumns columns;
   std::vector<WorkerHits> workers;
+  std::vector<uint32_t> covered;  // pixels with a hit, in order
 };
 
 namespace {
+
+// Pixels p of band p >> shift: about kBands bands of consecutive pixels (whole powers of two),
+// so that the merge can take the bands in parallel, each with only its own fragments.
+struct PixelBands {
+  static constexpr size_t kBands = 64;
+  int shift = 0;
+  size_t count = 1;
+  explicit PixelBands(size_t pixels) {
+    while ((pixels >> shift) > kBands) ++shift;
+    count = (pixels + (size_t{1} << shift) - 1) >> shift;
+  }
+  size_t Of(size_t pixel) const { return pixel >> shift; }
+  size_t Begin(size_t band) const { return band << shift; }
+};
+
+// The second step of CastAll, one band of pixels at a time.
+HitBuffer MergeHits(const std::vector<WorkerHits>& workers, const PixelBands& bands, size_t n,
+                    float same_surface_m, int threads) {
+  // In this step HitBuffer::depth holds the squared distance to the leaf's mean point.
+  HitBuffer hits(n);
+  std::vector<float> nearest(n);
+  ParallelChunks(bands.count, 1, threads, [&](size_t band0, size_t band1, int) {
+    for (size_t band = band0; band < band1; ++band) {
+      for (size_t p = bands.Begin(band); p < std::min(n, bands.Begin(band + 1)); ++p) {
+        float d = kInf;
+        for (const WorkerHits& w : workers) d = std::min(d, w.nearest_m[p]);
+        nearest[p] = d;
+      }
+      for (const WorkerHits& w : workers) {
+        for (const Fragment& f : w.band_fragments[band]) {
+          if (f.depth_m <= nearest[f.pixel] + same_surface_m) {
+            hits.Offer(f.pixel, f.uv_m.squaredNorm(), f.leaf, f.uv_m);
+          }
+        }
+      }
+    }
+  });
+  hits.depth = std::move(nearest);
+  return hits;
+}
 
 // Two steps. The first casts every leaf once, keeping each hit and the nearest depth per pixel.
 // The second chooses, among the hits within a voxel behind that depth (the same surface:
 // neighbouring surfels overlap by their margins), the one nearest to its leaf's mean point, so
 // each point of the surface takes the leaf that saw it; ties go to the lower leaf index. Both
-// are order-free, so the result does not depend on the thread count. Worker k takes blocks k,
-// k + workers, ..., which spreads the on-screen blocks evenly.
+// are order-free, so the result does not depend on the thread count, nor on which worker took
+// which blocks (they are handed out kBlocksPerChunk at a time to whichever is free).
 HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions& opt,
-                  const std::vector<float>& leaf_radius_m,
-                  const std::vector<Eigen::Vector4f>& block_sphere_m,
+                  const SurfelColumns& columns, const std::vector<Eigen::Vector4f>& block_sphere_m,
                   std::vector<WorkerHits>* scratch) {
+  constexpr size_t kBlocksPerChunk = 16;
   const size_t n = static_cast<size_t>(cf.w) * cf.h, leaves = model.leaf_count();
   const size_t blocks = block_sphere_m.size(), per_block = SurfelRenderer::kLeavesPerBlock;
-  const float scale = static_cast<float>(opt.splat_scale);
   const float same_surface_m = static_cast<float>(model.voxel_m);
+  const PixelBands bands(n);
   std::vector<WorkerHits>& workers = *scratch;
-  workers.resize(WorkerCount(blocks, opt.threads));
-  const size_t stride = workers.size();
-  ParallelRanges(stride, opt.threads, [&](size_t begin, size_t end, int) {
-    for (size_t k = begin; k < end; ++k) {
-      WorkerHits& w = workers[k];
-      w.nearest_m.assign(n, kInf);
-      w.fragments.clear();
-      for (size_t b = k; b < blocks; b += stride) {
-        const Eigen::Vector4f& sphere = block_sphere_m[b];
-        PixelBox box;
-        if (SpherePixels(cf.rotation * sphere.head<3>() + cf.translation, sphere.w(), cf, &box) ==
-            SphereView::kOff) {
-          continue;
-        }
-        for (size_t l = b * per_block; l < std::min(leaves, (b + 1) * per_block); ++l) {
-          ForEachHit(model, cf, l, scale, leaf_radius_m[l],
-                     [&](size_t p, float depth, const Eigen::Vector2f& uv) {
-                       w.nearest_m[p] = std::min(w.nearest_m[p], depth);
-                       w.fragments.push_back(
-                           {static_cast<uint32_t>(p), static_cast<uint32_t>(l), depth, uv});
-                     });
-        }
+  workers.resize(WorkerCount((blocks + kBlocksPerChunk - 1) / kBlocksPerChunk, opt.threads));
+  for (WorkerHits& w : workers) {
+    w.nearest_m.assign(n, kInf);
+    w.band_fragments.resize(bands.count);
+    for (std::vector<Fragment>& f : w.band_fragments) f.clear();
+  }
+  ParallelChunks(blocks, kBlocksPerChunk, opt.threads, [&](size_t b0, size_t b1, int worker) {
+    WorkerHits& w = workers[worker];
+    BlockInCamera in_camera;
+    for (size_t b = b0; b < b1; ++b) {
+      if (!BlockMayShow(block_sphere_m[b], cf)) continue;
+      const size_t l0 = b * per_block, count = std::min(leaves, l0 + per_block) - l0;
+      ProjectBlock(columns, cf, l0, count, &in_camera);
+      for (size_t lane = 0; lane < count; ++lane) {
+        const size_t l = l0 + lane;
+        CastLeaf(columns, cf, in_camera, lane, l,
+                 [&](size_t p, float depth, const Eigen::Vector2f& uv) {
+                   w.nearest_m[p] = std::min(w.nearest_m[p], depth);
+                   w.band_fragments[bands.Of(p)].push_back(
+                       {static_cast<uint32_t>(p), static_cast<uint32_t>(l), depth, uv});
+                 });
       }
     }
   });
-  std::vector<float> nearest = workers[0].nearest_m;
-  for (size_t k = 1; k < workers.size(); ++k) {
-    for (size_t p = 0; p < n; ++p) nearest[p] = std::min(nearest[p], workers[k].nearest_m[p]);
-  }
-  // In this step HitBuffer::depth holds the squared distance to the leaf's mean point.
-  HitBuffer hits(n);
-  for (const WorkerHits& w : workers) {
-    for (const Fragment& f : w.fragments) {
-      if (f.depth_m <= nearest[f.pixel] + same_surface_m) {
-        hits.Offer(f.pixel, f.uv_m.squaredNorm(), f.leaf, f.uv_m);
-      }
-    }
-  }
-  hits.depth = std::move(nearest);
-  return hits;
-}
-
-// The sphere about each leaf's position that covers its rectangle scaled by `scale`.
-std::vector<float> LeafRadii(const Model& model, float scale) {
-  std::vector<float> radius_m(model.leaf_count());
-  for (size_t l = 0; l < radius_m.size(); ++l) radius_m[l] = scale * model.surfels.DiscRadius(l);
-  return radius_m;
+  return MergeHits(workers, bands, n, same_surface_m, opt.threads);
 }
 
 // Per run of SurfelRenderer::kLeavesPerBlock leaves, a sphere holding every leaf's sphere: centred
 // on the box of their positions (finite: the model reader refuses others).
-std::vector<Eigen::Vector4f> BlockSpheres(const Model& model, const std::vector<float>& radius_m) {
+std::vector<Eigen::Vector4f> BlockSpheres(const Model& model, const SurfelColumns& columns) {
+  const std::vector<float>& radius_m = columns.column[SurfelColumns::kRadius];
   const size_t per_block = SurfelRenderer::kLeavesPerBlock;
   const size_t leaves = model.leaf_count(), blocks = (leaves + per_block - 1) / per_block;
   std::vector<Eigen::Vector4f> sphere_m(blocks);
@@ -355,37 +309,39 @@ std::vector<Eigen::Vector4f> BlockSpheres(const Model& model, const std::vector<
 void FillPinholes(const Model& model, const CameraFrame& cf, int threads, HitBuffer* z) {
   const float behind_m = static_cast<float>(3.0 * model.voxel_m);
   HitBuffer out = *z;
-  ParallelFor(static_cast<size_t>(cf.h), threads, [&](size_t jj) {
-    const int j = static_cast<int>(jj);
-    for (int i = 0; i < cf.w; ++i) {
-      const size_t p = static_cast<size_t>(j) * cf.w + i;
-      int front = 0;
-      float best_d = kInf;
-      uint32_t best_l = kNoLeaf;
-      for (int dj = -1; dj <= 1; ++dj) {
-        for (int di = -1; di <= 1; ++di) {
-          const int x = i + di, y = j + dj;
-          if ((!di && !dj) || x < 0 || y < 0 || x >= cf.w || y >= cf.h) continue;
-          const size_t q = static_cast<size_t>(y) * cf.w + x;
-          if (z->leaf[q] == kNoLeaf || !(z->depth[q] + behind_m < z->depth[p])) continue;
-          ++front;
-          if (z->depth[q] < best_d || (z->depth[q] == best_d && z->leaf[q] < best_l)) {
-            best_d = z->depth[q];
-            best_l = z->leaf[q];
+  ParallelChunks(static_cast<size_t>(cf.h), 4, threads, [&](size_t j0, size_t j1, int) {
+    for (size_t jj = j0; jj < j1; ++jj) {
+      const int j = static_cast<int>(jj);
+      for (int i = 0; i < cf.w; ++i) {
+        const size_t p = static_cast<size_t>(j) * cf.w + i;
+        int front = 0;
+        float best_d = kInf;
+        uint32_t best_l = kNoLeaf;
+        for (int dj = -1; dj <= 1; ++dj) {
+          for (int di = -1; di <= 1; ++di) {
+            const int x = i + di, y = j + dj;
+            if ((!di && !dj) || x < 0 || y < 0 || x >= cf.w || y >= cf.h) continue;
+            const size_t q = static_cast<size_t>(y) * cf.w + x;
+            if (z->leaf[q] == kNoLeaf || !(z->depth[q] + behind_m < z->depth[p])) continue;
+            ++front;
+            if (z->depth[q] < best_d || (z->depth[q] == best_d && z->leaf[q] < best_l)) {
+              best_d = z->depth[q];
+              best_l = z->leaf[q];
+            }
           }
         }
+        if (front < 5) continue;
+        const CameraSurfel s = ToCamera(model, cf, best_l, 1.0f);
+        float depth = best_d;
+        Eigen::Vector2f uv = Eigen::Vector2f::Zero();
+        if (IntersectPlane(s, cf.Ray(i, j), &depth, &uv)) {
+          uv = uv.cwiseMax(Eigen::Vector2f(s.extent_m(0), s.extent_m(2)))
+                   .cwiseMin(Eigen::Vector2f(s.extent_m(1), s.extent_m(3)));
+        }
+        out.depth[p] = depth;
+        out.leaf[p] = best_l;
+        out.uv_m[p] = uv;
       }
-      if (front < 5) continue;
-      const CameraSurfel s = ToCamera(model, cf, best_l, 1.0f);
-      float depth = best_d;
-      Eigen::Vector2f uv = Eigen::Vector2f::Zero();
-      if (IntersectPlane(s, cf.Ray(i, j), &depth, &uv)) {
-        uv = uv.cwiseMax(Eigen::Vector2f(s.extent_m(0), s.extent_m(2)))
-                 .cwiseMin(Eigen::Vector2f(s.extent_m(1), s.extent_m(3)));
-      }
-      out.depth[p] = depth;
-      out.leaf[p] = best_l;
-      out.uv_m[p] = uv;
     }
   });
   *z = std::move(out);
@@ -401,11 +357,10 @@ Status RenderOptions::Check() const {
 }
 
 SurfelRenderer::SurfelRenderer(const Model& model, const RenderOptions& options)
-    : model_(model),
-      options_(options),
-      leaf_radius_m_(LeafRadii(model, static_cast<float>(options.splat_scale))),
-      block_sphere_m_(BlockSpheres(model, leaf_radius_m_)),
-      scratch_(std::make_unique<Scratch>()) {}
+    : model_(model), options_(options), scratch_(std::make_unique<Scratch>()) {
+  scratch_->columns = ColumnsOf(model, static_cast<float>(options.splat_scale));
+  block_sphere_m_ = BlockSpheres(model, scratch_->columns);
+}
 
 SurfelRenderer::~SurfelRenderer() = default;
 
@@ -418,7 +373,7 @@ RenderedView SurfelRenderer::Render(const PinholeCamera& cam) {
   const RenderOptions& opt = options_;
   const CameraFrame cf(cam);
   const size_t n = static_cast<size_t>(cf.w) * cf.h;
-  HitBuffer z = CastAll(model, cf, opt, leaf_radius_m_, block_sphere_m_, &scratch_->workers);
+  HitBuffer z = CastAll(model, cf, opt, scratch_->columns, block_sphere_m_, &scratch_->workers);
   if (opt.fill_pinholes) FillPinholes(model, cf, opt.threads, &z);
 
   RenderedView out;
@@ -426,19 +381,28 @@ RenderedView SurfelRenderer::Render(const PinholeCamera& cam) {
   out.image.height = cf.h;
   out.image.rgba.assign(4 * n, 0.0f);
   const Eigen::Matrix3d world_from_cam = cam.world_from_cam.linear();
-  ParallelFor(n, opt.threads, [&](size_t p) {
-    const uint32_t l = z.leaf[p];
-    if (l == kNoLeaf) return;
-    const int i = static_cast<int>(p % cf.w), j = static_cast<int>(p / cf.w);
-    // This pixel's own direction towards the camera: the reverse of its ray.
-    const Eigen::Vector3d dir = -(world_from_cam * cf.Ray(i, j).cast<double>()).normalized();
-    Eigen::Vector3f rgb = model.Radiance(l, z.uv_m[p], dir);
-    if (!rgb.allFinite()) rgb.setZero();  // a model bug must not reach the image as NaN
-    rgb = rgb.cwiseMax(0.0f);             // a colour term may overshoot below black
-    out.image.rgba[4 * p] = rgb.x();
-    out.image.rgba[4 * p + 1] = rgb.y();
-    out.image.rgba[4 * p + 2] = rgb.z();
-    out.image.rgba[4 * p + 3] = 1.0f;
+  // Only covered pixels are shaded; listing them first shares the work evenly between threads
+  // however the surface lies in the image.
+  std::vector<uint32_t>& covered = scratch_->covered;
+  covered.clear();
+  for (size_t p = 0; p < n; ++p) {
+    if (z.leaf[p] != kNoLeaf) covered.push_back(static_cast<uint32_t>(p));
+  }
+  ParallelChunks(covered.size(), 1024, opt.threads, [&](size_t c0, size_t c1, int) {
+    for (size_t c = c0; c < c1; ++c) {
+      const size_t p = covered[c];
+      const uint32_t l = z.leaf[p];
+      const int i = static_cast<int>(p % cf.w), j = static_cast<int>(p / cf.w);
+      // This pixel's own direction towards the camera: the reverse of its ray.
+      const Eigen::Vector3d dir = -(world_from_cam * cf.Ray(i, j).cast<double>()).normalized();
+      Eigen::Vector3f rgb = model.Radiance(l, z.uv_m[p], dir);
+      if (!rgb.allFinite()) rgb.setZero();  // a model bug must not reach the image as NaN
+      rgb = rgb.cwiseMax(0.0f);             // a colour term may overshoot below black
+      out.image.rgba[4 * p] = rgb.x();
+      out.image.rgba[4 * p + 1] = rgb.y();
+      out.image.rgba[4 * p + 2] = rgb.z();
+      out.image.rgba[4 * p + 3] = 1.0f;
+    }
   });
   out.depth_m = std::move(z.depth);
   out.leaf = std::move(z.leaf);

@@ -51,7 +51,6 @@ class SurfelRenderer {
   struct Scratch;
   const Model& model_;
   RenderOptions options_;
-  std::vector<float> leaf_radius_m_;  // sphere about the leaf's position covering its rectangle
   std::vector<Eigen::Vector4f> block_sphere_m_;  // centre xyz, radius; world frame
   std::unique_ptr<Scratch> scratch_;
 };

@@ -1,9 +1,12 @@
-// Static-chunked parallel loops: each worker gets a fixed contiguous range, so results written to
-// per-index slots are identical for any thread count, and per-worker results merged in worker
-// order are identical for a given thread count.
+// Parallel loops. ParallelRanges and ParallelFor are static: each worker gets a fixed contiguous
+// range, so results written to per-index slots are identical for any thread count, and
+// per-worker results merged in worker order are identical for a given thread count.
+// ParallelChunks hands chunks to whichever worker is free, for results that do not depend on
+// which worker took which chunk.
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <exception>
 #include <thread>
@@ -58,6 +61,27 @@ void ParallelFor(size_t n, int threads, Fn&& fn) {
 // Number of workers ParallelRanges will use for n items.
 inline int WorkerCount(size_t n, int threads) {
   return static_cast<int>(std::max<size_t>(1, std::min<size_t>(ResolveThreads(threads), n)));
+}
+
+// Calls fn(begin, end, worker) on [0, n) cut into chunks of `chunk` items, each taken by the next
+// free worker (worker < WorkerCount(ceil(n / chunk), threads)). A static split waits for its
+// slowest range; this keeps every core busy when the cost varies along the range, or when the
+// cores themselves run at different speeds (a shared machine). Which worker takes which chunk
+// varies from run to run: use it only where that cannot change the result, such as per-index
+// slots, or per-worker results merged by a rule that does not depend on their order.
+template <typename Fn>
+void ParallelChunks(size_t n, size_t chunk, int threads, Fn&& fn) {
+  chunk = std::max<size_t>(1, chunk);
+  const size_t chunks = (n + chunk - 1) / chunk;
+  std::atomic<size_t> next{0};
+  const size_t workers = static_cast<size_t>(WorkerCount(chunks, threads));
+  ParallelRanges(workers, threads, [&](size_t w0, size_t w1, int) {
+    for (size_t w = w0; w < w1; ++w) {
+      for (size_t c = next.fetch_add(1); c < chunks; c = next.fetch_add(1)) {
+        fn(c * chunk, std::min(n, (c + 1) * chunk), static_cast<int>(w));
+      }
+    }
+  });
 }
 
 }  // namespace lumitree

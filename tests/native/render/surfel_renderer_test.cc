@@ -101,5 +101,66 @@ TEST(SurfelRenderer, OutputDoesNotDependOnThreadCount) {
   EXPECT_EQ(a.depth_m, b.depth_m);
 }
 
+// Every covered pixel shows a leaf whose rectangle its ray meets, and every pixel whose ray meets
+// a rectangle is covered, checked in double precision against each leaf. The surfels are turned
+// and tilted at random, and their rectangles run from a fifth of a pixel to about 6 px across, so
+// both the 3 x 3 pixel window and the row spans of larger leaves are tested. A pixel whose ray
+// passes within a part in 10^4 of a voxel of a rectangle's side may go either way.
+TEST(SurfelRenderer, EveryPixelShowsALeafItsRayMeetsAndNoneIsMissed) {
+  PinholeCamera cam;
+  cam.width_px = cam.height_px = 32;
+  cam.fl_x_px = cam.fl_y_px = 32.0;
+  cam.cx_px = cam.cy_px = 16.0;
+  const double voxel = 1.0 / 32;  // 1 px at 1 m
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f), size(0.1f, 3.0f);
+  Model m;
+  m.voxel_m = voxel;
+  m.surfels = Surfels(voxel);
+  for (int l = 0; l < 300; ++l) {
+    m.position_m.emplace_back(0.6f * u(rng), 0.6f * u(rng), -1.0f - 0.3f * std::abs(u(rng)));
+    m.background_rgb.emplace_back(0.5f, 0.5f, 0.5f);
+    const Eigen::Vector3f normal = Eigen::Vector3f(0.6f * u(rng), 0.6f * u(rng), 1.0f).normalized();
+    const float su = size(rng) * static_cast<float>(voxel),
+                sv = size(rng) * static_cast<float>(voxel);
+    m.surfels.Add({normal, static_cast<uint8_t>(l * 37), Eigen::Vector4f(-su, su, -0.7f * sv, sv)});
+  }
+  m.appearance = std::make_unique<DiffuseAppearance>();
+  RenderOptions o;
+  o.fill_pinholes = false;
+  const RenderedView view = RenderView(m, cam, o);
+  const double tol = 1e-4 * voxel;
+  int covered = 0;
+  for (int j = 0; j < 32; ++j) {
+    for (int i = 0; i < 32; ++i) {
+      const Eigen::Vector3d ray((i + 0.5 - 16.0) / 32.0, -(j + 0.5 - 16.0) / 32.0, -1.0);
+      std::vector<bool> inside(m.leaf_count()), near_inside(m.leaf_count());
+      bool any_inside = false;
+      for (size_t l = 0; l < m.leaf_count(); ++l) {
+        const Eigen::Vector3d c = m.position_m[l].cast<double>();
+        const Eigen::Vector3d n = m.surfels.normal(l).cast<double>();
+        const double t = n.dot(c) / n.dot(ray);
+        if (!(t > 0)) continue;
+        const Eigen::Vector3d d = t * ray - c;
+        const double du = d.dot(m.surfels.basis(l).u.cast<double>());
+        const double dv = d.dot(m.surfels.basis(l).v.cast<double>());
+        const Eigen::Vector4d e = m.surfels.extent_m(l).cast<double>();
+        near_inside[l] =
+            du >= e(0) - tol && du <= e(1) + tol && dv >= e(2) - tol && dv <= e(3) + tol;
+        inside[l] = du >= e(0) + tol && du <= e(1) - tol && dv >= e(2) + tol && dv <= e(3) - tol;
+        any_inside = any_inside || inside[l];
+      }
+      const size_t p = static_cast<size_t>(j) * 32 + i;
+      const uint32_t shown = view.leaf[p];
+      if (any_inside) EXPECT_NE(shown, RenderedView::kNoLeaf) << i << " " << j;
+      if (shown != RenderedView::kNoLeaf) {
+        ++covered;
+        EXPECT_TRUE(near_inside[shown]) << i << " " << j << " leaf " << shown;
+      }
+    }
+  }
+  EXPECT_GT(covered, 300);  // the test sees many covered pixels, not an empty image
+}
+
 }  // namespace
 }  // namespace lumitree
