@@ -18,6 +18,9 @@ namespace lumitree {
 // The leaves' surfels in world axes, one array per coordinate, with the rectangles already scaled
 // by the render's splat scale: a block's per-view transform then runs on whole vector registers.
 struct SurfelColumns {
+  // The leaf's position (metres), its surfel's normal and tangent axes u and v, the rectangle's
+  // bounds along u and v (metres), and the radius of the sphere about the position that holds
+  // the rectangle.
   enum Column {
     kPx,
     kPy,
@@ -38,6 +41,7 @@ struct SurfelColumns {
     kRadius,
     kCount
   };
+
   std::array<std::vector<float>, kCount> column;
   const float* operator()(Column c, size_t leaf) const { return column[c].data() + leaf; }
 };

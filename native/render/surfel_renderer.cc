@@ -107,19 +107,18 @@ class EdgeSpans {
   }
 
  private:
-  std::array<PixelAffine, 4> edge_{PixelAffine(0, 0, 0), PixelAffine(0, 0, 0), PixelAffine(0, 0, 0),
-                                   PixelAffine(0, 0, 0)};
+  std::array<PixelAffine, 4> edge_;
   std::array<float, 4> neg_inv_di_;
 };
 
 // Calls fn(pixel, depth, uv) for every pixel centre whose ray hits the surfel's rectangle (lane k
-// of the block, leaf l). The ray through a pixel meets the plane at planar depth
-// t = (n . c) / (n . ray) and tangent offset u = t (u . ray) - u . c; each of the rectangle's four
-// bounds, u >= u_min and so on, becomes the sign of an affine function of the pixel once
-// multiplied by n . ray, whose sign is that of n . c for every hit in front of the eye. So the
-// pixels of the sphere's box are first tested on those four edge functions (rasterisation without
-// a division) and only the pixels inside take the exact test. A leaf whose sphere reaches the
-// near plane (within a voxel or so of the eye) is not drawn.
+// of the block, leaf l). A lane whose box fits the 3 x 3 window was tested by ProjectBlock, and
+// its hits are only handed on. For a larger box: the ray through a pixel meets the plane at
+// planar depth t = (n . c) / (n . ray) and tangent offset u = t (u . ray) - u . c; each of the
+// rectangle's four bounds, u >= u_min and so on, becomes the sign of an affine function of the
+// pixel once multiplied by n . ray, whose sign is that of n . c for every hit in front of the eye.
+// So the pixels of the box are first tested on those four edge functions (rasterisation without a
+// division) and only the pixels inside take the exact test, the window's own operations.
 template <typename Fn>
 void CastLeaf(const SurfelColumns& columns, const CameraFrame& cf, const BlockInCamera& b, size_t k,
               size_t l, Fn&& fn) {

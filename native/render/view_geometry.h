@@ -70,9 +70,9 @@ struct PixelAffine {
   PixelAffine operator-(const PixelAffine& o) const { return {a00 - o.a00, di - o.di, dj - o.dj}; }
 };
 
-// Slack for the sphere tests below: they must never reject what the exact test (ForEachHit's
-// ray-rectangle test) would draw, whatever the rounding, so the radius grows by a part in 10^4 and
-// the bounds by a twentieth of a pixel.
+// Slack for the sphere tests below: they must never reject what the exact ray-rectangle test
+// would draw, whatever the rounding, so the radius grows by a part in 10^4 and the bounds by a
+// twentieth of a pixel.
 constexpr float kSphereRadiusSlack = 1e-4f;
 constexpr float kSphereBoundSlackPx = 0.05f;
 
