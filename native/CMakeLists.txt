@@ -49,7 +49,8 @@ lumitree_library(render
 # The cast's per-lane loops select between computed floats; GCC keeps such selects as branches
 # (and the loops scalar) while floating-point traps are observable. Nothing here reads the FP
 # status flags, and the flag changes no result.
-target_compile_options(lumitree_render PRIVATE -fno-trapping-math)
+# ProjectBlock's AVX2 clone must give the baseline's bits, so no multiply-add is fused.
+target_compile_options(lumitree_render PRIVATE -fno-trapping-math -ffp-contract=off)
 lumitree_library(metrics
   SOURCES metrics/image_metrics.cc metrics/yee.cc
   DEPS lumitree_util

@@ -11,9 +11,10 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 
 // out = rotation * (x, y, z) [+ translation], for `count` lanes. Plain loops over arrays, which
 // the compiler turns into vector instructions.
-void RotateLanes(const Eigen::Matrix3f& r, const float* x, const float* y, const float* z,
-                 size_t count, float (*out)[BlockInCamera::kLanes],
-                 const Eigen::Vector3f& translation = Eigen::Vector3f::Zero()) {
+[[gnu::always_inline]] inline void RotateLanes(
+    const Eigen::Matrix3f& r, const float* x, const float* y, const float* z, size_t count,
+    float (*out)[BlockInCamera::kLanes],
+    const Eigen::Vector3f& translation = Eigen::Vector3f::Zero()) {
   for (size_t row = 0; row < 3; ++row) {
     const float r0 = r(row, 0), r1 = r(row, 1), r2 = r(row, 2), t = translation(row);
     float* o = out[row];
@@ -22,7 +23,8 @@ void RotateLanes(const Eigen::Matrix3f& r, const float* x, const float* y, const
 }
 
 // SphereBox for every lane; a plain loop, so that it runs on vector registers.
-void SphereBoxes(const float* radius_m, size_t count, const CameraFrame& cf, BlockInCamera* b) {
+[[gnu::always_inline]] inline void SphereBoxes(const float* radius_m, size_t count,
+                                               const CameraFrame& cf, BlockInCamera* b) {
   for (size_t k = 0; k < count; ++k) {
     PixelBox box;
     SphereBox(b->centre[0][k], b->centre[1][k], b->centre[2][k], radius_m[k], cf, &box);
@@ -35,10 +37,12 @@ void SphereBoxes(const float* radius_m, size_t count, const CameraFrame& cf, Blo
 
 // Per lane, the dot products of one axis (x, y, z) with the centre c, and with the ray of pixel
 // (i, j) as an affine function of i and j (PixelAffine's a00, di, dj).
-void DotLane(const CameraFrame& cf, size_t count, const float* __restrict x,
-             const float* __restrict y, const float* __restrict z, const float* __restrict cx,
-             const float* __restrict cy, const float* __restrict cz, float* __restrict dot_c,
-             float* __restrict a00, float* __restrict di, float* __restrict dj) {
+[[gnu::always_inline]] inline void DotLane(const CameraFrame& cf, size_t count,
+                                           const float* __restrict x, const float* __restrict y,
+                                           const float* __restrict z, const float* __restrict cx,
+                                           const float* __restrict cy, const float* __restrict cz,
+                                           float* __restrict dot_c, float* __restrict a00,
+                                           float* __restrict di, float* __restrict dj) {
   const float rx = cf.ray00.x(), ry = cf.ray00.y(), rz = cf.ray00.z();
   for (size_t k = 0; k < count; ++k) {
     dot_c[k] = x[k] * cx[k] + y[k] * cy[k] + z[k] * cz[k];
@@ -49,7 +53,7 @@ void DotLane(const CameraFrame& cf, size_t count, const float* __restrict x,
 }
 
 // DotLane for the normal and both tangent axes.
-void DotLanes(const CameraFrame& cf, size_t count, BlockInCamera* b) {
+[[gnu::always_inline]] inline void DotLanes(const CameraFrame& cf, size_t count, BlockInCamera* b) {
   const float(*c)[BlockInCamera::kLanes] = b->centre;
   const float(*axes[3])[BlockInCamera::kLanes] = {b->normal, b->u, b->v};
   float* dot_c[3] = {b->nc, b->uc, b->vc};
@@ -63,7 +67,8 @@ void DotLanes(const CameraFrame& cf, size_t count, BlockInCamera* b) {
 
 // The exact ray-rectangle test of CastLeaf, on every pixel of each small-box lane's window at
 // once: every operation is the scalar path's, in its order, so both give the same bits.
-void WindowLanes(const SurfelColumns& s, size_t l0, size_t count, BlockInCamera* b) {
+[[gnu::always_inline]] inline void WindowLanes(const SurfelColumns& s, size_t l0, size_t count,
+                                               BlockInCamera* b) {
   using C = SurfelColumns;
   using B = BlockInCamera;
   const float* __restrict e0 = s(C::kU0, l0);
@@ -101,8 +106,15 @@ void WindowLanes(const SurfelColumns& s, size_t l0, size_t count, BlockInCamera*
 
 }  // namespace
 
-void ProjectBlock(const SurfelColumns& s, const CameraFrame& cf, size_t l0, size_t count,
-                  BlockInCamera* b) {
+// Built twice, for the x86-64 baseline (SSE2, 4 lanes) and for AVX2 (8 lanes), and chosen when
+// the program loads (GCC's function multiversioning). The loops above are inlined into each
+// (always_inline: a call would run the baseline's code). Both
+// give the same bits: each lane's operations are the same IEEE single-precision ones, and the
+// render library does not contract multiplications and additions into FMA (-ffp-contract=off).
+__attribute__((target_clones("avx2", "default"))) void ProjectBlock(const SurfelColumns& s,
+                                                                    const CameraFrame& cf,
+                                                                    size_t l0, size_t count,
+                                                                    BlockInCamera* b) {
   using C = SurfelColumns;
   RotateLanes(cf.rotation, s(C::kPx, l0), s(C::kPy, l0), s(C::kPz, l0), count, b->centre,
               cf.translation);
