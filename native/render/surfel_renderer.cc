@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "render/surfel_lanes.h"
 #include "render/view_geometry.h"
@@ -188,7 +189,8 @@ static_assert(SurfelRenderer::kLeavesPerBlock == BlockInCamera::kLanes,
 struct SurfelRenderer::Scratch {
   SurfelColumns columns;
   std::vector<WorkerHits> workers;
-  std::vector<uint32_t> covered;  // pixels with a hit, in order
+  std::vector<uint32_t> covered;                     // pixels with a hit, in order
+  std::vector<std::vector<Fragment>> pinhole_fills;  // per worker
 };
 
 namespace {
@@ -305,45 +307,62 @@ std::vector<Eigen::Vector4f> BlockSpheres(const Model& model, const SurfelColumn
 // ray (clamped to its rectangle). 5 of 8 neighbours marks a hole rather than a silhouette edge
 // (where at most 5 neighbours lie on the near side, and usually 3); "far" means 3 voxels behind
 // the neighbour.
-void FillPinholes(const Model& model, const CameraFrame& cf, int threads, HitBuffer* z) {
+// The fill of pixel (i, j) if it is a pinhole.
+std::optional<Fragment> PinholeFill(const Model& model, const CameraFrame& cf, const HitBuffer& z,
+                                    float behind_m, int i, int j) {
+  const size_t p = static_cast<size_t>(j) * cf.w + i;
+  int front = 0;
+  float best_d = kInf;
+  uint32_t best_l = kNoLeaf;
+  for (int dj = -1; dj <= 1; ++dj) {
+    for (int di = -1; di <= 1; ++di) {
+      const int x = i + di, y = j + dj;
+      if ((!di && !dj) || x < 0 || y < 0 || x >= cf.w || y >= cf.h) continue;
+      const size_t q = static_cast<size_t>(y) * cf.w + x;
+      if (z.leaf[q] == kNoLeaf || !(z.depth[q] + behind_m < z.depth[p])) continue;
+      ++front;
+      if (z.depth[q] < best_d || (z.depth[q] == best_d && z.leaf[q] < best_l)) {
+        best_d = z.depth[q];
+        best_l = z.leaf[q];
+      }
+    }
+  }
+  if (front < 5) return std::nullopt;
+  const CameraSurfel s = ToCamera(model, cf, best_l, 1.0f);
+  float depth = best_d;
+  Eigen::Vector2f uv = Eigen::Vector2f::Zero();
+  if (IntersectPlane(s, cf.Ray(i, j), &depth, &uv)) {
+    uv = uv.cwiseMax(Eigen::Vector2f(s.extent_m(0), s.extent_m(2)))
+             .cwiseMin(Eigen::Vector2f(s.extent_m(1), s.extent_m(3)));
+  }
+  return Fragment{static_cast<uint32_t>(p), best_l, depth, uv};
+}
+
+// Every pinhole is found on the unfilled buffer, then filled: each worker lists its fills, so
+// the buffer is not copied.
+void FillPinholes(const Model& model, const CameraFrame& cf, int threads, HitBuffer* z,
+                  std::vector<std::vector<Fragment>>* fills) {
+  constexpr size_t kRowsPerChunk = 4;
   const float behind_m = static_cast<float>(3.0 * model.voxel_m);
-  HitBuffer out = *z;
-  ParallelChunks(static_cast<size_t>(cf.h), 4, threads, [&](size_t j0, size_t j1, int) {
-    for (size_t jj = j0; jj < j1; ++jj) {
-      const int j = static_cast<int>(jj);
+  const size_t rows = static_cast<size_t>(cf.h);
+  fills->resize(WorkerCount((rows + kRowsPerChunk - 1) / kRowsPerChunk, threads));
+  for (std::vector<Fragment>& f : *fills) f.clear();
+  ParallelChunks(rows, kRowsPerChunk, threads, [&](size_t j0, size_t j1, int worker) {
+    for (size_t j = j0; j < j1; ++j) {
       for (int i = 0; i < cf.w; ++i) {
-        const size_t p = static_cast<size_t>(j) * cf.w + i;
-        int front = 0;
-        float best_d = kInf;
-        uint32_t best_l = kNoLeaf;
-        for (int dj = -1; dj <= 1; ++dj) {
-          for (int di = -1; di <= 1; ++di) {
-            const int x = i + di, y = j + dj;
-            if ((!di && !dj) || x < 0 || y < 0 || x >= cf.w || y >= cf.h) continue;
-            const size_t q = static_cast<size_t>(y) * cf.w + x;
-            if (z->leaf[q] == kNoLeaf || !(z->depth[q] + behind_m < z->depth[p])) continue;
-            ++front;
-            if (z->depth[q] < best_d || (z->depth[q] == best_d && z->leaf[q] < best_l)) {
-              best_d = z->depth[q];
-              best_l = z->leaf[q];
-            }
-          }
+        if (auto f = PinholeFill(model, cf, *z, behind_m, i, static_cast<int>(j))) {
+          (*fills)[worker].push_back(*f);
         }
-        if (front < 5) continue;
-        const CameraSurfel s = ToCamera(model, cf, best_l, 1.0f);
-        float depth = best_d;
-        Eigen::Vector2f uv = Eigen::Vector2f::Zero();
-        if (IntersectPlane(s, cf.Ray(i, j), &depth, &uv)) {
-          uv = uv.cwiseMax(Eigen::Vector2f(s.extent_m(0), s.extent_m(2)))
-                   .cwiseMin(Eigen::Vector2f(s.extent_m(1), s.extent_m(3)));
-        }
-        out.depth[p] = depth;
-        out.leaf[p] = best_l;
-        out.uv_m[p] = uv;
       }
     }
   });
-  *z = std::move(out);
+  for (const std::vector<Fragment>& worker_fills : *fills) {
+    for (const Fragment& f : worker_fills) {
+      z->depth[f.pixel] = f.depth_m;
+      z->leaf[f.pixel] = f.leaf;
+      z->uv_m[f.pixel] = f.uv_m;
+    }
+  }
 }
 
 }  // namespace
@@ -373,7 +392,7 @@ RenderedView SurfelRenderer::Render(const PinholeCamera& cam) {
   const CameraFrame cf(cam);
   const size_t n = static_cast<size_t>(cf.w) * cf.h;
   HitBuffer z = CastAll(model, cf, opt, scratch_->columns, block_sphere_m_, &scratch_->workers);
-  if (opt.fill_pinholes) FillPinholes(model, cf, opt.threads, &z);
+  if (opt.fill_pinholes) FillPinholes(model, cf, opt.threads, &z, &scratch_->pinhole_fills);
 
   RenderedView out;
   out.image.width = cf.w;
