@@ -107,10 +107,11 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 }  // namespace
 
 // Built twice, for the x86-64 baseline (SSE2, 4 lanes) and for AVX2 (8 lanes), and chosen when
-// the program loads (GCC's function multiversioning). The loops above are inlined into each
-// (always_inline: a call would run the baseline's code). Both
-// give the same bits: each lane's operations are the same IEEE single-precision ones, and the
-// render library does not contract multiplications and additions into FMA (-ffp-contract=off).
+// the program loads (GCC's function multiversioning; clang 14, which builds the fuzz targets,
+// makes the baseline only). The loops above are inlined into each (always_inline: a call would
+// run the baseline's code). Both give the same bits: each lane's operations are the same IEEE
+// single-precision ones, and the render library does not contract multiplications and additions
+// into FMA (-ffp-contract=off).
 __attribute__((target_clones("avx2", "default"))) void ProjectBlock(const SurfelColumns& s,
                                                                     const CameraFrame& cf,
                                                                     size_t l0, size_t count,
