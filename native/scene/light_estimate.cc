@@ -153,8 +153,32 @@ std::optional<std::pair<EstimatedLight, double>> BestHypothesis(std::span<const 
   return std::pair{*best, best_support};
 }
 
+// The highlights of one convex object fix a light's direction but hardly its distance: their rays
+// are nearly parallel, and a directional light may fit them as well as the point light that cast
+// them. A point started kPointStartRadii scene radii out along the direction and refined on the
+// same rays takes the directional light's place where it holds at least the same support within
+// directional_distance. Only a point light can then be moved along its direction by the later
+// refinements, on the samples (scene/light_refine.h) and on the diffuse shading
+// (scene/shading_light_fit.h); a sun's rays come from surfaces spread across the scene and do not
+// meet at any near point.
+constexpr double kPointStartRadii = 2.0;
+
+void PreferPoint(std::span<const LightRay> rays, const std::vector<bool>& taken, double max_angle,
+                 const SceneExtent& scene, const LightEstimateOptions& o,
+                 EstimatedLight* directional) {
+  EstimatedLight point = *directional;
+  point.type = LightType::kPoint;
+  point.position_m = scene.centre + kPointStartRadii * scene.radius * directional->direction;
+  Refine(rays, Inliers(rays, taken, *directional, 2.0 * max_angle), o.inlier_sigmas, o.solver,
+         &point);
+  if ((point.position_m - scene.centre).norm() > o.directional_distance * scene.radius) return;
+  if (SupportOf(rays, taken, point, max_angle) >= SupportOf(rays, taken, *directional, max_angle))
+    *directional = point;
+}
+
 // Refines on a generous inlier set (turning a point light beyond directional_distance scene
-// radii into a directional one), then again on the final inliers, which it returns.
+// radii into a directional one), then again on the final inliers, which it returns; a directional
+// light then gives way to a point light that its rays support as well (PreferPoint).
 std::vector<size_t> RefineHypothesis(std::span<const LightRay> rays, const std::vector<bool>& taken,
                                      double max_angle, const SceneExtent& scene,
                                      const LightEstimateOptions& o, EstimatedLight* light) {
@@ -167,6 +191,7 @@ std::vector<size_t> RefineHypothesis(std::span<const LightRay> rays, const std::
     Refine(rays, Inliers(rays, taken, *light, 2.0 * max_angle), loss_sigmas, o.solver, light);
   }
   Refine(rays, Inliers(rays, taken, *light, max_angle), loss_sigmas, o.solver, light);
+  if (light->type == LightType::kDirectional) PreferPoint(rays, taken, max_angle, scene, o, light);
   return Inliers(rays, taken, *light, max_angle);
 }
 

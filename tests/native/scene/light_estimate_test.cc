@@ -37,15 +37,15 @@ Eigen::Vector3d Perturb(const Eigen::Vector3d& v, double sigma_deg, std::mt19937
 
 Scene MakeScene(const std::vector<Eigen::Vector3d>& point_lights, double centre_noise_deg,
                 double normal_noise_deg, size_t leaves = 3000, uint32_t seed = 11,
-                const std::vector<Eigen::Vector3d>& directional = {}) {
+                const std::vector<Eigen::Vector3d>& directional = {}, int spheres = 4) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
-  std::uniform_int_distribution<int> which(0, 3);
+  std::uniform_int_distribution<int> which(0, 3), sphere(0, spheres - 1);
   Scene s;
   for (size_t i = 0; i < leaves; ++i) {
     Eigen::Vector3d n(g(rng), g(rng), std::abs(g(rng)));
     n.normalize();
-    const Eigen::Vector3d centre(-1.5 + which(rng), 0.0, 0.4);
+    const Eigen::Vector3d centre(-1.5 + sphere(rng), 0.0, 0.4);
     const Eigen::Vector3d p = centre + 0.4 * n;
     std::vector<PhongLobe> lobes;
     std::vector<Eigen::Vector3d> to_light;
@@ -118,6 +118,26 @@ TEST(LightEstimate, AVeryDistantLightIsDirectional) {
   EXPECT_EQ(e.lights[0].type, LightType::kDirectional);
   // Measured: 0.12 deg.
   EXPECT_LT(std::acos(std::min(1.0, e.lights[0].direction.dot(dir))) / kDeg, 0.5);
+}
+
+TEST(LightEstimate, ALightSeenOnOneSphereIsMostOftenAPoint) {
+  // One sphere 0.8 m across fixes the light's direction but hardly its distance: its few, vague
+  // rays (6 deg of noise, 200 leaves) are nearly parallel, and a directional light can fit them
+  // as well as the point that cast them.
+  const Eigen::Vector3d light(3.0, 0.0, 3.4);
+  int found = 0, directional = 0;
+  for (uint32_t seed = 0; seed < 100; ++seed) {
+    const Scene s = MakeScene({light}, 6.0, 3.0, 200, seed, {}, 1);
+    const LightEstimate e = Estimate(s);
+    ASSERT_LE(e.lights.size(), 1u) << seed;
+    found += static_cast<int>(e.lights.size());
+    for (const EstimatedLight& l : e.lights) directional += l.type == LightType::kDirectional;
+  }
+  // Measured: 96 of the 100 seeds find the light. 25 of those come out directional, because
+  // the point refined from two scene radii out drifts past directional_distance; without
+  // PreferPoint, 31 do.
+  EXPECT_GE(found, 90);
+  EXPECT_LE(directional, 27);
 }
 
 TEST(LightEstimate, ALightBehindTheRingIsStillAPoint) {
