@@ -97,7 +97,8 @@ def test_extrapolation_views_show_no_bright_patches(two_lights, datasets):
 def test_no_highlight_anywhere_means_no_light_and_the_per_point_model(datasets, tmp_path):
     _, info = run(tmp_path, datasets["diffuse_only"], "global")
     assert info["lights"] == [] and info["materials"] == []
-    # The per-point (phong) lobes stand: stray peaks on shadow edges only (measured 0.003).
+    # The per-point lobes (the fewest BIC keeps) stand: stray peaks on shadow edges only
+    # (measured 0.0034).
     assert info["lobes_per_leaf_mean"] < 0.01
 
 
