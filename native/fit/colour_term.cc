@@ -180,7 +180,8 @@ Result<size_t> FitColourTerms(const LightField& lf, const ColourTermOptions& o, 
   const bool with_offset = model->appearance->AddsBackground();
   std::vector<ColourTermFit> fits(leaves);
   const auto fit_range = [&](size_t range_begin, size_t range_end) {
-    ParallelRanges(range_end - range_begin, o.threads, [&](size_t begin, size_t end, int) {
+    ParallelChunks(range_end - range_begin, kLeavesPerChunk, o.threads,
+                   [&](size_t begin, size_t end, int) {
       LeafResiduals r;
       for (size_t leaf = range_begin + begin; leaf < range_begin + end; ++leaf) {
         r.Gather(lf, *model, leaf);

@@ -100,7 +100,8 @@ Result<uint64_t> FitLeaves(const LightField& lf, const FitOptions& options,
   std::vector<uint32_t> element_count(leaves);
   Progress progress("reconstruct: fitting leaves", leaves, options.progress);
   const auto fit_range = [&](size_t range_begin, size_t range_end) {
-    ParallelRanges(range_end - range_begin, options.threads, [&](size_t b, size_t e, int) {
+    ParallelChunks(range_end - range_begin, kLeavesPerChunk, options.threads,
+                   [&](size_t b, size_t e, int) {
       FitLeafRange(lf, options, axis, range_begin + b, range_begin + e, fitter, &progress,
                    &element_count, model);
     });

@@ -130,7 +130,7 @@ void GatherLeaves(const std::vector<ViewCamera>& cameras, size_t begin, size_t e
 void FitSurfels(const std::vector<ViewCamera>& cameras, size_t begin, size_t end,
                 const std::vector<Eigen::Vector3f>& towards_cameras,
                 const LightFieldOptions& options, LightField* lf) {
-  ParallelRanges(end - begin, options.threads, [&](size_t b, size_t e, int) {
+  ParallelChunks(end - begin, kLeavesPerChunk, options.threads, [&](size_t b, size_t e, int) {
     std::vector<Eigen::Vector3f> points;
     for (size_t leaf = begin + b; leaf < begin + e; ++leaf) {
       FitSurfel(cameras, leaf, towards_cameras[leaf], options.surface, &points, lf);

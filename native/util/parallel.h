@@ -1,8 +1,7 @@
-// Parallel loops. ParallelRanges and ParallelFor are static: each worker gets a fixed contiguous
-// range, so results written to per-index slots are identical for any thread count, and
+// Parallel loops. ParallelRanges is static: each worker gets a fixed contiguous range, so
 // per-worker results merged in worker order are identical for a given thread count.
-// ParallelChunks hands chunks to whichever worker is free, for results that do not depend on
-// which worker took which chunk.
+// ParallelChunks, and ParallelFor on it, hand chunks to whichever worker is free, for results
+// that do not depend on which worker took which chunk, such as per-index slots.
 #pragma once
 
 #include <algorithm>
@@ -50,14 +49,6 @@ void ParallelRanges(size_t n, int threads, Fn&& fn) {
   }
 }
 
-// Calls fn(i) for every i in [0, n).
-template <typename Fn>
-void ParallelFor(size_t n, int threads, Fn&& fn) {
-  ParallelRanges(n, threads, [&fn](size_t begin, size_t end, int) {
-    for (size_t i = begin; i < end; ++i) fn(i);
-  });
-}
-
 // Number of workers ParallelRanges will use for n items.
 inline int WorkerCount(size_t n, int threads) {
   return static_cast<int>(std::max<size_t>(1, std::min<size_t>(ResolveThreads(threads), n)));
@@ -81,6 +72,26 @@ void ParallelChunks(size_t n, size_t chunk, int threads, Fn&& fn) {
         fn(c * chunk, std::min(n, (c + 1) * chunk), static_cast<int>(w));
       }
     }
+  });
+}
+
+// Calls fn(i) for every i in [0, n), for results written to per-index slots: in kChunksPerWorker
+// chunks a worker, each taken by the next free worker (ParallelChunks), so that a range whose
+// items cost more (the leaves with a highlight, the glossy materials) or a slower core does not
+// hold the others up.
+inline constexpr size_t kChunksPerWorker = 16;
+
+// The chunk of the loops over leaves that keep a scratch buffer per chunk (the per-point fit, the
+// colour terms, the surfels): small enough to even out the leaves with highlights, which lie
+// together in octree order, and large enough that the buffer is reused.
+inline constexpr size_t kLeavesPerChunk = 256;
+
+template <typename Fn>
+void ParallelFor(size_t n, int threads, Fn&& fn) {
+  const size_t workers = static_cast<size_t>(WorkerCount(n, threads));
+  const size_t chunk = std::max<size_t>(1, n / (workers * kChunksPerWorker));
+  ParallelChunks(n, chunk, threads, [&fn](size_t begin, size_t end, int) {
+    for (size_t i = begin; i < end; ++i) fn(i);
   });
 }
 
