@@ -180,15 +180,16 @@ Result<size_t> FitColourTerms(const LightField& lf, const ColourTermOptions& o, 
   const bool with_offset = model->appearance->AddsBackground();
   std::vector<ColourTermFit> fits(leaves);
   const auto fit_range = [&](size_t range_begin, size_t range_end) {
-    ParallelChunks(range_end - range_begin, kLeavesPerChunk, o.threads,
-                   [&](size_t begin, size_t end, int) {
-      LeafResiduals r;
-      for (size_t leaf = range_begin + begin; leaf < range_begin + end; ++leaf) {
-        r.Gather(lf, *model, leaf);
-        fits[leaf] = FitColourTerm(r.fit_rgb, r.fit_uv_m, lf.voxel_m, o, with_offset);
-        fits[leaf].selected = fits[leaf].selected && HeldOutViewsAgree(fits[leaf], r, lf.voxel_m);
-      }
-    });
+    ParallelChunks(
+        range_end - range_begin, kLeavesPerChunk, o.threads, [&](size_t begin, size_t end, int) {
+          LeafResiduals r;
+          for (size_t leaf = range_begin + begin; leaf < range_begin + end; ++leaf) {
+            r.Gather(lf, *model, leaf);
+            fits[leaf] = FitColourTerm(r.fit_rgb, r.fit_uv_m, lf.voxel_m, o, with_offset);
+            fits[leaf].selected =
+                fits[leaf].selected && HeldOutViewsAgree(fits[leaf], r, lf.voxel_m);
+          }
+        });
   };
   if (Status s = lf.ForEachLeafRange(fit_range); !s.ok()) return s;
   size_t selected = 0;

@@ -102,9 +102,9 @@ Result<uint64_t> FitLeaves(const LightField& lf, const FitOptions& options,
   const auto fit_range = [&](size_t range_begin, size_t range_end) {
     ParallelChunks(range_end - range_begin, kLeavesPerChunk, options.threads,
                    [&](size_t b, size_t e, int) {
-      FitLeafRange(lf, options, axis, range_begin + b, range_begin + e, fitter, &progress,
-                   &element_count, model);
-    });
+                     FitLeafRange(lf, options, axis, range_begin + b, range_begin + e, fitter,
+                                  &progress, &element_count, model);
+                   });
   };
   if (Status s = lf.ForEachLeafRange(fit_range); !s.ok()) return s;
   uint64_t elements = 0;
