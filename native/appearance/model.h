@@ -35,6 +35,13 @@ struct Model {
     LUMITREE_DCHECK(leaf < leaf_count());
     return appearance->Radiance(leaf, background_rgb[leaf], dir_to_camera_in_world);
   }
+  // Asks the cache for the leaf's background and surfel ahead of Radiance (Surfels::Prefetch).
+  // The appearance's own tables are not asked for: a virtual call a pixel cost more than it
+  // saved.
+  void Prefetch(size_t leaf) const {
+    __builtin_prefetch(&background_rgb[leaf]);
+    surfels.Prefetch(leaf);
+  }
   // The appearance at tangent offset `uv_m` on the leaf's surfel, without its colour term.
   Eigen::Vector3f AppearanceAt(size_t leaf, const Eigen::Vector2f& uv_m,
                                const Eigen::Vector3d& dir_to_camera_in_world) const {

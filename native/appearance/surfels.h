@@ -55,6 +55,12 @@ class Surfels {
   Eigen::Vector3f OffsetOf(size_t leaf, const Eigen::Vector2f& uv_m) const {
     return basis_[leaf].u * uv_m.x() + basis_[leaf].v * uv_m.y();
   }
+  // Asks the cache for what OffsetOf and ColourDetail read of `leaf`, ahead of the read: a
+  // renderer shades the leaves in image order, not in the order they are stored.
+  void Prefetch(size_t leaf) const {
+    __builtin_prefetch(&basis_[leaf]);
+    __builtin_prefetch(&term_index_[leaf]);
+  }
   // Radius of the disc about the leaf's position that covers its extent.
   float DiscRadius(size_t leaf) const;
 

@@ -386,6 +386,9 @@ RenderedView RenderView(const Model& model, const PinholeCamera& cam, const Rend
   return SurfelRenderer(model, opt).Render(cam);
 }
 
+// How far ahead of the pixel it shades the shading asks for a leaf's tables (Model::Prefetch).
+constexpr size_t kPrefetchPixels = 16;
+
 RenderedView SurfelRenderer::Render(const PinholeCamera& cam) {
   const Model& model = model_;
   const RenderOptions& opt = options_;
@@ -408,6 +411,7 @@ RenderedView SurfelRenderer::Render(const PinholeCamera& cam) {
   }
   ParallelChunks(covered.size(), 1024, opt.threads, [&](size_t c0, size_t c1, int) {
     for (size_t c = c0; c < c1; ++c) {
+      if (c + kPrefetchPixels < c1) model.Prefetch(z.leaf[covered[c + kPrefetchPixels]]);
       const size_t p = covered[c];
       const uint32_t l = z.leaf[p];
       const int i = static_cast<int>(p % cf.w), j = static_cast<int>(p / cf.w);
