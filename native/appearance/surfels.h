@@ -61,6 +61,11 @@ class Surfels {
     __builtin_prefetch(&basis_[leaf]);
     __builtin_prefetch(&term_index_[leaf]);
   }
+  // Then, once its term's index has arrived, the colour term itself.
+  void PrefetchColourTerm(size_t leaf) const {
+    const uint32_t t = term_index_[leaf];
+    if (t != kNoTerm) __builtin_prefetch(&term_[t]);
+  }
   // Radius of the disc about the leaf's position that covers its extent.
   float DiscRadius(size_t leaf) const;
 

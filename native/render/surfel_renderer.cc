@@ -386,7 +386,8 @@ RenderedView RenderView(const Model& model, const PinholeCamera& cam, const Rend
   return SurfelRenderer(model, opt).Render(cam);
 }
 
-// How far ahead of the pixel it shades the shading asks for a leaf's tables (Model::Prefetch).
+// How far ahead of the pixel it shades the shading asks for a leaf's tables (Model::Prefetch),
+// and, half as far ahead, for its colour term, whose index has arrived by then.
 constexpr size_t kPrefetchPixels = 16;
 
 RenderedView SurfelRenderer::Render(const PinholeCamera& cam) {
@@ -412,6 +413,8 @@ RenderedView SurfelRenderer::Render(const PinholeCamera& cam) {
   ParallelChunks(covered.size(), 1024, opt.threads, [&](size_t c0, size_t c1, int) {
     for (size_t c = c0; c < c1; ++c) {
       if (c + kPrefetchPixels < c1) model.Prefetch(z.leaf[covered[c + kPrefetchPixels]]);
+      if (c + kPrefetchPixels / 2 < c1)
+        model.surfels.PrefetchColourTerm(z.leaf[covered[c + kPrefetchPixels / 2]]);
       const size_t p = covered[c];
       const uint32_t l = z.leaf[p];
       const int i = static_cast<int>(p % cf.w), j = static_cast<int>(p / cf.w);
