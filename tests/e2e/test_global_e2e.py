@@ -128,15 +128,15 @@ def test_quadtree_axis_normal_fits_as_well_and_raw_refuses_it(datasets, tmp_path
 
 def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_path):
     """At 64 px only 3 leaves of the mirror sphere show its highlight to a ring camera: too few
-    to place the light. The rays give one directional light 5 deg off the true direction and one
-    spurious point light, and no material turns specular under them, so both are dropped and the
-    per-point model stands. What must hold: global loses nothing against phong. The 256 px
-    figures (+7.2 dB on interpolation views, with the light refined on the mirror) are in
-    README.md, "Status"."""
+    to place the light. The 50 rays of the lobes BIC keeps make no light (from every per-point
+    Phong lobe they made a directional light 5 deg off and a spurious point light, both dropped
+    later), and the per-point model stands. What must hold: global loses nothing against
+    phong. The 256 px figures (+7.2 dB on interpolation views, with the light refined on the
+    mirror) are in README.md, "Status"."""
     ds = datasets["sharp_highlight"]
     phong, _ = run(tmp_path, ds, "phong")
     glob, info = run(tmp_path, ds, "global")
-    # Measured: 4.75 dB both.
+    # Measured: 4.82 dB both.
     assert glob["highlight_psnr"] >= phong["highlight_psnr"] - 0.1, (phong, glob)
     assert glob["psnr"] >= phong["psnr"] - 0.1
     # A light no specular material sees is not reported.
