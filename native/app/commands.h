@@ -68,6 +68,7 @@ Status RunNormals(const NormalsOptions& options);
 
 struct InfoOptions {
   std::filesystem::path model;
+  std::filesystem::path dataset;  // optional: the capture whose truth the lights are held to
 };
 Status RunInfo(const InfoOptions& options);
 

@@ -3,11 +3,35 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.h"
+#include "appearance/global_appearance.h"
 #include "appearance/model_file.h"
+#include "io/dataset.h"
 #include "methods/model_reader.h"
 #include "methods/registry.h"
+#include "scene/light_truth.h"
 
 namespace lumitree {
+
+namespace {
+
+// The model's lights against the truth block of the dataset at `root` (scene/light_truth.h),
+// seen from the centre of the model's leaves.
+Result<nlohmann::json> LightsAgainstDataset(const Model& m, const std::filesystem::path& root) {
+  auto ds = LoadDataset(root);
+  if (!ds.ok()) return ds.status();
+  auto truth = ReadTruthLights(ds->lumitree, (root / "transforms.json").string());
+  if (!truth.ok()) return truth.status();
+  std::vector<SceneLight> lights;
+  if (const auto* g = dynamic_cast<const GlobalAppearance*>(m.appearance.get()))
+    lights = g->lights();
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3f& p : m.position_m) box.extend(p.cast<double>());
+  const Eigen::Vector3d centre =
+      box.isEmpty() ? Eigen::Vector3d(Eigen::Vector3d::Zero()) : Eigen::Vector3d(box.center());
+  return LightsAgainstTruth(truth.value(), lights, centre);
+}
+
+}  // namespace
 
 Status RunInfo(const InfoOptions& o) {
   auto model = ReadModel(o.model);
@@ -42,6 +66,11 @@ Status RunInfo(const InfoOptions& o) {
       {"terms", m.terms.ToJson()},
   };
   m.appearance->DescribeInto(&j);
+  if (!o.dataset.empty()) {
+    auto against = LightsAgainstDataset(m, o.dataset);
+    if (!against.ok()) return against.status();
+    j["lights_against_truth"] = against.value();
+  }
   std::printf("%s\n", j.dump(2).c_str());
   return Status::Ok();
 }

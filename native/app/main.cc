@@ -202,6 +202,10 @@ void AddExportOptions(CLI::App* c, ExportOptions* o) {
 
 void AddInfoOptions(CLI::App* c, InfoOptions* o) {
   c->add_option("model", o->model, "model file")->required();
+  c->add_option("--dataset", o->dataset,
+                "the capture the model came from: adds \"lights_against_truth\", each light of its "
+                "truth block matched with the estimated light nearest it in direction, and how far "
+                "off that one lies");
 }
 
 void AddMethodsOptions(CLI::App* c, MethodsOptions* o) {

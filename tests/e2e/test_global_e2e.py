@@ -43,6 +43,20 @@ def test_global_finds_both_lights(two_lights, datasets):
     assert any(m["specular"] for m in info["materials"])
 
 
+def test_info_holds_the_lights_to_the_captures_truth(two_lights, datasets):
+    model = two_lights[1] / "global.lumitree"
+    info = json.loads(lumitree("info", model, "--dataset", datasets["two_lights"]).stdout)
+    report = info["lights_against_truth"]
+    assert (report["true"], report["estimated"], report["matched"]) == (2, 2, 2), report
+    matches = [light["match"] for light in report["lights"]]
+    assert sorted(m["estimate"] for m in matches) == [0, 1]
+    # The same bound as the test above (measured 17% and 14% there, from another centre).
+    assert all(m["estimated_type"] == "point" and m["relative_position_error"] < 0.3
+               for m in matches), report
+    bad = lumitree("info", model, "--dataset", two_lights[1], check=False)
+    assert bad.returncode != 0 and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+
+
 def test_three_lights_placed_by_their_highlights(datasets, tmp_path):
     """three_lights: one convex sphere fixes each light's direction but hardly its distance, so
     the rays of the per-point peaks place two of them far off; refined on the samples, with the

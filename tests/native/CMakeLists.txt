@@ -31,7 +31,7 @@ lumitree_test(fit_test
           fit/degenerate_test.cc fit/colour_term_test.cc
   DEPS lumitree_fit)
 lumitree_test(scene_test
-  SOURCES scene/light_estimate_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
+  SOURCES scene/light_estimate_test.cc scene/light_truth_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
           scene/light_refine_test.cc scene/global_fit_stages_test.cc
           scene/shading_light_fit_test.cc
   DEPS lumitree_scene)

@@ -1,0 +1,141 @@
+#include "scene/light_truth.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "io/json_fields.h"
+
+namespace lumitree {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+bool ShinesOneWay(const std::string& type) { return type != "POINT"; }
+
+Eigen::Vector3d Vector3(JsonFields& f, const nlohmann::json& obj, std::string_view key,
+                        const std::string& field, const NumberRange& range) {
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  const nlohmann::json* a = f.Array(obj, key, field, true);
+  if (!a) return v;
+  if (a->size() != 3) {
+    f.Fail(field + "." + std::string(key), "must hold 3 numbers");
+    return v;
+  }
+  for (int i = 0; i < 3; ++i)
+    v(i) = f.NumberValue((*a)[i], field + "." + std::string(key) + "[" + std::to_string(i) + "]",
+                         range);
+  return v;
+}
+
+TruthLight ReadOne(JsonFields& f, const nlohmann::json& l, const std::string& field) {
+  const NumberRange any{-1e9, 1e9};
+  TruthLight t;
+  t.name = f.String(l, "name", field, {}, std::string());
+  t.type = f.String(l, "type", field, {"POINT", "SPOT", "AREA", "SUN"});
+  t.position_m = Vector3(f, l, "position", field, any);
+  if (ShinesOneWay(t.type)) {
+    t.direction = Vector3(f, l, "direction", field, any);
+    if (!f.failed() && !(t.direction.norm() > 0.0)) f.Fail(field + ".direction", "must not be 0");
+    t.direction.normalize();
+  }
+  t.radius_m = f.Number(l, "radius_m", field, {0.0, 1e9}, 0.0);
+  t.angular_diameter_rad = f.Number(l, "angular_diameter_rad", field, {0.0, M_PI}, 0.0);
+  return t;
+}
+
+// The unit direction towards a light as seen from `centre`.
+Eigen::Vector3d Towards(const TruthLight& t, const Eigen::Vector3d& centre) {
+  if (t.type == "SUN") return -t.direction;
+  return (t.position_m - centre).normalized();
+}
+
+Eigen::Vector3d Towards(const SceneLight& l, const Eigen::Vector3d& centre) {
+  if (l.type == LightType::kDirectional) return l.direction.cast<double>().normalized();
+  return (l.position_m.cast<double>() - centre).normalized();
+}
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
+}
+
+nlohmann::json MatchJson(const TruthLight& t, const SceneLight& e, double angle_deg,
+                         size_t estimate, const Eigen::Vector3d& centre) {
+  const bool point = e.type == LightType::kPoint;
+  nlohmann::json j = {{"estimate", estimate},
+                      {"estimated_type", point ? "point" : "directional"},
+                      {"direction_error_deg", angle_deg}};
+  if (point && t.type != "SUN") {
+    const double error = (e.position_m.cast<double>() - t.position_m).norm();
+    j["position_error_m"] = error;
+    j["relative_position_error"] = error / std::max((t.position_m - centre).norm(), 1e-9);
+    j["estimated_radius_m"] = e.radius_m;
+  }
+  if (!point) j["estimated_angular_diameter_rad"] = 2.0 * e.angular_radius_rad;
+  return j;
+}
+
+}  // namespace
+
+Result<std::vector<TruthLight>> ReadTruthLights(const nlohmann::json& lumitree_block,
+                                                const std::string& file) {
+  JsonFields f(file);
+  std::vector<TruthLight> out;
+  const nlohmann::json* truth = f.Object(lumitree_block, "truth", "lumitree", true);
+  const nlohmann::json* lights =
+      truth ? f.Array(*truth, "lights", "lumitree.truth", true) : nullptr;
+  if (lights) {
+    for (size_t k = 0; k < lights->size() && !f.failed(); ++k) {
+      const std::string field = "lumitree.truth.lights[" + std::to_string(k) + "]";
+      if (!(*lights)[k].is_object()) {
+        f.Fail(field, "must be an object");
+        break;
+      }
+      out.push_back(ReadOne(f, (*lights)[k], field));
+    }
+  }
+  if (f.failed()) return f.status();
+  return out;
+}
+
+nlohmann::json LightsAgainstTruth(std::span<const TruthLight> truth,
+                                  std::span<const SceneLight> estimated,
+                                  const Eigen::Vector3d& centre_m) {
+  struct Pair {
+    double angle_deg;
+    size_t t, e;
+  };
+  std::vector<Pair> pairs;
+  for (size_t t = 0; t < truth.size(); ++t) {
+    for (size_t e = 0; e < estimated.size(); ++e)
+      pairs.push_back(
+          {AngleDeg(Towards(truth[t], centre_m), Towards(estimated[e], centre_m)), t, e});
+  }
+  std::stable_sort(pairs.begin(), pairs.end(),
+                   [](const Pair& a, const Pair& b) { return a.angle_deg < b.angle_deg; });
+  std::vector<bool> truth_taken(truth.size(), false), estimate_taken(estimated.size(), false);
+  std::vector<nlohmann::json> match(truth.size());
+  size_t matched = 0;
+  for (const Pair& p : pairs) {
+    if (truth_taken[p.t] || estimate_taken[p.e]) continue;
+    truth_taken[p.t] = estimate_taken[p.e] = true;
+    match[p.t] = MatchJson(truth[p.t], estimated[p.e], p.angle_deg, p.e, centre_m);
+    ++matched;
+  }
+  nlohmann::json lights = nlohmann::json::array();
+  for (size_t t = 0; t < truth.size(); ++t) {
+    nlohmann::json j = {{"name", truth[t].name}, {"type", truth[t].type}};
+    if (truth[t].type == "SUN") {
+      j["angular_diameter_rad"] = truth[t].angular_diameter_rad;
+    } else {
+      j["radius_m"] = truth[t].radius_m;
+    }
+    j["match"] = truth_taken[t] ? match[t] : nlohmann::json();
+    lights.push_back(j);
+  }
+  return {{"true", truth.size()},
+          {"estimated", estimated.size()},
+          {"matched", matched},
+          {"lights", lights}};
+}
+
+}  // namespace lumitree

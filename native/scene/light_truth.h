@@ -1,0 +1,42 @@
+// The capture's lights (the dataset's `lumitree.truth.lights`, as the add-on records them from
+// Blender) against the lights a model estimated: which estimate each true light became, and how
+// far it lies off (native/README.md, "Stages"). `lumitree info MODEL --dataset DS` prints it.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "appearance/global_appearance.h"
+#include "util/status.h"
+
+namespace lumitree {
+
+// One light of the truth block. Blender's types: POINT, SPOT, AREA, SUN.
+struct TruthLight {
+  std::string name;
+  std::string type;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  // Where the light shines (SUN, SPOT, AREA): unit, world; the estimate's direction of a
+  // directional light points the other way, towards it.
+  Eigen::Vector3d direction = -Eigen::Vector3d::UnitZ();
+  double radius_m = 0.0;              // POINT, SPOT: the sphere's radius
+  double angular_diameter_rad = 0.0;  // SUN
+};
+
+// The truth block's lights; "file: field: problem" where a field is missing or out of range.
+Result<std::vector<TruthLight>> ReadTruthLights(const nlohmann::json& lumitree_block,
+                                                const std::string& file);
+
+// Each true light is matched, one to one, with the estimate nearest it in direction as seen from
+// `centre_m` (the scene's centre), nearest pairs first. A matched point light's position error is
+// also given over the true light's distance from `centre_m`; a sun's, as the angle between the
+// directions. JSON: {"true", "estimated", "matched", "lights": [per true light]}.
+nlohmann::json LightsAgainstTruth(std::span<const TruthLight> truth,
+                                  std::span<const SceneLight> estimated,
+                                  const Eigen::Vector3d& centre_m);
+
+}  // namespace lumitree

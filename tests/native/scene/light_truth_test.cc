@@ -1,0 +1,96 @@
+#include "scene/light_truth.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace lumitree {
+namespace {
+
+// A truth block as the add-on writes it (blender_addon/lumitree/capture.py).
+nlohmann::json Block() {
+  return nlohmann::json::parse(R"({"truth": {"lights": [
+    {"name": "key", "type": "POINT", "position": [2.0, -3.0, 4.0], "radius_m": 0.1},
+    {"name": "sun", "type": "SUN", "position": [0.0, 0.0, 10.0], "direction": [0.0, 0.0, -1.0],
+     "angular_diameter_rad": 0.00925}]}})");
+}
+
+SceneLight Point(float x, float y, float z) {
+  SceneLight l;
+  l.position_m = {x, y, z};
+  return l;
+}
+
+SceneLight Directional(const Eigen::Vector3f& towards) {
+  SceneLight l;
+  l.type = LightType::kDirectional;
+  l.direction = towards.normalized();
+  return l;
+}
+
+TEST(LightTruth, ReadsTheAddOnsBlock) {
+  const auto truth = ReadTruthLights(Block(), "transforms.json");
+  ASSERT_TRUE(truth.ok()) << truth.status().message();
+  ASSERT_EQ(truth.value().size(), 2u);
+  EXPECT_EQ(truth.value()[0].type, "POINT");
+  EXPECT_DOUBLE_EQ(truth.value()[0].radius_m, 0.1);
+  EXPECT_EQ(truth.value()[1].type, "SUN");
+  EXPECT_NEAR(truth.value()[1].direction.z(), -1.0, 1e-12);
+}
+
+TEST(LightTruth, BadFieldsNameTheFileAndTheField) {
+  nlohmann::json b = Block();
+  b["truth"]["lights"][1]["type"] = "LASER";
+  auto r = ReadTruthLights(b, "DS/transforms.json");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("DS/transforms.json: lumitree.truth.lights[1]"),
+            std::string::npos)
+      << r.status().message();
+  b = Block();
+  b["truth"]["lights"][0]["position"] = {1.0, 2.0};
+  r = ReadTruthLights(b, "t.json");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("position"), std::string::npos) << r.status().message();
+  b = Block();
+  b["truth"]["lights"][1]["direction"] = {0.0, 0.0, 0.0};
+  EXPECT_FALSE(ReadTruthLights(b, "t.json").ok());
+  EXPECT_FALSE(ReadTruthLights(nlohmann::json::object(), "t.json").ok());
+}
+
+// Each true light takes the estimate nearest it in direction, one to one: the sun the
+// directional light even though it is listed first, and the point light the point nearest it.
+TEST(LightTruth, MatchesNearestInDirectionOneToOne) {
+  const auto truth = ReadTruthLights(Block(), "t.json").value();
+  const Eigen::Vector3d centre(0.0, 0.0, 0.0);
+  const std::vector<SceneLight> estimated = {Directional({0.01f, 0.0f, 1.0f}),
+                                             Point(2.1f, -3.0f, 4.0f), Point(-3.0f, 2.0f, 3.0f)};
+  const nlohmann::json j = LightsAgainstTruth(truth, estimated, centre);
+  EXPECT_EQ(j["true"], 2);
+  EXPECT_EQ(j["estimated"], 3);
+  EXPECT_EQ(j["matched"], 2);
+  const nlohmann::json& key = j["lights"][0]["match"];
+  EXPECT_EQ(key["estimate"], 1);
+  EXPECT_NEAR(key["position_error_m"].get<double>(), 0.1, 1e-6);
+  EXPECT_NEAR(key["relative_position_error"].get<double>(), 0.1 / std::sqrt(29.0), 1e-6);
+  const nlohmann::json& sun = j["lights"][1]["match"];
+  EXPECT_EQ(sun["estimate"], 0);
+  EXPECT_EQ(sun["estimated_type"], "directional");
+  EXPECT_NEAR(sun["direction_error_deg"].get<double>(), std::atan(0.01) * 180.0 / M_PI, 1e-4);
+  EXPECT_FALSE(sun.contains("position_error_m"));
+}
+
+TEST(LightTruth, AMissedLightHasNoMatch) {
+  const auto truth = ReadTruthLights(Block(), "t.json").value();
+  const nlohmann::json none = LightsAgainstTruth(truth, {}, Eigen::Vector3d::Zero());
+  EXPECT_EQ(none["matched"], 0);
+  EXPECT_TRUE(none["lights"][0]["match"].is_null());
+  const std::vector<SceneLight> one = {Point(2.0f, -3.0f, 4.0f)};
+  const nlohmann::json j = LightsAgainstTruth(truth, one, Eigen::Vector3d::Zero());
+  EXPECT_EQ(j["matched"], 1);
+  EXPECT_EQ(j["lights"][0]["match"]["estimate"], 0);
+  EXPECT_NEAR(j["lights"][0]["match"]["position_error_m"].get<double>(), 0.0, 1e-6);
+  EXPECT_TRUE(j["lights"][1]["match"].is_null());
+}
+
+}  // namespace
+}  // namespace lumitree
