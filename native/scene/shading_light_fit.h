@@ -32,7 +32,11 @@ struct ShadingFitOptions {
   // Huber's threshold on the linear background residual: a leaf further off is a texture, a
   // shadow edge or inter-reflected light, not the falloff.
   double huber_scale = 0.02;
-  SolverOptions solver{.max_iterations = 100, .threads = 1};
+  // Each of the fit's two solves (the coefficients alone, then everything) stops here. Measured
+  // at 128²: at most 34 iterations on the scenes where the shading places the lights; on the
+  // checker-textured floor, which it cannot explain, the second solve crawled on to 100 (3.3 s
+  // of a 3.5 s stage) for a 1.4% lower cost, well short of min_cost_drop.
+  SolverOptions solver{.max_iterations = 50, .threads = 1};
   // The scene fit keeps the moved lights where the shading's cost falls by at least this share
   // (measured at 128²: 8-72% where the shading placed the lights within 2.3% of their distance,
   // 0.3% on a checker-textured floor, which it cannot explain) and the held-out views'
