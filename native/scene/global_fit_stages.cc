@@ -33,7 +33,9 @@ LeafNormals EstimateNormals(const LightField& lf, const FitOptions& options,
 
 Status FitPerPoint(const LightField& lf, const FitOptions& options, FitReport* report,
                    GlobalFitState* s) {
-  auto fitted = FitModel(lf, options, MakeAutoFitter, report, s->normals.normal);
+  const LeafFitterFactory per_point =
+      s->method == Method::kGlobal ? MakePhongFitter : MakeAutoFitter;
+  auto fitted = FitModel(lf, options, per_point, report, s->normals.normal);
   if (!fitted.ok()) return fitted.status();
   s->model = std::move(fitted.value());
   s->lobes.assign(s->leaves(), {});

@@ -40,10 +40,8 @@ struct GlobalFitState {
 // The light field's own neighbourhood normals, unless other options were asked for.
 LeafNormals EstimateNormals(const LightField& lf, const FitOptions& options,
                             const GlobalFitOptions& g);
-// Per-point lobes, the fewest each leaf's samples call for (auto's per-point fit, for both
-// methods: the lobes the information criterion rejects are a leaf's noise, and their rays would
-// find lights that are not there; native/README.md, "Stages"), their quadtrees about the normals
-// when --quadtree-axis normal asks for it.
+// Per-point lobes (phong for global, auto for auto), their quadtrees about the normals when
+// --quadtree-axis normal asks for it.
 Status FitPerPoint(const LightField& lf, const FitOptions& options, FitReport* report,
                    GlobalFitState* s);
 // Lights from the rays that the per-point lobes reflect (scene/light_estimate.h).
