@@ -111,8 +111,7 @@ def test_extrapolation_views_show_no_bright_patches(two_lights, datasets):
 def test_no_highlight_anywhere_means_no_light_and_the_per_point_model(datasets, tmp_path):
     _, info = run(tmp_path, datasets["diffuse_only"], "global")
     assert info["lights"] == [] and info["materials"] == []
-    # The per-point lobes (the fewest BIC keeps) stand: stray peaks on shadow edges only
-    # (measured 0.0034).
+    # The per-point (phong) lobes stand: stray peaks on shadow edges only (measured 0.003).
     assert info["lobes_per_leaf_mean"] < 0.01
 
 
@@ -142,11 +141,10 @@ def test_quadtree_axis_normal_fits_as_well_and_raw_refuses_it(datasets, tmp_path
 
 def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_path):
     """At 64 px only 3 leaves of the mirror sphere show its highlight to a ring camera: too few
-    to place the light. The 50 rays of the lobes BIC keeps make no light (from every per-point
-    Phong lobe they made a directional light 5 deg off and a spurious point light, both dropped
-    later), and the per-point model stands. What must hold: global loses nothing against
-    phong. The 256 px figures (+7.2 dB on interpolation views, with the light refined on the
-    mirror) are in README.md, "Status"."""
+    to place the light. The rays give a point light and a directional light (5 and 4 rays), no
+    material turns specular under them, so both are dropped and the per-point model stands.
+    What must hold: global loses nothing against phong. The 256 px figures (+7.2 dB on
+    interpolation views, with the light refined on the mirror) are in README.md, "Status"."""
     ds = datasets["sharp_highlight"]
     phong, _ = run(tmp_path, ds, "phong")
     glob, info = run(tmp_path, ds, "global")
