@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "fit/leaf_fitter.h"
 #include "scene/global_fit_stages.h"
 #include "util/seconds.h"
 
@@ -142,10 +143,70 @@ nlohmann::json GlobalFitReport::ToJson() const {
           {"shading", ShadingJson(shading)},
           {"lights_dropped", lights_dropped},
           {"lights_unearned", lights_unearned},
+          {"lights_retried", lights_retried},
           {"held_out", HeldOutJson(held_out)},
           {"lobe_choices", LobeChoicesJson(lobe_choices)},
           {"environments", EnvironmentsJson(environments)}};
 }
+
+namespace {
+
+// The stages from the lights found to the last drop: materials, shadows, the material fit, the
+// lights' refinements, and the lights that do not earn their place or that no specular material
+// sees.
+Status FitSceneTerms(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                     GlobalFitState* s, GlobalFitReport* gr) {
+  using Clock = std::chrono::steady_clock;
+  auto t0 = Clock::now();
+  GroupMaterials(lf, g, s);
+  // From here on the stages read only the samples of the candidate materials' leaves.
+  if (Status st = lf.HoldResident(s->wanted, g.max_resident_samples); !st.ok()) return st;
+  gr->materials = s->clusters.mean_rgb.size();
+  gr->materials_s += SecondsSince(t0);
+  t0 = Clock::now();
+  TraceShadows(lf, options, g, s);
+  gr->visibility_s += SecondsSince(t0);
+  t0 = Clock::now();
+  s->materials.assign(s->members.size(), SceneMaterial{});
+  s->shape.clear();
+  FitMaterials(lf, options, g, s, [](size_t) { return true; });
+  gr->material_fit_s += SecondsSince(t0);
+  t0 = Clock::now();
+  RefineLights(lf, options, g, s, gr);
+  const auto t_shading = Clock::now();
+  RefineLightsByShading(lf, options, g, s, gr);
+  gr->shading_s += SecondsSince(t_shading);
+  DropUnearnedLights(lf, options, g, s, gr);
+  gr->light_refine_s += SecondsSince(t0);
+  DropUnseenLights(s, gr);
+  return Status::Ok();
+}
+
+// global's lights come from the rays of its per-point Phong lobes. Where none of them earned its
+// place, the rays of the lobes BIC keeps (auto's per-point fit) are tried once more: a lobe that a
+// leaf's noise explains as well reflects a ray to nowhere, and a few such precise rays can outvote
+// the true light's (native/README.md, "Stages"). The Phong lobes stay the per-point model.
+Status RetryWithBicRays(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                        const std::vector<Eigen::Vector3f>& background_rgb, GlobalFitState* s,
+                        GlobalFitReport* gr) {
+  auto bic = FitModel(lf, options, MakeAutoFitter, nullptr, s->normals.normal);
+  if (!bic.ok()) return bic.status();
+  std::vector<std::vector<PhongLobe>> lobes(s->leaves());
+  for (size_t i = 0; i < s->leaves(); ++i) lobes[i] = bic.value().appearance->PerPointLobes(i);
+  // The scene terms start again from the per-point fit's backgrounds, as the first try did.
+  s->model.background_rgb = background_rgb;
+  s->lights.clear();
+  gr->lights_retried = gr->lights.size();
+  gr->refinements.clear();
+  gr->held_out.clear();
+  gr->shading = {};
+  gr->lights_dropped = gr->lights_unearned = 0;
+  FindLightsFrom(g, lobes, s, gr);
+  if (s->lights.empty()) return Status::Ok();
+  return FitSceneTerms(lf, options, g, s, gr);
+}
+
+}  // namespace
 
 Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
                              const GlobalFitOptions& g, FitReport* report, GlobalFitReport* gr) {
@@ -168,28 +229,13 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   t0 = Clock::now();
   FindLights(g, &s, gr);
   gr->lights_s = SecondsSince(t0);
-  if (s.lights.empty()) return Finish(lf, options, g, &s, gr);
-  t0 = Clock::now();
-  GroupMaterials(lf, g, &s);
-  // From here on the stages read only the samples of the candidate materials' leaves.
-  if (Status st = lf.HoldResident(s.wanted, g.max_resident_samples); !st.ok()) return st;
-  gr->materials = s.clusters.mean_rgb.size();
-  gr->materials_s = SecondsSince(t0);
-  t0 = Clock::now();
-  TraceShadows(lf, options, g, &s);
-  gr->visibility_s = SecondsSince(t0);
-  t0 = Clock::now();
-  s.materials.assign(s.members.size(), SceneMaterial{});
-  FitMaterials(lf, options, g, &s, [](size_t) { return true; });
-  gr->material_fit_s = SecondsSince(t0);
-  t0 = Clock::now();
-  RefineLights(lf, options, g, &s, gr);
-  const auto t_shading = Clock::now();
-  RefineLightsByShading(lf, options, g, &s, gr);
-  gr->shading_s = SecondsSince(t_shading);
-  DropUnearnedLights(lf, options, g, &s, gr);
-  gr->light_refine_s = SecondsSince(t0);
-  DropUnseenLights(&s, gr);
+  const std::vector<Eigen::Vector3f> background_rgb = s.model.background_rgb;
+  if (!s.lights.empty()) {
+    if (Status st = FitSceneTerms(lf, options, g, &s, gr); !st.ok()) return st;
+  }
+  if (s.method == Method::kGlobal && s.lights.empty() && !gr->lights.empty()) {
+    if (Status st = RetryWithBicRays(lf, options, g, background_rgb, &s, gr); !st.ok()) return st;
+  }
   return Finish(lf, options, g, &s, gr);
 }
 

@@ -50,6 +50,9 @@ struct GlobalFitReport {
          leaves_with_global_lobes = 0;
   size_t lights_dropped = 0;   // estimated, but seen by no specular material
   size_t lights_unearned = 0;  // dropped: no lower held-out cost with them (scene/light_worth.h)
+  // global: lights first found from the Phong lobes' rays, none of which stayed, before the BIC
+  // lobes' rays were tried; the other fields describe that second try.
+  size_t lights_retried = 0;
   struct HeldOut {
     size_t light = 0;  // index before any was dropped
     size_t samples = 0;

@@ -44,8 +44,13 @@ Status FitPerPoint(const LightField& lf, const FitOptions& options, FitReport* r
 }
 
 void FindLights(const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr) {
-  const std::vector<LightRay> rays =
-      RaysFromLobes(s->model.position_m, s->normals.normal, s->lobes);
+  FindLightsFrom(g, s->lobes, s, gr);
+}
+
+void FindLightsFrom(const GlobalFitOptions& g, std::span<const std::vector<PhongLobe>> lobes,
+                    GlobalFitState* s, GlobalFitReport* gr) {
+  const std::vector<LightRay> rays = RaysFromLobes(s->model.position_m, s->normals.normal, lobes);
+  s->box = Eigen::AlignedBox3d();
   for (const auto& p : s->model.position_m) s->box.extend(p.cast<double>());
   LightEstimateOptions lo = g.lights;
   lo.max_lights = std::min(lo.max_lights, GlobalAppearance::kMaxLights);

@@ -142,7 +142,8 @@ def test_quadtree_axis_normal_fits_as_well_and_raw_refuses_it(datasets, tmp_path
 def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_path):
     """At 64 px only 3 leaves of the mirror sphere show its highlight to a ring camera: too few
     to place the light. The rays give a point light and a directional light (5 and 4 rays), no
-    material turns specular under them, so both are dropped and the per-point model stands.
+    material turns specular under them, so both are dropped; the rays of the lobes BIC keeps
+    give none either, and the per-point model stands.
     What must hold: global loses nothing against phong. The 256 px figures (+7.2 dB on
     interpolation views, with the light refined on the mirror) are in README.md, "Status"."""
     ds = datasets["sharp_highlight"]
