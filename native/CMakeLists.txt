@@ -28,6 +28,7 @@ lumitree_library(appearance
           appearance/diffuse_appearance.cc appearance/lobe_appearance.cc
           appearance/intuitive_appearance.cc appearance/sh_appearance.cc
           appearance/global_appearance.cc appearance/normal_gradients.cc
+          appearance/environment_term.cc
           appearance/model_file.cc appearance/model_terms.cc appearance/surfels.cc
   DEPS lumitree_lightfield)
 lumitree_library(fit

@@ -1,20 +1,37 @@
-// A glossy material's reflected environment (native/README.md, "Stages"): a sky, or any light
-// too broad to be a point or a sun, as degree-2 spherical harmonics of the direction a view
-// reflects to. Each material has its own, fitted to its samples (scene/environment_fit.h), so
-// its lobe's blur and its albedo are in the coefficients; the constant band is the leaves'
-// backgrounds', which already hold the mean of what it adds.
+// The reflected environment (native/README.md, "Stages"): a sky, or any light too broad to be a
+// point or a sun. The scene has one, its radiance by direction as degree-2 spherical harmonics
+// (SceneEnvironment); each glossy material that keeps it reflects it through its own lobe, which
+// blurs it (EnvironmentTerm, the environment prefiltered for the material: PrefilteredFor). The
+// constant band is the leaves' backgrounds', which already hold the mean of what it adds.
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
 
 #include "appearance/sh_basis.h"
+#include "appearance/specular_lobe.h"
 
 namespace lumitree {
 
 inline constexpr int kEnvironmentDegree = 2;
 inline constexpr int kEnvironmentCoefficients = ShCoefficients(kEnvironmentDegree);
 
+// The band (degree) of each basis function: 0, 1 1 1, 2 2 2 2 2.
+inline constexpr int EnvironmentBand(int k) { return k < 1 ? 0 : k < 4 ? 1 : 2; }
+
+// The scene's environment: the radiance it sends in from each direction, as harmonics of that
+// direction (world axes), in the unit of the lights' strength: a material's specular colour is
+// its highlight's peak under one light, so a material of that colour facing a uniform sky of
+// radiance 1 reflects the colour times its lobe's solid angle.
+struct SceneEnvironment {
+  SceneEnvironment() {
+    for (Eigen::Vector3f& c : sh_rgb) c.setZero();
+  }
+  std::array<Eigen::Vector3f, kEnvironmentCoefficients> sh_rgb;  // linear RGB per basis function
+  bool present = false;
+};
+
+// What one material reflects of it: harmonics of the direction a view reflects to.
 struct EnvironmentTerm {
   // Eigen leaves a default-constructed vector unset: zeroed here.
   EnvironmentTerm() {
@@ -23,6 +40,18 @@ struct EnvironmentTerm {
   std::array<Eigen::Vector3f, kEnvironmentCoefficients> sh_rgb;  // linear RGB per basis function
   bool present = false;
 };
+
+// The lobe's zonal coefficients by band (the Funk-Hecke theorem): a lobe f about the mirror
+// direction r turns the harmonic Y_lm of the incoming direction into Lambda_l Y_lm(r), with
+// Lambda_l = 2 pi integral of f(t) P_l(t) over t = cos(angle from r), P_l the Legendre
+// polynomial. Lambda_0 is the lobe's solid angle (2 pi / (n + 1) for Phong's cos^n). Taken
+// numerically from the lobe itself (SpecularFalloff, a point light, the view along the normal,
+// where each shape is a lobe about r), so every shape gets its own.
+std::array<double, kEnvironmentDegree + 1> LobeZonalCoefficients(LobeShape shape, double exponent);
+
+// The environment as a material of that lobe and specular colour reflects it.
+EnvironmentTerm PrefilteredFor(const SceneEnvironment& env, const Eigen::Vector3f& specular_rgb,
+                               LobeShape shape, double exponent);
 
 // The basis at the direction a view towards `to_camera` (unit) reflects to about `normal` (unit).
 inline void EnvironmentWeights(const Eigen::Vector3d& normal, const Eigen::Vector3d& to_camera,

@@ -28,11 +28,24 @@ void GlobalAppearance::AddLeaf(const Eigen::Vector3f& normal, uint16_t material,
     fallback_->AddLeaf(UsesGlobalLobesFor(material) ? std::vector<PhongLobe>{} : lobes);
 }
 
-void GlobalAppearance::SetEnvironment(std::vector<EnvironmentTerm> environment) {
-  LUMITREE_CHECK(environment.empty() || environment.size() == materials_.size());
-  const bool any = std::any_of(environment.begin(), environment.end(),
-                               [](const EnvironmentTerm& e) { return e.present; });
-  environment_ = any ? std::move(environment) : std::vector<EnvironmentTerm>{};
+void GlobalAppearance::SetEnvironment(const SceneEnvironment& environment,
+                                      std::vector<bool> reflected_by) {
+  LUMITREE_CHECK(reflected_by.size() == materials_.size());
+  scene_environment_ = SceneEnvironment{};
+  reflects_environment_.clear();
+  environment_.clear();
+  const bool any = std::find(reflected_by.begin(), reflected_by.end(), true) != reflected_by.end();
+  if (!environment.present || !any) return;
+  scene_environment_ = environment;
+  reflects_environment_ = std::move(reflected_by);
+  environment_.resize(materials_.size());
+  for (size_t m = 0; m < materials_.size(); ++m) {
+    const SceneMaterial& mat = materials_[m];
+    if (reflects_environment_[m] && mat.specular()) {
+      environment_[m] = PrefilteredFor(environment, mat.specular_rgb, mat.shape,
+                                       static_cast<double>(mat.exponent));
+    }
+  }
 }
 
 bool GlobalAppearance::UsesGlobalLobes(size_t leaf) const {
@@ -129,15 +142,15 @@ size_t GlobalAppearance::PayloadBytes() const {
   size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * kBytesPerLight +
              materials_.size() * kBytesPerMaterial;
   b += normal_.size() * kBytesPerLeaf;
-  for (const EnvironmentTerm& e : environment_)
-    b += sizeof(uint8_t) + (e.present ? kEnvironmentCoefficients * 3 * sizeof(float) : 0);
+  if (scene_environment_.present)
+    b += (kEnvironmentCoefficients - 1) * 3 * sizeof(float) + materials_.size() * sizeof(uint8_t);
   if (fallback_) b += fallback_->PayloadBytes();
   return b;
 }
 
 void GlobalAppearance::Serialize(ByteWriter& out) const {
   out.Put<uint8_t>(static_cast<uint8_t>((fallback_ ? 1 : 0) | (has_leaf_data() ? 2 : 0) |
-                                        (environment_.empty() ? 0 : 4)));
+                                        (scene_environment_.present ? 8 : 0)));
   out.Put<uint8_t>(static_cast<uint8_t>(lights_.size()));
   out.Put<uint16_t>(static_cast<uint16_t>(materials_.size()));
   for (const SceneLight& l : lights_) {
@@ -153,10 +166,10 @@ void GlobalAppearance::Serialize(ByteWriter& out) const {
     out.Put<uint8_t>(static_cast<uint8_t>(m.shape));
     out.PutBytes(m.diffuse_rgb.data(), 3 * sizeof(float));
   }
-  for (const EnvironmentTerm& e : environment_) {
-    out.Put<uint8_t>(e.present ? 1 : 0);
-    if (!e.present) continue;
-    for (const Eigen::Vector3f& c : e.sh_rgb) out.PutBytes(c.data(), 3 * sizeof(float));
+  if (scene_environment_.present) {
+    for (int k = 1; k < kEnvironmentCoefficients; ++k)
+      out.PutBytes(scene_environment_.sh_rgb[k].data(), 3 * sizeof(float));
+    for (bool r : reflects_environment_) out.Put<uint8_t>(r ? 1 : 0);
   }
   for (size_t i = 0; i < normal_.size(); ++i) {
     out.Put<int16_t>(normal_[i].x());
@@ -199,22 +212,36 @@ Status ReadMaterial(ByteReader& in, SceneMaterial* m) {
   return Status::Ok();
 }
 
-Status ReadEnvironment(ByteReader& in, EnvironmentTerm* env) {
-  uint8_t present = 0;
-  if (!in.Get(&present) || present > 1)
-    return Status::Error("global payload: truncated or invalid environment");
-  if (!present) return Status::Ok();
-  for (Eigen::Vector3f& c : env->sh_rgb) {
-    if (!in.GetBytes(c.data(), 3 * sizeof(float)))
+// Harmonic coefficients (RGB), finite and within a bound no fit reaches.
+Status ReadCoefficients(ByteReader& in, Eigen::Vector3f* c, int count) {
+  for (int k = 0; k < count; ++k) {
+    if (!in.GetBytes(c[k].data(), 3 * sizeof(float)))
       return Status::Error("global payload: truncated environment");
-    if (!c.allFinite() || c.cwiseAbs().maxCoeff() > 1e6f)
+    if (!c[k].allFinite() || c[k].cwiseAbs().maxCoeff() > 1e6f)
       return Status::Error("global payload: invalid environment");
   }
-  env->present = true;
   return Status::Ok();
 }
 
 }  // namespace
+
+Status GlobalAppearance::ReadEnvironment(ByteReader& in) {
+  SceneEnvironment env;
+  env.present = true;
+  if (Status s = ReadCoefficients(in, env.sh_rgb.data() + 1, kEnvironmentCoefficients - 1); !s.ok())
+    return s;
+  std::vector<bool> reflected_by(materials_.size());
+  for (size_t m = 0; m < materials_.size(); ++m) {
+    uint8_t r = 0;
+    if (!in.Get(&r) || r > 1)
+      return Status::Error("global payload: truncated or invalid environment flags");
+    reflected_by[m] = r != 0;
+  }
+  if (std::find(reflected_by.begin(), reflected_by.end(), true) == reflected_by.end())
+    return Status::Error("global payload: an environment no material reflects");
+  SetEnvironment(env, std::move(reflected_by));
+  return Status::Ok();
+}
 
 Status GlobalAppearance::ReadLeafData(ByteReader& in, size_t leaves) {
   if (!in.Holds(leaves, kBytesPerLeaf)) return Status::Error("global payload: truncated leaves");
@@ -242,7 +269,12 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   uint16_t nm = 0;
   if (!in.Get(&flags) || !in.Get(&nl) || !in.Get(&nm))
     return Status::Error("global payload: truncated header");
-  if (flags > 7 || nl > kMaxLights)
+  if (flags & 4) {
+    return Status::Error(
+        "global payload: each material's own environment, as an earlier build wrote it: "
+        "reconstruct the model again");
+  }
+  if (flags > 15 || nl > kMaxLights)
     return Status::Error("global payload: bad flags or light count");
   if (((flags & 2) != 0) != (nl > 0))
     return Status::Error("global payload: leaf data without lights");
@@ -256,11 +288,8 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   }
   auto a = std::make_unique<GlobalAppearance>(method, std::move(lights), std::move(materials),
                                               (flags & 1) != 0);
-  if (flags & 4) {
-    a->environment_.resize(nm);
-    for (EnvironmentTerm& e : a->environment_) {
-      if (Status s = ReadEnvironment(in, &e); !s.ok()) return s;
-    }
+  if (flags & 8) {
+    if (Status s = a->ReadEnvironment(in); !s.ok()) return s;
   }
   if (flags & 2) {
     if (Status s = a->ReadLeafData(in, leaves); !s.ok()) return s;
@@ -343,6 +372,11 @@ void GlobalAppearance::DescribeInto(nlohmann::json* info) const {
   }
   (*info)["lights"] = light_list;
   (*info)["materials"] = material_list;
+  if (scene_environment_.present) {
+    nlohmann::json sh = nlohmann::json::array();
+    for (const Eigen::Vector3f& c : scene_environment_.sh_rgb) sh.push_back({c.x(), c.y(), c.z()});
+    (*info)["environment"] = {{"degree", kEnvironmentDegree}, {"sh_rgb", sh}};
+  }
   (*info)["leaves_with_global_lobes"] = global_leaves;
 }
 

@@ -10,13 +10,15 @@
 // `global` every leaf when no light was found. A specular material may add a reflected
 // environment (appearance/environment_term.h).
 //
-// Stored: a flags byte (1: fallback lobes, 2: leaf data, 4: environments), the light and
-// material tables (33 and 29 bytes each); with flag 4, per material a byte (1: a term follows)
-// and 27 floats; then per leaf, when there are lights, the normal (2 x int16, octahedral), the
-// material (uint16) and the visible-light mask (uint8): 7 bytes a leaf; then, when present, the
-// fallback lobes as appearance/lobe_appearance.h stores them. Flag 4 came within format 5:
-// a model without environments is byte for byte what the format had, and a reader built before
-// refuses one with them as "bad flags".
+// Stored: a flags byte (1: fallback lobes, 2: leaf data, 8: the scene's environment), the light
+// and material tables (33 and 29 bytes each); with flag 8, the scene's environment (the 8
+// harmonics past the constant band, 24 floats) and per material a byte (1: it reflects it); then
+// per leaf, when there are lights, the normal (2 x int16, octahedral), the material (uint16) and
+// the visible-light mask (uint8): 7 bytes a leaf; then, when present, the fallback lobes as
+// appearance/lobe_appearance.h stores them. Flag 8 came within format 5: a model without an
+// environment is byte for byte what the format had. Flag 4, each material's own fitted term,
+// came before the environment was the scene's; such a model is refused with a line that says to
+// reconstruct it.
 #pragma once
 
 #include <cmath>
@@ -84,9 +86,10 @@ class GlobalAppearance final : public Appearance {
   void AddLeaf(const Eigen::Vector3f& normal, uint16_t material, uint8_t visible_lights,
                const std::vector<PhongLobe>& fallback_lobes);
 
-  // Per material, the reflected environment it adds (appearance/environment_term.h): empty, or
-  // one (maybe absent) term per material.
-  void SetEnvironment(std::vector<EnvironmentTerm> environment);
+  // The scene's environment (appearance/environment_term.h) and, per material, whether it
+  // reflects it, prefiltered by its lobe; an absent environment or no material: none.
+  void SetEnvironment(const SceneEnvironment& environment, std::vector<bool> reflected_by);
+  const SceneEnvironment& scene_environment() const { return scene_environment_; }
   const EnvironmentTerm* environment(size_t material) const {
     return material < environment_.size() && environment_[material].present
                ? &environment_[material]
@@ -132,6 +135,8 @@ class GlobalAppearance final : public Appearance {
   bool UsesGlobalLobes(size_t leaf) const;
 
  private:
+  // The scene's environment of a model file (flag 8), which some material must reflect.
+  Status ReadEnvironment(ByteReader& in);
   // The per-leaf normals, materials and light masks of a model file, checked against the lights
   // and materials already read.
   Status ReadLeafData(ByteReader& in, size_t leaves);
@@ -156,7 +161,9 @@ class GlobalAppearance final : public Appearance {
   std::vector<uint16_t> material_;
   std::vector<uint8_t> visible_;
   std::optional<LobeAppearance> fallback_;
-  std::vector<EnvironmentTerm> environment_;
+  SceneEnvironment scene_environment_;
+  std::vector<bool> reflects_environment_;    // per material, with the scene's environment
+  std::vector<EnvironmentTerm> environment_;  // per material: the scene's, prefiltered
   std::span<const Eigen::Vector3f> position_m_;
   NormalGradients normal_gradients_;
   size_t ply_slots_ = LobeAppearance::kMinPlyLobes;  // the most display lobes of any leaf

@@ -42,6 +42,20 @@ Vec FreeWeights(const Eigen::Vector3d& normal, const Eigen::Vector3d& v) {
   return Eigen::Map<const Vec>(w + 1);
 }
 
+// Per free coefficient and channel, what one unit of the scene's environment there adds to the
+// material's samples: its specular colour times its lobe's zonal coefficient (PrefilteredFor).
+using Coefficients = Eigen::Matrix<double, kFree, 3>;
+Coefficients ReflectanceOf(const SceneMaterial& m) {
+  SceneEnvironment unit;
+  unit.present = true;
+  for (Eigen::Vector3f& c : unit.sh_rgb) c.setOnes();
+  const EnvironmentTerm t =
+      PrefilteredFor(unit, m.specular_rgb, m.shape, static_cast<double>(m.exponent));
+  Coefficients a;
+  for (int k = 0; k < kFree; ++k) a.row(k) = t.sh_rgb[k + 1].cast<double>().transpose();
+  return a;
+}
+
 // A fitted sample: its weights, and the residual the lights leave.
 struct FitSample {
   Vec w;
@@ -49,7 +63,7 @@ struct FitSample {
 };
 
 struct LeafSamples {
-  size_t leaf;
+  size_t leaf, material;
   LeafContext ctx;
   std::vector<FitSample> fit;
   Vec mean_w = Vec::Zero();  // unweighted, over `fit`
@@ -60,6 +74,7 @@ std::vector<LeafSamples> Gather(const LightField& lf, const EnvironmentFitInput&
   for (size_t leaf : in.members[m]) {
     LeafSamples ls{
         leaf,
+        m,
         {in.scene.normal[leaf].cast<double>(), in.scene.background_rgb[leaf].cast<double>(),
          LitDirections(in.scene, leaf), &in.materials[m]},
         {}};
@@ -78,11 +93,13 @@ std::vector<LeafSamples> Gather(const LightField& lf, const EnvironmentFitInput&
   return out;
 }
 
-// One weighted solve: each leaf's samples about their weighted means, per channel.
-Eigen::Matrix<double, kFree, 3> Solve(const std::vector<LeafSamples>& leaves,
-                                      const std::vector<std::vector<double>>& weight) {
-  Mat normal = Mat::Zero();
-  Eigen::Matrix<double, kFree, 3> rhs = Eigen::Matrix<double, kFree, 3>::Zero();
+// One weighted solve for the scene's environment, per channel: each leaf's samples about their
+// weighted means, each material's weights scaled by its reflectance.
+Coefficients Solve(const std::vector<LeafSamples>& leaves, const std::vector<Coefficients>& refl,
+                   const std::vector<std::vector<double>>& weight) {
+  std::array<Mat, 3> normal;
+  for (Mat& n : normal) n.setZero();
+  Coefficients rhs = Coefficients::Zero();
   for (size_t j = 0; j < leaves.size(); ++j) {
     double total = 0.0;
     Vec w_mean = Vec::Zero();
@@ -95,20 +112,30 @@ Eigen::Matrix<double, kFree, 3> Solve(const std::vector<LeafSamples>& leaves,
     if (!(total > 0.0)) continue;
     w_mean /= total;
     x_mean /= total;
+    const Coefficients& a = refl[leaves[j].material];
     for (size_t k = 0; k < leaves[j].fit.size(); ++k) {
       const Vec d = leaves[j].fit[k].w - w_mean;
-      normal += weight[j][k] * d * d.transpose();
-      rhs += weight[j][k] * d * (leaves[j].fit[k].x - x_mean).transpose();
+      const Eigen::Vector3d x = leaves[j].fit[k].x - x_mean;
+      for (int c = 0; c < 3; ++c) {
+        const Vec dc = a.col(c).cwiseProduct(d);
+        normal[c] += weight[j][k] * dc * dc.transpose();
+        rhs.col(c) += weight[j][k] * x(c) * dc;
+      }
     }
   }
-  normal.diagonal().array() += kRidge * std::max(normal.trace(), 1e-30) / kFree;
-  return normal.ldlt().solve(rhs);
+  Coefficients out;
+  for (int c = 0; c < 3; ++c) {
+    normal[c].diagonal().array() += kRidge * std::max(normal[c].trace(), 1e-30) / kFree;
+    out.col(c) = normal[c].ldlt().solve(rhs.col(c));
+  }
+  return out;
 }
 
-// Huber weights of each sample's residual under `c`, about its leaf's weighted mean.
-void Reweight(const std::vector<LeafSamples>& leaves, const Eigen::Matrix<double, kFree, 3>& c,
-              std::vector<std::vector<double>>* weight) {
+// Huber weights of each sample's residual under the environment `env`, about its leaf's mean.
+void Reweight(const std::vector<LeafSamples>& leaves, const std::vector<Coefficients>& refl,
+              const Coefficients& env, std::vector<std::vector<double>>* weight) {
   for (size_t j = 0; j < leaves.size(); ++j) {
+    const Coefficients c = refl[leaves[j].material].cwiseProduct(env);
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (const FitSample& s : leaves[j].fit) mean += s.x - c.transpose() * s.w;
     mean /= static_cast<double>(leaves[j].fit.size());
@@ -120,9 +147,10 @@ void Reweight(const std::vector<LeafSamples>& leaves, const Eigen::Matrix<double
   }
 }
 
-// The held-out samples' cost without the term and with it (the background shifted).
-void Judge(const LightField& lf, const EnvironmentFitInput& in,
-           const std::vector<LeafSamples>& leaves, MaterialEnvironment* out) {
+// The held-out samples' cost without the term and with it (the background shifted), for the
+// leaves of the material `out` belongs to.
+void Judge(const LightField& lf, const EnvironmentFitInput& in, std::span<const LeafSamples> leaves,
+           MaterialEnvironment* out) {
   const ceres::HuberLoss loss(kSpecularHuberScale);
   for (size_t j = 0; j < leaves.size(); ++j) {
     const LeafContext& ctx = leaves[j].ctx;
@@ -142,23 +170,20 @@ void Judge(const LightField& lf, const EnvironmentFitInput& in,
   }
 }
 
-MaterialEnvironment FitOne(const LightField& lf, const EnvironmentFitInput& in, size_t m) {
+// The material's share of the scene's environment: its prefiltered term, what its leaves'
+// backgrounds give up, and whether its held-out views keep it.
+MaterialEnvironment ForMaterial(const LightField& lf, const EnvironmentFitInput& in,
+                                const SceneEnvironment& env, std::span<const LeafSamples> leaves) {
   MaterialEnvironment out;
-  const std::vector<LeafSamples> leaves = Gather(lf, in, m);
+  if (leaves.empty()) return out;
+  const SceneMaterial& m = in.materials[leaves.front().material];
   for (const LeafSamples& l : leaves) out.samples += l.fit.size();
-  if (out.samples < kMinSamplesPerCoefficient * kFree) return out;
-  std::vector<std::vector<double>> weight(leaves.size());
-  for (size_t j = 0; j < leaves.size(); ++j) weight[j].assign(leaves[j].fit.size(), 1.0);
-  Eigen::Matrix<double, kFree, 3> c = Solve(leaves, weight);
-  for (int it = 1; it < kReweightings; ++it) {
-    Reweight(leaves, c, &weight);
-    c = Solve(leaves, weight);
+  out.term = PrefilteredFor(env, m.specular_rgb, m.shape, static_cast<double>(m.exponent));
+  for (const LeafSamples& l : leaves) {
+    Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+    for (int k = 0; k < kFree; ++k) shift += l.mean_w(k) * out.term.sh_rgb[k + 1].cast<double>();
+    out.background_shift.push_back({l.leaf, shift.cast<float>()});
   }
-  if (!c.allFinite()) return out;
-  out.term.present = true;
-  for (int k = 0; k < kFree; ++k) out.term.sh_rgb[k + 1] = c.row(k).transpose().cast<float>();
-  for (const LeafSamples& l : leaves)
-    out.background_shift.push_back({l.leaf, (c.transpose() * l.mean_w).cast<float>()});
   Judge(lf, in, leaves, &out);
   out.kept = out.held_out_samples > 0 && out.held_out_after < out.held_out_before;
   if (!out.kept) {
@@ -170,12 +195,43 @@ MaterialEnvironment FitOne(const LightField& lf, const EnvironmentFitInput& in, 
 
 }  // namespace
 
-std::vector<MaterialEnvironment> FitEnvironments(const LightField& lf,
-                                                 const EnvironmentFitInput& in) {
-  std::vector<MaterialEnvironment> out(in.materials.size());
+EnvironmentFit FitEnvironment(const LightField& lf, const EnvironmentFitInput& in) {
+  EnvironmentFit out;
+  out.materials.resize(in.materials.size());
+  std::vector<std::vector<LeafSamples>> by_material(in.materials.size());
   ParallelFor(in.materials.size(), in.threads, [&](size_t m) {
-    if (in.materials[m].specular()) out[m] = FitOne(lf, in, m);
+    if (in.materials[m].specular()) by_material[m] = Gather(lf, in, m);
   });
+  std::vector<LeafSamples> leaves;
+  std::vector<Coefficients> refl(in.materials.size(), Coefficients::Zero());
+  std::vector<size_t> first(in.materials.size() + 1, 0);
+  for (size_t m = 0; m < in.materials.size(); ++m) {
+    first[m] = leaves.size();
+    if (in.materials[m].specular()) refl[m] = ReflectanceOf(in.materials[m]);
+    for (LeafSamples& l : by_material[m]) leaves.push_back(std::move(l));
+  }
+  first.back() = leaves.size();
+  size_t samples = 0;
+  for (const LeafSamples& l : leaves) samples += l.fit.size();
+  if (samples < kMinSamplesPerCoefficient * kFree) return out;
+  std::vector<std::vector<double>> weight(leaves.size());
+  for (size_t j = 0; j < leaves.size(); ++j) weight[j].assign(leaves[j].fit.size(), 1.0);
+  Coefficients c = Solve(leaves, refl, weight);
+  for (int it = 1; it < kReweightings; ++it) {
+    Reweight(leaves, refl, c, &weight);
+    c = Solve(leaves, refl, weight);
+  }
+  if (!c.allFinite()) return out;
+  SceneEnvironment env;
+  env.present = true;
+  for (int k = 0; k < kFree; ++k) env.sh_rgb[k + 1] = c.row(k).transpose().cast<float>();
+  const std::span<const LeafSamples> all(leaves);
+  ParallelFor(in.materials.size(), in.threads, [&](size_t m) {
+    out.materials[m] = ForMaterial(lf, in, env, all.subspan(first[m], first[m + 1] - first[m]));
+  });
+  const bool any = std::any_of(out.materials.begin(), out.materials.end(),
+                               [](const MaterialEnvironment& e) { return e.kept; });
+  if (any) out.environment = env;
   return out;
 }
 

@@ -1,6 +1,7 @@
-// Each specular material's reflected environment (appearance/environment_term.h), fitted on the
-// residuals the scene's lights leave on its samples, and kept only where the held-out views
-// (lightfield/held_out_views.h) predict better with it (native/README.md, "Stages").
+// The scene's environment (appearance/environment_term.h), fitted on the residuals the scene's
+// lights leave on the samples of every specular material, each reflecting it through its own lobe;
+// a material keeps it only where its held-out views (lightfield/held_out_views.h) predict better
+// with it (native/README.md, "Stages").
 //
 // A leaf's background is the median of its samples, so it already holds the mean of what the
 // environment adds to them: the fit regresses each leaf's residuals about their mean, and the
@@ -25,7 +26,7 @@ struct EnvironmentFitInput {
 };
 
 struct MaterialEnvironment {
-  EnvironmentTerm term;  // present only where kept
+  EnvironmentTerm term;  // the scene's environment prefiltered for the material; present where kept
   size_t samples = 0, held_out_samples = 0;
   // The Huber cost of the held-out samples (as the material fit's), without the term and with it.
   double held_out_before = 0.0, held_out_after = 0.0;
@@ -34,9 +35,12 @@ struct MaterialEnvironment {
   std::vector<std::pair<size_t, Eigen::Vector3f>> background_shift;
 };
 
-// One entry per material; a material that is not specular gets none. Reads the samples of the
-// specular materials' leaves (in memory, or held resident).
-std::vector<MaterialEnvironment> FitEnvironments(const LightField& light_field,
-                                                 const EnvironmentFitInput& in);
+struct EnvironmentFit {
+  SceneEnvironment environment;                // present where some material keeps it
+  std::vector<MaterialEnvironment> materials;  // one per material; empty for one not specular
+};
+
+// Reads the samples of the specular materials' leaves (in memory, or held resident).
+EnvironmentFit FitEnvironment(const LightField& light_field, const EnvironmentFitInput& in);
 
 }  // namespace lumitree

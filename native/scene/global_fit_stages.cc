@@ -381,15 +381,17 @@ Status FitEnvironmentTerms(const LightField& lf, const FitOptions& options,
   // The samples of the candidate materials' leaves again: the lobe choice read every bucket.
   if (Status st = lf.HoldResident(s->wanted, g.max_resident_samples); !st.ok()) return st;
   const MaterialFitInput scene = s->MaterialInput();
-  gr->environments = FitEnvironments(
+  EnvironmentFit fit = FitEnvironment(
       lf, {scene, s->materials, s->members, g.material_fit.clip_level, options.threads});
-  s->environment.assign(s->materials.size(), EnvironmentTerm{});
-  for (size_t m = 0; m < gr->environments.size(); ++m) {
-    const MaterialEnvironment& e = gr->environments[m];
+  s->environment = fit.environment;
+  s->reflects_environment.assign(s->materials.size(), false);
+  for (size_t m = 0; m < fit.materials.size(); ++m) {
+    const MaterialEnvironment& e = fit.materials[m];
     if (!e.kept) continue;
     for (const auto& [leaf, shift] : e.background_shift) s->model.background_rgb[leaf] -= shift;
-    s->environment[m] = e.term;
+    s->reflects_environment[m] = true;
   }
+  gr->environments = std::move(fit.materials);
   return Status::Ok();
 }
 
@@ -427,7 +429,8 @@ Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr) {
   for (const auto& m : s->materials) gr->specular_materials += m.specular();
   auto a = std::make_unique<GlobalAppearance>(s->method, s->lights, s->materials,
                                               s->method == Method::kAuto);
-  a->SetEnvironment(s->environment);
+  if (s->reflects_environment.size() == s->materials.size())
+    a->SetEnvironment(s->environment, s->reflects_environment);
   for (size_t i = 0; i < s->leaves(); ++i) {
     a->AddLeaf(s->normals.normal[i], s->clusters.leaf_material[i], s->visible[i], s->lobes[i]);
     gr->leaves_with_global_lobes += a->UsesGlobalLobes(i);

@@ -26,9 +26,10 @@ struct GlobalFitState {
   std::vector<bool> wanted;                  // per leaf: needs shadow rays
   std::vector<uint8_t> visible;              // per leaf, a bit per light
   std::vector<SceneMaterial> materials;
-  std::vector<LobeShape> shape;              // per material, once FitMaterials has chosen it
-  std::vector<EnvironmentTerm> environment;  // per material: its reflected environment, if kept
-  NormalGradients normal_gradients;          // once the materials are grouped
+  std::vector<LobeShape> shape;            // per material, once FitMaterials has chosen it
+  SceneEnvironment environment;            // the scene's, where some material keeps it
+  std::vector<bool> reflects_environment;  // per material
+  NormalGradients normal_gradients;        // once the materials are grouped
 
   size_t leaves() const { return model.leaf_count(); }
   MaterialFitInput MaterialInput() const {

@@ -2,6 +2,7 @@
 effects"): undeclared shadows trace no shadow rays, a declared 8-bit sensor makes saturated
 samples lower bounds, and a declaration the samples contradict is said and overruled."""
 import json
+import math
 import shutil
 import subprocess
 
@@ -87,8 +88,8 @@ def test_a_malformed_effect_is_one_error_naming_the_field(datasets, tmp_path):
 
 
 def test_a_declared_environment_light_fits_a_reflected_environment(datasets, tmp_path):
-    """outdoor_sun_sky declares environment_light (its sky): each specular material's reflected
-    environment is fitted, and kept where the held-out views predict better with it.
+    """outdoor_sun_sky declares environment_light (its sky): the scene's environment is fitted,
+    and each specular material keeps it where its held-out views predict better with it.
     glossy_spheres declares neither it nor glossy_interreflection: no term is fitted."""
     timings, _ = _reconstruct(datasets["outdoor_sun_sky"], tmp_path)
     assert timings["terms"]["environment"]
@@ -99,10 +100,17 @@ def test_a_declared_environment_light_fits_a_reflected_environment(datasets, tmp
         assert f["kept"] == (f["held_out_after"] < f["held_out_before"]), f
     kept = {f["material"] for f in fits if f["kept"]}
     print(f"environment kept by materials {sorted(kept)} of {[f['material'] for f in fits]}")
-    # Measured at 64 px: kept by both specular materials (held-out cost 0.4% and 0.7% lower).
+    # Measured at 64 px: kept by both specular materials (held-out cost 1.0% and 0.8% lower).
     assert kept
     info = json.loads(lumitree("info", tmp_path / "global.lt").stdout)
     assert {m["index"] for m in info["materials"] if m["environment"]} == kept
+    sky = info["environment"]["sh_rgb"]
+    print(f"the scene's environment, degree-2 harmonics: {sky}")
+    assert info["environment"]["degree"] == 2 and len(sky) == 9 and sky[0] == [0, 0, 0]
+    assert all(math.isfinite(c) for rgb in sky for c in rgb)
+    # The blue sky above, the brown ground below: its z harmonic is bluest. Measured at 64 px:
+    # (0.055, 0.061, 0.128); at 128 px (0.067, 0.063, 0.145).
+    assert sky[2][2] > max(sky[2][0], sky[2][1]) > 0
     other = tmp_path / "undeclared"
     other.mkdir()
     timings, stderr = _reconstruct(datasets["glossy_spheres"], other)

@@ -98,17 +98,51 @@ TEST(GlobalAppearance, RadianceAtFollowsTheNormalAcrossTheLeaf) {
 // its material only; a material without one, or a model with none, adds nothing.
 TEST_F(GlobalAppearanceTest, AReflectedEnvironmentAddsItsHarmonicsAtTheMirrorDirection) {
   GlobalAppearance a = Make(LobeShape::kPhong, 0);  // shadowed: the light adds nothing
-  std::vector<EnvironmentTerm> env(1);
-  env[0].present = true;
-  env[0].sh_rgb[2] = Eigen::Vector3f(0.2f, 0.1f, 0.0f);  // Y_1,0 = 0.4886 z
-  a.SetEnvironment(env);
+  SceneEnvironment env;
+  env.present = true;
+  env.sh_rgb[2] = Eigen::Vector3f(0.2f, 0.1f, 0.0f);  // Y_1,0 = 0.4886 z
+  a.SetEnvironment(env, {true});
   ASSERT_NE(a.environment(0), nullptr);
+  // Band 1 through Phong's cos^200: 2 pi / (n + 2), times the specular colour (0.5, 0.25, 1).
+  const float lambda1 = static_cast<float>(2.0 * M_PI / 202.0);
   const Eigen::Vector3d v = Eigen::Vector3d(0.6, 0.0, 0.8);  // mirror direction (-0.6, 0, 0.8)
-  const Eigen::Vector3f expected = bg_ + 0.4886025f * 0.8f * Eigen::Vector3f(0.2f, 0.1f, 0.0f);
-  EXPECT_TRUE(a.Radiance(0, bg_, v).isApprox(expected, 1e-5f));
-  a.SetEnvironment(std::vector<EnvironmentTerm>(1));  // no term present: none kept
+  const Eigen::Vector3f expected =
+      bg_ + lambda1 * 0.4886025f * 0.8f * Eigen::Vector3f(0.5f * 0.2f, 0.25f * 0.1f, 0.0f);
+  EXPECT_TRUE(a.Radiance(0, bg_, v).isApprox(expected, 1e-5f)) << a.Radiance(0, bg_, v);
+  a.SetEnvironment(env, {false});  // no material reflects it: none kept
   EXPECT_EQ(a.environment(0), nullptr);
   EXPECT_EQ(a.Radiance(0, bg_, v), bg_);
+  a.SetEnvironment(SceneEnvironment{}, {true});  // no environment
+  EXPECT_EQ(a.environment(0), nullptr);
+}
+
+// Phong's cos^n has the zonal coefficients 2 pi / (n + 1), 2 pi / (n + 2) and
+// pi (3 / (n + 3) - 1 / (n + 1)) (the Funk-Hecke integrals of t^n against P_0, P_1, P_2): the
+// numerical ones match to a part in 1e6 from a broad lobe to n = 1e4 (measured: 5e-12 at worst).
+// The half-vector shapes have their own; each lobe blurs band 2 more than band 1, and the
+// sharper the lobe the less.
+TEST(LobeZonalCoefficients, PhongsMatchTheClosedFormAndEveryShapeBlursLessAsItSharpens) {
+  for (const double n : {1.0, 7.5, 200.0, 1e4}) {
+    const std::array<double, 3> got = LobeZonalCoefficients(LobeShape::kPhong, n);
+    const double want[3] = {2.0 * M_PI / (n + 1.0), 2.0 * M_PI / (n + 2.0),
+                            M_PI * (3.0 / (n + 3.0) - 1.0 / (n + 1.0))};
+    for (int l = 0; l < 3; ++l) EXPECT_NEAR(got[l] / want[l], 1.0, 1e-6) << n << " band " << l;
+  }
+  for (const LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
+    double previous_ratio = 0.0;
+    for (const double n : {4.0, 40.0, 400.0, 4000.0}) {
+      const std::array<double, 3> c = LobeZonalCoefficients(shape, n);
+      EXPECT_GT(c[0], 0.0);
+      EXPECT_LT(c[0], 2.0 * M_PI);  // at most the hemisphere
+      EXPECT_LT(c[2], c[1]);
+      EXPECT_LT(c[1], c[0]);
+      EXPECT_GT(c[2] / c[0], previous_ratio) << LobeShapeName(shape) << " " << n;
+      previous_ratio = c[2] / c[0];
+    }
+    // Nearly a mirror at n = 4000: measured 0.9993 (Phong), 0.997 (Blinn-Phong), 0.984 (GGX,
+    // whose long tail blurs most).
+    EXPECT_GT(previous_ratio, 0.98) << LobeShapeName(shape);
+  }
 }
 
 // A sphere light of radius 0.5 m at 5 m subtends beta = asin(0.1) = 5.74 deg. A sharp lobe

@@ -37,6 +37,9 @@ struct GlossyFloor {
   // A sky reflected in the floor: this much radiance per unit of the mirror direction's x (the
   // mirror direction of a view towards d is (-d.x, -d.y, d.z)), zero by default.
   Eigen::Vector3d sky_gradient_rgb = Eigen::Vector3d::Zero();
+  // Anything else the floor point `p_m` sends towards `dir_to_camera`: none by default.
+  std::function<Eigen::Vector3d(const Eigen::Vector3d& p_m, const Eigen::Vector3d& dir_to_camera)>
+      added_rgb;
 
   std::vector<Eigen::Vector3d> CameraCentres() const {
     std::vector<Eigen::Vector3d> c;
@@ -63,7 +66,8 @@ struct GlossyFloor {
     const Eigen::Vector3d mirror(-l.x(), -l.y(), l.z());  // l reflected about +Z
     const double c = std::max(0.0, mirror.dot(dir_to_camera));
     return diffuse_rgb + specular_rgb * std::pow(c, exponent) -
-           sky_gradient_rgb * dir_to_camera.x();
+           sky_gradient_rgb * dir_to_camera.x() +
+           (added_rgb ? added_rgb(p_m, dir_to_camera) : Eigen::Vector3d::Zero());
   }
 
   LightField Build() const {

@@ -136,11 +136,11 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
       std::make_unique<GlobalAppearance>(Method::kGlobal, std::vector<SceneLight>{point, sun},
                                          std::vector<SceneMaterial>{phong, blinn}, false);
   // A reflected environment on the second material only.
-  std::vector<EnvironmentTerm> environment(2);
-  environment[1].present = true;
+  SceneEnvironment environment;
+  environment.present = true;
   for (int k = 1; k < kEnvironmentCoefficients; ++k)
-    environment[1].sh_rgb[k] = Eigen::Vector3f(0.01f * k, -0.02f, 0.005f * k);
-  global->SetEnvironment(environment);
+    environment.sh_rgb[k] = Eigen::Vector3f(0.01f * k, -0.02f, 0.005f * k);
+  global->SetEnvironment(environment, {false, true});
   auto hybrid =
       std::make_unique<GlobalAppearance>(Method::kAuto, std::vector<SceneLight>{point},
                                          std::vector<SceneMaterial>{phong, SceneMaterial{}}, true);
@@ -257,10 +257,10 @@ TEST(ModelFile, ANonFiniteEnvironmentIsAnError) {
                                                    std::vector<SceneMaterial>{glossy}, false);
   Model m = MakeRawModel();
   for (size_t i = 0; i < m.leaf_count(); ++i) global->AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
-  std::vector<EnvironmentTerm> env(1);
-  env[0].present = true;
-  env[0].sh_rgb[4] = Eigen::Vector3f(0.1f, std::numeric_limits<float>::quiet_NaN(), 0.0f);
-  global->SetEnvironment(env);
+  SceneEnvironment env;
+  env.present = true;
+  env.sh_rgb[4] = Eigen::Vector3f(0.1f, std::numeric_limits<float>::quiet_NaN(), 0.0f);
+  global->SetEnvironment(env, {true});
   m.method = Method::kGlobal;
   m.appearance = std::move(global);
   m.appearance->AttachPositions(m.position_m, m.voxel_m);
