@@ -16,9 +16,11 @@ constexpr int kSlopeParameters = 6;  // 3 channels x 2 tangent axes
 // slope along it, as for the surfel's own plane (lightfield/leaf_surface.h).
 constexpr double kMinSpreadVoxels = 0.1;
 
-double Median(std::vector<double> v) {
-  auto mid = v.begin() + v.size() / 2;
-  std::nth_element(v.begin(), mid, v.end());
+// The median of `v`, reordering a copy kept in `scratch`.
+double Median(const std::vector<double>& v, std::vector<double>* scratch) {
+  scratch->assign(v.begin(), v.end());
+  auto mid = scratch->begin() + scratch->size() / 2;
+  std::nth_element(scratch->begin(), mid, scratch->end());
   return *mid;
 }
 
@@ -28,17 +30,23 @@ struct LinearTerm {
   Eigen::Vector3d At(const Eigen::Vector2f& uv) const { return offset + slope * uv.cast<double>(); }
 };
 
+// Up to two tangent axes as columns, and the normal equations reduced to them: sizes set at run
+// time, at most 2, so that Eigen keeps them on the stack (this runs for every leaf, several times)
+// and inverts them as it does any dynamic-size matrix.
+using SpreadAxesMatrix = Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::ColMajor, 2, 2>;
+using ReducedMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 2, 2>;
+
 // The tangent axes along which the samples spread (their weighted covariance about their own
 // mean), so that samples bunched off the leaf's centre fix no slope: columns of unit vectors.
-Eigen::Matrix<double, 2, Eigen::Dynamic> SpreadAxes(const Eigen::Matrix2d& spread, double voxel_m) {
+SpreadAxesMatrix SpreadAxes(const Eigen::Matrix2d& spread, double voxel_m) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(spread);
   const double floor = (kMinSpreadVoxels * voxel_m) * (kMinSpreadVoxels * voxel_m);
-  Eigen::Matrix<double, 2, Eigen::Dynamic> axes(2, 0);
+  int count = 0;
+  for (int k = 0; k < 2; ++k) count += eig.eigenvalues()(k) > floor;
+  SpreadAxesMatrix axes(2, count);
+  int col = 0;
   for (int k = 0; k < 2; ++k) {
-    if (eig.eigenvalues()(k) > floor) {
-      axes.conservativeResize(Eigen::NoChange, axes.cols() + 1);
-      axes.col(axes.cols() - 1) = eig.eigenvectors().col(k);
-    }
+    if (eig.eigenvalues()(k) > floor) axes.col(col++) = eig.eigenvectors().col(k);
   }
   return axes;
 }
@@ -72,8 +80,9 @@ LinearTerm SolveLinear(std::span<const Eigen::Vector3f> r, std::span<const Eigen
   }
   const auto axes = SpreadAxes(spread / weight, voxel_m);
   if (axes.cols() > 0) {
-    const Eigen::MatrixXd reduced = axes.transpose() * a * axes;
-    t.slope = (b * axes) * reduced.inverse() * axes.transpose();
+    const ReducedMatrix reduced = axes.transpose() * a * axes;
+    const ReducedMatrix inverse = reduced.inverse();
+    t.slope = (b * axes) * inverse * axes.transpose();
   }
   if (with_offset) t.offset = r_mean - t.slope * uv_mean;
   return t;
@@ -87,12 +96,15 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
   const size_t n = r.size();
   // Fewer samples than parameters per channel pair cannot select a term.
   if (n < 3) return fit;
-  std::vector<double> w(n, 1.0), e(n);
+  // Every leaf is fitted, each from a few dozen samples: the buffers are kept per thread.
+  thread_local std::vector<double> w, e, median_scratch;
+  w.assign(n, 1.0);
+  e.resize(n);
   LinearTerm t;
   auto update_weights = [&]() {
     for (size_t s = 0; s < n; ++s) e[s] = (r[s].cast<double>() - t.At(uv[s])).norm();
     // The median residual norm of a 3-D Gaussian is 1.538 sigma.
-    const double sigma = std::max(Median(e) / 1.538, o.min_sigma);
+    const double sigma = std::max(Median(e, &median_scratch) / 1.538, o.min_sigma);
     for (size_t s = 0; s < n; ++s)
       w[s] = e[s] <= o.huber_k * sigma    ? 1.0
              : e[s] <= o.reject_k * sigma ? o.huber_k * sigma / e[s]
