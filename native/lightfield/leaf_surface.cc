@@ -92,7 +92,7 @@ std::optional<float> NeighbourDistance(const Octree& octree,
         const Eigen::Vector3d probe = q + voxel * (off_n * n + off_a * aside.cast<double>());
         const auto k = octree.grid().KeyOf(probe);
         if (!k || *k == key) continue;
-        const auto j = octree.FindKey(*k);
+        const auto j = octree.FindKeyNear(*k, leaf);
         if (!j) continue;
         const Eigen::Vector3f d = leaf_position_m[*j] - mean;
         const bool same_surface =

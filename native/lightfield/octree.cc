@@ -95,6 +95,49 @@ std::optional<size_t> Octree::FindKey(uint64_t key) const {
   return static_cast<size_t>(it - keys_.begin());
 }
 
+std::optional<size_t> Octree::FindKeyNear(uint64_t key, size_t hint) const {
+  const size_t n = keys_.size();
+  if (n == 0) return std::nullopt;
+  hint = std::min(hint, n - 1);
+  // The key's place lies in [lo, hi): found by doubling the step from the hint until a key on
+  // the other side of `key` is met.
+  size_t lo = 0, hi = n;
+  if (keys_[hint] < key) {
+    size_t below = hint;  // keys_[below] < key
+    for (size_t step = 1;; step *= 2) {
+      if (step >= n - hint) {
+        lo = below + 1;
+        break;
+      }
+      const size_t probe = hint + step;
+      if (keys_[probe] >= key) {
+        lo = below + 1;
+        hi = probe + 1;
+        break;
+      }
+      below = probe;
+    }
+  } else {
+    size_t above = hint;  // keys_[above] >= key
+    for (size_t step = 1;; step *= 2) {
+      if (step > hint) {
+        hi = above + 1;
+        break;
+      }
+      const size_t probe = hint - step;
+      if (keys_[probe] < key) {
+        lo = probe + 1;
+        hi = above + 1;
+        break;
+      }
+      above = probe;
+    }
+  }
+  auto it = std::lower_bound(keys_.begin() + lo, keys_.begin() + hi, key);
+  if (it == keys_.begin() + hi || *it != key) return std::nullopt;
+  return static_cast<size_t>(it - keys_.begin());
+}
+
 std::optional<size_t> Octree::FindLeaf(const Eigen::Vector3d& point_m) const {
   auto key = grid_.KeyOf(point_m);
   if (!key) return std::nullopt;

@@ -53,6 +53,10 @@ class Octree {
   // Index of the leaf containing the point, if that leaf exists.
   std::optional<size_t> FindLeaf(const Eigen::Vector3d& point_m) const;
   std::optional<size_t> FindKey(uint64_t key) const;
+  // The same, searching outwards from leaf `hint` (galloping, then a binary search): a
+  // neighbour's key lies near its leaf's in Morton order, so the search stays within a few
+  // cache lines of the hint, where a search of every key would start at the middle each time.
+  std::optional<size_t> FindKeyNear(uint64_t key, size_t hint) const;
   // Calls fn(j, offset) for every leaf j whose cell lies within `radius_cells` of leaf i's along
   // each axis (leaf i itself included, offset 0), z outermost, x innermost; cells outside the
   // grid are skipped. The neighbourhood of the normals, the materials and their checks.
@@ -76,7 +80,7 @@ void Octree::ForEachNeighbour(size_t i, int r, Fn&& fn) const {
         const Eigen::Vector3i offset(dx, dy, dz);
         const Eigen::Vector3i c = cell + offset;
         if ((c.array() < 0).any() || (c.cast<int64_t>().array() > limit).any()) continue;
-        if (auto j = FindKey(MortonEncode(c.x(), c.y(), c.z()))) fn(*j, offset);
+        if (auto j = FindKeyNear(MortonEncode(c.x(), c.y(), c.z()), i)) fn(*j, offset);
       }
     }
   }

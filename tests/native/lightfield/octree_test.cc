@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <optional>
 #include <random>
 
 namespace lumitree {
@@ -62,6 +64,36 @@ TEST(Octree, FindsExactlyTheInsertedLeaves) {
   EXPECT_FALSE(tree.FindLeaf({8.0, 0.0, 0.0}).has_value());
   // Nodes: 3 leaves; level 1 parents: (0,0,0) shared by two, (3,3,3) -> 2; level 2: 2; root: 1.
   EXPECT_EQ(tree.NodeCount(), 3u + 2u + 2u + 1u);
+}
+
+// The search from a hint finds what the search of every key finds, for every hint: keys present
+// and absent, below the first key, past the last, and trees of one and two leaves.
+TEST(Octree, TheSearchFromAHintFindsWhatTheFullSearchFinds) {
+  const OctreeGrid grid(Eigen::Vector3d::Zero(), 1.0, 6);
+  std::mt19937 rng(7);
+  for (const size_t leaves : {1, 2, 3, 50, 1000}) {
+    std::uniform_int_distribution<uint64_t> any_key(0, (uint64_t{1} << 18) - 1);
+    std::vector<uint64_t> keys;
+    while (keys.size() < leaves) {
+      keys.push_back(any_key(rng));
+      std::sort(keys.begin(), keys.end());
+      keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    }
+    const Octree tree(grid, keys);
+    std::vector<uint64_t> queries(keys.begin(), keys.end());
+    for (int q = 0; q < 200; ++q) queries.push_back(any_key(rng));
+    queries.push_back(0);
+    queries.push_back(keys.front() + 1);
+    queries.push_back(keys.back() + 1);
+    queries.push_back(~uint64_t{0});
+    for (const uint64_t key : queries) {
+      const std::optional<size_t> want = tree.FindKey(key);
+      for (size_t hint = 0; hint < leaves; hint += std::max<size_t>(1, leaves / 37)) {
+        ASSERT_EQ(tree.FindKeyNear(key, hint), want) << leaves << " leaves, key " << key;
+      }
+      ASSERT_EQ(tree.FindKeyNear(key, leaves + 5), want);  // a hint past the end
+    }
+  }
 }
 
 }  // namespace
