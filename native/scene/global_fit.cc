@@ -229,7 +229,10 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   t0 = Clock::now();
   FindLights(g, &s, gr);
   gr->lights_s = SecondsSince(t0);
-  const std::vector<Eigen::Vector3f> background_rgb = s.model.background_rgb;
+  // Only global may try again (RetryWithBicRays), from these backgrounds.
+  const std::vector<Eigen::Vector3f> background_rgb =
+      s.method == Method::kGlobal && !s.lights.empty() ? s.model.background_rgb
+                                                       : std::vector<Eigen::Vector3f>{};
   if (!s.lights.empty()) {
     if (Status st = FitSceneTerms(lf, options, g, &s, gr); !st.ok()) return st;
   }
