@@ -95,9 +95,9 @@ std::optional<size_t> Octree::FindKey(uint64_t key) const {
   return static_cast<size_t>(it - keys_.begin());
 }
 
-std::optional<size_t> Octree::FindKeyNear(uint64_t key, size_t hint) const {
+size_t Octree::LowerBoundNear(uint64_t key, size_t hint) const {
   const size_t n = keys_.size();
-  if (n == 0) return std::nullopt;
+  if (n == 0) return 0;
   hint = std::min(hint, n - 1);
   // The key's place lies in [lo, hi): found by doubling the step from the hint until a key on
   // the other side of `key` is met.
@@ -133,9 +133,14 @@ std::optional<size_t> Octree::FindKeyNear(uint64_t key, size_t hint) const {
       above = probe;
     }
   }
-  auto it = std::lower_bound(keys_.begin() + lo, keys_.begin() + hi, key);
-  if (it == keys_.begin() + hi || *it != key) return std::nullopt;
-  return static_cast<size_t>(it - keys_.begin());
+  return static_cast<size_t>(std::lower_bound(keys_.begin() + lo, keys_.begin() + hi, key) -
+                             keys_.begin());
+}
+
+std::optional<size_t> Octree::FindKeyNear(uint64_t key, size_t hint) const {
+  const size_t j = LowerBoundNear(key, hint);
+  if (j == keys_.size() || keys_[j] != key) return std::nullopt;
+  return j;
 }
 
 std::optional<size_t> Octree::FindLeaf(const Eigen::Vector3d& point_m) const {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -57,6 +58,8 @@ class Octree {
   // neighbour's key lies near its leaf's in Morton order, so the search stays within a few
   // cache lines of the hint, where a search of every key would start at the middle each time.
   std::optional<size_t> FindKeyNear(uint64_t key, size_t hint) const;
+  // The index of the first key not below `key` (leaf_count() if none), searched for the same way.
+  size_t LowerBoundNear(uint64_t key, size_t hint) const;
   // Calls fn(j, offset) for every leaf j whose cell lies within `radius_cells` of leaf i's along
   // each axis (leaf i itself included, offset 0), z outermost, x innermost; cells outside the
   // grid are skipped. The neighbourhood of the normals, the materials and their checks.
@@ -73,13 +76,44 @@ class Octree {
 template <typename Fn>
 void Octree::ForEachNeighbour(size_t i, int r, Fn&& fn) const {
   const Eigen::Vector3i cell = MortonDecode(keys_[i]);
-  const int64_t limit = (int64_t{1} << grid_.levels()) - 1;
+  const int limit = static_cast<int>((int64_t{1} << grid_.levels()) - 1);
+  const Eigen::Vector3i lo = (cell.array() - r).max(0).matrix();
+  const Eigen::Vector3i hi = (cell.array() + r).min(limit).matrix();
+  const int side = 2 * r + 1;
+  constexpr int kMaxWindowCells = 125;  // radius 2, the normals'
+  if (side * side * side <= kMaxWindowCells) {
+    // The window's leaves, found by walking the keys of each aligned 4 x 4 x 4 block it overlaps
+    // (64 consecutive Morton codes, at most 8 blocks up to radius 2), then handed on in the
+    // window's own order: one search per block rather than one per cell.
+    constexpr uint32_t kNone = ~uint32_t{0};
+    uint32_t slot[kMaxWindowCells];
+    std::fill(slot, slot + side * side * side, kNone);
+    for (int bz = lo.z() >> 2; bz <= hi.z() >> 2; ++bz) {
+      for (int by = lo.y() >> 2; by <= hi.y() >> 2; ++by) {
+        for (int bx = lo.x() >> 2; bx <= hi.x() >> 2; ++bx) {
+          const uint64_t base = MortonEncode(bx << 2, by << 2, bz << 2);
+          for (size_t j = LowerBoundNear(base, i); j < keys_.size() && keys_[j] < base + 64; ++j) {
+            const Eigen::Vector3i c = MortonDecode(keys_[j]);
+            if ((c.array() < lo.array()).any() || (c.array() > hi.array()).any()) continue;
+            const Eigen::Vector3i o = c - cell + Eigen::Vector3i::Constant(r);
+            slot[(o.z() * side + o.y()) * side + o.x()] = static_cast<uint32_t>(j);
+          }
+        }
+      }
+    }
+    for (int k = 0; k < side * side * side; ++k) {
+      if (slot[k] == kNone) continue;
+      fn(size_t{slot[k]},
+         Eigen::Vector3i(k % side - r, k / side % side - r, k / (side * side) - r));
+    }
+    return;
+  }
   for (int dz = -r; dz <= r; ++dz) {
     for (int dy = -r; dy <= r; ++dy) {
       for (int dx = -r; dx <= r; ++dx) {
         const Eigen::Vector3i offset(dx, dy, dz);
         const Eigen::Vector3i c = cell + offset;
-        if ((c.array() < 0).any() || (c.cast<int64_t>().array() > limit).any()) continue;
+        if ((c.array() < lo.array()).any() || (c.array() > hi.array()).any()) continue;
         if (auto j = FindKeyNear(MortonEncode(c.x(), c.y(), c.z()), i)) fn(*j, offset);
       }
     }

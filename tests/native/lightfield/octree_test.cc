@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <optional>
 #include <random>
 
@@ -92,6 +93,45 @@ TEST(Octree, TheSearchFromAHintFindsWhatTheFullSearchFinds) {
         ASSERT_EQ(tree.FindKeyNear(key, hint), want) << leaves << " leaves, key " << key;
       }
       ASSERT_EQ(tree.FindKeyNear(key, leaves + 5), want);  // a hint past the end
+    }
+  }
+}
+
+// The neighbour walk hands on exactly the leaves within the radius, each once, in the order it
+// promises (z outermost, x innermost), with their offsets: against a map from cell to leaf, on a
+// dense cluster, a sparse one and a tree's edges, for the block walk (radius 1, 2) and the
+// per-cell search (radius 3).
+TEST(Octree, TheNeighbourWalkFindsEveryLeafWithinTheRadiusInOrder) {
+  const OctreeGrid grid(Eigen::Vector3d::Zero(), 1.0, 4);  // 16 cells a side
+  std::mt19937 rng(3);
+  for (const double fill : {0.9, 0.2}) {
+    std::bernoulli_distribution occupied(fill);
+    std::vector<uint64_t> keys;
+    for (uint32_t z = 0; z < 16; ++z)
+      for (uint32_t y = 0; y < 16; ++y)
+        for (uint32_t x = 0; x < 16; ++x)
+          if (occupied(rng)) keys.push_back(MortonEncode(x, y, z));
+    std::sort(keys.begin(), keys.end());
+    const Octree tree(grid, keys);
+    std::map<uint64_t, size_t> leaf_of;
+    for (size_t j = 0; j < keys.size(); ++j) leaf_of[keys[j]] = j;
+    for (const int r : {1, 2, 3}) {
+      for (size_t i = 0; i < tree.leaf_count(); i += 7) {
+        const Eigen::Vector3i cell = MortonDecode(keys[i]);
+        std::vector<std::pair<size_t, Eigen::Vector3i>> want, got;
+        for (int dz = -r; dz <= r; ++dz)
+          for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) {
+              const Eigen::Vector3i c = cell + Eigen::Vector3i(dx, dy, dz);
+              if ((c.array() < 0).any() || (c.array() > 15).any()) continue;
+              const auto it = leaf_of.find(MortonEncode(c.x(), c.y(), c.z()));
+              if (it != leaf_of.end()) want.push_back({it->second, Eigen::Vector3i(dx, dy, dz)});
+            }
+        tree.ForEachNeighbour(i, r, [&](size_t j, const Eigen::Vector3i& offset) {
+          got.push_back({j, offset});
+        });
+        ASSERT_EQ(got, want) << "fill " << fill << ", radius " << r << ", leaf " << i;
+      }
     }
   }
 }
