@@ -107,31 +107,54 @@ std::optional<float> NeighbourDistance(const Octree& octree,
   return std::nullopt;
 }
 
+// The turns TightestTurn tries, every 8th step, and their cosines and sines, taken once.
+constexpr int kTurnStride = 8;
+constexpr int kTurns = LeafSurface::kAngleSteps / kTurnStride;
+struct TurnTable {
+  float cos[kTurns], sin[kTurns];
+  TurnTable() {
+    for (int k = 0; k < kTurns; ++k) {
+      const float a = static_cast<float>(k * kTurnStride) *
+                      static_cast<float>(std::numbers::pi / 2 / LeafSurface::kAngleSteps);
+      cos[k] = std::cos(a);
+      sin[k] = std::sin(a);
+    }
+  }
+};
+
 // The turn of the rectangle (in LeafSurface::kAngleSteps) whose bounding box of the points has
-// the least area, searched in steps of 8; ties keep the smaller turn.
+// the least area, searched in steps of 8; ties keep the smaller turn. Every turn's box grows
+// point by point, so the inner loop runs across the turns, which the compiler vectorises.
 uint8_t TightestTurn(std::span<const Eigen::Vector3f> points_m, const Eigen::Vector3f& mean_m,
                      const Eigen::Vector3f& normal) {
   if (points_m.size() < 3) return 0;
+  static const TurnTable turn;
   const TangentBasis basis = TangentBasisOf(normal);
-  std::vector<Eigen::Vector2f> uv;
-  uv.reserve(points_m.size());
-  for (const auto& p : points_m) uv.push_back(TangentOffset(basis, mean_m, p));
-  int best = 0;
-  float best_area = std::numeric_limits<float>::infinity();
-  for (int steps = 0; steps < LeafSurface::kAngleSteps; steps += 8) {
-    const float a = steps * static_cast<float>(std::numbers::pi / 2 / LeafSurface::kAngleSteps);
-    const float c = std::cos(a), s = std::sin(a);
-    Eigen::Vector2f lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::infinity()),
-                    hi = -lo;
-    for (const auto& q : uv) {
-      const Eigen::Vector2f r(c * q.x() + s * q.y(), -s * q.x() + c * q.y());
-      lo = lo.cwiseMin(r);
-      hi = hi.cwiseMax(r);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  float lo_u[kTurns], hi_u[kTurns], lo_v[kTurns], hi_v[kTurns];
+  std::fill(lo_u, lo_u + kTurns, kInf);
+  std::fill(lo_v, lo_v + kTurns, kInf);
+  std::fill(hi_u, hi_u + kTurns, -kInf);
+  std::fill(hi_v, hi_v + kTurns, -kInf);
+  for (const auto& p : points_m) {
+    const Eigen::Vector2f q = TangentOffset(basis, mean_m, p);
+    const float x = q.x(), y = q.y();
+    for (int k = 0; k < kTurns; ++k) {
+      const float c = turn.cos[k], s = turn.sin[k];
+      const float ru = c * x + s * y, rv = -s * x + c * y;
+      lo_u[k] = ru < lo_u[k] ? ru : lo_u[k];
+      lo_v[k] = rv < lo_v[k] ? rv : lo_v[k];
+      hi_u[k] = hi_u[k] < ru ? ru : hi_u[k];
+      hi_v[k] = hi_v[k] < rv ? rv : hi_v[k];
     }
-    const float area = (hi - lo).prod();
+  }
+  int best = 0;
+  float best_area = kInf;
+  for (int k = 0; k < kTurns; ++k) {
+    const float area = (hi_u[k] - lo_u[k]) * (hi_v[k] - lo_v[k]);
     if (area < best_area) {
       best_area = area;
-      best = steps;
+      best = k * kTurnStride;
     }
   }
   return static_cast<uint8_t>(best);
