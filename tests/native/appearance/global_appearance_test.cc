@@ -116,6 +116,48 @@ TEST_F(GlobalAppearanceTest, AReflectedEnvironmentAddsItsHarmonicsAtTheMirrorDir
   EXPECT_EQ(a.environment(0), nullptr);
 }
 
+// The scene's environment is stored once, with a byte per material, and read back prefiltered as
+// it was; a model whose materials each had their own term (flag 4, an earlier build) and one
+// whose environment no material reflects are refused, each with one line.
+TEST_F(GlobalAppearanceTest, TheScenesEnvironmentRoundTripsAndOlderOrEmptyOnesAreRefused) {
+  GlobalAppearance a = Make(LobeShape::kGgx, 1);
+  SceneEnvironment env;
+  env.present = true;
+  for (int k = 1; k < kEnvironmentCoefficients; ++k)
+    env.sh_rgb[k] = Eigen::Vector3f(0.01f * k, -0.02f, 0.03f);
+  a.SetEnvironment(env, {true});
+  ByteWriter w;
+  a.Serialize(w);
+  EXPECT_EQ(w.bytes().size(), a.PayloadBytes());
+  const auto read = [](std::string bytes) {
+    ByteReader r(bytes);
+    return GlobalAppearance::Deserialize(Method::kGlobal, r, 1);
+  };
+  const auto back = read(w.bytes());
+  ASSERT_TRUE(back.ok()) << back.message();
+  const auto& b = static_cast<const GlobalAppearance&>(*back.value());
+  ASSERT_NE(b.environment(0), nullptr);
+  for (int k = 0; k < kEnvironmentCoefficients; ++k) {
+    EXPECT_EQ(b.scene_environment().sh_rgb[k], env.sh_rgb[k]) << k;
+    EXPECT_EQ(b.environment(0)->sh_rgb[k], a.environment(0)->sh_rgb[k]) << k;
+  }
+  std::string older = w.bytes();
+  older[0] = static_cast<char>((older[0] & ~8) | 4);
+  const auto refused = read(older);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("reconstruct the model again"), std::string::npos)
+      << refused.message();
+  // The material byte follows the 24 floats after the light and material tables.
+  std::string unreflected = w.bytes();
+  const size_t flag_at = 4 + GlobalAppearance::kBytesPerLight +
+                         GlobalAppearance::kBytesPerMaterial + 24 * sizeof(float);
+  ASSERT_EQ(unreflected[flag_at], 1);
+  unreflected[flag_at] = 0;
+  const auto empty = read(unreflected);
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.message().find("no material reflects"), std::string::npos) << empty.message();
+}
+
 // Phong's cos^n has the zonal coefficients 2 pi / (n + 1), 2 pi / (n + 2) and
 // pi (3 / (n + 3) - 1 / (n + 1)) (the Funk-Hecke integrals of t^n against P_0, P_1, P_2): the
 // numerical ones match to a part in 1e6 from a broad lobe to n = 1e4 (measured: 5e-12 at worst).
