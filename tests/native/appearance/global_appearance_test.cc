@@ -160,11 +160,12 @@ TEST_F(GlobalAppearanceTest, TheScenesEnvironmentRoundTripsAndOlderOrEmptyOnesAr
 
 // Phong's cos^n has the zonal coefficients 2 pi / (n + 1), 2 pi / (n + 2) and
 // pi (3 / (n + 3) - 1 / (n + 1)) (the Funk-Hecke integrals of t^n against P_0, P_1, P_2): the
-// numerical ones match to a part in 1e6 from a broad lobe to n = 1e4 (measured: 5e-12 at worst).
+// numerical ones match to a part in 1e6 from a broad lobe to n = 1e6, a near-mirror's (measured:
+// 5e-12 at n = 1e4, 5e-10 at 1e6, growing with n from the rounding of the integrand).
 // The half-vector shapes have their own; each lobe blurs band 2 more than band 1, and the
 // sharper the lobe the less.
 TEST(LobeZonalCoefficients, PhongsMatchTheClosedFormAndEveryShapeBlursLessAsItSharpens) {
-  for (const double n : {1.0, 7.5, 200.0, 1e4}) {
+  for (const double n : {1.0, 7.5, 200.0, 1e4, 1e6}) {
     const std::array<double, 3> got = LobeZonalCoefficients(LobeShape::kPhong, n);
     const double want[3] = {2.0 * M_PI / (n + 1.0), 2.0 * M_PI / (n + 2.0),
                             M_PI * (3.0 / (n + 3.0) - 1.0 / (n + 1.0))};
