@@ -195,7 +195,6 @@ Status RetryWithBicRays(const LightField& lf, const FitOptions& options, const G
   for (size_t i = 0; i < s->leaves(); ++i) lobes[i] = bic.value().appearance->PerPointLobes(i);
   // The scene terms start again from the per-point fit's backgrounds, as the first try did.
   s->model.background_rgb = background_rgb;
-  s->lights.clear();
   gr->lights_retried = gr->lights.size();
   gr->refinements.clear();
   gr->held_out.clear();

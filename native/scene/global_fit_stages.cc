@@ -57,6 +57,7 @@ void FindLightsFrom(const GlobalFitOptions& g, std::span<const std::vector<Phong
   const LightEstimate estimate = EstimateLights(rays, s->box, lo);
   gr->rays = rays.size();
   gr->lights = estimate.lights;
+  s->lights.clear();
   for (const auto& e : estimate.lights) s->lights.push_back(ToSceneLight(e));
 }
 

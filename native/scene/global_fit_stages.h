@@ -47,7 +47,7 @@ Status FitPerPoint(const LightField& lf, const FitOptions& options, FitReport* r
                    GlobalFitState* s);
 // Lights from the rays that the per-point lobes reflect (scene/light_estimate.h).
 void FindLights(const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr);
-// The same from other lobes than the per-point fit's (one per leaf), into s->lights.
+// The same from other lobes than the per-point fit's (one per leaf); they replace s->lights.
 void FindLightsFrom(const GlobalFitOptions& g, std::span<const std::vector<PhongLobe>> lobes,
                     GlobalFitState* s, GlobalFitReport* gr);
 // Materials by diffuse colour; those where enough leaves had a per-point lobe may be specular
