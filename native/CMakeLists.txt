@@ -38,7 +38,8 @@ lumitree_library(fit
 lumitree_library(scene
   SOURCES scene/light_rays.cc scene/light_estimate.cc scene/materials.cc scene/visibility.cc
           scene/material_fit.cc scene/light_refine.cc scene/light_worth.cc scene/lobe_choice.cc
-          scene/environment_fit.cc scene/shading_light_fit.cc scene/global_fit_stages.cc
+          scene/environment_fit.cc scene/shading_light_fit.cc scene/shading_light_search.cc
+          scene/global_fit_stages.cc
           scene/global_fit.cc scene/light_truth.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)
 lumitree_library(methods

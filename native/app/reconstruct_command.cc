@@ -125,6 +125,33 @@ void PrintLightRefinements(const GlobalFitReport& global) {
   }
 }
 
+// The lights the diffuse shading alone gave, where the highlights gave none: each one tried.
+void PrintShadingSearch(const GlobalFitReport& global) {
+  if (!global.shading_searched) return;
+  if (global.shading_search.empty()) {
+    std::fprintf(stderr,
+                 "reconstruct: no highlight shows a light, and no material is large enough for "
+                 "its shading to show one\n");
+    return;
+  }
+  for (const ShadingSearchStep& st : global.shading_search) {
+    const SceneLight& l = st.light;
+    char where[160];
+    if (l.type == LightType::kPoint) {
+      std::snprintf(where, sizeof(where), "a point light at (%.3f, %.3f, %.3f) m", l.position_m.x(),
+                    l.position_m.y(), l.position_m.z());
+    } else {
+      std::snprintf(where, sizeof(where), "a directional light towards (%.3f, %.3f, %.3f)",
+                    l.direction.x(), l.direction.y(), l.direction.z());
+    }
+    std::fprintf(stderr,
+                 "reconstruct: no highlight shows a light; the diffuse shading puts %s: %s "
+                 "(held-out leaves' cost %.3g -> %.3g, %.0f%% lower)\n",
+                 where, st.kept ? "kept" : "not kept", st.held_out_before, st.held_out_after,
+                 100.0 * st.Gain());
+  }
+}
+
 // How many specular materials keep a reflected environment, as their held-out views chose.
 void PrintEnvironments(const GlobalFitReport& global) {
   size_t fitted = 0, kept = 0;
@@ -197,6 +224,7 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
     PrintLightRefinements(g);
     PrintLobeChoices(g);
     PrintEnvironments(g);
+    PrintShadingSearch(g);
   }
   PrintBuckets(r);
   for (const std::string& note : r.terms.notes)

@@ -276,8 +276,8 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
   }
   if (flags > 15 || nl > kMaxLights)
     return Status::Error("global payload: bad flags or light count");
-  if (((flags & 2) != 0) != (nl > 0))
-    return Status::Error("global payload: leaf data without lights");
+  if (((flags & 2) != 0) != (nl > 0 && nm > 0))
+    return Status::Error("global payload: leaf data without lights and materials, or the reverse");
   std::vector<SceneLight> lights(nl);
   for (SceneLight& l : lights) {
     if (Status s = ReadLight(in, &l); !s.ok()) return s;

@@ -118,7 +118,9 @@ class GlobalAppearance final : public Appearance {
 
   const std::vector<SceneLight>& lights() const { return lights_; }
   const std::vector<SceneMaterial>& materials() const { return materials_; }
-  bool has_leaf_data() const { return !lights_.empty(); }
+  // Leaves keep a normal, a material and their lights only where some material can show a light:
+  // lights the diffuse shading alone gave (scene/shading_light_search.h) are the scene's record.
+  bool has_leaf_data() const { return !lights_.empty() && !materials_.empty(); }
   Eigen::Vector3f normal(size_t leaf) const { return DecodeOctahedral(normal_[leaf]); }
   uint16_t material(size_t leaf) const { return material_[leaf]; }
   uint8_t visible_lights(size_t leaf) const { return visible_[leaf]; }

@@ -53,7 +53,11 @@ Result<Model> Finish(const LightField& lf, const FitOptions& options, const Glob
     if (Status st = FitEnvironmentTerms(lf, options, g, s, gr); !st.ok()) return st;
     gr->environment_s = SecondsSince(t0);
   }
-  return s->lights.empty() ? PerPointOnly(s) : AssembleGlobalModel(s, gr);
+  if (!s->lights.empty()) return AssembleGlobalModel(s, gr);
+  const auto t0 = std::chrono::steady_clock::now();
+  FindLightsInShadingStage(lf, options, g, s, gr);
+  gr->shading_search_s = SecondsSince(t0);
+  return PerPointOnly(s);
 }
 
 nlohmann::json EnvironmentsJson(const std::vector<MaterialEnvironment>& environments) {
@@ -69,6 +73,25 @@ nlohmann::json EnvironmentsJson(const std::vector<MaterialEnvironment>& environm
                  {"kept", e.kept}});
   }
   return j;
+}
+
+nlohmann::json ShadingSearchJson(const GlobalFitReport& gr) {
+  if (!gr.shading_searched) return nullptr;
+  nlohmann::json steps = nlohmann::json::array();
+  for (const ShadingSearchStep& st : gr.shading_search) {
+    const SceneLight& l = st.light;
+    nlohmann::json j = {{"held_out_before", st.held_out_before},
+                        {"held_out_after", st.held_out_after},
+                        {"gain", st.Gain()},
+                        {"kept", st.kept}};
+    if (l.type == LightType::kPoint) {
+      j["position"] = {l.position_m.x(), l.position_m.y(), l.position_m.z()};
+    } else {
+      j["direction"] = {l.direction.x(), l.direction.y(), l.direction.z()};
+    }
+    steps.push_back(j);
+  }
+  return {{"steps", steps}};
 }
 
 nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
@@ -132,6 +155,7 @@ nlohmann::json GlobalFitReport::ToJson() const {
             {"light_refine", light_refine_s},
             {"lobe_choice", lobe_choice_s},
             {"shading_lights", shading_s},
+            {"shading_search", shading_search_s},
             {"environment", environment_s}}},
           {"rays", rays},
           {"normal_fallbacks", normal_fallbacks},
@@ -141,6 +165,7 @@ nlohmann::json GlobalFitReport::ToJson() const {
           {"leaves_with_global_lobes", leaves_with_global_lobes},
           {"refinements", rj},
           {"shading", ShadingJson(shading)},
+          {"shading_search", ShadingSearchJson(*this)},
           {"lights_dropped", lights_dropped},
           {"lights_unearned", lights_unearned},
           {"lights_retried", lights_retried},

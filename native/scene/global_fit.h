@@ -9,7 +9,8 @@
 //   are dropped (with none left, the per-point model stands) -> for auto, each material keeps
 //   the lobes that predict its held-out samples best: the scene's, its per-point ones, or none
 //   (scene/lobe_choice.h).
-// Without a light, the per-point model stands: global keeps the phong lobes, auto its own.
+// Without a light, the per-point model stands: global keeps the phong lobes, auto its own. It
+// records the lights the diffuse shading alone shows (scene/shading_light_search.h).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -23,6 +24,7 @@
 #include "scene/material_fit.h"
 #include "scene/materials.h"
 #include "scene/shading_light_fit.h"
+#include "scene/shading_light_search.h"
 #include "scene/visibility.h"
 
 namespace lumitree {
@@ -35,6 +37,8 @@ struct GlobalFitOptions {
   VisibilityOptions visibility;
   LightRefineOptions light_refine;
   ShadingFitOptions shading;
+  // Where the highlights leave no light, the diffuse shading is searched for one.
+  ShadingSearchOptions shading_search;
   // With a light field in buckets: at most this many samples of the glossy materials' leaves
   // held in memory at once for the material fit and the lights (LightField::HoldResident).
   uint64_t max_resident_samples = UINT64_MAX;
@@ -82,6 +86,11 @@ struct GlobalFitReport {
     std::vector<SceneLight> result;
   };
   Shading shading;
+  // Lights searched for in the diffuse shading alone, where the highlights left none
+  // (scene/shading_light_search.h): each one tried, and whether it earned its place.
+  bool shading_searched = false;
+  std::vector<ShadingSearchStep> shading_search;
+  double shading_search_s = 0;
   // auto: per material, then the leaves in no material (scene/lobe_choice.h).
   std::vector<LobeChoice> lobe_choices;
   // Per material, its reflected environment's fit (scene/environment_fit.h); empty when not fitted.

@@ -396,9 +396,38 @@ Status FitEnvironmentTerms(const LightField& lf, const FitOptions& options,
   return Status::Ok();
 }
 
+void FindLightsInShadingStage(const LightField& lf, const FitOptions& options,
+                              const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr) {
+  if (s->clusters.leaf_material.empty()) GroupMaterials(lf, g, s);
+  const std::vector<size_t> leaves =
+      ShadingLeaves(s->clusters.leaf_material, s->clusters.mean_rgb.size(), g.shading);
+  gr->shading_searched = true;
+  if (leaves.empty()) return;
+  std::vector<bool> traced(s->leaves(), false);
+  for (size_t i : leaves) traced[i] = true;
+  VisibilityOptions vo = g.visibility;
+  vo.threads = options.threads;
+  const VisibilityOf visibility = [&](std::span<const SceneLight> lights) {
+    return LightVisibility(lf.octree, s->model.position_m, s->normals.normal, lights, vo, traced);
+  };
+  const ShadingFitInput in{s->model.position_m,
+                           s->normals.normal,
+                           s->model.background_rgb,
+                           s->clusters.leaf_material,
+                           {},
+                           {}};
+  ShadingFitOptions fit = g.shading;
+  fit.solver.threads = options.threads;
+  ShadingSearchResult r = FindLightsInShading(in, leaves, visibility, fit, g.shading_search);
+  gr->shading_search = std::move(r.steps);
+  s->lights = std::move(r.lights);
+  // No material is specular: no leaf needs to know which of them it sees.
+  s->visible.assign(s->leaves(), 0);
+}
+
 Model PerPointOnly(GlobalFitState* s) {
-  auto a = std::make_unique<GlobalAppearance>(s->method, std::vector<SceneLight>{},
-                                              std::vector<SceneMaterial>{}, true);
+  auto a =
+      std::make_unique<GlobalAppearance>(s->method, s->lights, std::vector<SceneMaterial>{}, true);
   for (size_t i = 0; i < s->leaves(); ++i)
     a->AddLeaf(s->normals.normal[i], GlobalAppearance::kNoMaterial, 0, s->lobes[i]);
   s->model.method = s->method;

@@ -90,7 +90,13 @@ Status ChooseLobeSources(const LightField& lf, const FitOptions& options, const 
 // of the leaf's background.
 Status FitEnvironmentTerms(const LightField& lf, const FitOptions& options,
                            const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr);
-// No light: the per-point model stands (global keeps phong's lobes, in a global container).
+// No light left from the highlights: the diffuse shading of the larger materials is searched for
+// lights (scene/shading_light_search.h). They light no lobe, so the images do not change; the
+// model records them, and their shadows are traced only for the search's own leaves.
+void FindLightsInShadingStage(const LightField& lf, const FitOptions& options,
+                              const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr);
+// No light lights a lobe: the per-point model stands (global keeps phong's lobes, in a global
+// container), with the lights the shading alone gave.
 Model PerPointOnly(GlobalFitState* s);
 Model AssembleGlobalModel(GlobalFitState* s, GlobalFitReport* gr);
 

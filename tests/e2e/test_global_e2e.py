@@ -108,11 +108,22 @@ def test_extrapolation_views_show_no_bright_patches(two_lights, datasets):
     assert worst["global"] <= worst["diffuse"] + 0.005, worst
 
 
-def test_no_highlight_anywhere_means_no_light_and_the_per_point_model(datasets, tmp_path):
-    _, info = run(tmp_path, datasets["diffuse_only"], "global")
-    assert info["lights"] == [] and info["materials"] == []
-    # The per-point (phong) lobes stand: stray peaks on shadow edges only (measured 0.003).
+def test_no_highlight_anywhere_means_the_shading_finds_the_light(datasets, tmp_path):
+    ds = datasets["diffuse_only"]
+    _, info = run(tmp_path, ds, "global")
+    # No material is specular, so the per-point (phong) lobes stand: stray peaks on shadow edges
+    # only (measured 0.004).
+    assert info["materials"] == []
     assert info["lobes_per_leaf_mean"] < 0.01
+    # The diffuse shading alone places the one light (scene/shading_light_search.h). Measured at
+    # 64 px: 0.28% of its distance off, 0.11 degrees; 0.29% at 128 px.
+    assert len(info["lights"]) == 1 and info["lights"][0]["type"] == "point"
+    against = json.loads(lumitree("info", tmp_path / "global.lumitree", "--dataset", ds)
+                         .stdout)["lights_against_truth"]
+    assert against["matched"] == 1 and against["true"] == 1
+    assert against["lights"][0]["match"]["relative_position_error"] < 0.02
+    timings = json.loads((tmp_path / "global.timings.json").read_text())["global"]
+    assert [s["kept"] for s in timings["shading_search"]["steps"]] == [True, False]
 
 
 def test_global_storage_grows_by_at_most_12_bytes_over_diffuse(two_lights, datasets, tmp_path):
@@ -143,7 +154,7 @@ def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_pa
     """At 64 px only 3 leaves of the mirror sphere show its highlight to a ring camera: too few
     to place the light. The rays give a point light and a directional light (5 and 4 rays), no
     material turns specular under them, so both are dropped; the rays of the lobes BIC keeps
-    give none either, and the per-point model stands.
+    give none either, and the per-point model stands, with the light the diffuse shading shows.
     What must hold: global loses nothing against phong. The 256 px figures (+7.2 dB on
     interpolation views, with the light refined on the mirror) are in README.md, "Status"."""
     ds = datasets["sharp_highlight"]
@@ -152,8 +163,11 @@ def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_pa
     # Measured: 4.82 dB both.
     assert glob["highlight_psnr"] >= phong["highlight_psnr"] - 0.1, (phong, glob)
     assert glob["psnr"] >= phong["psnr"] - 0.1
-    # A light no specular material sees is not reported.
-    assert not any(m["specular"] for m in info["materials"]) and info["lights"] == [], info
+    # A light no specular material sees is not reported: the one reported is the diffuse
+    # shading's (scene/shading_light_search.h; measured 1.0% of its distance off), and it lights
+    # no lobe.
+    assert not any(m["specular"] for m in info["materials"]), info
+    assert len(info["lights"]) == 1, info
 
 
 @pytest.fixture(scope="module")

@@ -141,6 +141,10 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
   for (int k = 1; k < kEnvironmentCoefficients; ++k)
     environment.sh_rgb[k] = Eigen::Vector3f(0.01f * k, -0.02f, 0.005f * k);
   global->SetEnvironment(environment, {false, true});
+  // The per-point model with the lights the diffuse shading alone gave: the lights, and no
+  // leaf data (scene/shading_light_search.h).
+  auto lit_per_point = std::make_unique<GlobalAppearance>(
+      Method::kAuto, std::vector<SceneLight>{point, sun}, std::vector<SceneMaterial>{}, true);
   auto hybrid =
       std::make_unique<GlobalAppearance>(Method::kAuto, std::vector<SceneLight>{point},
                                          std::vector<SceneMaterial>{phong, SceneMaterial{}}, true);
@@ -157,6 +161,7 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
     }
     lobes->AddLeaf(l);
     per_point_auto->AddLeaf(Eigen::Vector3f::UnitZ(), GlobalAppearance::kNoMaterial, 0, l);
+    lit_per_point->AddLeaf(Eigen::Vector3f::UnitZ(), GlobalAppearance::kNoMaterial, 0, l);
     const Eigen::Vector3f normal = Eigen::Vector3f(0.3f * leaf - 0.5f, 0.1f, 1.0f).normalized();
     global->AddLeaf(normal,
                     leaf == 4 ? GlobalAppearance::kNoMaterial : static_cast<uint16_t>(leaf % 2),
@@ -172,7 +177,11 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
     sh->AddLeaf(c.data());
   }
   appearances.push_back(std::move(lobes));
+  EXPECT_EQ(lit_per_point->PayloadBytes(),
+            per_point_auto->PayloadBytes() + 2 * GlobalAppearance::kBytesPerLight);
+  EXPECT_FALSE(lit_per_point->has_leaf_data());
   appearances.push_back(std::move(per_point_auto));
+  appearances.push_back(std::move(lit_per_point));
   appearances.push_back(std::move(global));
   appearances.push_back(std::move(hybrid));
   appearances.push_back(std::move(intuitive));
@@ -189,6 +198,15 @@ TEST(ModelFile, FittedAppearancesRoundTrip) {
     auto back = ReadModel(path);
     ASSERT_TRUE(back.ok()) << back.message();
     EXPECT_EQ(back->method, m.method);
+    if (const auto* g = dynamic_cast<const GlobalAppearance*>(m.appearance.get())) {
+      const auto& read = dynamic_cast<const GlobalAppearance&>(*back->appearance);
+      ASSERT_EQ(read.lights().size(), g->lights().size());
+      for (size_t k = 0; k < g->lights().size(); ++k) {
+        EXPECT_EQ(read.lights()[k].position_m, g->lights()[k].position_m);
+        EXPECT_EQ(read.lights()[k].direction, g->lights()[k].direction);
+      }
+      EXPECT_EQ(read.materials().size(), g->materials().size());
+    }
     const Eigen::Vector3d dirs[] = {{0, 0, 1}, {1, 0, 0.2}, {-0.3, 0.5, 0.8}, {0, 0, -1}};
     for (size_t i = 0; i < m.leaf_count(); ++i) {
       EXPECT_EQ(back->appearance->LobeCount(i), m.appearance->LobeCount(i));

@@ -1,0 +1,309 @@
+#include "scene/shading_light_search.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "geometry/tangent_basis.h"
+#include "scene/materials.h"
+
+namespace lumitree {
+
+namespace {
+
+// At most one ambient term and GlobalAppearance::kMaxLights lights: sized on the stack.
+constexpr int kMaxTerms = 1 + GlobalAppearance::kMaxLights;
+using TermVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxTerms, 1>;
+using TermMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTerms, kMaxTerms>;
+
+// ShadingCost's falloff of one light at one leaf, before its visibility.
+double FalloffOf(const SceneLight& l, const Eigen::Vector3d& position_m,
+                 const Eigen::Vector3d& normal) {
+  if (l.type == LightType::kDirectional)
+    return std::max(0.0, normal.dot(l.direction.cast<double>()));
+  const Eigen::Vector3d d = l.position_m.cast<double>() - position_m;
+  const double facing = normal.dot(d), dist2 = d.squaredNorm();
+  return facing > 0.0 && dist2 > 0.0 ? facing / (dist2 * std::sqrt(dist2)) : 0.0;
+}
+
+// The leaf's regressors: 1, then each light's falloff where the leaf sees it.
+TermVector RegressorsOf(const ShadingFitInput& in, size_t i) {
+  TermVector f = TermVector::Zero(1 + static_cast<Eigen::Index>(in.lights.size()));
+  f[0] = 1.0;
+  const Eigen::Vector3d p = in.position_m[i].cast<double>(), n = in.normal[i].cast<double>();
+  for (size_t k = 0; k < in.lights.size(); ++k) {
+    if ((in.visible_lights[i] >> k) & 1u)
+      f[1 + static_cast<Eigen::Index>(k)] = FalloffOf(in.lights[k], p, n);
+  }
+  return f;
+}
+
+double Huber(double r, double scale) {
+  const double a = std::abs(r);
+  return a <= scale ? 0.5 * r * r : scale * (a - 0.5 * scale);
+}
+
+// Least squares with every coefficient >= 0: the most negative one leaves the active set and the
+// rest are solved again, until none is negative.
+TermVector SolveNonNegative(const TermMatrix& gram, const TermVector& rhs) {
+  const Eigen::Index n = gram.rows();
+  bool active[kMaxTerms];
+  std::fill(active, active + n, true);
+  TermVector x = TermVector::Zero(n);
+  for (Eigen::Index round = 0; round < n; ++round) {
+    Eigen::Index idx[kMaxTerms], m = 0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (active[j]) idx[m++] = j;
+    }
+    TermMatrix g(m, m);
+    TermVector r(m);
+    for (Eigen::Index a = 0; a < m; ++a) {
+      r[a] = rhs[idx[a]];
+      for (Eigen::Index b = 0; b < m; ++b) g(a, b) = gram(idx[a], idx[b]);
+    }
+    // A light that no leaf sees gives a zero row: a whisper of ridge keeps the solve defined.
+    g.diagonal().array() += 1e-12 * (1.0 + g.diagonal().maxCoeff());
+    const TermVector y = g.ldlt().solve(r);
+    x.setZero();
+    Eigen::Index worst = -1;
+    for (Eigen::Index a = 0; a < m; ++a) {
+      x[idx[a]] = y[a];
+      if (y[a] < 0.0 && (worst < 0 || y[a] < x[worst])) worst = idx[a];
+    }
+    if (worst < 0) return x;
+    active[worst] = false;
+  }
+  return TermVector::Zero(n);
+}
+
+}  // namespace
+
+ShadingCoefficients FitShadingCoefficients(const ShadingFitInput& in,
+                                           std::span<const size_t> leaves,
+                                           const ShadingSearchOptions& o) {
+  ShadingCoefficients c;
+  std::vector<std::vector<size_t>> by_slot;
+  for (size_t i : leaves) {
+    const uint16_t m = in.leaf_material[i];
+    if (m >= c.material_slot.size()) c.material_slot.resize(m + 1, -1);
+    if (c.material_slot[m] < 0) {
+      c.material_slot[m] = static_cast<int>(by_slot.size());
+      by_slot.emplace_back();
+    }
+    by_slot[c.material_slot[m]].push_back(i);
+  }
+  const auto terms = static_cast<Eigen::Index>(1 + in.lights.size());
+  c.a.assign(by_slot.size(), std::vector<Eigen::Vector3d>(terms, Eigen::Vector3d::Zero()));
+  for (size_t s = 0; s < by_slot.size(); ++s) {
+    std::vector<TermVector> f;
+    for (size_t i : by_slot[s]) f.push_back(RegressorsOf(in, i));
+    for (int ch = 0; ch < 3; ++ch) {
+      TermVector x = TermVector::Zero(terms);
+      for (size_t round = 0; round <= o.reweightings; ++round) {
+        TermMatrix gram = TermMatrix::Zero(terms, terms);
+        TermVector rhs = TermVector::Zero(terms);
+        for (size_t k = 0; k < f.size(); ++k) {
+          const double b = in.background_rgb[by_slot[s][k]][ch];
+          const double r = round == 0 ? 0.0 : std::abs(f[k].dot(x) - b);
+          const double w = r <= o.huber_scale ? 1.0 : o.huber_scale / r;
+          gram.noalias() += w * f[k] * f[k].transpose();
+          rhs += w * b * f[k];
+        }
+        x = SolveNonNegative(gram, rhs);
+      }
+      for (Eigen::Index j = 0; j < terms; ++j) c.a[s][j][ch] = x[j];
+    }
+  }
+  return c;
+}
+
+double ShadingCostOf(const ShadingFitInput& in, const ShadingCoefficients& c,
+                     std::span<const size_t> leaves, const ShadingSearchOptions& o) {
+  double cost = 0.0;
+  for (size_t i : leaves) {
+    const uint16_t m = in.leaf_material[i];
+    const int s = m < c.material_slot.size() ? c.material_slot[m] : -1;
+    Eigen::Vector3d predicted = Eigen::Vector3d::Zero();
+    if (s >= 0) {
+      const TermVector f = RegressorsOf(in, i);
+      for (Eigen::Index j = 0; j < f.size(); ++j) predicted += f[j] * c.a[s][j];
+    }
+    const Eigen::Vector3d r = predicted - in.background_rgb[i].cast<double>();
+    for (int ch = 0; ch < 3; ++ch) cost += Huber(r[ch], o.huber_scale);
+  }
+  return cost;
+}
+
+namespace {
+
+// The search's state: the lights so far and what each leaf sees of them, the leaves it fits
+// and the leaves that judge.
+struct SearchScene {
+  const ShadingFitInput* base;
+  std::vector<SceneLight> lights;
+  std::vector<uint8_t> visible;
+  std::vector<size_t> fit, judge;
+
+  ShadingFitInput Input() const {
+    ShadingFitInput in = *base;
+    in.lights = lights;
+    in.visible_lights = visible;
+    return in;
+  }
+  double FitCost(const ShadingSearchOptions& o) const {
+    const ShadingFitInput in = Input();
+    return ShadingCostOf(in, FitShadingCoefficients(in, fit, o), fit, o);
+  }
+  double JudgeCost(const ShadingSearchOptions& o) const {
+    const ShadingFitInput in = Input();
+    return ShadingCostOf(in, FitShadingCoefficients(in, fit, o), judge, o);
+  }
+};
+
+// The fit leaves' cost with `light` added, seen from every leaf (no shadows yet).
+double CostWithLight(SearchScene* s, const SceneLight& light, const ShadingSearchOptions& o) {
+  s->lights.push_back(light);
+  const double cost = s->FitCost(o);
+  s->lights.pop_back();
+  return cost;
+}
+
+SceneLight Directional(const Eigen::Vector3d& d) {
+  SceneLight l;
+  l.type = LightType::kDirectional;
+  l.direction = d.normalized().cast<float>();
+  return l;
+}
+
+// The cheapest direction over the Fibonacci grid, on a lighter reweighting.
+Eigen::Vector3d GridDirection(SearchScene* s, const ShadingSearchOptions& o) {
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  const double n = static_cast<double>(o.directions);
+  Eigen::Vector3d best = Eigen::Vector3d::UnitZ();
+  double best_cost = std::numeric_limits<double>::infinity();
+  ShadingSearchOptions coarse = o;
+  coarse.reweightings = o.grid_reweightings;
+  for (size_t i = 0; i < o.directions; ++i) {
+    const double z = 1.0 - (2.0 * static_cast<double>(i) + 1.0) / n;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z)), phi = golden * static_cast<double>(i);
+    const Eigen::Vector3d d(r * std::cos(phi), r * std::sin(phi), z);
+    const double cost = CostWithLight(s, Directional(d), coarse);
+    if (cost < best_cost) best_cost = cost, best = d;
+  }
+  return best;
+}
+
+// A pattern search of the directional light's direction from `start`: a step along either
+// tangent axis where it lowers the cost, the step halving when none does.
+Eigen::Vector3d PatternSearch(SearchScene* s, Eigen::Vector3d best, double step_rad,
+                              const ShadingSearchOptions& o) {
+  double best_cost = CostWithLight(s, Directional(best), o);
+  for (size_t k = 0; k < o.pattern_steps; ++k, step_rad *= 0.5) {
+    for (bool moved = true; moved;) {
+      moved = false;
+      const TangentBasis tb = TangentBasisOf(best.cast<float>());
+      for (const Eigen::Vector3d axis : {tb.u.cast<double>(), tb.v.cast<double>()}) {
+        for (double sign : {1.0, -1.0}) {
+          const Eigen::Vector3d d = (best + sign * step_rad * axis).normalized();
+          const double cost = CostWithLight(s, Directional(d), o);
+          if (cost < best_cost) best_cost = cost, best = d, moved = true;
+        }
+      }
+    }
+  }
+  return best;
+}
+
+// The cheapest point light along `d` from the leaves' centre.
+SceneLight BestPointAlong(SearchScene* s, const Eigen::Vector3d& d, const ShadingSearchOptions& o) {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (size_t i : s->fit) centre += s->base->position_m[i].cast<double>();
+  centre /= static_cast<double>(s->fit.size());
+  double radius2 = 0.0;
+  for (size_t i : s->fit) radius2 += (s->base->position_m[i].cast<double>() - centre).squaredNorm();
+  const double radius = std::sqrt(radius2 / static_cast<double>(s->fit.size()));
+  SceneLight best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (double share : o.distance_radii) {
+    SceneLight l;
+    l.position_m = (centre + share * radius * d).cast<float>();
+    const double cost = CostWithLight(s, l, o);
+    if (cost < best_cost) best_cost = cost, best = l;
+  }
+  return best;
+}
+
+// The point lights moved by FitLightsToShading, with shadows traced from where they are, until
+// the new light moves less than a thousandth of its distance.
+void PlacePoint(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
+                const ShadingSearchOptions& o) {
+  for (size_t round = 0; round < o.position_rounds; ++round) {
+    s->visible = visibility(s->lights);
+    const ShadingFitResult r = FitLightsToShading(s->Input(), s->fit, fit);
+    if (!r.fitted) break;
+    const Eigen::Vector3f before = s->lights.back().position_m;
+    s->lights = r.lights;
+    const float moved = (s->lights.back().position_m - before).norm();
+    if (moved < 1e-3f * before.norm()) break;
+  }
+  s->visible = visibility(s->lights);
+}
+
+// The directional light's direction searched again with its shadows, from where it was.
+void PlaceDirectional(SearchScene* s, const VisibilityOf& visibility,
+                      const ShadingSearchOptions& o) {
+  s->visible = visibility(s->lights);
+  SceneLight light = s->lights.back();
+  s->lights.pop_back();
+  const double one_degree = std::numbers::pi / 180.0;
+  light.direction = PatternSearch(s, light.direction.cast<double>(), one_degree, o).cast<float>();
+  s->lights.push_back(light);
+  s->visible = visibility(s->lights);
+}
+
+// The next light: its direction without shadows, then, with them, the directional light along
+// it against the best point light, whichever costs the fit's leaves less.
+SearchScene AddLight(const SearchScene& s, const VisibilityOf& visibility,
+                     const ShadingFitOptions& fit, const ShadingSearchOptions& o) {
+  SearchScene unshadowed = s;
+  const uint8_t bit = static_cast<uint8_t>(1u << s.lights.size());
+  for (uint8_t& v : unshadowed.visible) v |= bit;
+  const double grid_step = std::sqrt(4.0 * std::numbers::pi / static_cast<double>(o.directions));
+  const Eigen::Vector3d d = PatternSearch(&unshadowed, GridDirection(&unshadowed, o), grid_step, o);
+  SearchScene point = unshadowed, sun = unshadowed;
+  point.lights.push_back(BestPointAlong(&point, d, o));
+  PlacePoint(&point, visibility, fit, o);
+  sun.lights.push_back(Directional(d));
+  PlaceDirectional(&sun, visibility, o);
+  return point.FitCost(o) < sun.FitCost(o) ? point : sun;
+}
+
+}  // namespace
+
+ShadingSearchResult FindLightsInShading(const ShadingFitInput& in, std::span<const size_t> leaves,
+                                        const VisibilityOf& visibility,
+                                        const ShadingFitOptions& fit,
+                                        const ShadingSearchOptions& o) {
+  ShadingSearchResult out;
+  SearchScene s{&in, {}, std::vector<uint8_t>(in.position_m.size(), 0), {}, {}};
+  for (size_t k = 0; k < leaves.size(); ++k) (k % 2 == 0 ? s.fit : s.judge).push_back(leaves[k]);
+  if (s.fit.empty() || s.judge.empty()) return out;
+  const size_t max_lights = std::min<size_t>(o.max_lights, GlobalAppearance::kMaxLights);
+  while (s.lights.size() < max_lights) {
+    ShadingSearchStep step;
+    step.held_out_before = s.JudgeCost(o);
+    SearchScene tried = AddLight(s, visibility, fit, o);
+    step.light = tried.lights.back();
+    step.held_out_after = tried.JudgeCost(o);
+    step.kept = step.Gain() >= o.min_held_out_gain;
+    out.steps.push_back(step);
+    if (!step.kept) break;
+    s = std::move(tried);
+  }
+  out.lights = s.lights;
+  return out;
+}
+
+}  // namespace lumitree
