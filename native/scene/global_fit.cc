@@ -54,9 +54,8 @@ Result<Model> Finish(const LightField& lf, const FitOptions& options, const Glob
     gr->environment_s = SecondsSince(t0);
   }
   if (!s->lights.empty()) return AssembleGlobalModel(s, gr);
-  const auto t0 = std::chrono::steady_clock::now();
-  FindLightsInShadingStage(lf, options, g, s, gr);
-  gr->shading_search_s = SecondsSince(t0);
+  s->lights = s->shading_lights;
+  s->visible.assign(s->leaves(), 0);
   return PerPointOnly(s);
 }
 
@@ -91,7 +90,7 @@ nlohmann::json ShadingSearchJson(const GlobalFitReport& gr) {
     }
     steps.push_back(j);
   }
-  return {{"steps", steps}};
+  return {{"steps", steps}, {"scene_terms_tried", gr.shading_lights_tried}};
 }
 
 nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
@@ -230,6 +229,60 @@ Status RetryWithBicRays(const LightField& lf, const FitOptions& options, const G
   return FitSceneTerms(lf, options, g, s, gr);
 }
 
+// What the scene terms change of the state, for a try that may be taken back.
+struct SceneTermsSnapshot {
+  std::vector<Eigen::Vector3f> background_rgb;
+  MaterialClusters clusters;
+  std::vector<std::vector<size_t>> members;
+  std::vector<bool> candidate, wanted;
+  std::vector<uint8_t> visible;
+  std::vector<SceneMaterial> materials;
+  std::vector<LobeShape> shape;
+  NormalGradients normal_gradients;
+
+  explicit SceneTermsSnapshot(const GlobalFitState& s)
+      : background_rgb(s.model.background_rgb),
+        clusters(s.clusters),
+        members(s.members),
+        candidate(s.candidate),
+        wanted(s.wanted),
+        visible(s.visible),
+        materials(s.materials),
+        shape(s.shape),
+        normal_gradients(s.normal_gradients) {}
+  void RestoreTo(GlobalFitState* s) const {
+    s->model.background_rgb = background_rgb;
+    s->clusters = clusters;
+    s->members = members;
+    s->candidate = candidate;
+    s->wanted = wanted;
+    s->visible = visible;
+    s->materials = materials;
+    s->shape = shape;
+    s->normal_gradients = normal_gradients;
+  }
+};
+
+// No highlight left a light: the diffuse shading is searched for lights, and the scene terms are
+// fitted with them, so that a material whose highlights were too few or too sharp to place a
+// light may still show one (native/README.md, "Stages"). Where no material becomes specular,
+// the state is as it was, and the lights stay only as the model's record of the scene.
+Status TryLightsFromShading(const LightField& lf, const FitOptions& options,
+                            const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr) {
+  const SceneTermsSnapshot before(*s);
+  const auto t0 = std::chrono::steady_clock::now();
+  FindLightsInShadingStage(lf, options, g, s, gr);
+  gr->shading_search_s = SecondsSince(t0);
+  s->shading_lights = s->lights;
+  // The scene terms group the per-point fit's own backgrounds, as the highlights' lights do.
+  before.RestoreTo(s);
+  if (s->lights.empty()) return Status::Ok();
+  gr->shading_lights_tried = true;
+  if (Status st = FitSceneTerms(lf, options, g, s, gr); !st.ok()) return st;
+  if (s->lights.empty()) before.RestoreTo(s);
+  return Status::Ok();
+}
+
 }  // namespace
 
 Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
@@ -262,6 +315,9 @@ Result<Model> FitGlobalModel(const LightField& lf, const FitOptions& options,
   }
   if (s.method == Method::kGlobal && s.lights.empty() && !gr->lights.empty()) {
     if (Status st = RetryWithBicRays(lf, options, g, background_rgb, &s, gr); !st.ok()) return st;
+  }
+  if (s.lights.empty()) {
+    if (Status st = TryLightsFromShading(lf, options, g, &s, gr); !st.ok()) return st;
   }
   return Finish(lf, options, g, &s, gr);
 }

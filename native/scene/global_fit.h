@@ -89,6 +89,7 @@ struct GlobalFitReport {
   // Lights searched for in the diffuse shading alone, where the highlights left none
   // (scene/shading_light_search.h): each one tried, and whether it earned its place.
   bool shading_searched = false;
+  bool shading_lights_tried = false;  // the scene terms fitted with the lights it kept
   std::vector<ShadingSearchStep> shading_search;
   double shading_search_s = 0;
   // auto: per material, then the leaves in no material (scene/lobe_choice.h).

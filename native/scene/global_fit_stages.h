@@ -30,6 +30,8 @@ struct GlobalFitState {
   SceneEnvironment environment;            // the scene's, where some material keeps it
   std::vector<bool> reflects_environment;  // per material
   NormalGradients normal_gradients;        // once the materials are grouped
+  // The lights the diffuse shading alone gave, where the highlights gave none.
+  std::vector<SceneLight> shading_lights;
 
   size_t leaves() const { return model.leaf_count(); }
   MaterialFitInput MaterialInput() const {

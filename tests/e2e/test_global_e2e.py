@@ -150,24 +150,28 @@ def test_quadtree_axis_normal_fits_as_well_and_raw_refuses_it(datasets, tmp_path
     assert not (tmp_path / "raw.lumitree").exists()
 
 
-def test_sharp_highlight_at_64_px_global_is_no_worse_than_phong(datasets, tmp_path):
+def test_sharp_highlight_at_64_px_the_shading_places_the_mirrors_light(datasets, tmp_path):
     """At 64 px only 3 leaves of the mirror sphere show its highlight to a ring camera: too few
     to place the light. The rays give a point light and a directional light (5 and 4 rays), no
     material turns specular under them, so both are dropped; the rays of the lobes BIC keeps
-    give none either, and the per-point model stands, with the light the diffuse shading shows.
-    What must hold: global loses nothing against phong. The 256 px figures (+7.2 dB on
-    interpolation views, with the light refined on the mirror) are in README.md, "Status"."""
+    give none either. The floor's diffuse shading then places the light
+    (scene/shading_light_search.h), and with it the mirror becomes specular and the light is
+    refined on its highlight. The 256 px figures are in README.md, "Status"."""
     ds = datasets["sharp_highlight"]
     phong, _ = run(tmp_path, ds, "phong")
     glob, info = run(tmp_path, ds, "global")
-    # Measured: 4.82 dB both.
-    assert glob["highlight_psnr"] >= phong["highlight_psnr"] - 0.1, (phong, glob)
-    assert glob["psnr"] >= phong["psnr"] - 0.1
-    # A light no specular material sees is not reported: the one reported is the diffuse
-    # shading's (scene/shading_light_search.h; measured 1.0% of its distance off), and it lights
-    # no lobe.
-    assert not any(m["specular"] for m in info["materials"]), info
-    assert len(info["lights"]) == 1, info
+    # Measured: phong 31.99 dB, highlights 4.82 dB; global 34.03 dB, highlights 30.70 dB (before
+    # the shading's light, global was phong's model: 4.82 dB).
+    assert glob["highlight_psnr"] >= phong["highlight_psnr"] + 15.0, (phong, glob)
+    assert glob["psnr"] >= phong["psnr"] + 1.0, (phong, glob)
+    assert any(m["specular"] for m in info["materials"]), info
+    against = json.loads(lumitree("info", tmp_path / "global.lumitree", "--dataset", ds)
+                         .stdout)["lights_against_truth"]
+    # Measured: 0.8% of its distance off, radius 0.22 m (truth 0.3 m).
+    assert against["matched"] == 1 and against["estimated"] == 1, against
+    assert against["lights"][0]["match"]["relative_position_error"] < 0.03, against
+    timings = json.loads((tmp_path / "global.timings.json").read_text())["global"]
+    assert timings["shading_search"]["scene_terms_tried"], timings["shading_search"]
 
 
 @pytest.fixture(scope="module")
