@@ -14,10 +14,11 @@ from typing import List, Optional
 
 import bpy
 import numpy as np
+from mathutils import Vector
 
 from . import nodes
 from .core.intrinsics import Intrinsics, blender_from_intrinsics
-from .core.ply import LumitreePly, PlyError, read_lumitree_ply
+from .core.ply import LumitreePly, PlyError, PlyLight, read_lumitree_ply
 
 COLLECTION = "lumitree"
 # PLY columns that are not stored as attributes: positions become the vertices, and the uchar
@@ -41,7 +42,7 @@ def _undo_on_failure(created: List):
 
 def _remove(block):
     for coll in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.node_groups,
-                 bpy.data.cameras, bpy.data.images, bpy.data.collections):
+                 bpy.data.cameras, bpy.data.images, bpy.data.lights, bpy.data.collections):
         try:
             if block in coll.values():
                 coll.remove(block)
@@ -72,6 +73,7 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_DISCS,
     """A point object with every model parameter as a named attribute and the live material."""
     try:
         ply = read_lumitree_ply(path)
+        lights = ply.lights()
     except PlyError as e:
         raise ImportFailure(str(e)) from None
     if ply.count == 0:
@@ -105,7 +107,41 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_DISCS,
         mod = obj.modifiers.new("lumitree display", "NODES")
         mod.node_group = group
         coll.objects.link(obj)
+        _import_lights(coll, obj, positions, lights, created)
     return obj
+
+
+def _import_lights(coll, points: bpy.types.Object, positions: np.ndarray,
+                   lights: List[PlyLight], created: List) -> None:
+    """The lights the scene fit estimated, as Blender lights parented to the points, so that
+    they can be judged beside the scene's own. They are markers: no energy and hidden from
+    renders, since the points already carry the light they saw."""
+    centre = positions.mean(axis=0)
+    extent = float(np.linalg.norm(positions.max(axis=0) - positions.min(axis=0)))
+    for k, light in enumerate(lights):
+        data = bpy.data.lights.new(f"{points.name} light {k}",
+                                   "POINT" if light.kind == "point" else "SUN")
+        created.append(data)
+        data.energy = 0.0
+        towards = Vector(light.position)
+        if light.kind == "point":
+            data.shadow_soft_size = light.size
+            location = towards
+        else:
+            data.angle = 2.0 * light.size  # Blender's is the whole diameter
+            location = Vector(centre) + 0.5 * extent * towards
+        obj = bpy.data.objects.new(data.name, data)
+        created.append(obj)
+        obj.location = location
+        if light.kind == "directional":
+            # A sun shines down its local -Z: its +Z looks towards the light.
+            obj.rotation_mode = "QUATERNION"
+            obj.rotation_quaternion = towards.to_track_quat("Z", "Y")
+        obj.hide_render = True
+        obj["lumitree_estimated_light"] = light.kind
+        obj["lumitree_size"] = light.size
+        obj.parent = points
+        coll.objects.link(obj)
 
 
 def report_lobes_not_shown(operator, obj) -> None:

@@ -1,10 +1,38 @@
+#include <cstdio>
+
 #include "app/commands.h"
+#include "appearance/global_appearance.h"
 #include "io/ply_writer.h"
 #include "methods/model_reader.h"
 #include "methods/registry.h"
 #include "util/output_guard.h"
 
 namespace lumitree {
+
+namespace {
+
+// One comment per light of the scene fit (README.md, "Point export (PLY)"), so that a viewer can
+// show the estimate beside the capture's truth: "lumitree light point X Y Z RADIUS_M" or
+// "lumitree light directional DX DY DZ ANGULAR_RADIUS_RAD" (towards the light, unit).
+std::vector<std::string> LightComments(const Appearance& appearance) {
+  std::vector<std::string> out;
+  const auto* global = dynamic_cast<const GlobalAppearance*>(&appearance);
+  if (!global) return out;
+  for (const SceneLight& l : global->lights()) {
+    char line[200];
+    if (l.type == LightType::kPoint) {
+      std::snprintf(line, sizeof(line), "lumitree light point %.9g %.9g %.9g %.9g",
+                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.radius_m);
+    } else {
+      std::snprintf(line, sizeof(line), "lumitree light directional %.9g %.9g %.9g %.9g",
+                    l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);
+    }
+    out.push_back(line);
+  }
+  return out;
+}
+
+}  // namespace
 
 Status RunExport(const ExportOptions& o) {
   const std::filesystem::path inputs[] = {o.model};
@@ -39,6 +67,7 @@ Status RunExport(const ExportOptions& o) {
   ply.comments = {"lumitree model export", "lumitree method " + std::string(MethodName(m.method)),
                   "lumitree voxel_m " + std::to_string(m.voxel_m),
                   "lumitree units: positions in metres (world, Z up); colours linear Rec.709"};
+  for (std::string& c : LightComments(*m.appearance)) ply.comments.push_back(std::move(c));
   return WritePly(o.output, ply);
 }
 

@@ -30,6 +30,25 @@ def test_reads_every_column_and_the_comments(tmp_path):
     np.testing.assert_array_equal(ply.positions()[:, 1], table["y"])
 
 
+def test_reads_the_estimated_lights(tmp_path):
+    path, _ = _write(tmp_path, comments=["lumitree light point 2 -3 4 0.25",
+                                         "lumitree light directional 0 0.6 0.8 0.0047"])
+    lights = read_lumitree_ply(path).lights()
+    assert [(light.kind, light.position, light.size) for light in lights] == [
+        ("point", (2.0, -3.0, 4.0), 0.25), ("directional", (0.0, 0.6, 0.8), 0.0047)]
+
+
+@pytest.mark.parametrize("comment", ["lumitree light spot 0 0 1 0", "lumitree light point 0 0 1",
+                                     "lumitree light point 0 nan 1 0",
+                                     "lumitree light point 0 0 1 -1",
+                                     "lumitree light directional 0 0 2 0"])
+def test_a_malformed_light_is_refused_naming_the_file_and_the_comment(tmp_path, comment):
+    path, _ = _write(tmp_path, comments=[comment])
+    with pytest.raises(PlyError) as e:
+        read_lumitree_ply(path).lights()
+    assert path in str(e.value) and comment in str(e.value)
+
+
 def test_the_native_exporter_file_reads(tmp_path):
     fixtures = os.path.join(os.path.dirname(__file__), "..", "..", "build", "test-fixtures",
                             "blender", "model.ply")

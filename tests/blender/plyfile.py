@@ -9,7 +9,7 @@ def lobe_columns(slots):
 
 
 def write(path, positions, background, floats=None, *, method="phong", voxel_m=0.05,
-          truncate_bytes=0, normals=None, radius=None):
+          truncate_bytes=0, normals=None, radius=None, comments=()):
     """floats: {name: (N,) array} after bg_r/g/b, in insertion order. Surfels face +Z with half
     the voxel as radius unless `normals` (N, 3) or `radius` (N,) say otherwise."""
     n = len(positions)
@@ -32,8 +32,8 @@ def write(path, positions, background, floats=None, *, method="phong", voxel_m=0
     for name, values in floats.items():
         table[name] = values
     header = ["ply", "format binary_little_endian 1.0", "comment lumitree model export",
-              f"comment lumitree method {method}", f"comment lumitree voxel_m {voxel_m}",
-              f"element vertex {n}"]
+              f"comment lumitree method {method}", f"comment lumitree voxel_m {voxel_m}"]
+    header += [f"comment {c}" for c in comments] + [f"element vertex {n}"]
     header += [f"property {'uchar' if t == 'u1' else 'float'} {c}" for c, t in cols]
     header += ["end_header"]
     body = table.tobytes()

@@ -4,6 +4,7 @@ import os
 import bpy
 import numpy as np
 import pytest
+from mathutils import Vector
 
 import plyfile
 from conftest import datablock_counts
@@ -285,6 +286,35 @@ def test_a_global_model_imports_its_normals_materials_and_predicted_lobes(addon,
     # The global lobes are in the lobe slots, so the live material shows them.
     assert (ply.columns["lobe_count"] > 0).sum() > 100
     assert ply.columns["material"].max() >= 1
+
+
+def test_the_estimated_lights_import_as_markers_beside_the_points(addon, fixtures):
+    from lumitree.core.ply import read_lumitree_ply
+    path = os.path.join(fixtures, "global.ply")
+    (light,) = read_lumitree_ply(path).lights()
+    assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
+    points = bpy.data.objects["global"]
+    marker = bpy.data.objects["global light 0"]
+    assert marker.type == "LIGHT" and marker.data.type == "POINT" and marker.parent == points
+    np.testing.assert_allclose(marker.matrix_world.translation, light.position, atol=1e-5)
+    assert marker.data.shadow_soft_size == pytest.approx(light.size)
+    # Markers only: they add no light to the scene's own renders.
+    assert marker.data.energy == 0.0 and marker.hide_render
+    assert marker.name in bpy.data.collections["lumitree"].objects
+
+
+def test_an_estimated_sun_shines_along_its_direction(addon, tmp_path):
+    path = str(tmp_path / "sun.ply")
+    table = _synthetic(path)
+    towards = np.array([0.0, 0.6, 0.8])
+    plyfile.write(path, np.stack([table[a] for a in "xyz"], axis=1),
+                  np.stack([table[f"bg_{c}"] for c in "rgb"], axis=1),
+                  comments=["lumitree light directional 0 0.6 0.8 0.0047"])
+    assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
+    sun = bpy.data.objects["sun light 0"]
+    assert sun.data.type == "SUN" and sun.data.angle == pytest.approx(2 * 0.0047)
+    shines = np.array(sun.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0)))
+    np.testing.assert_allclose(shines, -towards, atol=1e-6)
 
 
 def test_a_three_light_model_shows_every_lobe_live(addon, fixtures):

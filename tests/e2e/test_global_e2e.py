@@ -226,6 +226,13 @@ def test_every_lobe_a_point_has_reaches_the_ply(datasets, tmp_path, method):
         # Measured: 303 (auto) and 268 (global) of the sphere's 2551 points have three;
         # the matte floor has none (a lobe that broad stays diffuse, fit/bounds.h).
         assert (counts >= 3).sum() > 150, np.bincount(counts)
+    # The scene fit's lights reach the PLY's comments, as `info` gives them.
+    lights = ply.lights()
+    assert len(lights) == len(info.get("lights", []))
+    for got, want in zip(lights, info.get("lights", [])):
+        assert got.kind == want["type"]
+        np.testing.assert_allclose(got.position, want.get("position", want.get("direction")),
+                                   rtol=1e-6)
 
 
 def test_outdoors_the_sun_is_found_and_auto_is_never_worse(datasets, tmp_path):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Dict, List
+from typing import Dict, List, Tuple
 
 import numpy as np
 
@@ -36,6 +36,16 @@ class PlyError(ValueError):
 
 
 @dataclass
+class PlyLight:
+    """One light the scene fit estimated: a point light (`position`, metres, world; `size` its
+    radius, metres) or a directional one (`position` holds the unit direction towards it; `size`
+    its angular radius, radians)."""
+    kind: str                       # "point" or "directional"
+    position: Tuple[float, float, float]
+    size: float
+
+
+@dataclass
 class LumitreePly:
     path: str
     count: int
@@ -58,6 +68,27 @@ class LumitreePly:
             if c.startswith(key + " "):
                 return c[len(key) + 1:].strip()
         return default
+
+    def lights(self) -> List[PlyLight]:
+        """The `lumitree light` comments, in order; a malformed one is a PlyError naming it."""
+        out = []
+        for c in self.comments:
+            if not c.startswith("lumitree light "):
+                continue
+            words = c.split()[2:]
+            try:
+                values = [float(w) for w in words[1:]]
+            except ValueError:
+                values = []
+            if (len(words) != 5 or words[0] not in ("point", "directional")
+                    or not all(np.isfinite(values)) or values[3] < 0.0):
+                raise PlyError(f"{self.path}: comment '{c}': expected 'lumitree light point|"
+                               "directional X Y Z SIZE' with finite numbers and SIZE >= 0")
+            xyz = tuple(values[:3])
+            if words[0] == "directional" and abs(np.linalg.norm(xyz) - 1.0) > 1e-3:
+                raise PlyError(f"{self.path}: comment '{c}': a direction must be a unit vector")
+            out.append(PlyLight(words[0], xyz, values[3]))
+        return out
 
     def lobe_slots(self) -> int:
         """How many `lobe{k}_*` slots the file has (0 for models without Phong lobes)."""
