@@ -221,10 +221,11 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
                  g.rays, g.lights.size(), g.lights_dropped, g.materials, g.specular_materials,
                  g.leaves_with_global_lobes, g.normals_s, g.lights_s, g.materials_s, g.visibility_s,
                  g.material_fit_s);
+    // The shading's search came before any refinement of the lights it found.
+    PrintShadingSearch(g);
     PrintLightRefinements(g);
     PrintLobeChoices(g);
     PrintEnvironments(g);
-    PrintShadingSearch(g);
   }
   PrintBuckets(r);
   for (const std::string& note : r.terms.notes)

@@ -278,6 +278,11 @@ Status TryLightsFromShading(const LightField& lf, const FitOptions& options,
   before.RestoreTo(s);
   if (s->lights.empty()) return Status::Ok();
   gr->shading_lights_tried = true;
+  // The report describes this try, as it does the BIC rays' (RetryWithBicRays).
+  gr->refinements.clear();
+  gr->held_out.clear();
+  gr->shading = {};
+  gr->lights_dropped = gr->lights_unearned = 0;
   if (Status st = FitSceneTerms(lf, options, g, s, gr); !st.ok()) return st;
   if (s->lights.empty()) before.RestoreTo(s);
   return Status::Ok();
