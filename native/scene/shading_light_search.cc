@@ -145,6 +145,7 @@ struct SearchScene {
   std::vector<SceneLight> lights;
   std::vector<uint8_t> visible;
   std::vector<size_t> fit, judge;
+  std::vector<size_t> search;  // a stride of `fit`, for the many costs of the searches
 
   ShadingFitInput Input() const {
     ShadingFitInput in = *base;
@@ -160,12 +161,16 @@ struct SearchScene {
     const ShadingFitInput in = Input();
     return ShadingCostOf(in, FitShadingCoefficients(in, fit, o), judge, o);
   }
+  double SearchCost(const ShadingSearchOptions& o) const {
+    const ShadingFitInput in = Input();
+    return ShadingCostOf(in, FitShadingCoefficients(in, search, o), search, o);
+  }
 };
 
-// The fit leaves' cost with `light` added, seen from every leaf (no shadows yet).
+// The search leaves' cost with `light` added.
 double CostWithLight(SearchScene* s, const SceneLight& light, const ShadingSearchOptions& o) {
   s->lights.push_back(light);
-  const double cost = s->FitCost(o);
+  const double cost = s->SearchCost(o);
   s->lights.pop_back();
   return cost;
 }
@@ -201,7 +206,8 @@ Eigen::Vector3d PatternSearch(SearchScene* s, Eigen::Vector3d best, double step_
                               const ShadingSearchOptions& o) {
   double best_cost = CostWithLight(s, Directional(best), o);
   for (size_t k = 0; k < o.pattern_steps; ++k, step_rad *= 0.5) {
-    for (bool moved = true; moved;) {
+    bool moved = true;
+    for (size_t move = 0; moved && move < o.pattern_moves; ++move) {
       moved = false;
       const TangentBasis tb = TangentBasisOf(best.cast<float>());
       for (const Eigen::Vector3d axis : {tb.u.cast<double>(), tb.v.cast<double>()}) {
@@ -239,9 +245,11 @@ SceneLight BestPointAlong(SearchScene* s, const Eigen::Vector3d& d, const Shadin
 // the new light moves less than a thousandth of its distance.
 void PlacePoint(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
                 const ShadingSearchOptions& o) {
+  ShadingFitOptions capped = fit;
+  capped.solver.max_iterations = o.placement_iterations;
   for (size_t round = 0; round < o.position_rounds; ++round) {
     s->visible = visibility(s->lights);
-    const ShadingFitResult r = FitLightsToShading(s->Input(), s->fit, fit);
+    const ShadingFitResult r = FitLightsToShading(s->Input(), s->fit, capped);
     if (!r.fitted) break;
     const Eigen::Vector3f before = s->lights.back().position_m;
     s->lights = r.lights;
@@ -274,8 +282,17 @@ SearchScene AddLight(const SearchScene& s, const VisibilityOf& visibility,
   const Eigen::Vector3d d = PatternSearch(&unshadowed, GridDirection(&unshadowed, o), grid_step, o);
   SearchScene point = unshadowed, sun = unshadowed;
   point.lights.push_back(BestPointAlong(&point, d, o));
-  PlacePoint(&point, visibility, fit, o);
   sun.lights.push_back(Directional(d));
+  // A light that explains little before its shadows cannot earn its place after them: it is
+  // judged as it stands, and the placements' solves are saved.
+  const double before = s.SearchCost(o);
+  const double best = std::min(point.SearchCost(o), sun.SearchCost(o));
+  if (!(best < (1.0 - o.min_unshadowed_gain) * before)) {
+    SearchScene& chosen = point.SearchCost(o) < sun.SearchCost(o) ? point : sun;
+    chosen.visible = visibility(chosen.lights);
+    return chosen;
+  }
+  PlacePoint(&point, visibility, fit, o);
   PlaceDirectional(&sun, visibility, o);
   return point.FitCost(o) < sun.FitCost(o) ? point : sun;
 }
@@ -287,9 +304,11 @@ ShadingSearchResult FindLightsInShading(const ShadingFitInput& in, std::span<con
                                         const ShadingFitOptions& fit,
                                         const ShadingSearchOptions& o) {
   ShadingSearchResult out;
-  SearchScene s{&in, {}, std::vector<uint8_t>(in.position_m.size(), 0), {}, {}};
+  SearchScene s{&in, {}, std::vector<uint8_t>(in.position_m.size(), 0), {}, {}, {}};
   for (size_t k = 0; k < leaves.size(); ++k) (k % 2 == 0 ? s.fit : s.judge).push_back(leaves[k]);
   if (s.fit.empty() || s.judge.empty()) return out;
+  const size_t stride = std::max<size_t>(1, s.fit.size() / o.search_leaves);
+  for (size_t k = 0; k < s.fit.size(); k += stride) s.search.push_back(s.fit[k]);
   const size_t max_lights = std::min<size_t>(o.max_lights, GlobalAppearance::kMaxLights);
   while (s.lights.size() < max_lights) {
     ShadingSearchStep step;

@@ -28,10 +28,19 @@ namespace lumitree {
 struct ShadingSearchOptions {
   size_t directions = 256;   // the coarse grid, about 12.7 degrees apart
   size_t pattern_steps = 8;  // then about 0.1 degrees
+  // Moves at one step before it halves: where the cost is flat (a light that is not there), the
+  // search would otherwise creep on.
+  size_t pattern_moves = 4;
   // Point-light candidates along the direction, in the leaves' RMS radius from their centre.
   std::vector<double> distance_radii = {1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0};
   size_t max_lights = 3;
-  size_t position_rounds = 4;    // FitLightsToShading moves a light at most 30% a round
+  size_t position_rounds = 4;  // FitLightsToShading moves a light at most 30% a round
+  // Each round's solves stop here: a light that is not there drifts outwards, slowly.
+  int placement_iterations = 20;
+  // The grid and pattern searches cost each candidate on about this many of the fit's leaves,
+  // in a stride; the placement with shadows, the choice between a point light and a directional
+  // one, and the judgement take them all.
+  size_t search_leaves = 600;
   size_t reweightings = 4;       // of the linear fit (Huber)
   size_t grid_reweightings = 1;  // on the coarse grid, which only has to find the basin
   double huber_scale = 0.02;     // as ShadingFitOptions: the linear background's residual
@@ -41,6 +50,11 @@ struct ShadingSearchOptions {
   // the one true light of the checker-textured scene gained 34%. Three lights over one floor
   // are not found one at a time: the first alone gains 20%.
   double min_held_out_gain = 0.3;
+  // A candidate that lowers the search leaves' cost by less than this before its shadows are
+  // traced is judged where it stands, unplaced. Measured at 64 and 128 px: the one light of
+  // diffuse_only and of sharp_highlight lowers it by 80-94%, the second light tried by 28-35%
+  // (and, placed, then lowers the held-out leaves' cost by 5-15%).
+  double min_unshadowed_gain = 0.5;
 };
 
 // Per material, the coefficients of ShadingCost's model: (1 + lights) x 3, ambient first.

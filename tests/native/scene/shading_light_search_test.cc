@@ -132,7 +132,7 @@ TEST(ShadingLightSearch, FindsALowSunFromTheSphere) {
   std::printf("sun %.3f deg off, type %d, gains", angle_deg, int(r.lights[0].type));
   for (const auto& st : r.steps) std::printf(" %.4f", st.Gain());
   std::printf("\n");
-  // Measured: 0.05 degrees off, and directional: no point light along it costs less.
+  // Measured: 0.08 degrees off, and directional: no point light along it costs less.
   EXPECT_LT(angle_deg, 0.5);
   EXPECT_EQ(r.lights[0].type, LightType::kDirectional);
 }
@@ -155,7 +155,8 @@ TEST(ShadingLightSearch, KeepsNoLightForATexture) {
   std::printf("texture gains");
   for (const auto& st : r.steps) std::printf(" %.4f", st.Gain());
   std::printf("\n");
-  // Measured: the best light found costs the held-out leaves 19 times more than none.
+  // Measured: the best candidate lowers the searched leaves' cost too little to be placed, and
+  // lowers the held-out leaves' by 0.3% (placed, it cost them 19 times more).
   EXPECT_TRUE(r.lights.empty());
   ASSERT_EQ(r.steps.size(), 1u);
 }
