@@ -206,6 +206,14 @@ Status FitSceneTerms(const LightField& lf, const FitOptions& options, const Glob
   return Status::Ok();
 }
 
+// What FitSceneTerms reported of an earlier try: a second try reports itself alone.
+void ForgetSceneTermsReport(GlobalFitReport* gr) {
+  gr->refinements.clear();
+  gr->held_out.clear();
+  gr->shading = {};
+  gr->lights_dropped = gr->lights_unearned = 0;
+}
+
 // global's lights come from the rays of its per-point Phong lobes. Where none of them earned its
 // place, the rays of the lobes BIC keeps (auto's per-point fit) are tried once more: a lobe that a
 // leaf's noise explains as well reflects a ray to nowhere, and a few such precise rays can outvote
@@ -220,10 +228,7 @@ Status RetryWithBicRays(const LightField& lf, const FitOptions& options, const G
   // The scene terms start again from the per-point fit's backgrounds, as the first try did.
   s->model.background_rgb = background_rgb;
   gr->lights_retried = gr->lights.size();
-  gr->refinements.clear();
-  gr->held_out.clear();
-  gr->shading = {};
-  gr->lights_dropped = gr->lights_unearned = 0;
+  ForgetSceneTermsReport(gr);
   FindLightsFrom(g, lobes, s, gr);
   if (s->lights.empty()) return Status::Ok();
   return FitSceneTerms(lf, options, g, s, gr);
@@ -279,10 +284,7 @@ Status TryLightsFromShading(const LightField& lf, const FitOptions& options,
   if (s->lights.empty()) return Status::Ok();
   gr->shading_lights_tried = true;
   // The report describes this try, as it does the BIC rays' (RetryWithBicRays).
-  gr->refinements.clear();
-  gr->held_out.clear();
-  gr->shading = {};
-  gr->lights_dropped = gr->lights_unearned = 0;
+  ForgetSceneTermsReport(gr);
   if (Status st = FitSceneTerms(lf, options, g, s, gr); !st.ok()) return st;
   if (s->lights.empty()) before.RestoreTo(s);
   return Status::Ok();
