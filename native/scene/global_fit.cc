@@ -74,6 +74,17 @@ nlohmann::json EnvironmentsJson(const std::vector<MaterialEnvironment>& environm
   return j;
 }
 
+// A light's position (point) or its direction towards it (directional): a SceneLight or an
+// EstimatedLight.
+template <typename Light>
+void AddWhere(const Light& l, nlohmann::json* j) {
+  if (l.type == LightType::kPoint) {
+    (*j)["position"] = {l.position_m.x(), l.position_m.y(), l.position_m.z()};
+  } else {
+    (*j)["direction"] = {l.direction.x(), l.direction.y(), l.direction.z()};
+  }
+}
+
 nlohmann::json ShadingSearchJson(const GlobalFitReport& gr) {
   if (!gr.shading_searched) return nullptr;
   nlohmann::json steps = nlohmann::json::array();
@@ -83,11 +94,7 @@ nlohmann::json ShadingSearchJson(const GlobalFitReport& gr) {
                         {"held_out_after", st.held_out_after},
                         {"gain", st.Gain()},
                         {"kept", st.kept}};
-    if (l.type == LightType::kPoint) {
-      j["position"] = {l.position_m.x(), l.position_m.y(), l.position_m.z()};
-    } else {
-      j["direction"] = {l.direction.x(), l.direction.y(), l.direction.z()};
-    }
+    AddWhere(l, &j);
     steps.push_back(j);
   }
   return {{"steps", steps}, {"scene_terms_tried", gr.shading_lights_tried}};
@@ -118,11 +125,7 @@ nlohmann::json GlobalFitReport::ToJson() const {
     nlohmann::json j = {{"type", l.type == LightType::kPoint ? "point" : "directional"},
                         {"rays", l.rays},
                         {"median_angle_deg", l.median_angle_deg}};
-    if (l.type == LightType::kPoint) {
-      j["position"] = {l.position_m.x(), l.position_m.y(), l.position_m.z()};
-    } else {
-      j["direction"] = {l.direction.x(), l.direction.y(), l.direction.z()};
-    }
+    AddWhere(l, &j);
     lj.push_back(j);
   }
   nlohmann::json rj = nlohmann::json::array();
