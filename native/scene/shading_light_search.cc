@@ -285,10 +285,9 @@ SearchScene AddLight(const SearchScene& s, const VisibilityOf& visibility,
   sun.lights.push_back(Directional(d));
   // A light that explains little before its shadows cannot earn its place after them: it is
   // judged as it stands, and the placements' solves are saved.
-  const double before = s.SearchCost(o);
-  const double best = std::min(point.SearchCost(o), sun.SearchCost(o));
-  if (!(best < (1.0 - o.min_unshadowed_gain) * before)) {
-    SearchScene& chosen = point.SearchCost(o) < sun.SearchCost(o) ? point : sun;
+  const double point_cost = point.SearchCost(o), sun_cost = sun.SearchCost(o);
+  if (!(std::min(point_cost, sun_cost) < (1.0 - o.min_unshadowed_gain) * s.SearchCost(o))) {
+    SearchScene& chosen = point_cost < sun_cost ? point : sun;
     chosen.visible = visibility(chosen.lights);
     return chosen;
   }
