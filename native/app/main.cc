@@ -177,7 +177,8 @@ void AddRenderOptions(CLI::App* c, RenderCli* r) {
   c->add_flag("--no-fill", r->no_fill, "do not fill pinholes");
   c->add_flag("--no-png", r->no_png, "write only the EXR");
   c->add_option("--timings", r->options.timings_json,
-                "write rendering time (without file writing) per view as JSON");
+                "write rendering times (without file writing) as JSON: the mean per view and "
+                "each view's, in seconds");
   AddThreads(c, &r->threads);
 }
 

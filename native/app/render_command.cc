@@ -58,13 +58,16 @@ Status RunRender(const RenderCommandOptions& o) {
   }
   using Clock = std::chrono::steady_clock;
   double render_s = 0.0, write_s = 0.0;
+  nlohmann::json per_view = nlohmann::json::array();
   Progress progress("render: views", frames->size(), true);
   SurfelRenderer renderer(model.value(), o.render);
   for (const DatasetFrame* f : frames.value()) {
     const auto t0 = Clock::now();
     const RenderedView view = renderer.Render(f->camera);
     const auto t1 = Clock::now();
-    render_s += std::chrono::duration<double>(t1 - t0).count();
+    const double view_s = std::chrono::duration<double>(t1 - t0).count();
+    render_s += view_s;
+    per_view.push_back({{"file_path", f->file_path}, {"render_s", view_s}});
     std::filesystem::path exr = o.output / f->file_path;
     exr.replace_extension(".exr");
     std::error_code ec;
@@ -85,7 +88,8 @@ Status RunRender(const RenderCommandOptions& o) {
     nlohmann::json j = {{"views", frames->size()},
                         {"render_s", render_s},
                         {"write_s", write_s},
-                        {"render_per_view_s", render_s / n}};
+                        {"render_per_view_s", render_s / n},
+                        {"views_render_s", per_view}};
     if (Status s = WriteFileAtomically(o.timings_json, j.dump(1) + "\n"); !s.ok()) return s;
   }
   return Status::Ok();
