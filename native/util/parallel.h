@@ -11,6 +11,8 @@
 #include <thread>
 #include <vector>
 
+#include "util/thread_pool.h"
+
 namespace lumitree {
 
 // 0 means every core.
@@ -19,9 +21,10 @@ inline int ResolveThreads(int requested) {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
-// Calls fn(begin, end, worker) on [0, n) split into `threads` contiguous ranges. An exception
-// thrown by a worker (bad_alloc, a failed check) is rethrown here once every worker has ended,
-// the first worker's first, instead of ending the process in std::terminate.
+// Calls fn(begin, end, worker) on [0, n) split into `threads` contiguous ranges, on the pool's
+// threads (util/thread_pool.h). An exception thrown by a worker (bad_alloc, a failed check) is
+// rethrown here once every worker has ended, the first worker's first, instead of ending the
+// process in std::terminate.
 template <typename Fn>
 void ParallelRanges(size_t n, int threads, Fn&& fn) {
   const size_t workers = std::max<size_t>(1, std::min<size_t>(ResolveThreads(threads), n));
@@ -30,20 +33,13 @@ void ParallelRanges(size_t n, int threads, Fn&& fn) {
     return;
   }
   std::vector<std::exception_ptr> failure(workers);
-  std::vector<std::thread> pool;
-  pool.reserve(workers);
-  for (size_t w = 0; w < workers; ++w) {
-    const size_t begin = n * w / workers;
-    const size_t end = n * (w + 1) / workers;
-    pool.emplace_back([&fn, &failure, begin, end, w] {
-      try {
-        fn(begin, end, static_cast<int>(w));
-      } catch (...) {
-        failure[w] = std::current_exception();
-      }
-    });
-  }
-  for (auto& t : pool) t.join();
+  RunOnThreadPool(workers, [&fn, &failure, n, workers](size_t w) {
+    try {
+      fn(n * w / workers, n * (w + 1) / workers, static_cast<int>(w));
+    } catch (...) {
+      failure[w] = std::current_exception();
+    }
+  });
   for (const std::exception_ptr& e : failure) {
     if (e) std::rethrow_exception(e);
   }
