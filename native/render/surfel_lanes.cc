@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "util/check.h"
+
 namespace lumitree {
 namespace {
 
@@ -104,18 +106,10 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
   }
 }
 
-}  // namespace
-
-// Built twice, for the x86-64 baseline (SSE2, 4 lanes) and for AVX2 (8 lanes), and chosen when
-// the program loads (GCC's function multiversioning; clang 14, which builds the fuzz targets,
-// makes the baseline only). The loops above are inlined into each (always_inline: a call would
-// run the baseline's code). Both give the same bits: each lane's operations are the same IEEE
-// single-precision ones, and the render library does not contract multiplications and additions
-// into FMA (-ffp-contract=off).
-__attribute__((target_clones("avx2", "default"))) void ProjectBlock(const SurfelColumns& s,
-                                                                    const CameraFrame& cf,
-                                                                    size_t l0, size_t count,
-                                                                    BlockInCamera* b) {
+// The whole block pass, inlined into each instruction set's build below (always_inline: a call
+// would run the baseline's code).
+[[gnu::always_inline]] inline void ProjectBlockLanes(const SurfelColumns& s, const CameraFrame& cf,
+                                                     size_t l0, size_t count, BlockInCamera* b) {
   using C = SurfelColumns;
   RotateLanes(cf.rotation, s(C::kPx, l0), s(C::kPy, l0), s(C::kPz, l0), count, b->centre,
               cf.translation);
@@ -125,6 +119,70 @@ __attribute__((target_clones("avx2", "default"))) void ProjectBlock(const Surfel
   RotateLanes(cf.rotation, s(C::kVx, l0), s(C::kVy, l0), s(C::kVz, l0), count, b->v);
   DotLanes(cf, count, b);
   WindowLanes(s, l0, count, b);
+}
+
+void ProjectBlockBaseline(const SurfelColumns& s, const CameraFrame& cf, size_t l0, size_t count,
+                          BlockInCamera* b) {
+  ProjectBlockLanes(s, cf, l0, count, b);
+}
+
+__attribute__((target("avx2"))) void ProjectBlockAvx2(const SurfelColumns& s, const CameraFrame& cf,
+                                                      size_t l0, size_t count, BlockInCamera* b) {
+  ProjectBlockLanes(s, cf, l0, count, b);
+}
+
+__attribute__((target("arch=x86-64-v4"))) void ProjectBlockX8664V4(const SurfelColumns& s,
+                                                                   const CameraFrame& cf, size_t l0,
+                                                                   size_t count, BlockInCamera* b) {
+  ProjectBlockLanes(s, cf, l0, count, b);
+}
+
+using ProjectBlockFn = void (*)(const SurfelColumns&, const CameraFrame&, size_t, size_t,
+                                BlockInCamera*);
+
+ProjectBlockFn BuildFor(LaneInstructions isa) {
+  switch (isa) {
+    case LaneInstructions::kX8664V4:
+      return ProjectBlockX8664V4;
+    case LaneInstructions::kAvx2:
+      return ProjectBlockAvx2;
+    case LaneInstructions::kBaseline:
+      break;
+  }
+  return ProjectBlockBaseline;
+}
+
+}  // namespace
+
+bool MachineRuns(LaneInstructions isa) {
+  switch (isa) {
+    case LaneInstructions::kX8664V4:
+      return __builtin_cpu_supports("x86-64-v4");
+    case LaneInstructions::kAvx2:
+      return __builtin_cpu_supports("avx2");
+    case LaneInstructions::kBaseline:
+      break;
+  }
+  return true;
+}
+
+LaneInstructions WidestLaneInstructions() {
+  for (LaneInstructions isa : {LaneInstructions::kX8664V4, LaneInstructions::kAvx2}) {
+    if (MachineRuns(isa)) return isa;
+  }
+  return LaneInstructions::kBaseline;
+}
+
+void ProjectBlock(const SurfelColumns& s, const CameraFrame& cf, size_t l0, size_t count,
+                  BlockInCamera* b) {
+  static const ProjectBlockFn widest = BuildFor(WidestLaneInstructions());
+  widest(s, cf, l0, count, b);
+}
+
+void ProjectBlockWith(LaneInstructions isa, const SurfelColumns& s, const CameraFrame& cf,
+                      size_t l0, size_t count, BlockInCamera* b) {
+  LUMITREE_CHECK(MachineRuns(isa));
+  BuildFor(isa)(s, cf, l0, count, b);
 }
 
 SurfelColumns ColumnsOf(const Model& model, float scale) {

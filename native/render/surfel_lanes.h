@@ -76,9 +76,21 @@ struct BlockInCamera {
 // and the radius of the sphere about that position that covers it.
 SurfelColumns ColumnsOf(const Model& model, float scale);
 
+// The instruction sets the block pass is built for: the x86-64 baseline (SSE2, 4 lanes a vector),
+// AVX2 (8) and x86-64-v4 (AVX-512, 16). Every build gives the same bits: each lane's operations
+// are the same IEEE single-precision ones, and the render library does not contract
+// multiplications and additions into FMA (-ffp-contract=off).
+enum class LaneInstructions { kBaseline, kAvx2, kX8664V4 };
+bool MachineRuns(LaneInstructions isa);
+LaneInstructions WidestLaneInstructions();  // of those the machine runs
+
 // Leaves l0 .. l0 + count (at most kLanes) into camera axes: their pixel boxes, dot products and
-// window tests.
+// window tests, with the widest instruction set the machine runs.
 void ProjectBlock(const SurfelColumns& s, const CameraFrame& cf, size_t l0, size_t count,
                   BlockInCamera* b);
+// The same with the given instruction set, which the machine must run (for the test that every
+// build agrees).
+void ProjectBlockWith(LaneInstructions isa, const SurfelColumns& s, const CameraFrame& cf,
+                      size_t l0, size_t count, BlockInCamera* b);
 
 }  // namespace lumitree

@@ -8,6 +8,7 @@
 
 #include "render/surfel_lanes.h"
 #include "render/view_geometry.h"
+#include "util/check.h"
 #include "util/parallel.h"
 
 namespace lumitree {
@@ -311,15 +312,21 @@ std::vector<Eigen::Vector4f> BlockSpheres(const Model& model, const SurfelColumn
 std::optional<Fragment> PinholeFill(const Model& model, const CameraFrame& cf, const HitBuffer& z,
                                     float behind_m, int i, int j) {
   const size_t p = static_cast<size_t>(j) * cf.w + i;
-  int front = 0;
+  int front = 0, not_front = 0;
   float best_d = kInf;
   uint32_t best_l = kNoLeaf;
   for (int dj = -1; dj <= 1; ++dj) {
     for (int di = -1; di <= 1; ++di) {
       const int x = i + di, y = j + dj;
-      if ((!di && !dj) || x < 0 || y < 0 || x >= cf.w || y >= cf.h) continue;
-      const size_t q = static_cast<size_t>(y) * cf.w + x;
-      if (z.leaf[q] == kNoLeaf || !(z.depth[q] + behind_m < z.depth[p])) continue;
+      if (!di && !dj) continue;
+      const bool inside = x >= 0 && y >= 0 && x < cf.w && y < cf.h;
+      const size_t q = inside ? static_cast<size_t>(y) * cf.w + x : p;
+      if (!inside || z.leaf[q] == kNoLeaf || !(z.depth[q] + behind_m < z.depth[p])) {
+        // Four of the eight not in front leave fewer than five that are: not a pinhole, and
+        // most pixels of a surface end here.
+        if (++not_front > 3) return std::nullopt;
+        continue;
+      }
       ++front;
       if (z.depth[q] < best_d || (z.depth[q] == best_d && z.leaf[q] < best_l)) {
         best_d = z.depth[q];
@@ -327,7 +334,7 @@ std::optional<Fragment> PinholeFill(const Model& model, const CameraFrame& cf, c
       }
     }
   }
-  if (front < 5) return std::nullopt;
+  LUMITREE_DCHECK(front >= 5);
   const CameraSurfel s = ToCamera(model, cf, best_l, 1.0f);
   float depth = best_d;
   Eigen::Vector2f uv = Eigen::Vector2f::Zero();

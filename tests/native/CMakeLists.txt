@@ -22,7 +22,7 @@ lumitree_test(appearance_test
           appearance/model_terms_test.cc appearance/normal_gradients_test.cc
   DEPS lumitree_appearance)
 lumitree_test(render_test
-  SOURCES render/surfel_renderer_test.cc
+  SOURCES render/surfel_renderer_test.cc render/surfel_lanes_test.cc
   DEPS lumitree_render)
 lumitree_test(metrics_test
   SOURCES metrics/image_metrics_test.cc
