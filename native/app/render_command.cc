@@ -44,8 +44,9 @@ Status RunRender(const RenderCommandOptions& o) {
   if (!ds.ok()) return ds.status();
   auto frames = SelectFrames(ds.value(), o.split, o.frames);
   if (!frames.ok()) return frames.status();
-  std::vector<std::filesystem::path> inputs = ds->Files();
-  inputs.push_back(o.model);
+  std::vector<std::filesystem::path> input_paths = ds->Files();
+  input_paths.push_back(o.model);
+  const InputFiles inputs(input_paths);
   for (const DatasetFrame* f : frames.value()) {
     for (const char* ext : {".exr", ".png"}) {
       std::filesystem::path out = o.output / f->file_path;

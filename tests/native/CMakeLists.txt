@@ -4,7 +4,7 @@ target_link_libraries(lumitree_test_main PUBLIC GTest::gtest)
 
 lumitree_test(util_test
   SOURCES util/atomic_file_test.cc util/check_test.cc util/float_rank_test.cc util/parallel_test.cc
-          util/thread_pool_test.cc
+          util/thread_pool_test.cc util/output_guard_test.cc
   DEPS lumitree_util)
 lumitree_test(geometry_test
   SOURCES geometry/camera_test.cc geometry/direction_map_test.cc
