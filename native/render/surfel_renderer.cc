@@ -268,6 +268,10 @@ HitBuffer CastAll(const Model& model, const CameraFrame& cf, const RenderOptions
         const size_t l = l0 + lane;
         CastLeaf(columns, cf, in_camera, lane, l,
                  [&](size_t p, float depth, const Eigen::Vector2f& uv) {
+                   // More than a voxel behind this worker's nearest hit so far is more than a
+                   // voxel behind the final nearest, which is no farther: MergeHits would drop
+                   // it, so it is not kept.
+                   if (depth > w.nearest_m[p] + same_surface_m) return;
                    w.nearest_m[p] = std::min(w.nearest_m[p], depth);
                    w.band_fragments[bands.Of(p)].push_back(
                        {static_cast<uint32_t>(p), static_cast<uint32_t>(l), depth, uv});
