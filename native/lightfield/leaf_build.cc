@@ -48,20 +48,33 @@ Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
   Progress progress("reconstruct: loading train views", train.size(), options.progress);
   // A few views per worker, so that a batch's slowest view costs little waiting.
   const size_t batch = 4 * static_cast<size_t>(ResolveThreads(options.threads));
-  std::vector<ViewSamples> views;
-  for (size_t first = 0; first < train.size(); first += batch) {
-    views.assign(std::min(batch, train.size() - first), {});
-    ParallelFor(views.size(), options.threads, [&](size_t k) {
-      const DatasetFrame& frame = *train[first + k];
-      views[k] = UnprojectView(ds, frame, cameras[frame.index]);
-      progress.Advance();
-    });
+  // Each batch is handed to the sink while the next one decodes: the sink's copy (or its write
+  // to the spill) runs in order, one batch at a time, but no longer leaves the other cores idle.
+  std::vector<ViewSamples> decoding, decoded;
+  Status sunk = Status::Ok();
+  const auto sink_batch = [&](const std::vector<ViewSamples>& views) {
     for (const ViewSamples& v : views) {
       if (!v.status.ok()) return v.status;
       if (Status s = sink(v); !s.ok()) return s;
     }
+    return Status::Ok();
+  };
+  for (size_t first = 0; first < train.size(); first += batch) {
+    decoding.assign(std::min(batch, train.size() - first), {});
+    const size_t sinking = decoded.empty() ? 0 : 1;  // item 0 sinks the batch before, if any
+    ParallelFor(sinking + decoding.size(), options.threads, [&](size_t k) {
+      if (k < sinking) {
+        sunk = sink_batch(decoded);
+        return;
+      }
+      const DatasetFrame& frame = *train[first + k - sinking];
+      decoding[k - sinking] = UnprojectView(ds, frame, cameras[frame.index]);
+      progress.Advance();
+    });
+    if (!sunk.ok()) return sunk;
+    decoded.swap(decoding);
   }
-  return Status::Ok();
+  return sink_batch(decoded);
 }
 
 namespace {
