@@ -1,7 +1,8 @@
 # Libraries, each linked only to those above it in this list:
 #   util -> geometry -> io -> lightfield -> appearance -> fit -> scene -> methods (the method
 #   registry); render, metrics beside fit; then app -> lumitree
-# Only io touches OpenEXR/OpenImageIO for files; metrics uses OpenImageIO's Yee metric only;
+# Only io touches image files: EXR through OpenEXR, PNG and Yee's metric (for metrics) through the
+# OpenImageIO module it loads on first use;
 # fit and scene touch Ceres.
 lumitree_library(util
   SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/output_guard.cc
@@ -13,9 +14,20 @@ lumitree_library(geometry
   DEPS lumitree_util)
 lumitree_library(io
   SOURCES io/dataset.cc io/dataset_merge.cc io/json_fields.cc io/exr_view.cc io/image_write.cc
-          io/ply_writer.cc
+          io/ply_writer.cc io/oiio_loader.cc
   DEPS lumitree_geometry nlohmann_json::nlohmann_json
-  PRIVATE_DEPS PkgConfig::OIIO)
+  PRIVATE_DEPS PkgConfig::OPENEXR ${CMAKE_DL_LIBS})
+# OpenImageIO (PNG previews, Yee's metric) as a module loaded on first use: Debian's brings a few
+# hundred libraries, whose loading every command would otherwise pay (native/README.md,
+# "Libraries").
+add_library(lumitree_oiio MODULE io/oiio_module.cc)
+target_link_libraries(lumitree_oiio PRIVATE PkgConfig::OIIO)
+set_target_properties(lumitree_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
+                                               CXX_VISIBILITY_PRESET hidden)
+target_compile_definitions(lumitree_io PRIVATE
+  LUMITREE_OIIO_MODULE_NAME="$<TARGET_FILE_NAME:lumitree_oiio>"
+  LUMITREE_OIIO_MODULE_PATH="$<TARGET_FILE:lumitree_oiio>")
+add_dependencies(lumitree_io lumitree_oiio)
 lumitree_library(lightfield
   SOURCES lightfield/octree.cc lightfield/direction_quadtree.cc lightfield/leaf_order.cc
           lightfield/light_field.cc lightfield/unproject.cc lightfield/leaf_build.cc
@@ -55,8 +67,7 @@ lumitree_library(render
 target_compile_options(lumitree_render PRIVATE -fno-trapping-math -ffp-contract=off)
 lumitree_library(metrics
   SOURCES metrics/image_metrics.cc metrics/yee.cc
-  DEPS lumitree_util
-  PRIVATE_DEPS PkgConfig::OIIO)
+  DEPS lumitree_io)
 lumitree_library(app
   SOURCES app/reconstruct_command.cc app/render_command.cc app/compare_command.cc
           app/export_command.cc app/info_command.cc app/normals_command.cc app/methods_command.cc

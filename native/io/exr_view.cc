@@ -1,12 +1,18 @@
 #include "io/exr_view.h"
 
-#include <OpenImageIO/imageio.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
 
+#include <algorithm>
 #include <cmath>
+#include <exception>
 #include <optional>
 #include <string>
 
 #include "io/view_limits.h"
+#include "util/check.h"
 
 namespace lumitree {
 namespace {
@@ -17,10 +23,10 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 }
 
 // Index of the channel named `suffix` after a layer prefix (or exactly `flat`), if any.
-std::optional<int> FindChannel(const OIIO::ImageSpec& spec, const std::string& suffix,
+std::optional<int> FindChannel(const std::vector<std::string>& names, const std::string& suffix,
                                const std::string& flat) {
-  for (int c = 0; c < spec.nchannels; ++c) {
-    const std::string& name = spec.channelnames[c];
+  for (int c = 0; c < static_cast<int>(names.size()); ++c) {
+    const std::string& name = names[c];
     if (EndsWith(name, "." + suffix) || name == suffix || name == flat) return c;
   }
   return std::nullopt;
@@ -30,11 +36,12 @@ std::string Where(const std::filesystem::path& path, const std::string& channel)
   return path.string() + ": channel " + channel + ": ";
 }
 
+// A view's header and the channels decoded from it, one float plane each (row-major from the
+// data window's top-left); channels not asked for have an empty plane.
 struct Decoded {
-  OIIO::ImageSpec spec;
-  int chbegin = 0;    // first channel decoded
-  int nchannels = 0;  // channels decoded, interleaved per pixel
-  std::vector<float> pixels;
+  int width = 0, height = 0;
+  std::vector<std::string> names;  // every channel of the file, in the file's order
+  std::vector<std::vector<float>> plane;
 };
 
 // The channels a view read needs, as (suffix, flat name) pairs for FindChannel.
@@ -54,61 +61,84 @@ std::vector<std::pair<std::string, std::string>> NeededChannels(const ViewReadOp
   return out;
 }
 
-// The smallest contiguous channel range holding every channel the view needs (in Blender's
-// files, Combined and Depth come first, so Normal and Position are never decoded). Channels that
-// are missing are left to ReadViewExr to report; with none found, everything is decoded.
-std::pair<int, int> NeededRange(const OIIO::ImageSpec& spec, const ViewReadOptions& o) {
-  int lo = spec.nchannels, hi = 0;
-  for (const auto& [suffix, flat] : NeededChannels(o)) {
-    if (auto c = FindChannel(spec, suffix, flat)) {
-      lo = std::min(lo, *c);
-      hi = std::max(hi, *c + 1);
+// Which channels to decode: those the view needs (the missing ones are left to ReadViewExr to
+// report), or, without options, every channel.
+std::vector<bool> ChannelsToDecode(const std::vector<std::string>& names,
+                                   const ViewReadOptions* options) {
+  std::vector<bool> wanted(names.size(), options == nullptr);
+  if (options) {
+    for (const auto& [suffix, flat] : NeededChannels(*options)) {
+      if (auto c = FindChannel(names, suffix, flat)) wanted[*c] = true;
     }
   }
-  return lo < hi ? std::pair{lo, hi} : std::pair{0, spec.nchannels};
+  return wanted;
 }
 
-// Decodes channels [chbegin, chend) of the file, or all of them when chend < 0. `select`, if
-// given, picks the range from the header before any pixel is read.
-using ChannelSelect = std::pair<int, int> (*)(const OIIO::ImageSpec&, const ViewReadOptions&);
-
-Result<Decoded> Decode(const std::filesystem::path& path, const ViewReadOptions* options = nullptr,
-                       ChannelSelect select = nullptr, int expected_w = 0, int expected_h = 0) {
-  if (!std::filesystem::exists(path)) return Status::Error(path.string() + ": missing file");
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in) {
-    return Status::Error(path.string() + ": cannot read image (" + OIIO::geterror() + ")");
-  }
-  Decoded d;
-  d.spec = in->spec();
-  // The header sizes the pixel buffer, so it is checked first (native/README.md, "Inputs").
-  const OIIO::ImageSpec& spec = d.spec;
-  if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxViewSidePx ||
-      spec.height > kMaxViewSidePx || int64_t{spec.width} * spec.height > kMaxViewPixels) {
-    return Status::Error(path.string() + ": image size " + std::to_string(spec.width) + "x" +
-                         std::to_string(spec.height) + " outside the allowed [1, " +
+// The header's size and channel count against the limits (native/README.md, "Inputs") and the
+// dataset, before any pixel buffer is sized.
+Status CheckHeader(const std::filesystem::path& path, int width, int height, size_t channels,
+                   int expected_w, int expected_h) {
+  if (width <= 0 || height <= 0 || width > kMaxViewSidePx || height > kMaxViewSidePx ||
+      int64_t{width} * height > kMaxViewPixels) {
+    return Status::Error(path.string() + ": image size " + std::to_string(width) + "x" +
+                         std::to_string(height) + " outside the allowed [1, " +
                          std::to_string(kMaxViewSidePx) + "] per side and " +
                          std::to_string(kMaxViewPixels) + " pixels");
   }
-  if (expected_w > 0 && (spec.width != expected_w || spec.height != expected_h)) {
-    return Status::Error(path.string() + ": size " + std::to_string(spec.width) + "x" +
-                         std::to_string(spec.height) + " disagrees with transforms.json (w, h = " +
+  if (expected_w > 0 && (width != expected_w || height != expected_h)) {
+    return Status::Error(path.string() + ": size " + std::to_string(width) + "x" +
+                         std::to_string(height) + " disagrees with transforms.json (w, h = " +
                          std::to_string(expected_w) + "x" + std::to_string(expected_h) + ")");
   }
-  if (spec.nchannels <= 0 || spec.nchannels > kMaxViewChannels) {
-    return Status::Error(path.string() + ": " + std::to_string(spec.nchannels) +
+  if (channels == 0 || channels > static_cast<size_t>(kMaxViewChannels)) {
+    return Status::Error(path.string() + ": " + std::to_string(channels) +
                          " channels, outside [1, " + std::to_string(kMaxViewChannels) + "]");
   }
-  auto [chbegin, chend] = select ? select(d.spec, *options) : std::pair{0, d.spec.nchannels};
-  d.chbegin = chbegin;
-  d.nchannels = chend - chbegin;
-  d.pixels.resize(static_cast<size_t>(d.spec.width) * d.spec.height * d.nchannels);
-  const bool ok = in->read_image(0, 0, chbegin, chend, OIIO::TypeDesc::FLOAT, d.pixels.data());
-  std::string err = in->geterror();
-  in->close();
-  if (!ok) {
-    return Status::Error(path.string() + ": corrupt or truncated image (" +
-                         (err.empty() ? "read failed" : err) + ")");
+  return Status::Ok();
+}
+
+// Decodes the channels the view needs (every channel without `options`) as floats, with
+// OpenEXR itself: its exceptions become one error line naming the file.
+Result<Decoded> Decode(const std::filesystem::path& path, const ViewReadOptions* options = nullptr,
+                       int expected_w = 0, int expected_h = 0) {
+  if (!std::filesystem::exists(path)) return Status::Error(path.string() + ": missing file");
+  std::optional<Imf::InputFile> file;
+  try {
+    file.emplace(path.c_str());
+  } catch (const std::exception& e) {
+    return Status::Error(path.string() + ": cannot read image (" + e.what() + ")");
+  }
+  Decoded d;
+  const Imath::Box2i window = file->header().dataWindow();
+  const int64_t w = int64_t{window.max.x} - window.min.x + 1;
+  const int64_t h = int64_t{window.max.y} - window.min.y + 1;
+  d.width = static_cast<int>(std::clamp<int64_t>(w, -1, int64_t{kMaxViewSidePx} + 1));
+  d.height = static_cast<int>(std::clamp<int64_t>(h, -1, int64_t{kMaxViewSidePx} + 1));
+  const Imf::ChannelList& channels = file->header().channels();
+  for (auto c = channels.begin(); c != channels.end(); ++c) d.names.emplace_back(c.name());
+  if (Status s = CheckHeader(path, d.width, d.height, d.names.size(), expected_w, expected_h);
+      !s.ok()) {
+    return s;
+  }
+  const std::vector<bool> wanted = ChannelsToDecode(d.names, options);
+  d.plane.resize(d.names.size());
+  const size_t pixels = static_cast<size_t>(d.width) * d.height;
+  Imf::FrameBuffer frame;
+  for (size_t c = 0; c < d.names.size(); ++c) {
+    if (!wanted[c]) continue;
+    d.plane[c].assign(pixels, 0.0f);
+    // OpenEXR addresses pixel (x, y) of the data window at base + x * xStride + y * yStride.
+    char* base = reinterpret_cast<char*>(d.plane[c].data()) -
+                 (int64_t{window.min.x} + int64_t{window.min.y} * d.width) *
+                     static_cast<int64_t>(sizeof(float));
+    frame.insert(d.names[c], Imf::Slice(Imf::FLOAT, base, sizeof(float),
+                                        sizeof(float) * static_cast<size_t>(d.width)));
+  }
+  try {
+    file->setFrameBuffer(frame);
+    file->readPixels(window.min.y, window.max.y);
+  } catch (const std::exception& e) {
+    return Status::Error(path.string() + ": corrupt or truncated image (" + e.what() + ")");
   }
   return d;
 }
@@ -117,9 +147,11 @@ Result<Decoded> Decode(const std::filesystem::path& path, const ViewReadOptions*
 
 Result<size_t> DecodeExrOnly(const std::filesystem::path& path, bool needed_only) {
   const ViewReadOptions train_view;
-  auto d = needed_only ? Decode(path, &train_view, &NeededRange) : Decode(path);
+  auto d = Decode(path, needed_only ? &train_view : nullptr);
   if (!d.ok()) return d.status();
-  return d->pixels.size();
+  size_t values = 0;
+  for (const std::vector<float>& p : d->plane) values += p.size();
+  return values;
 }
 
 namespace {
@@ -128,18 +160,20 @@ namespace {
 class ChannelCopier {
  public:
   ChannelCopier(const std::filesystem::path& path, const Decoded& d) : path_(path), d_(d) {}
-  size_t pixels() const { return static_cast<size_t>(d_.spec.width) * d_.spec.height; }
+  size_t pixels() const { return static_cast<size_t>(d_.width) * d_.height; }
   std::optional<int> Find(const std::string& suffix, const std::string& flat) const {
-    return FindChannel(d_.spec, suffix, flat);
+    return FindChannel(d_.names, suffix, flat);
   }
   // Copies `channel` into dst[p * stride + offset]. NaN fails, and so does Inf, except +Inf
   // where `allow_pos_inf` (depth: a ray that hit nothing).
   Status Copy(int channel, const std::string& label, std::vector<float>& dst, int stride,
               int offset, bool allow_pos_inf) const {
-    const int width = d_.spec.width;
+    const int width = d_.width;
     const size_t n = pixels();
+    const std::vector<float>& plane = d_.plane[channel];
+    LUMITREE_CHECK(plane.size() == n);  // ChannelsToDecode decoded every channel found
     for (size_t p = 0; p < n; ++p) {
-      const float v = d_.pixels[p * d_.nchannels + (channel - d_.chbegin)];
+      const float v = plane[p];
       if (std::isnan(v) || (std::isinf(v) && !(allow_pos_inf && v > 0))) {
         return Status::Error(Where(path_, label) + (std::isnan(v) ? "NaN" : "Inf") + " at pixel (" +
                              std::to_string(p % width) + ", " + std::to_string(p / width) + ")");
@@ -186,12 +220,12 @@ Status ReadGlossy(const ChannelCopier& c, std::vector<float>* glossy_out) {
 Result<ViewImage> ReadViewExr(const std::filesystem::path& path, const ViewReadOptions& options,
                               int expected_w, int expected_h) {
   // The size is checked against transforms.json before any pixel buffer is sized.
-  auto decoded = Decode(path, &options, &NeededRange, expected_w, expected_h);
+  auto decoded = Decode(path, &options, expected_w, expected_h);
   if (!decoded.ok()) return decoded.status();
   const ChannelCopier c(path, decoded.value());
   ViewImage view;
-  view.width = decoded->spec.width;
-  view.height = decoded->spec.height;
+  view.width = decoded->width;
+  view.height = decoded->height;
   const size_t n = view.pixels();
   view.rgb.resize(3 * n);
   for (int k = 0; k < 3; ++k) {

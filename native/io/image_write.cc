@@ -1,36 +1,58 @@
 #include "io/image_write.h"
 
-#include <OpenImageIO/imageio.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfOutputFile.h>
 
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <optional>
+
+#include "io/oiio_loader.h"
+#include "io/view_limits.h"
 #include "util/atomic_file.h"
 #include "util/color.h"
 
 namespace lumitree {
 namespace {
 
-Status Write(const std::filesystem::path& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc type,
-             const void* data) {
-  AtomicFile file(path);
-  auto out = OIIO::ImageOutput::create(path.string());
-  if (!out)
-    return Status::Error(path.string() + ": cannot create writer (" + OIIO::geterror() + ")");
-  if (!out->open(file.temp_path().string(), spec)) {
-    return Status::Error(path.string() + ": cannot write (" + out->geterror() + ")");
+constexpr const char* kRgba[4] = {"R", "G", "B", "A"};
+
+// One interleaved RGBA float buffer as four OpenEXR slices, with (0, 0) at the window's corner.
+Imf::FrameBuffer RgbaSlices(float* rgba, const Imath::Box2i& window, int width,
+                            const std::vector<bool>& present) {
+  Imf::FrameBuffer frame;
+  const int64_t origin = int64_t{window.min.x} + int64_t{window.min.y} * width;
+  for (int c = 0; c < 4; ++c) {
+    if (!present[c]) continue;
+    char* base =
+        reinterpret_cast<char*>(rgba + c) - origin * static_cast<int64_t>(4 * sizeof(float));
+    frame.insert(kRgba[c], Imf::Slice(Imf::FLOAT, base, 4 * sizeof(float),
+                                      4 * sizeof(float) * static_cast<size_t>(width)));
   }
-  const bool ok = out->write_image(type, data);
-  const bool closed = out->close();
-  if (!ok || !closed)
-    return Status::Error(path.string() + ": write failed (" + out->geterror() + ")");
-  return file.Commit();
+  return frame;
 }
 
 }  // namespace
 
 Status WriteExr(const std::filesystem::path& path, const RgbaImage& image) {
-  OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::FLOAT);
-  spec.attribute("compression", "zip");
-  spec.attribute("oiio:ColorSpace", "Linear");
-  return Write(path, spec, OIIO::TypeDesc::FLOAT, image.rgba.data());
+  AtomicFile file(path);
+  try {
+    Imf::Header header(image.width, image.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    for (const char* c : kRgba) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    Imf::OutputFile out(file.temp_path().c_str(), header);
+    const Imath::Box2i window = header.dataWindow();
+    out.setFrameBuffer(RgbaSlices(const_cast<float*>(image.rgba.data()), window, image.width,
+                                  std::vector<bool>(4, true)));
+    out.writePixels(image.height);
+  } catch (const std::exception& e) {
+    return Status::Error(path.string() + ": write failed (" + e.what() + ")");
+  }
+  return file.Commit();
 }
 
 Status WritePng(const std::filesystem::path& path, const RgbaImage& image) {
@@ -40,23 +62,44 @@ Status WritePng(const std::filesystem::path& path, const RgbaImage& image) {
         (i % 4 == 3) ? std::clamp(image.rgba[i], 0.0f, 1.0f) : LinearToSrgb(image.rgba[i]);
     bytes[i] = static_cast<unsigned char>(std::lround(v * 255.0f));
   }
-  OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
-  return Write(path, spec, OIIO::TypeDesc::UINT8, bytes.data());
+  AtomicFile file(path);
+  if (Status s = OiioWriteRgba8(file.temp_path(), image.width, image.height, bytes.data());
+      !s.ok()) {
+    return Status::Error(path.string() + ": " + s.message());
+  }
+  return file.Commit();
 }
 
 Result<RgbaImage> ReadRgba(const std::filesystem::path& path) {
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in) return Status::Error(path.string() + ": cannot read image (" + OIIO::geterror() + ")");
-  const OIIO::ImageSpec& spec = in->spec();
+  std::optional<Imf::InputFile> in;
+  try {
+    in.emplace(path.c_str());
+  } catch (const std::exception& e) {
+    return Status::Error(path.string() + ": cannot read image (" + e.what() + ")");
+  }
+  const Imath::Box2i window = in->header().dataWindow();
+  const int64_t w = int64_t{window.max.x} - window.min.x + 1;
+  const int64_t h = int64_t{window.max.y} - window.min.y + 1;
+  if (w <= 0 || h <= 0 || w > kMaxViewSidePx || h > kMaxViewSidePx || w * h > kMaxViewPixels) {
+    return Status::Error(path.string() + ": image size " + std::to_string(w) + "x" +
+                         std::to_string(h) + " outside the allowed [1, " +
+                         std::to_string(kMaxViewSidePx) + "] per side");
+  }
+  std::vector<bool> present(4);
+  for (int c = 0; c < 4; ++c) present[c] = in->header().channels().findChannel(kRgba[c]);
+  if (!present[0] || !present[1] || !present[2]) {
+    return Status::Error(path.string() + ": not an RGB image (channels R, G and B expected)");
+  }
   RgbaImage img;
-  img.width = spec.width;
-  img.height = spec.height;
-  img.rgba.assign(static_cast<size_t>(spec.width) * spec.height * 4, 1.0f);
-  const int channels = std::min(spec.nchannels, 4);
-  const bool ok =
-      in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, img.rgba.data(), 4 * sizeof(float));
-  in->close();
-  if (!ok) return Status::Error(path.string() + ": corrupt or truncated image");
+  img.width = static_cast<int>(w);
+  img.height = static_cast<int>(h);
+  img.rgba.assign(static_cast<size_t>(w) * h * 4, 1.0f);  // alpha 1 where the file has none
+  try {
+    in->setFrameBuffer(RgbaSlices(img.rgba.data(), window, img.width, present));
+    in->readPixels(window.min.y, window.max.y);
+  } catch (const std::exception& e) {
+    return Status::Error(path.string() + ": corrupt or truncated image (" + e.what() + ")");
+  }
   return img;
 }
 
