@@ -22,4 +22,4 @@ endfunction()
 
 lumitree_fuzz_target(dataset DEPS lumitree_io)
 lumitree_fuzz_target(model DEPS lumitree_methods)
-lumitree_fuzz_target(exr DEPS lumitree_io PkgConfig::OIIO)
+lumitree_fuzz_target(exr DEPS lumitree_io)

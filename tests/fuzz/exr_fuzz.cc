@@ -1,6 +1,5 @@
-// Fuzz target: the view reader on arbitrary file bytes, through OpenImageIO and OpenEXR. It must
+// Fuzz target: the view reader on arbitrary file bytes, through OpenEXR. It must
 // return a view or one error, never throw or crash; a view it accepts is finite where it must be.
-#include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -16,7 +15,7 @@
 namespace {
 
 void ReadView(const uint8_t* data, size_t size) {
-  // OpenImageIO reads files: each input goes to one scratch file per process, removed at exit.
+  // The reader reads files: each input goes to one scratch file per process, removed at exit.
   struct Scratch {
     std::filesystem::path path = std::filesystem::temp_directory_path() /
                                  ("lumitree_fuzz_exr_" + std::to_string(::getpid()) + ".exr");
@@ -26,10 +25,6 @@ void ReadView(const uint8_t* data, size_t size) {
     }
   };
   static const Scratch scratch;
-  // One decoding thread: OpenEXR's pool would otherwise start and stop threads for each input.
-  static const bool single_thread =
-      OIIO::attribute("exr_threads", -1) && OIIO::attribute("threads", 1);
-  (void)single_thread;
   const std::filesystem::path& path = scratch.path;
   {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
