@@ -5,7 +5,6 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 
-#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <optional>
@@ -76,10 +75,10 @@ std::vector<bool> ChannelsToDecode(const std::vector<std::string>& names,
 
 // The header's size and channel count against the limits (native/README.md, "Inputs") and the
 // dataset, before any pixel buffer is sized.
-Status CheckHeader(const std::filesystem::path& path, int width, int height, size_t channels,
-                   int expected_w, int expected_h) {
+Status CheckHeader(const std::filesystem::path& path, int64_t width, int64_t height,
+                   size_t channels, int expected_w, int expected_h) {
   if (width <= 0 || height <= 0 || width > kMaxViewSidePx || height > kMaxViewSidePx ||
-      int64_t{width} * height > kMaxViewPixels) {
+      width * height > kMaxViewPixels) {
     return Status::Error(path.string() + ": image size " + std::to_string(width) + "x" +
                          std::to_string(height) + " outside the allowed [1, " +
                          std::to_string(kMaxViewSidePx) + "] per side and " +
@@ -112,14 +111,13 @@ Result<Decoded> Decode(const std::filesystem::path& path, const ViewReadOptions*
   const Imath::Box2i window = file->header().dataWindow();
   const int64_t w = int64_t{window.max.x} - window.min.x + 1;
   const int64_t h = int64_t{window.max.y} - window.min.y + 1;
-  d.width = static_cast<int>(std::clamp<int64_t>(w, -1, int64_t{kMaxViewSidePx} + 1));
-  d.height = static_cast<int>(std::clamp<int64_t>(h, -1, int64_t{kMaxViewSidePx} + 1));
   const Imf::ChannelList& channels = file->header().channels();
   for (auto c = channels.begin(); c != channels.end(); ++c) d.names.emplace_back(c.name());
-  if (Status s = CheckHeader(path, d.width, d.height, d.names.size(), expected_w, expected_h);
-      !s.ok()) {
+  if (Status s = CheckHeader(path, w, h, d.names.size(), expected_w, expected_h); !s.ok()) {
     return s;
   }
+  d.width = static_cast<int>(w);
+  d.height = static_cast<int>(h);
   const std::vector<bool> wanted = ChannelsToDecode(d.names, options);
   d.plane.resize(d.names.size());
   const size_t pixels = static_cast<size_t>(d.width) * d.height;
