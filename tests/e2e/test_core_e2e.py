@@ -3,12 +3,13 @@ import json
 import os
 import shutil
 import struct
+import subprocess
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from e2e_cli import lumitree
+from e2e_cli import LUMITREE, lumitree
 
 
 def metrics(tmp_path, dataset, method, split, name):
@@ -81,6 +82,35 @@ def test_info_and_export(datasets, tmp_path):
     assert len(body) == row * diffuse["leaves"]
     x, y, z = struct.unpack_from("<3f", body, 0)
     assert all(np.isfinite((x, y, z)))
+
+
+def loaded_objects(*args):
+    """The shared objects the dynamic loader opens for one lumitree command (LD_DEBUG=files)."""
+    proc = subprocess.run([LUMITREE, "-q", *map(str, args)], capture_output=True, text=True,
+                          timeout=600, env={**os.environ, "LD_DEBUG": "files"})
+    assert proc.returncode == 0, proc.stderr
+    return [line.split("file=", 1)[1].split()[0] for line in proc.stderr.splitlines()
+            if "file=" in line]
+
+
+def test_openimageio_is_loaded_only_for_pngs_and_yee(datasets, tmp_path):
+    # Debian's OpenImageIO brings some 260 libraries, whose loading cost every command 0.45 s
+    # (native/README.md, "Libraries"): the commands that need neither PNG nor Yee never load it.
+    ds = datasets["diffuse_only"]
+    model = tmp_path / "m.lt"
+    quiet = [("reconstruct", ds, "-o", model, "--method", "diffuse"), ("info", model),
+             ("export", model, "-o", tmp_path / "p.ply"),
+             ("render", model, "--dataset", ds, "--frame", "64", "--no-png", "-o", tmp_path / "r")]
+    for args in quiet:
+        objects = loaded_objects(*args)
+        assert objects, "LD_DEBUG listed nothing"
+        assert not any("OpenImageIO" in o or "liblumitree_oiio" in o for o in objects), args
+    # A PNG loads the module, and OpenImageIO with it.
+    objects = loaded_objects("render", model, "--dataset", ds, "--frame", "64", "-o",
+                             tmp_path / "r2")
+    assert any("liblumitree_oiio" in o for o in objects)
+    assert any("libOpenImageIO.so" in o for o in objects)
+    assert (tmp_path / "r2" / "test" / "000.png").is_file()
 
 
 def test_output_does_not_depend_on_thread_count(datasets, tmp_path):
