@@ -17,7 +17,8 @@ struct RgbaImage {
 Status WriteExr(const std::filesystem::path& path, const RgbaImage& image);
 // sRGB-encoded, alpha kept.
 Status WritePng(const std::filesystem::path& path, const RgbaImage& image);
-// Reads back an EXR written by WriteExr (or any RGBA image) as linear RGBA.
+// Reads back an EXR written by WriteExr (or any EXR with R, G, B and perhaps A) as linear RGBA;
+// alpha is 1 where the file has none.
 Result<RgbaImage> ReadRgba(const std::filesystem::path& path);
 
 }  // namespace lumitree
