@@ -77,13 +77,7 @@ std::vector<bool> ChannelsToDecode(const std::vector<std::string>& names,
 // dataset, before any pixel buffer is sized.
 Status CheckHeader(const std::filesystem::path& path, int64_t width, int64_t height,
                    size_t channels, int expected_w, int expected_h) {
-  if (width <= 0 || height <= 0 || width > kMaxViewSidePx || height > kMaxViewSidePx ||
-      width * height > kMaxViewPixels) {
-    return Status::Error(path.string() + ": image size " + std::to_string(width) + "x" +
-                         std::to_string(height) + " outside the allowed [1, " +
-                         std::to_string(kMaxViewSidePx) + "] per side and " +
-                         std::to_string(kMaxViewPixels) + " pixels");
-  }
+  if (Status s = CheckViewSize(path, width, height); !s.ok()) return s;
   if (expected_w > 0 && (width != expected_w || height != expected_h)) {
     return Status::Error(path.string() + ": size " + std::to_string(width) + "x" +
                          std::to_string(height) + " disagrees with transforms.json (w, h = " +

@@ -80,11 +80,7 @@ Result<RgbaImage> ReadRgba(const std::filesystem::path& path) {
   const Imath::Box2i window = in->header().dataWindow();
   const int64_t w = int64_t{window.max.x} - window.min.x + 1;
   const int64_t h = int64_t{window.max.y} - window.min.y + 1;
-  if (w <= 0 || h <= 0 || w > kMaxViewSidePx || h > kMaxViewSidePx || w * h > kMaxViewPixels) {
-    return Status::Error(path.string() + ": image size " + std::to_string(w) + "x" +
-                         std::to_string(h) + " outside the allowed [1, " +
-                         std::to_string(kMaxViewSidePx) + "] per side");
-  }
+  if (Status s = CheckViewSize(path, w, h); !s.ok()) return s;
   std::vector<bool> present(4);
   for (int c = 0; c < 4; ++c) present[c] = in->header().channels().findChannel(kRgba[c]);
   if (!present[0] || !present[1] || !present[2]) {

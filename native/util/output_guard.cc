@@ -7,18 +7,6 @@
 
 namespace lumitree {
 
-bool SameFile(const std::filesystem::path& a, const std::filesystem::path& b) {
-  std::error_code ec;
-  if (std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec)) {
-    const bool same = std::filesystem::equivalent(a, b, ec);
-    if (!ec) return same;
-  }
-  const auto ca = std::filesystem::weakly_canonical(a, ec);
-  if (ec) return false;
-  const auto cb = std::filesystem::weakly_canonical(b, ec);
-  return !ec && ca == cb;
-}
-
 namespace {
 
 // The file's device and inode, following symbolic links as std::filesystem::equivalent does.
@@ -60,6 +48,11 @@ const std::filesystem::path* InputFiles::Find(const std::filesystem::path& outpu
     }
   }
   return nullptr;
+}
+
+bool SameFile(const std::filesystem::path& a, const std::filesystem::path& b) {
+  const std::filesystem::path inputs[] = {b};
+  return InputFiles(inputs).Find(a) != nullptr;
 }
 
 Status CheckNotAnInput(const std::filesystem::path& output, const InputFiles& inputs,

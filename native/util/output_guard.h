@@ -22,7 +22,8 @@ bool SameFile(const std::filesystem::path& a, const std::filesystem::path& b);
 class InputFiles {
  public:
   explicit InputFiles(std::span<const std::filesystem::path> inputs);
-  // The input that `output` names (as SameFile decides), or null.
+  // The input that `output` names, or null: where both exist, the one with its device and inode;
+  // otherwise the one with its resolved path.
   const std::filesystem::path* Find(const std::filesystem::path& output) const;
 
  private:
