@@ -6,6 +6,7 @@ the capture must simulate (see blender_addon/lumitree/core/effects.py)."""
 import math
 
 import bpy
+import mathutils
 
 
 def principled(name, base_color, roughness, specular=0.5):
@@ -136,3 +137,24 @@ def sky_world(color, strength=1.0):
     bg = world.node_tree.nodes.get("Background")
     bg.inputs["Color"].default_value = (*color, 1.0)
     bg.inputs["Strength"].default_value = strength
+
+
+def area_light(name, location, target, energy_w, size_m, shape="RECTANGLE",
+               color=(1.0, 1.0, 1.0)):
+    """An area light at `location` facing `target` (it emits along its local -Z, with the
+    cosine falloff of a flat emitter). `size_m` is (x, y), or one number for a square or disc."""
+    data = bpy.data.lights.new(name, type="AREA")
+    data.energy = energy_w
+    data.shape = shape
+    sx, sy = (size_m, size_m) if isinstance(size_m, (int, float)) else size_m
+    data.size = sx
+    if shape in {"RECTANGLE", "ELLIPSE"}:
+        data.size_y = sy
+    data.color = color
+    obj = bpy.data.objects.new(name, data)
+    obj.location = location
+    # Turn local -Z towards the target.
+    aim = mathutils.Vector(target) - mathutils.Vector(location)
+    obj.rotation_euler = aim.to_track_quat("-Z", "Y").to_euler()
+    bpy.context.scene.collection.objects.link(obj)
+    return obj

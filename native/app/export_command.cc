@@ -13,7 +13,8 @@ namespace {
 
 // One comment per light of the scene fit (README.md, "Point export (PLY)"), so that a viewer can
 // show the estimate beside the capture's truth: "lumitree light point X Y Z RADIUS_M" or
-// "lumitree light directional DX DY DZ ANGULAR_RADIUS_RAD" (towards the light, unit).
+// "lumitree light directional DX DY DZ ANGULAR_RADIUS_RAD" (towards the light, unit) or
+// "lumitree light area X Y Z NX NY NZ RADIUS_M" (the unit normal it shines along; a disc).
 std::vector<std::string> LightComments(const Appearance& appearance) {
   std::vector<std::string> out;
   const auto* global = dynamic_cast<const GlobalAppearance*>(&appearance);
@@ -23,6 +24,10 @@ std::vector<std::string> LightComments(const Appearance& appearance) {
     if (l.type == LightType::kPoint) {
       std::snprintf(line, sizeof(line), "lumitree light point %.9g %.9g %.9g %.9g",
                     l.position_m.x(), l.position_m.y(), l.position_m.z(), l.radius_m);
+    } else if (l.type == LightType::kArea) {
+      std::snprintf(line, sizeof(line), "lumitree light area %.9g %.9g %.9g %.9g %.9g %.9g %.9g",
+                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
+                    l.direction.y(), l.direction.z(), l.radius_m);
     } else {
       std::snprintf(line, sizeof(line), "lumitree light directional %.9g %.9g %.9g %.9g",
                     l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);

@@ -96,6 +96,12 @@ void PrintLightRefinements(const GlobalFitReport& global) {
     if (l.type == LightType::kPoint) {
       std::snprintf(where, sizeof(where), "at (%.3f, %.3f, %.3f) m, radius %.3f m",
                     l.position_m.x(), l.position_m.y(), l.position_m.z(), l.radius_m);
+    } else if (l.type == LightType::kArea) {
+      std::snprintf(where, sizeof(where),
+                    "an area light at (%.3f, %.3f, %.3f) m facing (%.3f, %.3f, %.3f), radius "
+                    "%.3f m",
+                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
+                    l.direction.y(), l.direction.z(), l.radius_m);
     } else {
       std::snprintf(where, sizeof(where), "towards (%.3f, %.3f, %.3f), angular radius %.4f rad",
                     l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);

@@ -78,9 +78,14 @@ std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf,
     // same as the half-vector lobe's (FlatTopRad(beta, n / 4) = 2 FlatTopRad(beta / 2, n)) and
     // as GGX's; GGX's longer tails are not shown.
     lobe.exponent = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
+    const double beta = lights_[k].AngularRadiusFrom(p);
+    if (lights_[k].type == LightType::kArea) {
+      lobe.rgb *=
+          static_cast<float>(EmitterWeight(static_cast<double>(lights_[k].EmissionCosineTowards(p)),
+                                           beta, static_cast<double>(lobe.exponent)));
+    }
     out.push_back(lobe);
     if (flat_top_rad) {
-      const double beta = lights_[k].AngularRadiusFrom(p);
       flat_top_rad->push_back(
           beta > 0.0 ? static_cast<float>(FlatTopRad(beta, static_cast<double>(lobe.exponent)))
                      : 0.0f);
@@ -128,9 +133,13 @@ Eigen::Vector3f GlobalAppearance::Shade(size_t leaf, const Eigen::Vector3f& bg,
   for (size_t k = 0; k < lights_.size(); ++k) {
     if (!(visible_[leaf] & (1u << k))) continue;
     const Eigen::Vector3d l = lights_[k].DirectionFrom(p).cast<double>();
-    const double f =
-        SpecularFalloff(m.shape, n.data(), l.data(), dir.data(), static_cast<double>(m.exponent),
-                        static_cast<double>(lights_[k].AngularRadiusFrom(p)));
+    const double beta = lights_[k].AngularRadiusFrom(p);
+    double f = SpecularFalloff(m.shape, n.data(), l.data(), dir.data(),
+                               static_cast<double>(m.exponent), beta);
+    if (lights_[k].type == LightType::kArea) {
+      f *= EmitterWeight(static_cast<double>(lights_[k].EmissionCosineTowards(p)), beta,
+                         PhongScaleExponent(m.shape, static_cast<double>(m.exponent)));
+    }
     out += m.specular_rgb * static_cast<float>(f);
   }
   if (const EnvironmentTerm* env = environment(material_[leaf]))
@@ -189,7 +198,9 @@ Status ReadLight(ByteReader& in, SceneLight* l) {
       !in.Get(&l->angular_radius_rad)) {
     return Status::Error("global payload: truncated lights");
   }
-  if (type > 1 || !l->position_m.allFinite() || !l->direction.allFinite() ||
+  if (type > 2 || !l->position_m.allFinite() || !l->direction.allFinite() ||
+      (type == static_cast<uint8_t>(LightType::kArea) &&
+       !(std::abs(l->direction.norm() - 1.0f) < 1e-3f)) ||
       !(l->radius_m >= 0.0f && l->radius_m < 1e30f) ||
       !(l->angular_radius_rad >= 0.0f && l->angular_radius_rad <= 1.5707964f)) {
     return Status::Error("global payload: invalid light");
@@ -344,6 +355,11 @@ void GlobalAppearance::DescribeInto(nlohmann::json* info) const {
     if (l.type == LightType::kPoint) {
       light_list.push_back({{"type", "point"},
                             {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}},
+                            {"radius_m", l.radius_m}});
+    } else if (l.type == LightType::kArea) {
+      light_list.push_back({{"type", "area"},
+                            {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}},
+                            {"normal", {l.direction.x(), l.direction.y(), l.direction.z()}},
                             {"radius_m", l.radius_m}});
     } else {
       light_list.push_back({{"type", "directional"},

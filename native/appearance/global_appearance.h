@@ -21,6 +21,7 @@
 // reconstruct it.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <span>
@@ -35,23 +36,55 @@
 
 namespace lumitree {
 
-enum class LightType : uint8_t { kPoint = 0, kDirectional = 1 };
+enum class LightType : uint8_t { kPoint = 0, kDirectional = 1, kArea = 2 };
 
+inline const char* LightTypeName(LightType t) {
+  switch (t) {
+    case LightType::kDirectional:
+      return "directional";
+    case LightType::kArea:
+      return "area";
+    default:
+      return "point";
+  }
+}
+
+// A light of the scene (native/README.md, "Lights"). An area light is a flat one-sided emitter
+// (Blender's area light): a disc of radius radius_m at position_m whose normal `direction`
+// points the way it shines, with a flat emitter's cosine: a point at angle theta off that normal
+// receives cos(theta) of the light's intensity on its axis, and sees the disc foreshortened.
 struct SceneLight {
   LightType type = LightType::kPoint;
-  Eigen::Vector3f position_m = Eigen::Vector3f::Zero();  // point lights, world, metres
-  Eigen::Vector3f direction = Eigen::Vector3f::UnitZ();  // directional lights: unit, towards it
+  Eigen::Vector3f position_m = Eigen::Vector3f::Zero();  // point and area lights, world, metres
+  // Directional lights: unit, towards the light. Area lights: unit, the way it shines.
+  Eigen::Vector3f direction = Eigen::Vector3f::UnitZ();
   // The light's size (appearance/specular_lobe.h), 0 for a point: a point light's sphere radius
-  // (metres), a directional light's angular radius (radians, the sun's is 0.0047).
+  // or an area light's disc radius (metres), a directional light's angular radius (radians, the
+  // sun's is 0.0047).
   float radius_m = 0.0f;
   float angular_radius_rad = 0.0f;
 
-  // The angle the light's disc subtends from `point_m` (its half-angle, radians).
+  bool has_position() const { return type != LightType::kDirectional; }
+
+  // cos of the angle between an area light's normal and the way to `point_m`; 1 for the others,
+  // which shine alike every way. At or below 0 the point is behind the emitter.
+  float EmissionCosineTowards(const Eigen::Vector3f& point_m) const {
+    if (type != LightType::kArea) return 1.0f;
+    const Eigen::Vector3f d = point_m - position_m;
+    const float n = d.norm();
+    return n > 0.0f ? direction.dot(d) / n : 0.0f;
+  }
+
+  // The angle the light's disc subtends from `point_m` (its half-angle, radians). An area
+  // light's foreshortened disc counts as the circle of the same solid angle.
   float AngularRadiusFrom(const Eigen::Vector3f& point_m) const {
     if (type == LightType::kDirectional) return angular_radius_rad;
     if (!(radius_m > 0.0f)) return 0.0f;
     const float d = (position_m - point_m).norm();
-    return d > radius_m ? std::asin(radius_m / d) : 1.5707964f;  // inside the light: a hemisphere
+    const float r = type == LightType::kArea
+                        ? radius_m * std::sqrt(std::max(0.0f, EmissionCosineTowards(point_m)))
+                        : radius_m;
+    return d > r ? std::asin(r / d) : 1.5707964f;  // inside the light: a hemisphere
   }
 
   Eigen::Vector3f DirectionFrom(const Eigen::Vector3f& point_m) const {

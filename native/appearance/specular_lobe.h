@@ -112,6 +112,29 @@ T DiscFalloff(const T& c, const T& exponent, const T& beta_rad) {
   return PhongFalloff(ShiftedCos(c, FlatTopRad(beta_rad, exponent)), exponent);
 }
 
+// An area light's weight on a lobe (native/README.md, "Lights"), from cos_e, the cosine of the
+// angle between the emitter's normal and the way to the point. A lobe much narrower than the
+// light's disc mirrors the disc's radiance, which a flat emitter sends alike every way; a lobe
+// much broader gathers the light's intensity, which falls to cos_e of its value on the axis.
+// Between them the weight shares the two as FlatTopRad shares a flat top and a bell: with
+// s = beta^2 / (beta^2 + 1/n) (n of Phong's scale), s + (1 - s) cos_e. 0 behind the emitter; 1
+// at cos_e >= 1, which every other light passes.
+template <typename T>
+T EmitterWeight(const T& cos_e, const T& beta_rad, const T& phong_exponent) {
+  if (cos_e >= T(1.0)) return T(1.0);
+  if (!(cos_e > T(0.0))) return T(0.0);
+  const T b2 = beta_rad * beta_rad;
+  const T sharp = b2 / (b2 + T(1.0) / phong_exponent);
+  return sharp + (T(1.0) - sharp) * cos_e;
+}
+
+// A lobe's exponent on Phong's scale: a quarter of a half-vector one's (PhongEquivalentExponent,
+// without its floor, for the solvers' types).
+template <typename T>
+T PhongScaleExponent(LobeShape shape, const T& exponent) {
+  return UsesHalfVector(shape) ? T(0.25) * exponent : exponent;
+}
+
 // GGX about the mirror direction: theta, the angle between the view and the light's mirror
 // direction, is about twice the half vector's angle from the normal, so the distribution takes
 // the cosine of theta / 2, from the flat top's edge. Measured against the half vector's own GGX

@@ -74,15 +74,16 @@ nlohmann::json EnvironmentsJson(const std::vector<MaterialEnvironment>& environm
   return j;
 }
 
-// A light's position (point) or its direction towards it (directional): a SceneLight or an
-// EstimatedLight.
+// A light's position (point, area), an area light's normal, or the direction towards a
+// directional light: a SceneLight or an EstimatedLight.
 template <typename Light>
 void AddWhere(const Light& l, nlohmann::json* j) {
-  if (l.type == LightType::kPoint) {
+  if (l.type != LightType::kDirectional)
     (*j)["position"] = {l.position_m.x(), l.position_m.y(), l.position_m.z()};
-  } else {
+  if (l.type == LightType::kArea)
+    (*j)["normal"] = {l.direction.x(), l.direction.y(), l.direction.z()};
+  if (l.type == LightType::kDirectional)
     (*j)["direction"] = {l.direction.x(), l.direction.y(), l.direction.z()};
-  }
 }
 
 nlohmann::json ShadingSearchJson(const GlobalFitReport& gr) {
@@ -103,8 +104,10 @@ nlohmann::json ShadingSearchJson(const GlobalFitReport& gr) {
 nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
   nlohmann::json lights = nlohmann::json::array();
   for (const SceneLight& l : s.result) {
-    if (l.type == LightType::kPoint)
-      lights.push_back({{"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}}});
+    if (!l.has_position()) continue;
+    nlohmann::json j = {{"type", LightTypeName(l.type)}};
+    AddWhere(l, &j);
+    lights.push_back(j);
   }
   return {{"fitted", s.fitted},
           {"judged", s.judged},
@@ -112,9 +115,10 @@ nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
           {"leaves", s.leaves},
           {"cost_before", s.cost_before},
           {"cost_after", s.cost_after},
+          {"cost_as_points", s.cost_as_points},
           {"held_out_before", s.held_out_before},
           {"held_out_after", s.held_out_after},
-          {"point_lights", lights}};
+          {"located_lights", lights}};
 }
 
 }  // namespace
@@ -122,7 +126,7 @@ nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
 nlohmann::json GlobalFitReport::ToJson() const {
   nlohmann::json lj = nlohmann::json::array();
   for (const auto& l : lights) {
-    nlohmann::json j = {{"type", l.type == LightType::kPoint ? "point" : "directional"},
+    nlohmann::json j = {{"type", LightTypeName(l.type)},
                         {"rays", l.rays},
                         {"median_angle_deg", l.median_angle_deg}};
     AddWhere(l, &j);
@@ -138,11 +142,10 @@ nlohmann::json GlobalFitReport::ToJson() const {
                         {"held_out_before", r.held_out_before},
                         {"held_out_after", r.held_out_after},
                         {"kept", r.kept}};
-    if (r.result.type == LightType::kPoint) {
-      j["position"] = {r.result.position_m.x(), r.result.position_m.y(), r.result.position_m.z()};
+    AddWhere(r.result, &j);
+    if (r.result.has_position()) {
       j["radius_m"] = r.result.radius_m;
     } else {
-      j["direction"] = {r.result.direction.x(), r.result.direction.y(), r.result.direction.z()};
       j["angular_radius_rad"] = r.result.angular_radius_rad;
     }
     rj.push_back(j);

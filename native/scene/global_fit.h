@@ -83,6 +83,7 @@ struct GlobalFitReport {
     bool kept = false;
     size_t leaves = 0;
     double cost_before = 0, cost_after = 0, held_out_before = 0, held_out_after = 0;
+    double cost_as_points = 0;  // cost_after with no light made an area light
     std::vector<SceneLight> result;
   };
   Shading shading;

@@ -316,9 +316,10 @@ void RefineLightsByShading(const LightField& lf, const FitOptions& options,
                            s->clusters.leaf_material, visible,           s->lights};
   ShadingFitOptions so = g.shading;
   so.solver.threads = options.threads;
-  const ShadingFitResult r = FitLightsToShading(in, leaves, so);
+  const ShadingFitResult r = TryAreaLights(in, leaves, so, FitLightsToShading(in, leaves, so));
   GlobalFitReport::Shading& report = gr->shading;
-  report = {r.fitted, false, false, r.leaves, r.cost_before, r.cost_after, 0.0, 0.0, r.lights};
+  report = {r.fitted,     false, false, r.leaves,         r.cost_before,
+            r.cost_after, 0.0,   0.0,   r.cost_as_points, r.lights};
   // The shading must explain the backgrounds before the highlights are asked: a texture it
   // cannot explain needs no shadows traced and no materials refitted to be turned down.
   if (!r.fitted || !(r.cost_after <= (1.0 - g.shading.min_cost_drop) * r.cost_before)) return;

@@ -17,18 +17,19 @@ constexpr double kStartAngularRadiusRad = 0.01;
 
 namespace {
 
-// The light's parameters: position (point) or direction (directional), and its size, a radius in
-// metres or an angular radius in radians; a light without a size starts at a small disc.
+// The light's parameters: position (point, area) or direction (directional), and its size, a
+// radius in metres or an angular radius in radians; a light without a size starts at a small
+// disc.
 struct LightParameters {
   double x[3];
   double size[1];
 };
 
 LightParameters StartingPoint(const SceneLight& start, double distance_m) {
-  const bool point = start.type == LightType::kPoint;
+  const bool located = start.has_position();
   LightParameters p;
-  for (int c = 0; c < 3; ++c) p.x[c] = point ? start.position_m[c] : start.direction[c];
-  if (point) {
+  for (int c = 0; c < 3; ++c) p.x[c] = located ? start.position_m[c] : start.direction[c];
+  if (located) {
     p.size[0] =
         start.radius_m > 0.0f ? start.radius_m : std::sin(kStartAngularRadiusRad) * distance_m;
   } else {
@@ -49,10 +50,9 @@ size_t AddMaterialSamples(const LightField& lf, const MaterialFitInput& in, size
     if (in.visible_lights[i] & (1u << light)) lit.push_back(i);
   }
   const std::vector<MaterialSample> picks = PickMaterialSamples(lf, in, lit, o.max_samples);
-  const LightType type = in.lights[light].type;
   for (const MaterialSample& s : picks) {
     problem->AddResidualBlock(
-        LightSampleCost::Create(mat.shape, type, in.position_m[s.leaf].cast<double>(),
+        LightSampleCost::Create(mat.shape, in.lights[light], in.position_m[s.leaf].cast<double>(),
                                 in.NormalAt(s.leaf, *s.sample).cast<double>(),
                                 LitDirections(in, s.leaf, static_cast<int>(light)),
                                 s.sample->dir_to_camera().cast<double>(),
@@ -64,11 +64,12 @@ size_t AddMaterialSamples(const LightField& lf, const MaterialFitInput& in, size
   return picks.size();
 }
 
-// A point light moves at most a share of its distance and grows at most that far; a direction
-// stays a unit vector and its disc below 29 deg, beyond which it is no longer a light's disc.
-void BoundLight(bool point, double distance_m, const LightRefineOptions& o, LightParameters* p,
+// A point or area light moves at most a share of its distance and grows at most that far; a
+// direction stays a unit vector and its disc below 29 deg, beyond which it is no longer a light's
+// disc.
+void BoundLight(bool located, double distance_m, const LightRefineOptions& o, LightParameters* p,
                 ceres::Problem* problem) {
-  if (point) {
+  if (located) {
     const double reach = o.max_move_share * distance_m;
     for (int c = 0; c < 3; ++c) {
       problem->SetParameterLowerBound(p->x, c, p->x[c] - reach);
@@ -98,15 +99,16 @@ LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, 
   out.light = in.lights[light];
   for (const RefineMaterial& m : materials) out.materials.push_back(m.material);
   const SceneLight& start = in.lights[light];
-  const bool point = start.type == LightType::kPoint;
-  const double distance_m = point ? (start.position_m.cast<double>() - scene.center()).norm() : 0.0;
+  const bool located = start.has_position();
+  const double distance_m =
+      located ? (start.position_m.cast<double>() - scene.center()).norm() : 0.0;
   LightParameters p = StartingPoint(start, distance_m);
   std::vector<SpecularParameters> lobe(materials.size());  // per material
   ceres::Problem problem;
   for (size_t m = 0; m < materials.size(); ++m)
     out.samples += AddMaterialSamples(lf, in, light, materials[m], o, &p, &lobe[m], &problem);
   if (out.samples == 0) return out;
-  BoundLight(point, distance_m, o, &p, &problem);
+  BoundLight(located, distance_m, o, &p, &problem);
   ceres::Solver::Summary summary;
   ceres::Solve(o.solver.ToCeres(), &problem, &summary);
   out.cost_before = summary.initial_cost;
@@ -115,7 +117,7 @@ LightRefineResult RefineLight(const LightField& lf, const MaterialFitInput& in, 
       !(summary.final_cost < summary.initial_cost))
     return out;
   out.refined = true;
-  if (point) {
+  if (located) {
     out.light.position_m = Eigen::Vector3f(p.x[0], p.x[1], p.x[2]);
     out.light.radius_m = static_cast<float>(p.size[0]);
   } else {

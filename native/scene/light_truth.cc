@@ -40,6 +40,14 @@ TruthLight ReadOne(JsonFields& f, const nlohmann::json& l, const std::string& fi
   }
   t.radius_m = f.Number(l, "radius_m", field, {0.0, 1e9}, 0.0);
   t.angular_diameter_rad = f.Number(l, "angular_diameter_rad", field, {0.0, M_PI}, 0.0);
+  if (t.type == "AREA") {
+    t.shape = f.String(l, "shape", field, {"SQUARE", "RECTANGLE", "DISK", "ELLIPSE"});
+    const nlohmann::json* size = f.Array(l, "size_m", field, true);
+    if (size && size->size() != 2) f.Fail(field + ".size_m", "must hold 2 numbers");
+    for (int i = 0; size && !f.failed() && i < 2; ++i)
+      t.size_m(i) =
+          f.NumberValue((*size)[i], field + ".size_m[" + std::to_string(i) + "]", {0.0, 1e9});
+  }
   return t;
 }
 
@@ -60,10 +68,12 @@ double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 
 nlohmann::json MatchJson(const TruthLight& t, const SceneLight& e, double angle_deg,
                          size_t estimate, const Eigen::Vector3d& centre) {
-  const bool point = e.type == LightType::kPoint;
+  const bool point = e.has_position();
   nlohmann::json j = {{"estimate", estimate},
-                      {"estimated_type", point ? "point" : "directional"},
+                      {"estimated_type", LightTypeName(e.type)},
                       {"direction_error_deg", angle_deg}};
+  if (e.type == LightType::kArea && t.type != "POINT" && t.type != "SUN")
+    j["normal_error_deg"] = AngleDeg(e.direction.cast<double>().normalized(), t.direction);
   if (point && t.type != "SUN") {
     const double error = (e.position_m.cast<double>() - t.position_m).norm();
     j["position_error_m"] = error;
@@ -75,6 +85,12 @@ nlohmann::json MatchJson(const TruthLight& t, const SceneLight& e, double angle_
 }
 
 }  // namespace
+
+double TruthLight::EquivalentDiscRadius() const {
+  const double area = shape == "DISK" || shape == "ELLIPSE" ? 0.25 * M_PI * size_m.x() * size_m.y()
+                                                            : size_m.x() * size_m.y();
+  return std::sqrt(area / M_PI);
+}
 
 Result<std::vector<TruthLight>> ReadTruthLights(const nlohmann::json& lumitree_block,
                                                 const std::string& file) {
@@ -126,6 +142,10 @@ nlohmann::json LightsAgainstTruth(std::span<const TruthLight> truth,
     nlohmann::json j = {{"name", truth[t].name}, {"type", truth[t].type}};
     if (truth[t].type == "SUN") {
       j["angular_diameter_rad"] = truth[t].angular_diameter_rad;
+    } else if (truth[t].type == "AREA") {
+      j["shape"] = truth[t].shape;
+      j["size_m"] = {truth[t].size_m.x(), truth[t].size_m.y()};
+      j["radius_m"] = truth[t].EquivalentDiscRadius();
     } else {
       j["radius_m"] = truth[t].radius_m;
     }

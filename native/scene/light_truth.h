@@ -25,6 +25,12 @@ struct TruthLight {
   Eigen::Vector3d direction = -Eigen::Vector3d::UnitZ();
   double radius_m = 0.0;              // POINT, SPOT: the sphere's radius
   double angular_diameter_rad = 0.0;  // SUN
+  // AREA: Blender's shape (SQUARE, RECTANGLE, DISK, ELLIPSE) and its two edges or diameters.
+  std::string shape;
+  Eigen::Vector2d size_m = Eigen::Vector2d::Zero();
+
+  // An area light's size as the radius of the disc of the same area, as the model keeps it.
+  double EquivalentDiscRadius() const;
 };
 
 // The truth block's lights; "file: field: problem" where a field is missing or out of range.
@@ -34,7 +40,8 @@ Result<std::vector<TruthLight>> ReadTruthLights(const nlohmann::json& lumitree_b
 // Each true light is matched, one to one, with the estimate nearest it in direction as seen from
 // `centre_m` (the scene's centre), nearest pairs first. A matched point light's position error is
 // also given over the true light's distance from `centre_m`; a sun's, as the angle between the
-// directions. JSON: {"true", "estimated", "matched", "lights": [per true light]}.
+// directions. A matched area light's normal error is the angle between the way each shines.
+// JSON: {"true", "estimated", "matched", "lights": [per true light]}.
 nlohmann::json LightsAgainstTruth(std::span<const TruthLight> truth,
                                   std::span<const SceneLight> estimated,
                                   const Eigen::Vector3d& centre_m);

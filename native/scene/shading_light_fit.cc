@@ -27,6 +27,13 @@ bool ShadingCost::operator()(T const* const* p, T* residual) const {
         dist2 += d[a] * d[a];
       }
       falloff = facing > T(0.0) ? facing / (dist2 * sqrt(dist2)) : T(0.0);
+      if (area_light[k] >= 0 && falloff > T(0.0)) {
+        // A flat emitter's cosine towards the leaf: its unit normal against -d / |d|.
+        const T* emitter_normal = p[1 + located_lights + area_light[k]];
+        T emitted(0.0);
+        for (int a = 0; a < 3; ++a) emitted -= emitter_normal[a] * d[a];
+        falloff = emitted > T(0.0) ? falloff * emitted / sqrt(dist2) : T(0.0);
+      }
     }
     for (int c = 0; c < 3; ++c) predicted[c] += coefficient[3 * (1 + k) + c] * falloff;
   }
@@ -34,24 +41,34 @@ bool ShadingCost::operator()(T const* const* p, T* residual) const {
   return true;
 }
 
-ceres::CostFunction* ShadingCost::Create(ShadingCost cost, size_t point_lights) {
+ceres::CostFunction* ShadingCost::Create(ShadingCost cost) {
   const int coefficients = static_cast<int>(3 * (1 + cost.visible.size()));
+  int located = 0, area = 0;
+  for (size_t k = 0; k < cost.point_light.size(); ++k) {
+    located += cost.point_light[k] >= 0;
+    area += k < cost.area_light.size() && cost.area_light[k] >= 0;
+  }
+  cost.area_light.resize(cost.point_light.size(), -1);
+  cost.located_lights = located;
   auto* f =
       new ceres::DynamicAutoDiffCostFunction<ShadingCost, 4>(new ShadingCost(std::move(cost)));
   f->AddParameterBlock(coefficients);
-  for (size_t k = 0; k < point_lights; ++k) f->AddParameterBlock(3);
+  for (int k = 0; k < located + area; ++k) f->AddParameterBlock(3);
   f->SetNumResiduals(3);
   return f;
 }
 
 namespace {
 
-// The problem's parameters: per used material its coefficients, per point light its position.
+// The problem's parameters: per used material its coefficients, per point or area light its
+// position, per area light its normal.
 struct ShadingParameters {
   std::vector<int> material_slot;  // per material index: its slot, or -1
   std::vector<std::vector<double>> coefficient;
-  std::vector<int> point_light;  // per light: index among the point lights, or -1
+  std::vector<int> point_light;  // per light: index among the located lights, or -1
   std::vector<std::array<double, 3>> position_m;
+  std::vector<int> area_light;  // per light: index among the area lights, or -1
+  std::vector<std::array<double, 3>> emitter_normal;
 };
 
 ShadingParameters StartingParameters(const ShadingFitInput& in, std::span<const size_t> leaves) {
@@ -67,10 +84,12 @@ ShadingParameters StartingParameters(const ShadingFitInput& in, std::span<const 
     for (int c = 0; c < 3; ++c) p.coefficient.back()[c] = 0.0;
   }
   for (const SceneLight& l : in.lights) {
-    p.point_light.push_back(l.type == LightType::kPoint ? static_cast<int>(p.position_m.size())
-                                                        : -1);
-    if (l.type == LightType::kPoint)
+    p.point_light.push_back(l.has_position() ? static_cast<int>(p.position_m.size()) : -1);
+    if (l.has_position())
       p.position_m.push_back({l.position_m.x(), l.position_m.y(), l.position_m.z()});
+    const bool area = l.type == LightType::kArea;
+    p.area_light.push_back(area ? static_cast<int>(p.emitter_normal.size()) : -1);
+    if (area) p.emitter_normal.push_back({l.direction.x(), l.direction.y(), l.direction.z()});
   }
   return p;
 }
@@ -81,12 +100,12 @@ ShadingCost CostOfLeaf(const ShadingFitInput& in, const ShadingParameters& p, si
   c.normal = in.normal[i].cast<double>();
   c.background_rgb = in.background_rgb[i].cast<double>();
   c.point_light = p.point_light;
+  c.area_light = p.area_light;
   for (size_t k = 0; k < in.lights.size(); ++k) {
     c.visible.push_back(((in.visible_lights[i] >> k) & 1u) != 0);
     const SceneLight& l = in.lights[k];
-    c.fixed_cosine.push_back(l.type == LightType::kPoint
-                                 ? 0.0
-                                 : std::max(0.0, c.normal.dot(l.direction.cast<double>())));
+    c.fixed_cosine.push_back(
+        l.has_position() ? 0.0 : std::max(0.0, c.normal.dot(l.direction.cast<double>())));
   }
   return c;
 }
@@ -138,19 +157,26 @@ ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const s
   out.leaves = leaves.size();
   ShadingParameters p = StartingParameters(in, leaves);
   if (leaves.empty() || p.position_m.empty()) return out;
+  for (const auto& m : p.emitter_normal) {
+    if (!(Eigen::Vector3d(m[0], m[1], m[2]).norm() > 0.0)) return out;  // no way it shines
+  }
   ceres::Problem problem;
   for (size_t i : leaves) {
     std::vector<double*> blocks = {p.coefficient[p.material_slot[in.leaf_material[i]]].data()};
     for (auto& x : p.position_m) blocks.push_back(x.data());
-    problem.AddResidualBlock(ShadingCost::Create(CostOfLeaf(in, p, i), p.position_m.size()),
+    for (auto& x : p.emitter_normal) blocks.push_back(x.data());
+    problem.AddResidualBlock(ShadingCost::Create(CostOfLeaf(in, p, i)),
                              new ceres::HuberLoss(o.huber_scale), blocks);
   }
   BoundParameters(in, leaves, o, &p, &problem);
+  for (auto& x : p.emitter_normal) problem.SetManifold(x.data(), new ceres::SphereManifold<3>());
   // First the coefficients alone, for the starting lights' own best cost; then everything.
   for (auto& x : p.position_m) problem.SetParameterBlockConstant(x.data());
+  for (auto& x : p.emitter_normal) problem.SetParameterBlockConstant(x.data());
   ceres::Solver::Summary before, after;
   ceres::Solve(o.solver.ToCeres(), &problem, &before);
   for (auto& x : p.position_m) problem.SetParameterBlockVariable(x.data());
+  for (auto& x : p.emitter_normal) problem.SetParameterBlockVariable(x.data());
   ceres::Solve(o.solver.ToCeres(), &problem, &after);
   out.cost_before = before.final_cost;
   out.cost_after = after.final_cost;
@@ -160,8 +186,36 @@ ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const s
     if (p.point_light[k] < 0) continue;
     const auto& x = p.position_m[p.point_light[k]];
     out.lights[k].position_m = Eigen::Vector3d(x[0], x[1], x[2]).cast<float>();
+    if (p.area_light[k] < 0) continue;
+    const auto& m = p.emitter_normal[p.area_light[k]];
+    out.lights[k].direction = Eigen::Vector3d(m[0], m[1], m[2]).normalized().cast<float>();
   }
   return out;
+}
+
+ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t> leaves,
+                               const ShadingFitOptions& o, ShadingFitResult fit) {
+  fit.cost_as_points = fit.cost_after;
+  if (!fit.fitted) return fit;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (size_t i : leaves) centre += in.position_m[i].cast<double>();
+  centre /= static_cast<double>(std::max<size_t>(1, leaves.size()));
+  for (size_t k = 0; k < fit.lights.size(); ++k) {
+    if (fit.lights[k].type != LightType::kPoint) continue;
+    std::vector<SceneLight> lights = fit.lights;
+    const Eigen::Vector3d aim = centre - lights[k].position_m.cast<double>();
+    if (!(aim.norm() > 0.0)) continue;
+    lights[k].type = LightType::kArea;
+    lights[k].direction = aim.normalized().cast<float>();
+    ShadingFitInput tried = in;
+    tried.lights = lights;
+    ShadingFitResult r = FitLightsToShading(tried, leaves, o);
+    if (!r.fitted || !(r.cost_after <= (1.0 - o.min_area_gain) * fit.cost_after)) continue;
+    r.cost_before = fit.cost_before;
+    r.cost_as_points = fit.cost_as_points;
+    fit = std::move(r);
+  }
+  return fit;
 }
 
 }  // namespace lumitree

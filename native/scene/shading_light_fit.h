@@ -44,6 +44,11 @@ struct ShadingFitOptions {
   // the textured one): a highlight hardly says how far its light is, only where it lies.
   double min_cost_drop = 0.05;
   double max_held_out_rise = 0.02;
+  // A point light becomes an area light (a flat emitter) where that lowers the point fit's cost
+  // by at least this share. Measured at 128²: 67% on area_light's tilted softbox; at most 13.6%
+  // for a true point light (sharp_highlight's, whose floor the area fit bends a little closer),
+  // and below 10% on the other example scenes.
+  double min_area_gain = 0.3;
 };
 
 struct ShadingFitInput {
@@ -55,9 +60,10 @@ struct ShadingFitInput {
 
 struct ShadingFitResult {
   bool fitted = false;
-  std::vector<SceneLight> lights;  // point lights moved; the others as they were
+  std::vector<SceneLight> lights;  // point and area lights moved, area lights turned
   size_t leaves = 0;
   double cost_before = 0.0, cost_after = 0.0;  // with the starting lights' best coefficients
+  double cost_as_points = 0.0;  // TryAreaLights: cost_after before any light became an area
 };
 
 // The leaves the fit uses: those of materials with at least min_material_leaves leaves, at most
@@ -65,23 +71,34 @@ struct ShadingFitResult {
 std::vector<size_t> ShadingLeaves(std::span<const uint16_t> leaf_material, size_t materials,
                                   const ShadingFitOptions& options);
 
-// Fits in.lights' point-light positions to the backgrounds of `leaves`.
+// Fits in.lights' point- and area-light positions, and the area lights' normals, to the
+// backgrounds of `leaves`.
 ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const size_t> leaves,
                                     const ShadingFitOptions& options);
 
+// Each point light of `fit` (FitLightsToShading's result) in turn tried as an area light facing
+// the leaves' centre, fitted again with the others as `fit` left them; kept where the cost falls
+// by options.min_area_gain. The result's cost_before stays `fit`'s.
+ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t> leaves,
+                               const ShadingFitOptions& options, ShadingFitResult fit);
+
 // One leaf's residual, linear RGB: the shading model minus the background. Parameter blocks: the
 // leaf's material's coefficients (3 x (1 + lights): ambient first, then per light), then one
-// position (3) per point light. Directional lights enter through their fixed cosines.
+// position (3) per point or area light, then one unit normal (3) per area light, whose
+// emitter's cosine towards the leaf, (-m . d)+ / |d|, scales its falloff. Directional lights
+// enter through their fixed cosines.
 struct ShadingCost {
   Eigen::Vector3d position_m, normal, background_rgb;
-  std::vector<int> point_light;      // per light: index among the point lights, or -1
+  std::vector<int> point_light;      // per light: index among the point and area lights, or -1
+  std::vector<int> area_light;       // per light: index among the area lights, or -1
   std::vector<double> fixed_cosine;  // per light: (n . l)+ of a directional light, else 0
   std::vector<bool> visible;         // per light
+  int located_lights = 0;            // how many lights have a position (Create counts them)
 
   template <typename T>
   bool operator()(T const* const* p, T* residual) const;
   // The cost function for Ceres, with its parameter block sizes.
-  static ceres::CostFunction* Create(ShadingCost cost, size_t point_lights);
+  static ceres::CostFunction* Create(ShadingCost cost);
 };
 
 }  // namespace lumitree

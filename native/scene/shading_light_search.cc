@@ -25,7 +25,11 @@ double FalloffOf(const SceneLight& l, const Eigen::Vector3d& position_m,
     return std::max(0.0, normal.dot(l.direction.cast<double>()));
   const Eigen::Vector3d d = l.position_m.cast<double>() - position_m;
   const double facing = normal.dot(d), dist2 = d.squaredNorm();
-  return facing > 0.0 && dist2 > 0.0 ? facing / (dist2 * std::sqrt(dist2)) : 0.0;
+  if (!(facing > 0.0 && dist2 > 0.0)) return 0.0;
+  const double emitted = l.type == LightType::kArea
+                             ? std::max(0.0, -l.direction.cast<double>().dot(d) / std::sqrt(dist2))
+                             : 1.0;
+  return emitted * facing / (dist2 * std::sqrt(dist2));
 }
 
 // The leaf's regressors: 1, then each light's falloff where the leaf sees it.

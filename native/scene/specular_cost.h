@@ -47,10 +47,12 @@ struct SpecularParameters {
   }
 };
 
-// A light as one leaf sees it: the unit direction to its centre and its angular radius.
+// A light as one leaf sees it: the unit direction to its centre, its angular radius and, for an
+// area light, the cosine off its normal towards the leaf (1 for the others).
 struct LitDirection {
   Eigen::Vector3d to_light;
   double angular_radius_rad = 0.0;
+  double emission_cosine = 1.0;
 };
 
 // No clipping sensor: every observed channel is exact.
@@ -97,7 +99,11 @@ T FixedLightsFalloff(LobeShape shape, const T* n, const T* v,
   T falloff(0.0);
   for (const LitDirection& l : lights) {
     const T lt[3] = {T(l.to_light.x()), T(l.to_light.y()), T(l.to_light.z())};
-    falloff += SpecularFalloff(shape, n, lt, v, exponent, T(l.angular_radius_rad));
+    const T beta(l.angular_radius_rad);
+    T f = SpecularFalloff(shape, n, lt, v, exponent, beta);
+    if (l.emission_cosine < 1.0)
+      f *= EmitterWeight(T(l.emission_cosine), beta, PhongScaleExponent(shape, exponent));
+    falloff += f;
   }
   return falloff;
 }
@@ -142,22 +148,24 @@ struct SpecularSampleCost {
   double clip_level = kNoClip;
 };
 
-// The same residual with one light free: `light` is a point light's position (metres) or a
-// directional light's direction (any length; a SphereManifold keeps it unit), `size` its radius
-// (metres) or angular radius (radians). The leaf's other lights stay fixed.
+// The same residual with one light free: `light` is a point or area light's position (metres) or
+// a directional light's direction (any length; a SphereManifold keeps it unit), `size` its radius
+// (metres) or angular radius (radians). An area light's normal (`facing`) stays as the shading
+// set it (scene/shading_light_fit.h). The leaf's other lights stay fixed.
 struct LightSampleCost {
   // Residuals 3 (r, g, b); parameters: the light's position or direction (3) and size (1),
-  // then SpecularParameters' log_exponent, rgb.
-  static ceres::CostFunction* Create(LobeShape shape, LightType type,
+  // then SpecularParameters' log_exponent, rgb. `light` gives the type and an area light's normal.
+  static ceres::CostFunction* Create(LobeShape shape, const SceneLight& light,
                                      const Eigen::Vector3d& position_m,
                                      const Eigen::Vector3d& normal,
                                      std::vector<LitDirection> other_lights,
                                      const Eigen::Vector3d& to_camera,
                                      const Eigen::Vector3d& background,
                                      const Eigen::Vector3d& observed, double clip_level = kNoClip) {
-    auto* cost = new LightSampleCost(shape, type, position_m, normal, std::move(other_lights),
+    auto* cost = new LightSampleCost(shape, light.type, position_m, normal, std::move(other_lights),
                                      to_camera, background, observed);
     cost->clip_level = clip_level;
+    cost->facing = light.direction.cast<double>();
     return new ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3>(cost);
   }
 
@@ -180,21 +188,29 @@ struct LightSampleCost {
     using std::asin;
     using std::exp;
     using std::sqrt;
+    const bool located = type != LightType::kDirectional;
     T d[3];
-    for (int c = 0; c < 3; ++c)
-      d[c] = type == LightType::kPoint ? light[c] - T(position_m[c]) : light[c];
+    for (int c = 0; c < 3; ++c) d[c] = located ? light[c] - T(position_m[c]) : light[c];
     const T len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     if (!(len > T(1e-9))) return false;
     const T l[3] = {d[0] / len, d[1] / len, d[2] / len};
+    // An area light: the cosine off its normal towards the point, which shrinks its disc.
+    const T cos_e = type == LightType::kArea
+                        ? -(T(facing.x()) * l[0] + T(facing.y()) * l[1] + T(facing.z()) * l[2])
+                        : T(1.0);
     T beta = size[0];
-    if (type == LightType::kPoint) {
-      beta = size[0] < len ? asin(size[0] / len) : T(0.5 * std::numbers::pi);
+    if (located) {
+      // Behind an area light the lobe is 0 (below); its disc is then taken whole.
+      const T r = type == LightType::kArea && cos_e > T(0.0) ? size[0] * sqrt(cos_e) : size[0];
+      beta = r < len ? asin(r / len) : T(0.5 * std::numbers::pi);
     }
     const T n[3] = {T(normal.x()), T(normal.y()), T(normal.z())};
     const T v[3] = {T(to_camera.x()), T(to_camera.y()), T(to_camera.z())};
     const T exponent = exp(log_exponent[0]);
-    const T falloff = SpecularFalloff(shape, n, l, v, exponent, beta) +
-                      FixedLightsFalloff(shape, n, v, other_lights, exponent);
+    T own = SpecularFalloff(shape, n, l, v, exponent, beta);
+    if (type == LightType::kArea)
+      own *= EmitterWeight(cos_e, beta, PhongScaleExponent(shape, exponent));
+    const T falloff = own + FixedLightsFalloff(shape, n, v, other_lights, exponent);
     CompressedResidual(observed, background, specular_rgb, falloff, r, clip_level);
     return true;
   }
@@ -202,6 +218,7 @@ struct LightSampleCost {
   LobeShape shape;
   LightType type;
   Eigen::Vector3d position_m, normal;
+  Eigen::Vector3d facing = Eigen::Vector3d::UnitZ();  // an area light's normal
   std::vector<LitDirection> other_lights;
   Eigen::Vector3d to_camera, background, observed;
   double clip_level = kNoClip;

@@ -36,12 +36,13 @@ std::vector<uint8_t> LightVisibility(const Octree& octree, std::span<const Eigen
     const Eigen::Vector3d p0 = pos[i].cast<double>() + o.start_offset_cells * voxel * n;
     for (size_t k = 0; k < nl; ++k) {
       const Eigen::Vector3d l = lights[k].DirectionFrom(pos[i]).cast<double>();
-      if (n.dot(l) <= 0.0) continue;  // behind the surface
+      if (n.dot(l) <= 0.0) continue;                                    // behind the surface
+      if (!(lights[k].EmissionCosineTowards(pos[i]) > 0.0f)) continue;  // behind an area light
       if (!o.trace_shadows) {
         mask[i] |= static_cast<uint8_t>(1u << k);
         continue;
       }
-      const double limit = lights[k].type == LightType::kPoint
+      const double limit = lights[k].has_position()
                                ? (lights[k].position_m.cast<double>() - p0).norm()
                                : std::numeric_limits<double>::infinity();
       bool blocked = false;

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
+#include <cstring>
 #include <string>
 
 namespace lumitree {
@@ -156,6 +158,86 @@ TEST_F(GlobalAppearanceTest, TheScenesEnvironmentRoundTripsAndOlderOrEmptyOnesAr
   const auto empty = read(unreflected);
   ASSERT_FALSE(empty.ok());
   EXPECT_NE(empty.message().find("no material reflects"), std::string::npos) << empty.message();
+}
+
+// An area light above the leaf, at (3, 0, 4) like the point light: its highlight is the point
+// light's times the emitter's weight (EmitterWeight) and is gone behind the emitter. Facing the
+// leaf head-on the weight is 1; turned 60 degrees away it is between cos 60 = 0.5 (a broad lobe
+// gathers the light's intensity) and 1 (a mirror sees the disc's radiance).
+TEST_F(GlobalAppearanceTest, AnAreaLightsHighlightFollowsItsEmittersCosine) {
+  const Eigen::Vector3d mirror(-0.6, 0.0, 0.8);
+  const Eigen::Vector3f to_leaf = -Eigen::Vector3f(0.6f, 0.0f, 0.8f);
+  const auto peak = [&](const Eigen::Vector3f& facing, float radius_m) {
+    SceneLight light;
+    light.type = LightType::kArea;
+    light.position_m = Eigen::Vector3f(3.0f, 0.0f, 4.0f);
+    light.direction = facing.normalized();
+    light.radius_m = radius_m;
+    SceneMaterial m;
+    m.specular_rgb = Eigen::Vector3f(1.0f, 1.0f, 1.0f);
+    m.exponent = 200.0f;
+    GlobalAppearance a(Method::kGlobal, {light}, {m}, false);
+    a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
+    a.AttachPositions(position_, 0.1);
+    return a.Radiance(0, bg_, mirror).x() - bg_.x();
+  };
+  EXPECT_NEAR(peak(to_leaf, 0.0f), 1.0f, 1e-5f);
+  const Eigen::Vector3f turned =
+      Eigen::AngleAxisf(static_cast<float>(M_PI / 3.0), Eigen::Vector3f::UnitY()) * to_leaf;
+  EXPECT_NEAR(peak(turned, 0.0f), 0.5f, 1e-5f);  // no disc: the intensity's cosine
+  // A 0.5 m disc 5 m away (beta 0.1 rad) against the lobe's 1/sqrt(200): s = 0.67 of the way to 1.
+  const double b2 = std::pow(std::asin(0.5 * std::sqrt(0.5) / 5.0), 2.0);
+  const double sharp = b2 / (b2 + 1.0 / 200.0);
+  EXPECT_NEAR(peak(turned, 0.5f), sharp + (1.0 - sharp) * 0.5, 1e-4);
+  EXPECT_EQ(peak(-to_leaf, 0.5f), 0.0f);  // behind the emitter
+}
+
+TEST(EmitterWeight, OneForOtherLightsZeroBehindAndBetweenCosineAndOne) {
+  EXPECT_EQ(EmitterWeight(1.0, 0.1, 100.0), 1.0);
+  EXPECT_EQ(EmitterWeight(0.0, 0.1, 100.0), 0.0);
+  EXPECT_EQ(EmitterWeight(-0.3, 0.1, 100.0), 0.0);
+  EXPECT_NEAR(EmitterWeight(0.4, 0.0, 100.0), 0.4, 1e-12);  // a point's lobe: the cosine
+  // A near-mirror: nearly the radiance (s = 0.04 / (0.04 + 1e-4), the weight 0.9985).
+  EXPECT_NEAR(EmitterWeight(0.4, 0.2, 1e4), 1.0, 2e-3);
+  for (double c = 0.05; c < 1.0; c += 0.1) {
+    const double w = EmitterWeight(c, 0.05, 300.0);
+    EXPECT_GT(w, c);
+    EXPECT_LT(w, 1.0);
+  }
+}
+
+// An area light round-trips through the model file (its normal in the direction slot); a type
+// past the known ones, or an area light whose normal is not unit, is refused.
+TEST(GlobalAppearance, AnAreaLightRoundTripsAndABadOneIsRefused) {
+  SceneLight light;
+  light.type = LightType::kArea;
+  light.position_m = Eigen::Vector3f(-2.0f, -2.5f, 2.8f);
+  light.direction = Eigen::Vector3f(0.5f, 0.6f, -0.6f).normalized();
+  light.radius_m = 0.3f;
+  SceneMaterial m;
+  m.specular_rgb = Eigen::Vector3f(1.0f, 1.0f, 1.0f);
+  m.exponent = 100.0f;
+  GlobalAppearance a(Method::kGlobal, {light}, {m}, false);
+  a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
+  ByteWriter w;
+  a.Serialize(w);
+  const auto read = [](std::string bytes) {
+    ByteReader r(bytes);
+    return GlobalAppearance::Deserialize(Method::kGlobal, r, 1);
+  };
+  const auto back = read(w.bytes());
+  ASSERT_TRUE(back.ok()) << back.message();
+  const SceneLight& b = static_cast<const GlobalAppearance&>(*back.value()).lights()[0];
+  EXPECT_EQ(b.type, LightType::kArea);
+  EXPECT_EQ(b.direction, light.direction);
+  EXPECT_EQ(b.radius_m, 0.3f);
+  std::string unknown = w.bytes();
+  unknown[4] = 3;  // the first light's type byte, after the flags, count and material count
+  EXPECT_FALSE(read(unknown).ok());
+  std::string unnormal = w.bytes();
+  const float twice = 2.0f * light.direction.x();
+  std::memcpy(&unnormal[5 + 3 * sizeof(float)], &twice, sizeof(float));
+  EXPECT_FALSE(read(unnormal).ok());
 }
 
 // Phong's cos^n has the zonal coefficients 2 pi / (n + 1), 2 pi / (n + 2) and

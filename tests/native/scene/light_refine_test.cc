@@ -41,9 +41,9 @@ TEST(LightSampleCost, HandComputedResidual) {
 }
 
 // Gradient checks, as for the other costs (Ridders' step 1e-4 relative, 1e-6 precision): on the
-// bell outside the disc, near its edge, grazing, with a fixed second light, for both shapes and
-// both light types, and exponents up to 1e4. Inside the disc the lobe is flat (all derivatives
-// of the light are 0, which the checker also confirms).
+// bell outside the disc, near its edge, grazing, with a fixed second light, for every shape and
+// light type (an area light 25 deg off its axis), and exponents up to 1e4. Inside the disc the
+// lobe is flat (all derivatives of the light are 0, which the checker also confirms).
 TEST(LightSampleCost, GradientChecks) {
   const Eigen::Vector3d n = Eigen::Vector3d(0.1, 0.2, 1.0).normalized(), p(0.1, -0.2, 0.3);
   ceres::NumericDiffOptions nd;
@@ -51,9 +51,15 @@ TEST(LightSampleCost, GradientChecks) {
   const std::vector<LitDirection> other = {{Eigen::Vector3d(-0.5, 0.2, 0.84).normalized(), 0.02}};
   int checked = 0;
   for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
-    for (LightType type : {LightType::kPoint, LightType::kDirectional}) {
+    for (LightType type : {LightType::kPoint, LightType::kDirectional, LightType::kArea}) {
       double light[3] = {2.0, -3.0, 4.0};
-      const Eigen::Vector3d l = type == LightType::kPoint
+      // An area light facing 25 deg off the way to p: its emitter weight 0.91 there.
+      SceneLight scene_light;
+      scene_light.type = type;
+      const Eigen::Vector3d to_p = (p - Eigen::Vector3d(2, -3, 4)).normalized();
+      scene_light.direction =
+          (Eigen::AngleAxisd(25.0 * M_PI / 180.0, to_p.unitOrthogonal()) * to_p).cast<float>();
+      const Eigen::Vector3d l = type != LightType::kDirectional
                                     ? (Eigen::Vector3d(2, -3, 4) - p).normalized()
                                     : Eigen::Vector3d(2, -3, 4).normalized();
       if (type == LightType::kDirectional) {
@@ -67,17 +73,17 @@ TEST(LightSampleCost, GradientChecks) {
               (std::cos(off_rad) * mirror + std::sin(off_rad) * side).normalized();
           // Where the lobe is below 1e-6 its derivatives are ~1e-10 and Ridders' differences
           // carry an absolute error of ~1e-15 (measured), a relative 1e-5: nothing to check.
-          const double beta = type == LightType::kPoint
+          const double beta = type != LightType::kDirectional
                                   ? std::asin(0.1 / (Eigen::Vector3d(2, -3, 4) - p).norm())
                                   : 0.02;
           if (SpecularFalloff(shape, n.data(), l.data(), v.data(), exponent, beta) < 1e-6) continue;
           for (const auto& others : {std::vector<LitDirection>{}, other}) {
             const std::unique_ptr<ceres::CostFunction> cost(LightSampleCost::Create(
-                shape, type, p, n, others, v, Eigen::Vector3d(0.1, 0.1, 0.1),
+                shape, scene_light, p, n, others, v, Eigen::Vector3d(0.1, 0.1, 0.1),
                 Eigen::Vector3d(0.4, 0.3, 0.2)));
             const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
             ceres::GradientChecker checker(cost.get(), no_manifolds, nd);
-            double size = type == LightType::kPoint ? 0.1 : 0.02;  // beta 1.1 deg
+            double size = type != LightType::kDirectional ? 0.1 : 0.02;  // beta 1.1 deg
             double log_n = std::log(exponent), ks[3] = {0.5, 0.4, 0.3};
             double* params[] = {light, &size, &log_n, ks};
             ceres::GradientChecker::ProbeResults results;
@@ -100,7 +106,7 @@ TEST(LightSampleCost, GradientChecks) {
         Eigen::Vector3d(-std::cos(4.0 * M_PI / 180), 0.01, std::sin(4.0 * M_PI / 180)).normalized();
     for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
       const std::unique_ptr<ceres::CostFunction> cost(
-          LightSampleCost::Create(shape, LightType::kPoint, Eigen::Vector3d::Zero(), nz, {}, v,
+          LightSampleCost::Create(shape, SceneLight{}, Eigen::Vector3d::Zero(), nz, {}, v,
                                   Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
       const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
       ceres::GradientChecker checker(cost.get(), no_manifolds, nd);
@@ -119,24 +125,32 @@ TEST(LightSampleCost, GradientChecks) {
   std::printf("%d LightSampleCost cases checked\n", checked);
 }
 
-// The fixed-lights cost with a sized light: the material fit's derivatives in n and colour.
+// The fixed-lights cost with a sized light: the material fit's derivatives in n and colour; for
+// every shape, also with the light an area light seen 60 degrees off its normal (the emitter's
+// weight between cos 60 and 1 depends on n too).
 TEST(SpecularCost, GradientChecksWithASizedLight) {
   const Eigen::Vector3d n = Eigen::Vector3d(0.1, 0.2, 1.0).normalized();
   const Eigen::Vector3d l = Eigen::Vector3d(0.6, 0.1, 0.8).normalized();
   const Eigen::Vector3d mirror = 2.0 * n.dot(l) * n - l, side = mirror.cross(n).normalized();
   ceres::NumericDiffOptions nd;
   nd.ridders_relative_initial_step_size = 1e-4;
-  for (double off_rad : {0.06, 0.1, 0.2}) {  // 0.4 rad: the lobe is 1e-8 (see above)
-    const Eigen::Vector3d v = (std::cos(off_rad) * mirror + std::sin(off_rad) * side).normalized();
-    const std::unique_ptr<ceres::CostFunction> cost(
-        SpecularSampleCost::Create(LobeShape::kPhong, n, {{l, 0.05}}, v,
-                                   Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
-    const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
-    ceres::GradientChecker checker(cost.get(), no_manifolds, nd);
-    double log_n = std::log(300.0), ks[3] = {0.5, 0.4, 0.3};
-    double* params[] = {&log_n, ks};
-    ceres::GradientChecker::ProbeResults results;
-    EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << off_rad << ": " << results.error_log;
+  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
+    for (double emission_cosine : {1.0, 0.5}) {
+      for (double off_rad : {0.06, 0.1, 0.2}) {  // 0.4 rad: the lobe is 1e-8 (see above)
+        const Eigen::Vector3d v =
+            (std::cos(off_rad) * mirror + std::sin(off_rad) * side).normalized();
+        const std::unique_ptr<ceres::CostFunction> cost(SpecularSampleCost::Create(
+            shape, n, {{l, 0.05, emission_cosine}}, v, Eigen::Vector3d(0.1, 0.1, 0.1),
+            Eigen::Vector3d(0.4, 0.3, 0.2)));
+        const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
+        ceres::GradientChecker checker(cost.get(), no_manifolds, nd);
+        double log_n = std::log(300.0), ks[3] = {0.5, 0.4, 0.3};
+        double* params[] = {&log_n, ks};
+        ceres::GradientChecker::ProbeResults results;
+        EXPECT_TRUE(checker.Probe(params, 1e-6, &results))
+            << int(shape) << " " << emission_cosine << " " << off_rad << ": " << results.error_log;
+      }
+    }
   }
 }
 

@@ -79,6 +79,40 @@ TEST(LightTruth, MatchesNearestInDirectionOneToOne) {
   EXPECT_FALSE(sun.contains("position_error_m"));
 }
 
+// An area light's shape and size come through, as the disc of the same area the model keeps;
+// an area estimate's normal is held to the way the true one shines.
+TEST(LightTruth, AnAreaLightHasItsSizeAndItsNormalIsJudged) {
+  const nlohmann::json b = nlohmann::json::parse(R"({"truth": {"lights": [
+    {"name": "softbox", "type": "AREA", "position": [-2.0, -2.5, 2.8],
+     "direction": [0.0, 0.0, -1.0], "shape": "RECTANGLE", "size_m": [1.2, 0.6]},
+    {"name": "disc", "type": "AREA", "position": [2.0, 2.0, 3.0],
+     "direction": [0.0, -1.0, 0.0], "shape": "DISK", "size_m": [0.5, 0.5]}]}})");
+  const auto truth = ReadTruthLights(b, "t.json");
+  ASSERT_TRUE(truth.ok()) << truth.status().message();
+  EXPECT_NEAR(truth.value()[0].EquivalentDiscRadius(), std::sqrt(0.72 / M_PI), 1e-9);
+  EXPECT_NEAR(truth.value()[1].EquivalentDiscRadius(), 0.25, 1e-9);
+  SceneLight area = Point(-2.0f, -2.5f, 2.9f);
+  area.type = LightType::kArea;
+  area.direction = Eigen::Vector3f(0.0f, std::sin(0.05f), -std::cos(0.05f));
+  const std::vector<SceneLight> estimated = {area};
+  const nlohmann::json j = LightsAgainstTruth(truth.value(), estimated, Eigen::Vector3d::Zero());
+  const nlohmann::json& m = j["lights"][0]["match"];
+  EXPECT_EQ(m["estimated_type"], "area");
+  EXPECT_NEAR(m["normal_error_deg"].get<double>(), 0.05 * 180.0 / M_PI, 1e-3);
+  EXPECT_NEAR(m["position_error_m"].get<double>(), 0.1, 1e-5);
+  EXPECT_EQ(j["lights"][0]["shape"], "RECTANGLE");
+  EXPECT_NEAR(j["lights"][0]["radius_m"].get<double>(), std::sqrt(0.72 / M_PI), 1e-9);
+  nlohmann::json bad = b;
+  bad["truth"]["lights"][0]["size_m"] = {1.2};
+  auto r = ReadTruthLights(bad, "t.json");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("lumitree.truth.lights[0].size_m"), std::string::npos)
+      << r.status().message();
+  bad = b;
+  bad["truth"]["lights"][1]["shape"] = "STAR";
+  EXPECT_FALSE(ReadTruthLights(bad, "t.json").ok());
+}
+
 TEST(LightTruth, AMissedLightHasNoMatch) {
   const auto truth = ReadTruthLights(Block(), "t.json").value();
   const nlohmann::json none = LightsAgainstTruth(truth, {}, Eigen::Vector3d::Zero());
