@@ -118,25 +118,31 @@ def _import_lights(coll, points: bpy.types.Object, positions: np.ndarray,
     renders, since the points already carry the light they saw."""
     centre = positions.mean(axis=0)
     extent = float(np.linalg.norm(positions.max(axis=0) - positions.min(axis=0)))
+    blender_type = {"point": "POINT", "directional": "SUN", "area": "AREA"}
     for k, light in enumerate(lights):
-        data = bpy.data.lights.new(f"{points.name} light {k}",
-                                   "POINT" if light.kind == "point" else "SUN")
+        data = bpy.data.lights.new(f"{points.name} light {k}", blender_type[light.kind])
         created.append(data)
         data.energy = 0.0
         towards = Vector(light.position)
+        location = towards
         if light.kind == "point":
             data.shadow_soft_size = light.size
-            location = towards
+        elif light.kind == "area":
+            data.shape = "DISK"
+            data.size = 2.0 * light.size  # Blender's is the whole diameter
         else:
             data.angle = 2.0 * light.size  # Blender's is the whole diameter
             location = Vector(centre) + 0.5 * extent * towards
         obj = bpy.data.objects.new(data.name, data)
         created.append(obj)
         obj.location = location
-        if light.kind == "directional":
-            # A sun shines down its local -Z: its +Z looks towards the light.
+        if light.kind != "point":
+            # Suns and area lights shine down their local -Z: a sun's +Z looks towards the
+            # light, an area light's -Z along its normal.
             obj.rotation_mode = "QUATERNION"
-            obj.rotation_quaternion = towards.to_track_quat("Z", "Y")
+            obj.rotation_quaternion = (towards.to_track_quat("Z", "Y") if light.kind ==
+                                       "directional" else Vector(light.normal).to_track_quat(
+                                           "-Z", "Y"))
         obj.hide_render = True
         obj["lumitree_estimated_light"] = light.kind
         obj["lumitree_size"] = light.size

@@ -113,16 +113,26 @@ void PrintLightRefinements(const GlobalFitReport& global) {
                  r.held_out_before, r.held_out_after);
   }
   const GlobalFitReport::Shading& sh = global.shading;
+  const size_t areas = std::count_if(sh.result.begin(), sh.result.end(), [](const SceneLight& l) {
+    return l.type == LightType::kArea;
+  });
+  // With an area light: the cost as point lights, then with the area light(s).
+  char as[96] = "";
+  if (areas > 0) {
+    std::snprintf(as, sizeof(as), " as point lights, %.3g with %zu area light(s)", sh.cost_after,
+                  areas);
+  }
+  const double cost_after = areas > 0 ? sh.cost_as_points : sh.cost_after;
   if (sh.fitted && !sh.judged) {
     std::fprintf(stderr,
-                 "reconstruct: point lights placed by the diffuse shading of %zu leaves (cost "
-                 "%.3g -> %.3g): not kept, the shading explains too little\n",
-                 sh.leaves, sh.cost_before, sh.cost_after);
+                 "reconstruct: lights placed by the diffuse shading of %zu leaves (cost "
+                 "%.3g -> %.3g%s): not kept, the shading explains too little\n",
+                 sh.leaves, sh.cost_before, cost_after, as);
   } else if (sh.fitted) {
     std::fprintf(stderr,
-                 "reconstruct: point lights placed by the diffuse shading of %zu leaves (cost "
-                 "%.3g -> %.3g); %s (held-out cost %.3g -> %.3g)\n",
-                 sh.leaves, sh.cost_before, sh.cost_after, sh.kept ? "kept" : "not kept",
+                 "reconstruct: lights placed by the diffuse shading of %zu leaves (cost "
+                 "%.3g -> %.3g%s); %s (held-out cost %.3g -> %.3g)\n",
+                 sh.leaves, sh.cost_before, cost_after, as, sh.kept ? "kept" : "not kept",
                  sh.held_out_before, sh.held_out_after);
   }
   if (!global.refinements.empty()) {

@@ -75,7 +75,7 @@ struct GlobalFitReport {
     SceneLight result;
   };
   std::vector<Refinement> refinements;  // every refinement that converged, kept or not
-  // The point lights placed by the diffuse shading (scene/shading_light_fit.h), and whether the
+  // The lights placed by the diffuse shading (scene/shading_light_fit.h), and whether the
   // held-out views' highlights kept them.
   struct Shading {
     bool fitted = false;

@@ -32,16 +32,21 @@ def test_reads_every_column_and_the_comments(tmp_path):
 
 def test_reads_the_estimated_lights(tmp_path):
     path, _ = _write(tmp_path, comments=["lumitree light point 2 -3 4 0.25",
-                                         "lumitree light directional 0 0.6 0.8 0.0047"])
+                                         "lumitree light directional 0 0.6 0.8 0.0047",
+                                         "lumitree light area -2 -2.5 2.8 0 0.6 -0.8 0.4"])
     lights = read_lumitree_ply(path).lights()
-    assert [(light.kind, light.position, light.size) for light in lights] == [
-        ("point", (2.0, -3.0, 4.0), 0.25), ("directional", (0.0, 0.6, 0.8), 0.0047)]
+    assert [(light.kind, light.position, light.size, light.normal) for light in lights] == [
+        ("point", (2.0, -3.0, 4.0), 0.25, None), ("directional", (0.0, 0.6, 0.8), 0.0047, None),
+        ("area", (-2.0, -2.5, 2.8), 0.4, (0.0, 0.6, -0.8))]
 
 
 @pytest.mark.parametrize("comment", ["lumitree light spot 0 0 1 0", "lumitree light point 0 0 1",
                                      "lumitree light point 0 nan 1 0",
                                      "lumitree light point 0 0 1 -1",
-                                     "lumitree light directional 0 0 2 0"])
+                                     "lumitree light directional 0 0 2 0",
+                                     "lumitree light area 0 0 1 0 0 -1",
+                                     "lumitree light area 0 0 1 0 0 -2 0.3",
+                                     "lumitree light area 0 0 1 0 0 -1 -0.3"])
 def test_a_malformed_light_is_refused_naming_the_file_and_the_comment(tmp_path, comment):
     path, _ = _write(tmp_path, comments=[comment])
     with pytest.raises(PlyError) as e:

@@ -317,6 +317,23 @@ def test_an_estimated_sun_shines_along_its_direction(addon, tmp_path):
     np.testing.assert_allclose(shines, -towards, atol=1e-6)
 
 
+def test_an_estimated_area_light_is_a_disc_shining_along_its_normal(addon, tmp_path):
+    path = str(tmp_path / "area.ply")
+    table = _synthetic(path)
+    normal = np.array([0.0, 0.6, -0.8])
+    plyfile.write(path, np.stack([table[a] for a in "xyz"], axis=1),
+                  np.stack([table[f"bg_{c}"] for c in "rgb"], axis=1),
+                  comments=["lumitree light area -2 -2.5 2.8 0 0.6 -0.8 0.4"])
+    assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
+    area = bpy.data.objects["area light 0"]
+    assert area.data.type == "AREA" and area.data.shape == "DISK"
+    assert area.data.size == pytest.approx(0.8)
+    assert area.data.energy == 0.0 and area.hide_render
+    np.testing.assert_allclose(area.matrix_world.translation, (-2.0, -2.5, 2.8), atol=1e-5)
+    shines = np.array(area.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0)))
+    np.testing.assert_allclose(shines, normal, atol=1e-6)
+
+
 def test_a_three_light_model_shows_every_lobe_live(addon, fixtures):
     """A global model of three_lights (build_fixtures.py): points lit by all three lights carry a
     lobe each, all in the PLY, all in the material."""

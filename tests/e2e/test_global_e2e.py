@@ -126,6 +126,32 @@ def test_no_highlight_anywhere_means_the_shading_finds_the_light(datasets, tmp_p
     assert [s["kept"] for s in timings["shading_search"]["steps"]] == [True, False]
 
 
+def test_a_tilted_softbox_is_found_as_an_area_light(datasets, tmp_path):
+    """area_light: a 1.2 m x 0.6 m area light tilted towards two glossy spheres. Its highlights
+    place it as a point light; the floor's shading, which darkens away from where it faces as
+    well as with distance, makes it an area light facing the way it shines."""
+    ds = datasets["area_light"]
+    _, info = run(tmp_path, ds, "global")
+    assert [light["type"] for light in info["lights"]] == ["area"], info["lights"]
+    against = json.loads(lumitree("info", tmp_path / "global.lumitree", "--dataset", ds)
+                         .stdout)["lights_against_truth"]
+    match = against["lights"][0]["match"]
+    # Measured at 64 px: 2.0% of its distance off, its normal 1.9 degrees off (0.07 m and 1.7
+    # degrees at 128 px).
+    assert match["estimated_type"] == "area" and against["lights"][0]["type"] == "AREA"
+    assert match["relative_position_error"] < 0.04, match
+    assert match["normal_error_deg"] < 4.0, match
+    timings = json.loads((tmp_path / "global.timings.json").read_text())["global"]["shading"]
+    # Measured: the area fit's cost is 0.41 of the point fit's (0.33 at 128 px), against the
+    # 0.7 it must reach; a true point light's is at least 0.86 of it.
+    assert timings["kept"] and timings["cost_after"] < 0.6 * timings["cost_as_points"], timings
+    ply = tmp_path / "global.ply"
+    lumitree("export", tmp_path / "global.lumitree", "-o", ply)
+    (light,) = read_lumitree_ply(ply).lights()
+    assert light.kind == "area"
+    np.testing.assert_allclose(light.normal, info["lights"][0]["normal"], atol=1e-6)
+
+
 def test_global_storage_grows_by_at_most_12_bytes_over_diffuse(two_lights, datasets, tmp_path):
     _, diffuse = run(tmp_path, datasets["two_lights"], "diffuse")
     grown = two_lights[0]["global"][1]["bytes_per_leaf"] - diffuse["bytes_per_leaf"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -38,11 +38,13 @@ class PlyError(ValueError):
 @dataclass
 class PlyLight:
     """One light the scene fit estimated: a point light (`position`, metres, world; `size` its
-    radius, metres) or a directional one (`position` holds the unit direction towards it; `size`
-    its angular radius, radians)."""
-    kind: str                       # "point" or "directional"
+    radius, metres), a directional one (`position` holds the unit direction towards it; `size`
+    its angular radius, radians) or an area light (`position`; `normal`, the unit direction it
+    shines along; `size` the radius of its disc, metres)."""
+    kind: str                       # "point", "directional" or "area"
     position: Tuple[float, float, float]
     size: float
+    normal: Optional[Tuple[float, float, float]] = None  # area lights
 
 
 @dataclass
@@ -75,20 +77,26 @@ class LumitreePly:
         for c in self.comments:
             if not c.startswith("lumitree light "):
                 continue
-            words = c.split()[2:]
-            try:
-                values = [float(w) for w in words[1:]]
-            except ValueError:
-                values = []
-            if (len(words) != 5 or words[0] not in ("point", "directional")
-                    or not all(np.isfinite(values)) or values[3] < 0.0):
-                raise PlyError(f"{self.path}: comment '{c}': expected 'lumitree light point|"
-                               "directional X Y Z SIZE' with finite numbers and SIZE >= 0")
-            xyz = tuple(values[:3])
-            if words[0] == "directional" and abs(np.linalg.norm(xyz) - 1.0) > 1e-3:
-                raise PlyError(f"{self.path}: comment '{c}': a direction must be a unit vector")
-            out.append(PlyLight(words[0], xyz, values[3]))
+            out.append(self._light(c))
         return out
+
+    def _light(self, comment: str) -> PlyLight:
+        words = comment.split()[2:]
+        try:
+            values = [float(w) for w in words[1:]]
+        except ValueError:
+            values = []
+        numbers = {"point": 4, "directional": 4, "area": 7}.get(words[0] if words else "")
+        if (numbers is None or len(values) != numbers or not all(np.isfinite(values))
+                or values[-1] < 0.0):
+            raise PlyError(f"{self.path}: comment '{comment}': expected 'lumitree light "
+                           "point|directional X Y Z SIZE' or 'lumitree light area X Y Z NX NY NZ "
+                           "SIZE' with finite numbers and SIZE >= 0")
+        xyz = tuple(values[:3])
+        unit = xyz if words[0] == "directional" else tuple(values[3:6])
+        if words[0] != "point" and abs(np.linalg.norm(unit) - 1.0) > 1e-3:
+            raise PlyError(f"{self.path}: comment '{comment}': a direction must be a unit vector")
+        return PlyLight(words[0], xyz, values[-1], unit if words[0] == "area" else None)
 
     def lobe_slots(self) -> int:
         """How many `lobe{k}_*` slots the file has (0 for models without Phong lobes)."""
