@@ -51,6 +51,7 @@ lumitree_library(scene
   SOURCES scene/light_rays.cc scene/light_estimate.cc scene/materials.cc scene/visibility.cc
           scene/material_fit.cc scene/light_refine.cc scene/light_worth.cc scene/lobe_choice.cc
           scene/environment_fit.cc scene/shading_light_fit.cc scene/shading_light_search.cc
+          scene/area_light_try.cc
           scene/global_fit_stages.cc
           scene/global_fit.cc scene/light_truth.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)

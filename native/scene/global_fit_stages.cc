@@ -4,6 +4,7 @@
 #include <array>
 
 #include "fit/leaf_fitter.h"
+#include "scene/area_light_try.h"
 #include "scene/light_rays.h"
 #include "scene/light_worth.h"
 #include "util/parallel.h"

@@ -193,29 +193,4 @@ ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const s
   return out;
 }
 
-ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t> leaves,
-                               const ShadingFitOptions& o, ShadingFitResult fit) {
-  fit.cost_as_points = fit.cost_after;
-  if (!fit.fitted) return fit;
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (size_t i : leaves) centre += in.position_m[i].cast<double>();
-  centre /= static_cast<double>(std::max<size_t>(1, leaves.size()));
-  for (size_t k = 0; k < fit.lights.size(); ++k) {
-    if (fit.lights[k].type != LightType::kPoint) continue;
-    std::vector<SceneLight> lights = fit.lights;
-    const Eigen::Vector3d aim = centre - lights[k].position_m.cast<double>();
-    if (!(aim.norm() > 0.0)) continue;
-    lights[k].type = LightType::kArea;
-    lights[k].direction = aim.normalized().cast<float>();
-    ShadingFitInput tried = in;
-    tried.lights = lights;
-    ShadingFitResult r = FitLightsToShading(tried, leaves, o);
-    if (!r.fitted || !(r.cost_after <= (1.0 - o.min_area_gain) * fit.cost_after)) continue;
-    r.cost_before = fit.cost_before;
-    r.cost_as_points = fit.cost_as_points;
-    fit = std::move(r);
-  }
-  return fit;
-}
-
 }  // namespace lumitree

@@ -76,12 +76,6 @@ std::vector<size_t> ShadingLeaves(std::span<const uint16_t> leaf_material, size_
 ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const size_t> leaves,
                                     const ShadingFitOptions& options);
 
-// Each point light of `fit` (FitLightsToShading's result) in turn tried as an area light facing
-// the leaves' centre, fitted again with the others as `fit` left them; kept where the cost falls
-// by options.min_area_gain. The result's cost_before stays `fit`'s.
-ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t> leaves,
-                               const ShadingFitOptions& options, ShadingFitResult fit);
-
 // One leaf's residual, linear RGB: the shading model minus the background. Parameter blocks: the
 // leaf's material's coefficients (3 x (1 + lights): ambient first, then per light), then one
 // position (3) per point or area light, then one unit normal (3) per area light, whose

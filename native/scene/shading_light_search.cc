@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "geometry/fibonacci_sphere.h"
 #include "geometry/tangent_basis.h"
 #include "scene/materials.h"
 
@@ -188,16 +189,12 @@ SceneLight Directional(const Eigen::Vector3d& d) {
 
 // The cheapest direction over the Fibonacci grid, on a lighter reweighting.
 Eigen::Vector3d GridDirection(SearchScene* s, const ShadingSearchOptions& o) {
-  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
-  const double n = static_cast<double>(o.directions);
   Eigen::Vector3d best = Eigen::Vector3d::UnitZ();
   double best_cost = std::numeric_limits<double>::infinity();
   ShadingSearchOptions coarse = o;
   coarse.reweightings = o.grid_reweightings;
   for (size_t i = 0; i < o.directions; ++i) {
-    const double z = 1.0 - (2.0 * static_cast<double>(i) + 1.0) / n;
-    const double r = std::sqrt(std::max(0.0, 1.0 - z * z)), phi = golden * static_cast<double>(i);
-    const Eigen::Vector3d d(r * std::cos(phi), r * std::sin(phi), z);
+    const Eigen::Vector3d d = FibonacciSphereDirection(i, o.directions);
     const double cost = CostWithLight(s, Directional(d), coarse);
     if (cost < best_cost) best_cost = cost, best = d;
   }

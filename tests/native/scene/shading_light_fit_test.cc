@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 
+#include "scene/area_light_try.h"
 #include "scene/materials.h"
 
 namespace lumitree {
@@ -133,22 +134,22 @@ TEST(ShadingLightFit, RecoversPointLightsFromAFloorsFalloff) {
   }
 }
 
-// The floor of two materials lit by one area light, hung to the side and tilted 35 degrees from
-// straight down towards the floor's centre, so the floor darkens away from where it faces as
-// well as with distance. Started as the point light the highlights give (10% of its distance
-// off), the point fit cannot explain that; tried as an area light it explains it, and the fit
-// puts the light back and turns its normal to the truth. A point light's floor stays a point
-// light.
+// A floor 8 m across of two materials lit by one area light, hung to the side and tilted 20
+// degrees from straight down towards the floor's centre, so the floor darkens away from where it
+// faces as well as with distance. Started as the point light the highlights give (2% of its
+// distance off; area_light's highlights place it 1.2-1.3% off at 64 and 128 px), the point fit
+// explains that less well than the area light the screen finds, and the fit then puts the light
+// back and turns its normal to the truth. A point light's floor keeps its point light.
 TEST(ShadingLightFit, AnAreaLightsFloorMakesItAnAreaLightAndAPointsDoesNot) {
   const Eigen::Vector3d truth_m(-2.0, -1.5, 2.5), centre(0.0, 0.0, 0.0);
   const Eigen::Vector3d down = (centre - truth_m).normalized();
   const Eigen::Vector3d facing =
-      Eigen::AngleAxisd(-0.2, down.cross(Eigen::Vector3d::UnitZ()).normalized()) * down;
+      Eigen::AngleAxisd(-0.35, down.cross(Eigen::Vector3d::UnitZ()).normalized()) * down;
   std::vector<Eigen::Vector3f> position, normal, bg_area, bg_point;
   std::vector<uint16_t> material;
-  for (int i = 0; i < 60; ++i) {
-    for (int j = 0; j < 60; ++j) {
-      const Eigen::Vector3d p(-2.0 + i / 15.0, -2.0 + j / 15.0, 0.0);
+  for (int i = 0; i < 80; ++i) {
+    for (int j = 0; j < 80; ++j) {
+      const Eigen::Vector3d p(-4.0 + i / 10.0, -4.0 + j / 10.0, 0.0);
       const uint16_t m = (i / 10) % 3 == 1 ? 1 : 0;
       const Eigen::Vector3d albedo =
           m == 1 ? Eigen::Vector3d(0.6, 0.1, 0.1) : Eigen::Vector3d(0.5, 0.5, 0.5);
@@ -165,7 +166,7 @@ TEST(ShadingLightFit, AnAreaLightsFloorMakesItAnAreaLightAndAPointsDoesNot) {
   const std::vector<uint8_t> visible(position.size(), 1);
   std::vector<SceneLight> lights(1);
   lights[0].position_m =
-      (truth_m + 0.1 * truth_m.norm() * Eigen::Vector3d(0.6, -0.48, 0.64)).cast<float>();
+      (truth_m + 0.02 * truth_m.norm() * Eigen::Vector3d(0.6, -0.48, 0.64)).cast<float>();
   ShadingFitOptions o;
   const std::vector<size_t> leaves = ShadingLeaves(material, 2, o);
   const ShadingFitInput area_in{position, normal, bg_area, material, visible, lights};
@@ -175,8 +176,8 @@ TEST(ShadingLightFit, AnAreaLightsFloorMakesItAnAreaLightAndAPointsDoesNot) {
   ASSERT_TRUE(r.fitted);
   ASSERT_EQ(r.lights[0].type, LightType::kArea);
   EXPECT_EQ(r.cost_before, as_point.cost_before);
-  // Measured: the area fit's cost is 1e-9 of the point fit's (the backgrounds are exact), the
-  // light 0.002% of its distance off and its normal within 0.001 degrees.
+  // Measured: the area fit's cost is 1e-12 of the point fit's (the backgrounds are exact), the
+  // light on the truth to a float's precision and its normal 0.008 degrees off.
   EXPECT_LT(r.cost_after, 1e-3 * as_point.cost_after);
   EXPECT_LT((r.lights[0].position_m.cast<double>() - truth_m).norm(), 0.005 * truth_m.norm());
   EXPECT_GT(r.lights[0].direction.cast<double>().dot(facing), std::cos(0.5 * M_PI / 180.0));

@@ -1,0 +1,88 @@
+#include "scene/area_light_try.h"
+
+#include <algorithm>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "geometry/fibonacci_sphere.h"
+#include "scene/shading_light_search.h"
+
+namespace lumitree {
+namespace {
+
+Eigen::Vector3d CentreOf(const ShadingFitInput& in, std::span<const size_t> leaves) {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (size_t i : leaves) centre += in.position_m[i].cast<double>();
+  return centre / static_cast<double>(std::max<size_t>(1, leaves.size()));
+}
+
+// The linear fit's cost of `lights` on `leaves` (one reweighting: the screen only compares).
+double LinearCost(const ShadingFitInput& in, std::span<const SceneLight> lights,
+                  std::span<const size_t> leaves, const ShadingFitOptions& o) {
+  ShadingFitInput with = in;
+  with.lights = lights;
+  ShadingSearchOptions so;
+  so.huber_scale = o.huber_scale;
+  so.reweightings = 1;
+  return ShadingCostOf(with, FitShadingCoefficients(with, leaves, so), leaves, so);
+}
+
+struct Screened {
+  SceneLight area;
+  double point_cost = 0.0, area_cost = std::numeric_limits<double>::infinity();
+};
+
+// Light k as an area light, where the highlights put it and where the point fit moved it (which
+// made up for the emitter's cosine it lacks, by up to a third of its distance): the cheapest
+// normal over the grid's directions that face the leaves' centre, against the point light, on a
+// stride of the leaves.
+Screened Screen(const ShadingFitInput& in, std::span<const size_t> leaves,
+                std::vector<SceneLight> lights, size_t k, const Eigen::Vector3d& centre,
+                const ShadingFitOptions& o, const AreaLightTryOptions& s) {
+  std::vector<size_t> stride;
+  const size_t step = std::max<size_t>(1, leaves.size() / std::max<size_t>(1, s.screen_leaves));
+  for (size_t j = 0; j < leaves.size(); j += step) stride.push_back(leaves[j]);
+  Screened out;
+  out.point_cost = LinearCost(in, lights, stride, o);
+  lights[k].type = LightType::kArea;
+  for (const Eigen::Vector3f& at : {in.lights[k].position_m, lights[k].position_m}) {
+    lights[k].position_m = at;
+    const Eigen::Vector3d aim = centre - at.cast<double>();
+    for (size_t i = 0; i < s.directions; ++i) {
+      const Eigen::Vector3d m = FibonacciSphereDirection(i, s.directions);
+      if (!(m.dot(aim) > 0.0)) continue;
+      lights[k].direction = m.cast<float>();
+      const double cost = LinearCost(in, lights, stride, o);
+      if (cost < out.area_cost) out.area_cost = cost, out.area = lights[k];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t> leaves,
+                               const ShadingFitOptions& o, ShadingFitResult fit,
+                               const AreaLightTryOptions& screen) {
+  fit.cost_as_points = fit.cost_after;
+  if (!fit.fitted || leaves.empty()) return fit;
+  const Eigen::Vector3d centre = CentreOf(in, leaves);
+  for (size_t k = 0; k < fit.lights.size(); ++k) {
+    if (fit.lights[k].type != LightType::kPoint) continue;
+    const Screened s = Screen(in, leaves, fit.lights, k, centre, o, screen);
+    if (!(s.area_cost <= (1.0 - o.min_area_gain) * s.point_cost)) continue;
+    std::vector<SceneLight> lights = fit.lights;
+    lights[k] = s.area;
+    ShadingFitInput tried = in;
+    tried.lights = lights;
+    ShadingFitResult r = FitLightsToShading(tried, leaves, o);
+    if (!r.fitted || !(r.cost_after <= (1.0 - o.min_area_gain) * fit.cost_after)) continue;
+    r.cost_before = fit.cost_before;
+    r.cost_as_points = fit.cost_as_points;
+    fit = std::move(r);
+  }
+  return fit;
+}
+
+}  // namespace lumitree
