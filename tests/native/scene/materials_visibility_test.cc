@@ -88,6 +88,26 @@ TEST(Visibility, ABlockerCastsAShadowAndBackFacesSeeNoLight) {
   EXPECT_EQ(some[g.Index({6, 5, 5})], 0);  // not traced
 }
 
+// An area light over the open floor, tilted to face one side: the leaves in front of it see it,
+// those behind its plane do not, whatever the shadows.
+TEST(Visibility, LeavesBehindAnAreaLightDoNotSeeIt) {
+  const Grid g(Plane(0, 60, 0, 60, 5));
+  const std::vector<Eigen::Vector3f> normal(g.position.size(), Eigen::Vector3f::UnitZ());
+  SceneLight area;
+  area.type = LightType::kArea;
+  area.position_m = Eigen::Vector3f(3.0f, 3.0f, 2.0f);               // over cell (30, 30), 1.5 m up
+  area.direction = Eigen::Vector3f(1.0f, 0.0f, -1.0f).normalized();  // shining down towards +x
+  for (bool shadows : {true, false}) {
+    VisibilityOptions o;
+    o.trace_shadows = shadows;
+    const std::vector<SceneLight> lights = {area};
+    const auto mask = LightVisibility(g.octree, g.position, normal, lights, o);
+    EXPECT_EQ(mask[g.Index({40, 30, 5})], 1) << shadows;  // in front of its plane
+    EXPECT_EQ(mask[g.Index({30, 30, 5})], 1) << shadows;  // straight below: 45 degrees off
+    EXPECT_EQ(mask[g.Index({5, 30, 5})], 0) << shadows;   // behind its plane
+  }
+}
+
 TEST(Visibility, KeepLightsRenumbersTheMaskBits) {
   std::vector<SceneLight> lights(3);
   for (int k = 0; k < 3; ++k) lights[k].position_m = Eigen::Vector3f(float(k), 0.0f, 5.0f);
