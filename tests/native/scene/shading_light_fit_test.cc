@@ -15,6 +15,19 @@
 namespace lumitree {
 namespace {
 
+// A leaf at (0.2, 0.1, 0) seeing light 0 (a point light, its position a parameter) and light 1
+// (a directional one, its fixed cosine 0.6).
+ShadingCost LeafUnderALightAndASun(const Eigen::Vector3d& normal) {
+  ShadingCost cost;
+  cost.position_m = Eigen::Vector3d(0.2, 0.1, 0.0);
+  cost.normal = normal;
+  cost.background_rgb = Eigen::Vector3d(0.3, 0.2, 0.1);
+  cost.point_light = {0, -1};
+  cost.fixed_cosine = {0.0, 0.6};
+  cost.visible = {true, true};
+  return cost;
+}
+
 // The cost's derivatives against central differences: a leaf lit head-on, one lit at a grazing
 // 85 degrees, and one lit by a point light and a directional one together.
 TEST(ShadingCost, GradientChecks) {
@@ -27,13 +40,7 @@ TEST(ShadingCost, GradientChecks) {
   for (const Case& c : {Case{Eigen::Vector3d::UnitZ(), {0.1, -0.2, 3.0}},
                         Case{Eigen::Vector3d::UnitZ(), {3.0, 0.0, 0.2625}},  // 85 deg
                         Case{Eigen::Vector3d(0.3, 0.1, 1.0).normalized(), {2.0, -3.0, 4.0}}}) {
-    ShadingCost cost;
-    cost.position_m = Eigen::Vector3d(0.2, 0.1, 0.0);
-    cost.normal = c.normal;
-    cost.background_rgb = Eigen::Vector3d(0.3, 0.2, 0.1);
-    cost.point_light = {0, -1};
-    cost.fixed_cosine = {0.0, 0.6};
-    cost.visible = {true, true};
+    const ShadingCost cost = LeafUnderALightAndASun(c.normal);
     const std::unique_ptr<ceres::CostFunction> f(ShadingCost::Create(cost));
     const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
     ceres::GradientChecker checker(f.get(), no_manifolds, nd);
@@ -52,14 +59,8 @@ TEST(ShadingCost, GradientChecksWithAnAreaLight) {
   nd.ridders_relative_initial_step_size = 1e-4;
   const std::array<double, 3> light_m = {0.0, 0.0, 3.0};
   for (double off_deg : {30.0, 80.0}) {
-    ShadingCost cost;
-    cost.position_m = Eigen::Vector3d(0.2, 0.1, 0.0);
-    cost.normal = Eigen::Vector3d(0.1, 0.0, 1.0).normalized();
-    cost.background_rgb = Eigen::Vector3d(0.3, 0.2, 0.1);
-    cost.point_light = {0, -1};
+    ShadingCost cost = LeafUnderALightAndASun(Eigen::Vector3d(0.1, 0.0, 1.0).normalized());
     cost.area_light = {0, -1};
-    cost.fixed_cosine = {0.0, 0.6};
-    cost.visible = {true, true};
     const std::unique_ptr<ceres::CostFunction> f(ShadingCost::Create(cost));
     const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
     ceres::GradientChecker checker(f.get(), no_manifolds, nd);
