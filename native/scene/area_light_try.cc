@@ -70,10 +70,17 @@ ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t
   const Eigen::Vector3d centre = CentreOf(in, leaves);
   for (size_t k = 0; k < fit.lights.size(); ++k) {
     if (fit.lights[k].type != LightType::kPoint) continue;
-    const Screened s = Screen(in, leaves, fit.lights, k, centre, o, screen);
-    if (!(s.area_cost <= (1.0 - o.min_area_gain) * s.point_cost)) continue;
     std::vector<SceneLight> lights = fit.lights;
-    lights[k] = s.area;
+    if (screen.screen) {
+      const Screened s = Screen(in, leaves, fit.lights, k, centre, o, screen);
+      if (!(s.area_cost <= (1.0 - o.min_area_gain) * s.point_cost)) continue;
+      lights[k] = s.area;
+    } else {
+      const Eigen::Vector3d aim = centre - lights[k].position_m.cast<double>();
+      if (!(aim.norm() > 0.0)) continue;
+      lights[k].type = LightType::kArea;
+      lights[k].direction = aim.normalized().cast<float>();
+    }
     ShadingFitInput tried = in;
     tried.lights = lights;
     ShadingFitResult r = FitLightsToShading(tried, leaves, o);

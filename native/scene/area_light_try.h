@@ -21,14 +21,19 @@ struct AreaLightTryOptions {
   // as area lights.
   size_t directions = 1024;
   size_t screen_leaves = 600;
+  // Without the screen, every point light is fitted as an area light facing the leaves' centre.
+  bool screen = true;
 };
 
 // Each point light of `fit` (FitLightsToShading's result) in turn: where the screen's best area
 // light (where the highlights put the light, in.lights, or where `fit` moved it) lowers the point
 // light's cost by options.min_area_gain, the area light from there is
 // fitted (FitLightsToShading, its position and normal free, the other lights as `fit` left
-// them) and kept where its cost is that much below fit's. The result's cost_before stays fit's;
-// its cost_as_points is fit's cost_after.
+// them) and kept where its cost is that much below fit's. With options.screen off, every point
+// light is fitted so, from where `fit` put it, facing the leaves' centre: the lights of the
+// shading search, found with no highlight, may lie far from where a point light would (a matte
+// scene under area_light's softbox: 24% of its distance off), where the screen cannot see the
+// area light it is. The result's cost_before stays fit's; its cost_as_points is fit's cost_after.
 ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t> leaves,
                                const ShadingFitOptions& options, ShadingFitResult fit,
                                const AreaLightTryOptions& screen = {});

@@ -182,11 +182,18 @@ TEST(ShadingLightFit, AnAreaLightsFloorMakesItAnAreaLightAndAPointsDoesNot) {
   EXPECT_LT(r.cost_after, 1e-3 * as_point.cost_after);
   EXPECT_LT((r.lights[0].position_m.cast<double>() - truth_m).norm(), 0.005 * truth_m.norm());
   EXPECT_GT(r.lights[0].direction.cast<double>().dot(facing), std::cos(0.5 * M_PI / 180.0));
+  // Without the screen, as for the shading search's lights, the same.
+  const ShadingFitResult unscreened =
+      TryAreaLights(area_in, leaves, o, as_point, {.screen = false});
+  ASSERT_EQ(unscreened.lights[0].type, LightType::kArea);
+  EXPECT_LT(unscreened.cost_after, 1e-3 * as_point.cost_after);
   const ShadingFitInput point_in{position, normal, bg_point, material, visible, lights};
-  const ShadingFitResult p =
-      TryAreaLights(point_in, leaves, o, FitLightsToShading(point_in, leaves, o));
-  ASSERT_TRUE(p.fitted);
-  EXPECT_EQ(p.lights[0].type, LightType::kPoint);
+  const ShadingFitResult point_fit = FitLightsToShading(point_in, leaves, o);
+  for (bool screen : {true, false}) {
+    const ShadingFitResult p = TryAreaLights(point_in, leaves, o, point_fit, {.screen = screen});
+    ASSERT_TRUE(p.fitted);
+    EXPECT_EQ(p.lights[0].type, LightType::kPoint) << screen;
+  }
 }
 
 // Materials below min_material_leaves say too little; the others are taken in an even stride.
