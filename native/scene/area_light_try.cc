@@ -11,12 +11,6 @@
 namespace lumitree {
 namespace {
 
-Eigen::Vector3d CentreOf(const ShadingFitInput& in, std::span<const size_t> leaves) {
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (size_t i : leaves) centre += in.position_m[i].cast<double>();
-  return centre / static_cast<double>(std::max<size_t>(1, leaves.size()));
-}
-
 // The linear fit's cost of `lights` on `leaves` (one reweighting: the screen only compares).
 double LinearCost(const ShadingFitInput& in, std::span<const SceneLight> lights,
                   std::span<const size_t> leaves, const ShadingFitOptions& o) {
@@ -67,7 +61,7 @@ ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t
                                const AreaLightTryOptions& screen) {
   fit.cost_as_points = fit.cost_after;
   if (!fit.fitted || leaves.empty()) return fit;
-  const Eigen::Vector3d centre = CentreOf(in, leaves);
+  const Eigen::Vector3d centre = LeavesCentre(in, leaves);
   for (size_t k = 0; k < fit.lights.size(); ++k) {
     if (fit.lights[k].type != LightType::kPoint) continue;
     std::vector<SceneLight> lights = fit.lights;

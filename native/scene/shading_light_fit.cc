@@ -117,9 +117,7 @@ void BoundParameters(const ShadingFitInput& in, std::span<const size_t> leaves,
   for (auto& c : p->coefficient) {
     for (size_t j = 0; j < c.size(); ++j) problem->SetParameterLowerBound(c.data(), j, 0.0);
   }
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (size_t i : leaves) centre += in.position_m[i].cast<double>();
-  centre /= static_cast<double>(leaves.size());
+  const Eigen::Vector3d centre = LeavesCentre(in, leaves);
   for (auto& x : p->position_m) {
     const Eigen::Vector3d start(x[0], x[1], x[2]);
     const double reach = o.max_move_share * (start - centre).norm();
@@ -131,6 +129,12 @@ void BoundParameters(const ShadingFitInput& in, std::span<const size_t> leaves,
 }
 
 }  // namespace
+
+Eigen::Vector3d LeavesCentre(const ShadingFitInput& in, std::span<const size_t> leaves) {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (size_t i : leaves) centre += in.position_m[i].cast<double>();
+  return centre / static_cast<double>(std::max<size_t>(1, leaves.size()));
+}
 
 std::vector<size_t> ShadingLeaves(std::span<const uint16_t> leaf_material, size_t materials,
                                   const ShadingFitOptions& o) {

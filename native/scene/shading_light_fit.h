@@ -71,6 +71,10 @@ struct ShadingFitResult {
 std::vector<size_t> ShadingLeaves(std::span<const uint16_t> leaf_material, size_t materials,
                                   const ShadingFitOptions& options);
 
+// The mean position of `leaves` (the origin for none): how far a light is, and where an area
+// light is first turned to face.
+Eigen::Vector3d LeavesCentre(const ShadingFitInput& in, std::span<const size_t> leaves);
+
 // Fits in.lights' point- and area-light positions, and the area lights' normals, to the
 // backgrounds of `leaves`.
 ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const size_t> leaves,
