@@ -79,11 +79,8 @@ std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf,
     // as GGX's; GGX's longer tails are not shown.
     lobe.exponent = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
     const double beta = lights_[k].AngularRadiusFrom(p);
-    if (lights_[k].type == LightType::kArea) {
-      lobe.rgb *=
-          static_cast<float>(EmitterWeight(static_cast<double>(lights_[k].EmissionCosineTowards(p)),
-                                           beta, static_cast<double>(lobe.exponent)));
-    }
+    lobe.rgb *= static_cast<float>(
+        lights_[k].HighlightWeightAt(p, beta, static_cast<double>(lobe.exponent)));
     out.push_back(lobe);
     if (flat_top_rad) {
       flat_top_rad->push_back(
@@ -136,10 +133,8 @@ Eigen::Vector3f GlobalAppearance::Shade(size_t leaf, const Eigen::Vector3f& bg,
     const double beta = lights_[k].AngularRadiusFrom(p);
     double f = SpecularFalloff(m.shape, n.data(), l.data(), dir.data(),
                                static_cast<double>(m.exponent), beta);
-    if (lights_[k].type == LightType::kArea) {
-      f *= EmitterWeight(static_cast<double>(lights_[k].EmissionCosineTowards(p)), beta,
-                         PhongScaleExponent(m.shape, static_cast<double>(m.exponent)));
-    }
+    f *= lights_[k].HighlightWeightAt(p, beta,
+                                      PhongScaleExponent(m.shape, static_cast<double>(m.exponent)));
     out += m.specular_rgb * static_cast<float>(f);
   }
   if (const EnvironmentTerm* env = environment(material_[leaf]))

@@ -87,6 +87,15 @@ struct SceneLight {
     return d > r ? std::asin(r / d) : 1.5707964f;  // inside the light: a hemisphere
   }
 
+  // What the light's highlight at `point_m` is multiplied by: EmitterWeight for an area light
+  // (beta_rad its AngularRadiusFrom there, the lobe's exponent on Phong's scale), 1 for others.
+  double HighlightWeightAt(const Eigen::Vector3f& point_m, double beta_rad,
+                           double phong_exponent) const {
+    if (type != LightType::kArea) return 1.0;
+    return EmitterWeight(static_cast<double>(EmissionCosineTowards(point_m)), beta_rad,
+                         phong_exponent);
+  }
+
   Eigen::Vector3f DirectionFrom(const Eigen::Vector3f& point_m) const {
     if (type == LightType::kDirectional) return direction;
     const Eigen::Vector3f d = position_m - point_m;
