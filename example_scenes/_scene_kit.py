@@ -68,6 +68,25 @@ def point_light(name, location, energy_w, radius_m=0.1, color=(1.0, 1.0, 1.0)):
     return obj
 
 
+def spot_light(name, location, target, energy_w, spot_size_deg, spot_blend=0.15,
+               radius_m=0.05, color=(1.0, 1.0, 1.0)):
+    """A spot light at `location` aimed at `target` (it shines along its local -Z): a point light
+    whose cone of `spot_size_deg` (the whole angle, as Blender's Size) softens over the inner
+    `spot_blend` share of its edge."""
+    data = bpy.data.lights.new(name, type="SPOT")
+    data.energy = energy_w
+    data.spot_size = math.radians(spot_size_deg)
+    data.spot_blend = spot_blend
+    data.shadow_soft_size = radius_m
+    data.color = color
+    obj = bpy.data.objects.new(name, data)
+    obj.location = location
+    aim = mathutils.Vector(target) - mathutils.Vector(location)
+    obj.rotation_euler = aim.to_track_quat("-Z", "Y").to_euler()
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
 def black_world():
     """No environment light: every highlight comes from a declared light."""
     world = bpy.data.worlds.new("lumitree_black") if bpy.context.scene.world is None \

@@ -52,6 +52,7 @@ lumitree_library(scene
           scene/material_fit.cc scene/light_refine.cc scene/light_worth.cc scene/lobe_choice.cc
           scene/environment_fit.cc scene/shading_light_fit.cc scene/shading_light_search.cc
           scene/area_light_try.cc
+          scene/spot_light_try.cc
           scene/global_fit_stages.cc
           scene/global_fit.cc scene/light_truth.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)

@@ -145,6 +145,7 @@ Eigen::Vector3f GlobalAppearance::Shade(size_t leaf, const Eigen::Vector3f& bg,
 size_t GlobalAppearance::PayloadBytes() const {
   size_t b = 2 * sizeof(uint8_t) + sizeof(uint16_t) + lights_.size() * kBytesPerLight +
              materials_.size() * kBytesPerMaterial;
+  for (const SceneLight& l : lights_) b += l.type == LightType::kSpot ? kBytesPerSpotCone : 0;
   b += normal_.size() * kBytesPerLeaf;
   if (scene_environment_.present)
     b += (kEnvironmentCoefficients - 1) * 3 * sizeof(float) + materials_.size() * sizeof(uint8_t);
@@ -163,6 +164,9 @@ void GlobalAppearance::Serialize(ByteWriter& out) const {
     out.PutBytes(l.direction.data(), 3 * sizeof(float));
     out.Put<float>(l.radius_m);
     out.Put<float>(l.angular_radius_rad);
+    if (l.type != LightType::kSpot) continue;
+    out.Put<float>(l.spot_cos_half_angle);
+    out.Put<float>(l.spot_blend);
   }
   for (const SceneMaterial& m : materials_) {
     out.PutBytes(m.specular_rgb.data(), 3 * sizeof(float));
@@ -193,11 +197,17 @@ Status ReadLight(ByteReader& in, SceneLight* l) {
       !in.Get(&l->angular_radius_rad)) {
     return Status::Error("global payload: truncated lights");
   }
-  if (type > 2 || !l->position_m.allFinite() || !l->direction.allFinite() ||
-      (type == static_cast<uint8_t>(LightType::kArea) &&
-       !(std::abs(l->direction.norm() - 1.0f) < 1e-3f)) ||
+  const bool spot = type == static_cast<uint8_t>(LightType::kSpot);
+  if (spot && (!in.Get(&l->spot_cos_half_angle) || !in.Get(&l->spot_blend)))
+    return Status::Error("global payload: truncated lights");
+  // Area and spot lights shine along a unit normal; a spot's cone is at most a half-space.
+  const bool aimed = spot || type == static_cast<uint8_t>(LightType::kArea);
+  if (type > 3 || !l->position_m.allFinite() || !l->direction.allFinite() ||
+      (aimed && !(std::abs(l->direction.norm() - 1.0f) < 1e-3f)) ||
       !(l->radius_m >= 0.0f && l->radius_m < 1e30f) ||
-      !(l->angular_radius_rad >= 0.0f && l->angular_radius_rad <= 1.5707964f)) {
+      !(l->angular_radius_rad >= 0.0f && l->angular_radius_rad <= 1.5707964f) ||
+      (spot && !(l->spot_cos_half_angle >= 0.0f && l->spot_cos_half_angle < 1.0f &&
+                 l->spot_blend >= 0.0f && l->spot_blend <= 1.0f))) {
     return Status::Error("global payload: invalid light");
   }
   l->type = static_cast<LightType>(type);
@@ -356,6 +366,15 @@ void GlobalAppearance::DescribeInto(nlohmann::json* info) const {
                             {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}},
                             {"normal", {l.direction.x(), l.direction.y(), l.direction.z()}},
                             {"radius_m", l.radius_m}});
+    } else if (l.type == LightType::kSpot) {
+      // Blender's terms: spot_size the whole cone's angle, spot_blend its rim's share.
+      light_list.push_back(
+          {{"type", "spot"},
+           {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}},
+           {"direction", {l.direction.x(), l.direction.y(), l.direction.z()}},
+           {"radius_m", l.radius_m},
+           {"spot_size_rad", 2.0 * std::acos(static_cast<double>(l.spot_cos_half_angle))},
+           {"spot_blend", l.spot_blend}});
     } else {
       light_list.push_back({{"type", "directional"},
                             {"direction", {l.direction.x(), l.direction.y(), l.direction.z()}},

@@ -11,7 +11,8 @@
 // environment (appearance/environment_term.h).
 //
 // Stored: a flags byte (1: fallback lobes, 2: leaf data, 8: the scene's environment), the light
-// and material tables (33 and 29 bytes each); with flag 8, the scene's environment (the 8
+// and material tables (33 and 29 bytes each, and 8 more for a spot light's cone: type 3 came
+// within format 5, which reads every older model as before); with flag 8, the scene's environment (the 8
 // harmonics past the constant band, 24 floats) and per material a byte (1: it reflects it); then
 // per leaf, when there are lights, the normal (2 x int16, octahedral), the material (uint16) and
 // the visible-light mask (uint8): 7 bytes a leaf; then, when present, the fallback lobes as
@@ -32,11 +33,12 @@
 #include "appearance/lobe_appearance.h"
 #include "appearance/normal_gradients.h"
 #include "appearance/specular_lobe.h"
+#include "appearance/spot_cone.h"
 #include "geometry/octahedral.h"
 
 namespace lumitree {
 
-enum class LightType : uint8_t { kPoint = 0, kDirectional = 1, kArea = 2 };
+enum class LightType : uint8_t { kPoint = 0, kDirectional = 1, kArea = 2, kSpot = 3 };
 
 inline const char* LightTypeName(LightType t) {
   switch (t) {
@@ -44,6 +46,8 @@ inline const char* LightTypeName(LightType t) {
       return "directional";
     case LightType::kArea:
       return "area";
+    case LightType::kSpot:
+      return "spot";
     default:
       return "point";
   }
@@ -52,17 +56,23 @@ inline const char* LightTypeName(LightType t) {
 // A light of the scene (native/README.md, "Lights"). An area light is a flat one-sided emitter
 // (Blender's area light): a disc of radius radius_m at position_m whose normal `direction`
 // points the way it shines, with a flat emitter's cosine: a point at angle theta off that normal
-// receives cos(theta) of the light's intensity on its axis, and sees the disc foreshortened.
+// receives cos(theta) of the light's intensity on its axis, and sees the disc foreshortened. A
+// spot light is a point light (a sphere of radius_m) that shines along `direction` within a cone
+// (appearance/spot_cone.h).
 struct SceneLight {
   LightType type = LightType::kPoint;
   Eigen::Vector3f position_m = Eigen::Vector3f::Zero();  // point and area lights, world, metres
-  // Directional lights: unit, towards the light. Area lights: unit, the way it shines.
+  // Directional lights: unit, towards the light. Area and spot lights: unit, the way it shines.
   Eigen::Vector3f direction = Eigen::Vector3f::UnitZ();
   // The light's size (appearance/specular_lobe.h), 0 for a point: a point light's sphere radius
   // or an area light's disc radius (metres), a directional light's angular radius (radians, the
   // sun's is 0.0047).
   float radius_m = 0.0f;
   float angular_radius_rad = 0.0f;
+  // Spot lights: the cosine of the cone's half-angle and Blender's blend, the share of the cone
+  // its rim eases over (appearance/spot_cone.h).
+  float spot_cos_half_angle = 0.0f;
+  float spot_blend = 0.0f;
 
   bool has_position() const { return type != LightType::kDirectional; }
 
@@ -73,6 +83,22 @@ struct SceneLight {
     const Eigen::Vector3f d = point_m - position_m;
     const float n = d.norm();
     return n > 0.0f ? direction.dot(d) / n : 0.0f;
+  }
+
+  // A spot light's share of its on-axis intensity towards `point_m`; 1 for the others.
+  float SpotShareTowards(const Eigen::Vector3f& point_m) const {
+    if (type != LightType::kSpot) return 1.0f;
+    const Eigen::Vector3f d = point_m - position_m;
+    const float n = d.norm();
+    return n > 0.0f ? SpotConeShare(direction.dot(d) / n, spot_cos_half_angle, spot_blend) : 0.0f;
+  }
+
+  // The share of its on-axis intensity the light sends towards `point_m`: an area light's
+  // emitter cosine (0 behind it), a spot's cone share, 1 for the others. At 0 the point does not
+  // see the light.
+  float EmittedTowards(const Eigen::Vector3f& point_m) const {
+    if (type == LightType::kArea) return std::max(0.0f, EmissionCosineTowards(point_m));
+    return SpotShareTowards(point_m);
   }
 
   // The angle the light's disc subtends from `point_m` (its half-angle, radians). An area
@@ -88,9 +114,11 @@ struct SceneLight {
   }
 
   // What the light's highlight at `point_m` is multiplied by: EmitterWeight for an area light
-  // (beta_rad its AngularRadiusFrom there, the lobe's exponent on Phong's scale), 1 for others.
+  // (beta_rad its AngularRadiusFrom there, the lobe's exponent on Phong's scale), a spot's cone
+  // share (its sphere is seen alike from every way), 1 for others.
   double HighlightWeightAt(const Eigen::Vector3f& point_m, double beta_rad,
                            double phong_exponent) const {
+    if (type == LightType::kSpot) return static_cast<double>(SpotShareTowards(point_m));
     if (type != LightType::kArea) return 1.0;
     return EmitterWeight(static_cast<double>(EmissionCosineTowards(point_m)), beta_rad,
                          phong_exponent);
@@ -118,8 +146,10 @@ class GlobalAppearance final : public Appearance {
   static constexpr int kMaxLights = 8;
   static constexpr uint16_t kNoMaterial = 0xFFFF;
   static constexpr size_t kBytesPerLeaf = 2 * sizeof(int16_t) + sizeof(uint16_t) + sizeof(uint8_t);
-  // Type, position, direction, radius, angular radius; specular colour, exponent, shape, diffuse.
+  // Type, position, direction, radius, angular radius; a spot light adds its cone's two floats.
+  // Specular colour, exponent, shape, diffuse.
   static constexpr size_t kBytesPerLight = sizeof(uint8_t) + 8 * sizeof(float);
+  static constexpr size_t kBytesPerSpotCone = 2 * sizeof(float);
   static constexpr size_t kBytesPerMaterial = 7 * sizeof(float) + sizeof(uint8_t);
 
   GlobalAppearance(Method method, std::vector<SceneLight> lights,

@@ -11,17 +11,6 @@
 namespace lumitree {
 namespace {
 
-// The linear fit's cost of `lights` on `leaves` (one reweighting: the screen only compares).
-double LinearCost(const ShadingFitInput& in, std::span<const SceneLight> lights,
-                  std::span<const size_t> leaves, const ShadingFitOptions& o) {
-  ShadingFitInput with = in;
-  with.lights = lights;
-  ShadingSearchOptions so;
-  so.huber_scale = o.huber_scale;
-  so.reweightings = 1;
-  return ShadingCostOf(with, FitShadingCoefficients(with, leaves, so), leaves, so);
-}
-
 struct Screened {
   SceneLight area;
   double point_cost = 0.0, area_cost = std::numeric_limits<double>::infinity();
@@ -34,11 +23,9 @@ struct Screened {
 Screened Screen(const ShadingFitInput& in, std::span<const size_t> leaves,
                 std::vector<SceneLight> lights, size_t k, const Eigen::Vector3d& centre,
                 const ShadingFitOptions& o, const AreaLightTryOptions& s) {
-  std::vector<size_t> stride;
-  const size_t step = std::max<size_t>(1, leaves.size() / std::max<size_t>(1, s.screen_leaves));
-  for (size_t j = 0; j < leaves.size(); j += step) stride.push_back(leaves[j]);
+  const std::vector<size_t> stride = LeafStride(leaves, s.screen_leaves);
   Screened out;
-  out.point_cost = LinearCost(in, lights, stride, o);
+  out.point_cost = LinearShadingCost(in, lights, stride, o.huber_scale);
   lights[k].type = LightType::kArea;
   for (const Eigen::Vector3f& at : {in.lights[k].position_m, lights[k].position_m}) {
     lights[k].position_m = at;
@@ -47,7 +34,7 @@ Screened Screen(const ShadingFitInput& in, std::span<const size_t> leaves,
       const Eigen::Vector3d m = FibonacciSphereDirection(i, s.directions);
       if (!(m.dot(aim) > 0.0)) continue;
       lights[k].direction = m.cast<float>();
-      const double cost = LinearCost(in, lights, stride, o);
+      const double cost = LinearShadingCost(in, lights, stride, o.huber_scale);
       if (cost < out.area_cost) out.area_cost = cost, out.area = lights[k];
     }
   }

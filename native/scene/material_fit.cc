@@ -63,7 +63,7 @@ std::vector<LitDirection> LitDirections(const MaterialFitInput& in, size_t leaf,
     if (static_cast<int>(k) == except || !(in.visible_lights[leaf] & (1u << k))) continue;
     const Eigen::Vector3f p = in.position_m[leaf];
     out.push_back({in.lights[k].DirectionFrom(p).cast<double>(), in.lights[k].AngularRadiusFrom(p),
-                   in.lights[k].EmissionCosineTowards(p)});
+                   in.lights[k].EmissionCosineTowards(p), in.lights[k].SpotShareTowards(p)});
   }
   return out;
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <utility>
 
+#include "appearance/spot_cone.h"
 #include "scene/materials.h"
 
 namespace lumitree {
@@ -34,6 +35,15 @@ bool ShadingCost::operator()(T const* const* p, T* residual) const {
         for (int a = 0; a < 3; ++a) emitted -= emitter_normal[a] * d[a];
         falloff = emitted > T(0.0) ? falloff * emitted / sqrt(dist2) : T(0.0);
       }
+      if (spot_light[k] >= 0 && falloff > T(0.0)) {
+        // A spot's cone share towards the leaf, from the cosine off its unit axis.
+        const int first = 1 + located_lights + area_lights;
+        const T* axis = p[first + spot_light[k]];
+        const T* cone = p[first + spot_lights + spot_light[k]];
+        T along(0.0);
+        for (int a = 0; a < 3; ++a) along -= axis[a] * d[a];
+        falloff *= SpotConeShare(along / sqrt(dist2), cone[0], cone[1]);
+      }
     }
     for (int c = 0; c < 3; ++c) predicted[c] += coefficient[3 * (1 + k) + c] * falloff;
   }
@@ -43,25 +53,32 @@ bool ShadingCost::operator()(T const* const* p, T* residual) const {
 
 ceres::CostFunction* ShadingCost::Create(ShadingCost cost) {
   const int coefficients = static_cast<int>(3 * (1 + cost.visible.size()));
-  int located = 0, area = 0;
-  for (size_t k = 0; k < cost.point_light.size(); ++k) {
+  const size_t nl = cost.point_light.size();
+  cost.area_light.resize(nl, -1);
+  cost.spot_light.resize(nl, -1);
+  int located = 0, area = 0, spot = 0;
+  for (size_t k = 0; k < nl; ++k) {
     located += cost.point_light[k] >= 0;
-    area += k < cost.area_light.size() && cost.area_light[k] >= 0;
+    area += cost.area_light[k] >= 0;
+    spot += cost.spot_light[k] >= 0;
   }
-  cost.area_light.resize(cost.point_light.size(), -1);
   cost.located_lights = located;
+  cost.area_lights = area;
+  cost.spot_lights = spot;
   auto* f =
       new ceres::DynamicAutoDiffCostFunction<ShadingCost, 4>(new ShadingCost(std::move(cost)));
   f->AddParameterBlock(coefficients);
-  for (int k = 0; k < located + area; ++k) f->AddParameterBlock(3);
+  for (int k = 0; k < located + area + spot; ++k) f->AddParameterBlock(3);
+  for (int k = 0; k < spot; ++k) f->AddParameterBlock(2);
   f->SetNumResiduals(3);
   return f;
 }
 
 namespace {
 
-// The problem's parameters: per used material its coefficients, per point or area light its
-// position, per area light its normal.
+// The problem's parameters: per used material its coefficients, per point, area or spot light
+// its position, per area light its normal, per spot light its axis and its cone (the cosine of
+// its half-angle, its blend).
 struct ShadingParameters {
   std::vector<int> material_slot;  // per material index: its slot, or -1
   std::vector<std::vector<double>> coefficient;
@@ -69,6 +86,25 @@ struct ShadingParameters {
   std::vector<std::array<double, 3>> position_m;
   std::vector<int> area_light;  // per light: index among the area lights, or -1
   std::vector<std::array<double, 3>> emitter_normal;
+  std::vector<int> spot_light;  // per light: index among the spot lights, or -1
+  std::vector<std::array<double, 3>> spot_axis;
+  std::vector<std::array<double, 2>> spot_cone;
+
+  // The unit blocks a SphereManifold keeps on the sphere.
+  std::vector<double*> UnitBlocks() {
+    std::vector<double*> out;
+    for (auto& x : emitter_normal) out.push_back(x.data());
+    for (auto& x : spot_axis) out.push_back(x.data());
+    return out;
+  }
+  // Every block but the coefficients, in ShadingCost's order.
+  std::vector<double*> LightBlocks() {
+    std::vector<double*> out;
+    for (auto& x : position_m) out.push_back(x.data());
+    for (double* x : UnitBlocks()) out.push_back(x);
+    for (auto& x : spot_cone) out.push_back(x.data());
+    return out;
+  }
 };
 
 ShadingParameters StartingParameters(const ShadingFitInput& in, std::span<const size_t> leaves) {
@@ -90,6 +126,11 @@ ShadingParameters StartingParameters(const ShadingFitInput& in, std::span<const 
     const bool area = l.type == LightType::kArea;
     p.area_light.push_back(area ? static_cast<int>(p.emitter_normal.size()) : -1);
     if (area) p.emitter_normal.push_back({l.direction.x(), l.direction.y(), l.direction.z()});
+    const bool spot = l.type == LightType::kSpot;
+    p.spot_light.push_back(spot ? static_cast<int>(p.spot_axis.size()) : -1);
+    if (!spot) continue;
+    p.spot_axis.push_back({l.direction.x(), l.direction.y(), l.direction.z()});
+    p.spot_cone.push_back({l.spot_cos_half_angle, l.spot_blend});
   }
   return p;
 }
@@ -101,6 +142,7 @@ ShadingCost CostOfLeaf(const ShadingFitInput& in, const ShadingParameters& p, si
   c.background_rgb = in.background_rgb[i].cast<double>();
   c.point_light = p.point_light;
   c.area_light = p.area_light;
+  c.spot_light = p.spot_light;
   for (size_t k = 0; k < in.lights.size(); ++k) {
     c.visible.push_back(((in.visible_lights[i] >> k) & 1u) != 0);
     const SceneLight& l = in.lights[k];
@@ -125,6 +167,13 @@ void BoundParameters(const ShadingFitInput& in, std::span<const size_t> leaves,
       problem->SetParameterLowerBound(x.data(), a, start[a] - reach);
       problem->SetParameterUpperBound(x.data(), a, start[a] + reach);
     }
+  }
+  // A spot's cone: from a half-space to about 2.6 degrees across, its blend Blender's range.
+  for (auto& c : p->spot_cone) {
+    problem->SetParameterLowerBound(c.data(), 0, 0.0);
+    problem->SetParameterUpperBound(c.data(), 0, 0.999);
+    problem->SetParameterLowerBound(c.data(), 1, 0.0);
+    problem->SetParameterUpperBound(c.data(), 1, 1.0);
   }
 }
 
@@ -161,26 +210,23 @@ ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const s
   out.leaves = leaves.size();
   ShadingParameters p = StartingParameters(in, leaves);
   if (leaves.empty() || p.position_m.empty()) return out;
-  for (const auto& m : p.emitter_normal) {
-    if (!(Eigen::Vector3d(m[0], m[1], m[2]).norm() > 0.0)) return out;  // no way it shines
+  for (double* m : p.UnitBlocks()) {
+    if (!(Eigen::Map<const Eigen::Vector3d>(m).norm() > 0.0)) return out;  // no way it shines
   }
   ceres::Problem problem;
   for (size_t i : leaves) {
     std::vector<double*> blocks = {p.coefficient[p.material_slot[in.leaf_material[i]]].data()};
-    for (auto& x : p.position_m) blocks.push_back(x.data());
-    for (auto& x : p.emitter_normal) blocks.push_back(x.data());
+    for (double* x : p.LightBlocks()) blocks.push_back(x);
     problem.AddResidualBlock(ShadingCost::Create(CostOfLeaf(in, p, i)),
                              new ceres::HuberLoss(o.huber_scale), blocks);
   }
   BoundParameters(in, leaves, o, &p, &problem);
-  for (auto& x : p.emitter_normal) problem.SetManifold(x.data(), new ceres::SphereManifold<3>());
+  for (double* x : p.UnitBlocks()) problem.SetManifold(x, new ceres::SphereManifold<3>());
   // First the coefficients alone, for the starting lights' own best cost; then everything.
-  for (auto& x : p.position_m) problem.SetParameterBlockConstant(x.data());
-  for (auto& x : p.emitter_normal) problem.SetParameterBlockConstant(x.data());
+  for (double* x : p.LightBlocks()) problem.SetParameterBlockConstant(x);
   ceres::Solver::Summary before, after;
   ceres::Solve(o.solver.ToCeres(), &problem, &before);
-  for (auto& x : p.position_m) problem.SetParameterBlockVariable(x.data());
-  for (auto& x : p.emitter_normal) problem.SetParameterBlockVariable(x.data());
+  for (double* x : p.LightBlocks()) problem.SetParameterBlockVariable(x);
   ceres::Solve(o.solver.ToCeres(), &problem, &after);
   out.cost_before = before.final_cost;
   out.cost_after = after.final_cost;
@@ -190,9 +236,17 @@ ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const s
     if (p.point_light[k] < 0) continue;
     const auto& x = p.position_m[p.point_light[k]];
     out.lights[k].position_m = Eigen::Vector3d(x[0], x[1], x[2]).cast<float>();
-    if (p.area_light[k] < 0) continue;
-    const auto& m = p.emitter_normal[p.area_light[k]];
-    out.lights[k].direction = Eigen::Vector3d(m[0], m[1], m[2]).normalized().cast<float>();
+    if (p.area_light[k] >= 0) {
+      const auto& m = p.emitter_normal[p.area_light[k]];
+      out.lights[k].direction = Eigen::Vector3d(m[0], m[1], m[2]).normalized().cast<float>();
+    }
+    if (p.spot_light[k] >= 0) {
+      const auto& a = p.spot_axis[p.spot_light[k]];
+      const auto& c = p.spot_cone[p.spot_light[k]];
+      out.lights[k].direction = Eigen::Vector3d(a[0], a[1], a[2]).normalized().cast<float>();
+      out.lights[k].spot_cos_half_angle = static_cast<float>(c[0]);
+      out.lights[k].spot_blend = static_cast<float>(c[1]);
+    }
   }
   return out;
 }

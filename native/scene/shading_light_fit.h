@@ -60,7 +60,7 @@ struct ShadingFitInput {
 
 struct ShadingFitResult {
   bool fitted = false;
-  std::vector<SceneLight> lights;  // point and area lights moved, area lights turned
+  std::vector<SceneLight> lights;  // lights moved; area lights turned, spot lights' cones fitted
   size_t leaves = 0;
   double cost_before = 0.0, cost_after = 0.0;  // with the starting lights' best coefficients
   double cost_as_points = 0.0;  // TryAreaLights: cost_after before any light became an area
@@ -82,16 +82,20 @@ ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const s
 
 // One leaf's residual, linear RGB: the shading model minus the background. Parameter blocks: the
 // leaf's material's coefficients (3 x (1 + lights): ambient first, then per light), then one
-// position (3) per point or area light, then one unit normal (3) per area light, whose
-// emitter's cosine towards the leaf, (-m . d)+ / |d|, scales its falloff. Directional lights
-// enter through their fixed cosines.
+// position (3) per point, area or spot light, then one unit normal (3) per area light, whose
+// emitter's cosine towards the leaf, (-m . d)+ / |d|, scales its falloff, then one unit axis (3)
+// per spot light and last its cone (2: the cosine of its half-angle, its blend), whose share
+// (appearance/spot_cone.h) scales its falloff. Directional lights enter through their fixed
+// cosines.
 struct ShadingCost {
   Eigen::Vector3d position_m, normal, background_rgb;
   std::vector<int> point_light;      // per light: index among the point and area lights, or -1
   std::vector<int> area_light;       // per light: index among the area lights, or -1
+  std::vector<int> spot_light;       // per light: index among the spot lights, or -1
   std::vector<double> fixed_cosine;  // per light: (n . l)+ of a directional light, else 0
   std::vector<bool> visible;         // per light
-  int located_lights = 0;            // how many lights have a position (Create counts them)
+  // How many lights have a position, an area light's normal, a spot's axis (Create counts them).
+  int located_lights = 0, area_lights = 0, spot_lights = 0;
 
   template <typename T>
   bool operator()(T const* const* p, T* residual) const;

@@ -27,9 +27,13 @@ double FalloffOf(const SceneLight& l, const Eigen::Vector3d& position_m,
   const Eigen::Vector3d d = l.position_m.cast<double>() - position_m;
   const double facing = normal.dot(d), dist2 = d.squaredNorm();
   if (!(facing > 0.0 && dist2 > 0.0)) return 0.0;
-  const double emitted = l.type == LightType::kArea
-                             ? std::max(0.0, -l.direction.cast<double>().dot(d) / std::sqrt(dist2))
-                             : 1.0;
+  // The emitter's cosine off its normal or a spot's axis, towards the leaf.
+  const double cos_e = -l.direction.cast<double>().dot(d) / std::sqrt(dist2);
+  double emitted = 1.0;
+  if (l.type == LightType::kArea) emitted = std::max(0.0, cos_e);
+  if (l.type == LightType::kSpot)
+    emitted = SpotConeShare(cos_e, static_cast<double>(l.spot_cos_half_angle),
+                            static_cast<double>(l.spot_blend));
   return emitted * facing / (dist2 * std::sqrt(dist2));
 }
 
@@ -139,6 +143,23 @@ double ShadingCostOf(const ShadingFitInput& in, const ShadingCoefficients& c,
     for (int ch = 0; ch < 3; ++ch) cost += Huber(r[ch], o.huber_scale);
   }
   return cost;
+}
+
+double LinearShadingCost(const ShadingFitInput& in, std::span<const SceneLight> lights,
+                         std::span<const size_t> leaves, double huber_scale) {
+  ShadingFitInput with = in;
+  with.lights = lights;
+  ShadingSearchOptions so;
+  so.huber_scale = huber_scale;
+  so.reweightings = 1;
+  return ShadingCostOf(with, FitShadingCoefficients(with, leaves, so), leaves, so);
+}
+
+std::vector<size_t> LeafStride(std::span<const size_t> leaves, size_t count) {
+  std::vector<size_t> out;
+  const size_t step = std::max<size_t>(1, leaves.size() / std::max<size_t>(1, count));
+  for (size_t j = 0; j < leaves.size(); j += step) out.push_back(leaves[j]);
+  return out;
 }
 
 namespace {

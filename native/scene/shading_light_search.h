@@ -71,6 +71,13 @@ ShadingCoefficients FitShadingCoefficients(const ShadingFitInput& in,
 // its prediction were 0).
 double ShadingCostOf(const ShadingFitInput& in, const ShadingCoefficients& c,
                      std::span<const size_t> leaves, const ShadingSearchOptions& options);
+// The screens' cost of `lights` in place of in.lights: the linear fit's, after one reweighting
+// (a screen only compares), with Huber's threshold huber_scale (scene/area_light_try.h,
+// spot_light_try.h).
+double LinearShadingCost(const ShadingFitInput& in, std::span<const SceneLight> lights,
+                         std::span<const size_t> leaves, double huber_scale);
+// About `count` of `leaves`, in an even stride: what a screen costs each try on.
+std::vector<size_t> LeafStride(std::span<const size_t> leaves, size_t count);
 
 struct ShadingSearchStep {
   SceneLight light;

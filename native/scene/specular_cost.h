@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "appearance/global_appearance.h"
+#include "appearance/spot_cone.h"
 #include "appearance/specular_lobe.h"
 #include "fit/bounds.h"
 
@@ -47,12 +48,14 @@ struct SpecularParameters {
   }
 };
 
-// A light as one leaf sees it: the unit direction to its centre, its angular radius and, for an
-// area light, the cosine off its normal towards the leaf (1 for the others).
+// A light as one leaf sees it: the unit direction to its centre, its angular radius, for an
+// area light the cosine off its normal towards the leaf and for a spot light its cone's share
+// there (1 for the others).
 struct LitDirection {
   Eigen::Vector3d to_light;
   double angular_radius_rad = 0.0;
   double emission_cosine = 1.0;
+  double spot_share = 1.0;
 };
 
 // No clipping sensor: every observed channel is exact.
@@ -103,6 +106,7 @@ T FixedLightsFalloff(LobeShape shape, const T* n, const T* v,
     T f = SpecularFalloff(shape, n, lt, v, exponent, beta);
     if (l.emission_cosine < 1.0)
       f *= EmitterWeight(T(l.emission_cosine), beta, PhongScaleExponent(shape, exponent));
+    if (l.spot_share < 1.0) f *= T(l.spot_share);
     falloff += f;
   }
   return falloff;
@@ -150,8 +154,9 @@ struct SpecularSampleCost {
 
 // The same residual with one light free: `light` is a point or area light's position (metres) or
 // a directional light's direction (any length; a SphereManifold keeps it unit), `size` its radius
-// (metres) or angular radius (radians). An area light's normal (`facing`) stays as the shading
-// set it (scene/shading_light_fit.h). The leaf's other lights stay fixed.
+// (metres) or angular radius (radians). An area or spot light's normal (`facing`), and a spot's
+// cone, stay as the shading set them (scene/shading_light_fit.h). The leaf's other lights stay
+// fixed.
 struct LightSampleCost {
   // Residuals 3 (r, g, b); parameters: the light's position or direction (3) and size (1),
   // then SpecularParameters' log_exponent, rgb. `light` gives the type and an area light's normal.
@@ -166,6 +171,8 @@ struct LightSampleCost {
                                      to_camera, background, observed);
     cost->clip_level = clip_level;
     cost->facing = light.direction.cast<double>();
+    cost->spot_cos_half_angle = light.spot_cos_half_angle;
+    cost->spot_blend = light.spot_blend;
     return new ceres::AutoDiffCostFunction<LightSampleCost, 3, 3, 1, 1, 3>(cost);
   }
 
@@ -194,8 +201,10 @@ struct LightSampleCost {
     const T len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     if (!(len > T(1e-9))) return false;
     const T l[3] = {d[0] / len, d[1] / len, d[2] / len};
-    // An area light: the cosine off its normal towards the point, which shrinks its disc.
-    const T cos_e = type == LightType::kArea
+    // An area light: the cosine off its normal towards the point, which shrinks its disc; a spot
+    // light: the cosine off its axis.
+    const bool aimed = type == LightType::kArea || type == LightType::kSpot;
+    const T cos_e = aimed
                         ? -(T(facing.x()) * l[0] + T(facing.y()) * l[1] + T(facing.z()) * l[2])
                         : T(1.0);
     T beta = size[0];
@@ -210,6 +219,8 @@ struct LightSampleCost {
     T own = SpecularFalloff(shape, n, l, v, exponent, beta);
     if (type == LightType::kArea)
       own *= EmitterWeight(cos_e, beta, PhongScaleExponent(shape, exponent));
+    if (type == LightType::kSpot)
+      own *= SpotConeShare(cos_e, T(spot_cos_half_angle), T(spot_blend));
     const T falloff = own + FixedLightsFalloff(shape, n, v, other_lights, exponent);
     CompressedResidual(observed, background, specular_rgb, falloff, r, clip_level);
     return true;
@@ -218,7 +229,8 @@ struct LightSampleCost {
   LobeShape shape;
   LightType type;
   Eigen::Vector3d position_m, normal;
-  Eigen::Vector3d facing = Eigen::Vector3d::UnitZ();  // an area light's normal
+  Eigen::Vector3d facing = Eigen::Vector3d::UnitZ();  // an area or spot light's normal
+  double spot_cos_half_angle = 0.0, spot_blend = 0.0;
   std::vector<LitDirection> other_lights;
   Eigen::Vector3d to_camera, background, observed;
   double clip_level = kNoClip;

@@ -37,7 +37,8 @@ std::vector<uint8_t> LightVisibility(const Octree& octree, std::span<const Eigen
     for (size_t k = 0; k < nl; ++k) {
       const Eigen::Vector3d l = lights[k].DirectionFrom(pos[i]).cast<double>();
       if (n.dot(l) <= 0.0) continue;                                    // behind the surface
-      if (!(lights[k].EmissionCosineTowards(pos[i]) > 0.0f)) continue;  // behind an area light
+      // Behind an area light, or outside a spot's cone.
+      if (!(lights[k].EmittedTowards(pos[i]) > 0.0f)) continue;
       if (!o.trace_shadows) {
         mask[i] |= static_cast<uint8_t>(1u << k);
         continue;
