@@ -8,6 +8,7 @@ no per-point Python loop.
 from __future__ import annotations
 
 import json
+import math
 import os
 from contextlib import contextmanager
 from typing import List, Optional
@@ -118,27 +119,31 @@ def _import_lights(coll, points: bpy.types.Object, positions: np.ndarray,
     renders, since the points already carry the light they saw."""
     centre = positions.mean(axis=0)
     extent = float(np.linalg.norm(positions.max(axis=0) - positions.min(axis=0)))
-    blender_type = {"point": "POINT", "directional": "SUN", "area": "AREA"}
+    blender_type = {"point": "POINT", "directional": "SUN", "area": "AREA", "spot": "SPOT"}
     for k, light in enumerate(lights):
         data = bpy.data.lights.new(f"{points.name} light {k}", blender_type[light.kind])
         created.append(data)
         data.energy = 0.0
         towards = Vector(light.position)
         location = towards
-        if light.kind == "point":
+        if light.kind in {"point", "spot"}:
             data.shadow_soft_size = light.size
+        if light.kind == "spot":
+            # Blender's Size takes 1 to 180 degrees.
+            data.spot_size = min(max(light.spot_angle_rad, math.radians(1.0)), math.pi)
+            data.spot_blend = light.spot_blend
         elif light.kind == "area":
             data.shape = "DISK"
             data.size = 2.0 * light.size  # Blender's is the whole diameter
-        else:
+        elif light.kind == "directional":
             data.angle = 2.0 * light.size  # Blender's is the whole diameter
             location = Vector(centre) + 0.5 * extent * towards
         obj = bpy.data.objects.new(data.name, data)
         created.append(obj)
         obj.location = location
         if light.kind != "point":
-            # Suns and area lights shine down their local -Z: a sun's +Z looks towards the
-            # light, an area light's -Z along its normal.
+            # Suns, area and spot lights shine down their local -Z: a sun's +Z looks towards
+            # the light, an area light's -Z along its normal, a spot's along its axis.
             obj.rotation_mode = "QUATERNION"
             obj.rotation_quaternion = (towards.to_track_quat("Z", "Y") if light.kind ==
                                        "directional" else Vector(light.normal).to_track_quat(

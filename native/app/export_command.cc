@@ -14,7 +14,9 @@ namespace {
 // One comment per light of the scene fit (README.md, "Point export (PLY)"), so that a viewer can
 // show the estimate beside the capture's truth: "lumitree light point X Y Z RADIUS_M" or
 // "lumitree light directional DX DY DZ ANGULAR_RADIUS_RAD" (towards the light, unit) or
-// "lumitree light area X Y Z NX NY NZ RADIUS_M" (the unit normal it shines along; a disc).
+// "lumitree light area X Y Z NX NY NZ RADIUS_M" (the unit normal it shines along; a disc) or
+// "lumitree light spot X Y Z DX DY DZ RADIUS_M SPOT_ANGLE_RAD SPOT_BLEND" (the unit axis it
+// shines along, the whole cone's angle and its blend, as Blender's spot light has them).
 std::vector<std::string> LightComments(const Appearance& appearance) {
   std::vector<std::string> out;
   const auto* global = dynamic_cast<const GlobalAppearance*>(&appearance);
@@ -28,6 +30,12 @@ std::vector<std::string> LightComments(const Appearance& appearance) {
       std::snprintf(line, sizeof(line), "lumitree light area %.9g %.9g %.9g %.9g %.9g %.9g %.9g",
                     l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
                     l.direction.y(), l.direction.z(), l.radius_m);
+    } else if (l.type == LightType::kSpot) {
+      std::snprintf(line, sizeof(line),
+                    "lumitree light spot %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g",
+                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
+                    l.direction.y(), l.direction.z(), l.radius_m,
+                    2.0 * std::acos(static_cast<double>(l.spot_cos_half_angle)), l.spot_blend);
     } else {
       std::snprintf(line, sizeof(line), "lumitree light directional %.9g %.9g %.9g %.9g",
                     l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);

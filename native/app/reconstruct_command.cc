@@ -102,6 +102,12 @@ void PrintLightRefinements(const GlobalFitReport& global) {
                     "%.3f m",
                     l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
                     l.direction.y(), l.direction.z(), l.radius_m);
+    } else if (l.type == LightType::kSpot) {
+      std::snprintf(where, sizeof(where),
+                    "a spot light at (%.3f, %.3f, %.3f) m along (%.3f, %.3f, %.3f), radius "
+                    "%.3f m",
+                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
+                    l.direction.y(), l.direction.z(), l.radius_m);
     } else {
       std::snprintf(where, sizeof(where), "towards (%.3f, %.3f, %.3f), angular radius %.4f rad",
                     l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);
@@ -113,16 +119,18 @@ void PrintLightRefinements(const GlobalFitReport& global) {
                  r.held_out_before, r.held_out_after);
   }
   const GlobalFitReport::Shading& sh = global.shading;
-  const size_t areas = std::count_if(sh.result.begin(), sh.result.end(), [](const SceneLight& l) {
-    return l.type == LightType::kArea;
-  });
-  // With an area light: the cost as point lights, then with the area light(s).
-  char as[96] = "";
-  if (areas > 0) {
-    std::snprintf(as, sizeof(as), " as point lights, %.3g with %zu area light(s)", sh.cost_after,
-                  areas);
+  const auto count = [&](LightType t) {
+    return std::count_if(sh.result.begin(), sh.result.end(),
+                         [t](const SceneLight& l) { return l.type == t; });
+  };
+  const long areas = count(LightType::kArea), spots = count(LightType::kSpot);
+  // With area or spot lights: the cost as point lights, then with them.
+  char as[128] = "";
+  if (areas > 0 || spots > 0) {
+    std::snprintf(as, sizeof(as), " as point lights, %.3g with %ld area and %ld spot light(s)",
+                  sh.cost_after, areas, spots);
   }
-  const double cost_after = areas > 0 ? sh.cost_as_points : sh.cost_after;
+  const double cost_after = areas > 0 || spots > 0 ? sh.cost_as_points : sh.cost_after;
   if (sh.fitted && !sh.judged) {
     std::fprintf(stderr,
                  "reconstruct: lights placed by the diffuse shading of %zu leaves (cost "

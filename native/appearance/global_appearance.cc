@@ -373,7 +373,7 @@ void GlobalAppearance::DescribeInto(nlohmann::json* info) const {
            {"position", {l.position_m.x(), l.position_m.y(), l.position_m.z()}},
            {"direction", {l.direction.x(), l.direction.y(), l.direction.z()}},
            {"radius_m", l.radius_m},
-           {"spot_size_rad", 2.0 * std::acos(static_cast<double>(l.spot_cos_half_angle))},
+           {"spot_angle_rad", 2.0 * std::acos(static_cast<double>(l.spot_cos_half_angle))},
            {"spot_blend", l.spot_blend}});
     } else {
       light_list.push_back({{"type", "directional"},

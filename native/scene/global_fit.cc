@@ -74,16 +74,24 @@ nlohmann::json EnvironmentsJson(const std::vector<MaterialEnvironment>& environm
   return j;
 }
 
-// A light's position (point, area), an area light's normal, or the direction towards a
-// directional light: a SceneLight or an EstimatedLight.
+// A light's position (point, area, spot), an area light's normal, a spot's axis and cone, or the
+// direction towards a directional light: a SceneLight or an EstimatedLight.
 template <typename Light>
 void AddWhere(const Light& l, nlohmann::json* j) {
   if (l.type != LightType::kDirectional)
     (*j)["position"] = {l.position_m.x(), l.position_m.y(), l.position_m.z()};
   if (l.type == LightType::kArea)
     (*j)["normal"] = {l.direction.x(), l.direction.y(), l.direction.z()};
-  if (l.type == LightType::kDirectional)
+  if (l.type == LightType::kDirectional || l.type == LightType::kSpot)
     (*j)["direction"] = {l.direction.x(), l.direction.y(), l.direction.z()};
+}
+
+// A scene light's place, and a spot's cone in Blender's terms (the whole angle, the blend).
+void AddWhere(const SceneLight& l, nlohmann::json* j) {
+  AddWhere<SceneLight>(l, j);
+  if (l.type != LightType::kSpot) return;
+  (*j)["spot_angle_rad"] = 2.0 * std::acos(static_cast<double>(l.spot_cos_half_angle));
+  (*j)["spot_blend"] = l.spot_blend;
 }
 
 nlohmann::json ShadingSearchJson(const GlobalFitReport& gr) {

@@ -15,7 +15,7 @@ bool ShinesOneWay(const std::string& type) { return type != "POINT"; }
 Eigen::Vector3d Vector3(JsonFields& f, const nlohmann::json& obj, std::string_view key,
                         const std::string& field, const NumberRange& range) {
   Eigen::Vector3d v = Eigen::Vector3d::Zero();
-  const nlohmann::json* a = f.Array(obj, key, field, true);
+  const nlohmann::json* a = f.Array(obj, key, field + "." + std::string(key), true);
   if (!a) return v;
   if (a->size() != 3) {
     f.Fail(field + "." + std::string(key), "must hold 3 numbers");
@@ -29,21 +29,28 @@ Eigen::Vector3d Vector3(JsonFields& f, const nlohmann::json& obj, std::string_vi
 
 TruthLight ReadOne(JsonFields& f, const nlohmann::json& l, const std::string& field) {
   const NumberRange any{-1e9, 1e9};
+  // Each error names the light's field: "lumitree.truth.lights[k].key".
+  const auto at = [&](const char* key) { return field + "." + key; };
   TruthLight t;
-  t.name = f.String(l, "name", field, {}, std::string());
-  t.type = f.String(l, "type", field, {"POINT", "SPOT", "AREA", "SUN"});
+  t.name = f.String(l, "name", at("name"), {}, std::string());
+  t.type = f.String(l, "type", at("type"), {"POINT", "SPOT", "AREA", "SUN"});
   t.position_m = Vector3(f, l, "position", field, any);
   if (ShinesOneWay(t.type)) {
     t.direction = Vector3(f, l, "direction", field, any);
-    if (!f.failed() && !(t.direction.norm() > 0.0)) f.Fail(field + ".direction", "must not be 0");
+    if (!f.failed() && !(t.direction.norm() > 0.0)) f.Fail(at("direction"), "must not be 0");
     t.direction.normalize();
   }
-  t.radius_m = f.Number(l, "radius_m", field, {0.0, 1e9}, 0.0);
-  t.angular_diameter_rad = f.Number(l, "angular_diameter_rad", field, {0.0, M_PI}, 0.0);
+  t.radius_m = f.Number(l, "radius_m", at("radius_m"), {0.0, 1e9}, 0.0);
+  t.angular_diameter_rad =
+      f.Number(l, "angular_diameter_rad", at("angular_diameter_rad"), {0.0, M_PI}, 0.0);
+  if (t.type == "SPOT") {
+    t.spot_angle_rad = f.Number(l, "spot_angle_rad", at("spot_angle_rad"), {0.0, M_PI});
+    t.spot_blend = f.Number(l, "spot_blend", at("spot_blend"), {0.0, 1.0});
+  }
   if (t.type == "AREA") {
-    t.shape = f.String(l, "shape", field, {"SQUARE", "RECTANGLE", "DISK", "ELLIPSE"});
-    const nlohmann::json* size = f.Array(l, "size_m", field, true);
-    if (size && size->size() != 2) f.Fail(field + ".size_m", "must hold 2 numbers");
+    t.shape = f.String(l, "shape", at("shape"), {"SQUARE", "RECTANGLE", "DISK", "ELLIPSE"});
+    const nlohmann::json* size = f.Array(l, "size_m", at("size_m"), true);
+    if (size && size->size() != 2) f.Fail(at("size_m"), "must hold 2 numbers");
     for (int i = 0; size && !f.failed() && i < 2; ++i)
       t.size_m(i) =
           f.NumberValue((*size)[i], field + ".size_m[" + std::to_string(i) + "]", {0.0, 1e9});
@@ -72,8 +79,13 @@ nlohmann::json MatchJson(const TruthLight& t, const SceneLight& e, double angle_
   nlohmann::json j = {{"estimate", estimate},
                       {"estimated_type", LightTypeName(e.type)},
                       {"direction_error_deg", angle_deg}};
-  if (e.type == LightType::kArea && t.type != "POINT" && t.type != "SUN")
+  const bool aimed = e.type == LightType::kArea || e.type == LightType::kSpot;
+  if (aimed && t.type != "POINT" && t.type != "SUN")
     j["normal_error_deg"] = AngleDeg(e.direction.cast<double>().normalized(), t.direction);
+  if (e.type == LightType::kSpot) {
+    j["estimated_spot_angle_rad"] = 2.0 * std::acos(static_cast<double>(e.spot_cos_half_angle));
+    j["estimated_spot_blend"] = e.spot_blend;
+  }
   if (point && t.type != "SUN") {
     const double error = (e.position_m.cast<double>() - t.position_m).norm();
     j["position_error_m"] = error;
@@ -148,6 +160,10 @@ nlohmann::json LightsAgainstTruth(std::span<const TruthLight> truth,
       j["radius_m"] = truth[t].EquivalentDiscRadius();
     } else {
       j["radius_m"] = truth[t].radius_m;
+    }
+    if (truth[t].type == "SPOT") {
+      j["spot_angle_rad"] = truth[t].spot_angle_rad;
+      j["spot_blend"] = truth[t].spot_blend;
     }
     j["match"] = truth_taken[t] ? match[t] : nlohmann::json();
     lights.push_back(j);

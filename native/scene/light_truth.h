@@ -25,6 +25,8 @@ struct TruthLight {
   Eigen::Vector3d direction = -Eigen::Vector3d::UnitZ();
   double radius_m = 0.0;              // POINT, SPOT: the sphere's radius
   double angular_diameter_rad = 0.0;  // SUN
+  // SPOT: the whole cone's angle and its blend, as Blender has them.
+  double spot_angle_rad = 0.0, spot_blend = 0.0;
   // AREA: Blender's shape (SQUARE, RECTANGLE, DISK, ELLIPSE) and its two edges or diameters.
   std::string shape;
   Eigen::Vector2d size_m = Eigen::Vector2d::Zero();
@@ -40,7 +42,8 @@ Result<std::vector<TruthLight>> ReadTruthLights(const nlohmann::json& lumitree_b
 // Each true light is matched, one to one, with the estimate nearest it in direction as seen from
 // `centre_m` (the scene's centre), nearest pairs first. A matched point light's position error is
 // also given over the true light's distance from `centre_m`; a sun's, as the angle between the
-// directions. A matched area light's normal error is the angle between the way each shines.
+// directions. A matched area or spot light's normal (or axis) error is the angle between the way
+// each shines; a matched spot gives its cone beside the true one's.
 // JSON: {"true", "estimated", "matched", "lights": [per true light]}.
 nlohmann::json LightsAgainstTruth(std::span<const TruthLight> truth,
                                   std::span<const SceneLight> estimated,

@@ -33,14 +33,23 @@ def test_reads_every_column_and_the_comments(tmp_path):
 def test_reads_the_estimated_lights(tmp_path):
     path, _ = _write(tmp_path, comments=["lumitree light point 2 -3 4 0.25",
                                          "lumitree light directional 0 0.6 0.8 0.0047",
-                                         "lumitree light area -2 -2.5 2.8 0 0.6 -0.8 0.4"])
+                                         "lumitree light area -2 -2.5 2.8 0 0.6 -0.8 0.4",
+                                         "lumitree light spot -1.8 -1.6 3.6 0 0.6 -0.8 0.05 0.87 "
+                                         "0.15"])
     lights = read_lumitree_ply(path).lights()
     assert [(light.kind, light.position, light.size, light.normal) for light in lights] == [
         ("point", (2.0, -3.0, 4.0), 0.25, None), ("directional", (0.0, 0.6, 0.8), 0.0047, None),
-        ("area", (-2.0, -2.5, 2.8), 0.4, (0.0, 0.6, -0.8))]
+        ("area", (-2.0, -2.5, 2.8), 0.4, (0.0, 0.6, -0.8)),
+        ("spot", (-1.8, -1.6, 3.6), 0.05, (0.0, 0.6, -0.8))]
+    assert (lights[3].spot_angle_rad, lights[3].spot_blend) == (0.87, 0.15)
 
 
 @pytest.mark.parametrize("comment", ["lumitree light spot 0 0 1 0", "lumitree light point 0 0 1",
+                                     "lumitree light spot 0 0 1 0 0 -1 0 0.8",
+                                     "lumitree light spot 0 0 1 0 0 -1 0 0 0.2",
+                                     "lumitree light spot 0 0 1 0 0 -1 0 0.8 1.5",
+                                     "lumitree light spot 0 0 1 0 0 -2 0 0.8 0.2",
+                                     "lumitree light spot 0 0 1 0 0 -1 -1 0.8 0.2",
                                      "lumitree light point 0 nan 1 0",
                                      "lumitree light point 0 0 1 -1",
                                      "lumitree light directional 0 0 2 0",

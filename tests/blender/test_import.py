@@ -334,6 +334,24 @@ def test_an_estimated_area_light_is_a_disc_shining_along_its_normal(addon, tmp_p
     np.testing.assert_allclose(shines, normal, atol=1e-6)
 
 
+def test_an_estimated_spot_light_keeps_its_cone_and_shines_along_its_axis(addon, tmp_path):
+    path = str(tmp_path / "spot.ply")
+    table = _synthetic(path)
+    axis = np.array([0.0, 0.6, -0.8])
+    plyfile.write(path, np.stack([table[a] for a in "xyz"], axis=1),
+                  np.stack([table[f"bg_{c}"] for c in "rgb"], axis=1),
+                  comments=["lumitree light spot -1.8 -1.6 3.6 0 0.6 -0.8 0.05 0.87 0.15"])
+    assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
+    spot = bpy.data.objects["spot light 0"]
+    assert spot.data.type == "SPOT" and spot.data.shadow_soft_size == pytest.approx(0.05)
+    assert spot.data.spot_size == pytest.approx(0.87)
+    assert spot.data.spot_blend == pytest.approx(0.15)
+    assert spot.data.energy == 0.0 and spot.hide_render
+    np.testing.assert_allclose(spot.matrix_world.translation, (-1.8, -1.6, 3.6), atol=1e-5)
+    shines = np.array(spot.matrix_world.to_3x3() @ Vector((0.0, 0.0, -1.0)))
+    np.testing.assert_allclose(shines, axis, atol=1e-6)
+
+
 def test_a_three_light_model_shows_every_lobe_live(addon, fixtures):
     """A global model of three_lights (build_fixtures.py): points lit by all three lights carry a
     lobe each, all in the PLY, all in the material."""

@@ -20,6 +20,7 @@ lumitree_test(lightfield_test
 lumitree_test(appearance_test
   SOURCES appearance/background_test.cc appearance/global_appearance_test.cc
           appearance/model_terms_test.cc appearance/normal_gradients_test.cc
+          appearance/spot_cone_test.cc
   DEPS lumitree_appearance)
 lumitree_test(render_test
   SOURCES render/surfel_renderer_test.cc render/surfel_lanes_test.cc
@@ -35,7 +36,7 @@ lumitree_test(scene_test
   SOURCES scene/light_estimate_test.cc scene/light_truth_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
           scene/light_refine_test.cc scene/global_fit_stages_test.cc
           scene/shading_light_fit_test.cc scene/shading_light_search_test.cc
-          scene/environment_fit_test.cc
+          scene/environment_fit_test.cc scene/spot_light_try_test.cc
   DEPS lumitree_scene)
 # The method registry, and every method's model file read back through it.
 lumitree_test(methods_test

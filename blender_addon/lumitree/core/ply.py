@@ -39,12 +39,16 @@ class PlyError(ValueError):
 class PlyLight:
     """One light the scene fit estimated: a point light (`position`, metres, world; `size` its
     radius, metres), a directional one (`position` holds the unit direction towards it; `size`
-    its angular radius, radians) or an area light (`position`; `normal`, the unit direction it
-    shines along; `size` the radius of its disc, metres)."""
-    kind: str                       # "point", "directional" or "area"
+    its angular radius, radians), an area light (`position`; `normal`, the unit direction it
+    shines along; `size` the radius of its disc, metres) or a spot light (`position`; `normal`,
+    its unit axis; `size` its radius, metres; `spot_angle_rad` the whole cone's angle and
+    `spot_blend` its blend, as Blender's spot light has them)."""
+    kind: str                       # "point", "directional", "area" or "spot"
     position: Tuple[float, float, float]
     size: float
-    normal: Optional[Tuple[float, float, float]] = None  # area lights
+    normal: Optional[Tuple[float, float, float]] = None  # area and spot lights
+    spot_angle_rad: float = 0.0
+    spot_blend: float = 0.0
 
 
 @dataclass
@@ -86,17 +90,22 @@ class LumitreePly:
             values = [float(w) for w in words[1:]]
         except ValueError:
             values = []
-        numbers = {"point": 4, "directional": 4, "area": 7}.get(words[0] if words else "")
+        kind = words[0] if words else ""
+        numbers = {"point": 4, "directional": 4, "area": 7, "spot": 9}.get(kind)
         if (numbers is None or len(values) != numbers or not all(np.isfinite(values))
-                or values[-1] < 0.0):
+                or values[6 if kind == "spot" else -1] < 0.0
+                or (kind == "spot" and not (0.0 < values[7] <= np.pi and 0.0 <= values[8] <= 1.0))):
             raise PlyError(f"{self.path}: comment '{comment}': expected 'lumitree light "
-                           "point|directional X Y Z SIZE' or 'lumitree light area X Y Z NX NY NZ "
-                           "SIZE' with finite numbers and SIZE >= 0")
+                           "point|directional X Y Z SIZE', 'lumitree light area X Y Z NX NY NZ "
+                           "SIZE' or 'lumitree light spot X Y Z DX DY DZ SIZE ANGLE BLEND' with "
+                           "finite numbers, SIZE >= 0, 0 < ANGLE <= pi and 0 <= BLEND <= 1")
         xyz = tuple(values[:3])
-        unit = xyz if words[0] == "directional" else tuple(values[3:6])
-        if words[0] != "point" and abs(np.linalg.norm(unit) - 1.0) > 1e-3:
+        unit = xyz if kind == "directional" else tuple(values[3:6])
+        if kind != "point" and abs(np.linalg.norm(unit) - 1.0) > 1e-3:
             raise PlyError(f"{self.path}: comment '{comment}': a direction must be a unit vector")
-        return PlyLight(words[0], xyz, values[-1], unit if words[0] == "area" else None)
+        if kind == "spot":
+            return PlyLight(kind, xyz, values[6], unit, values[7], values[8])
+        return PlyLight(kind, xyz, values[-1], unit if kind == "area" else None)
 
     def lobe_slots(self) -> int:
         """How many `lobe{k}_*` slots the file has (0 for models without Phong lobes)."""

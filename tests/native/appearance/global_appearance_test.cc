@@ -232,12 +232,62 @@ TEST(GlobalAppearance, AnAreaLightRoundTripsAndABadOneIsRefused) {
   EXPECT_EQ(b.direction, light.direction);
   EXPECT_EQ(b.radius_m, 0.3f);
   std::string unknown = w.bytes();
-  unknown[4] = 3;  // the first light's type byte, after the flags, count and material count
+  unknown[4] = 4;  // the first light's type byte, after the flags, count and material count
   EXPECT_FALSE(read(unknown).ok());
   std::string unnormal = w.bytes();
   const float twice = 2.0f * light.direction.x();
   std::memcpy(&unnormal[5 + 3 * sizeof(float)], &twice, sizeof(float));
   EXPECT_FALSE(read(unnormal).ok());
+}
+
+// A spot light keeps its cone through the model file (8 bytes past the other lights' 33), and a
+// cone past a half-space or a blend past 1 is refused. Its highlight is the point light's times
+// the cone's share: full on the axis, Cycles' cosine inside, nothing outside.
+TEST(GlobalAppearance, ASpotLightRoundTripsAndWeighsItsHighlightsByItsCone) {
+  SceneLight light;
+  light.type = LightType::kSpot;
+  light.position_m = Eigen::Vector3f(0.0f, 0.0f, 4.0f);
+  light.direction = -Eigen::Vector3f::UnitZ();
+  light.spot_cos_half_angle = std::cos(0.4f);
+  light.spot_blend = 0.15f;
+  SceneMaterial m;
+  m.specular_rgb = Eigen::Vector3f(1.0f, 1.0f, 1.0f);
+  m.exponent = 100.0f;
+  GlobalAppearance a(Method::kGlobal, {light}, {m}, false);
+  a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
+  EXPECT_EQ(a.PayloadBytes(), 2 + 2 + 33 + 8 + 29 + 7);
+  ByteWriter w;
+  a.Serialize(w);
+  EXPECT_EQ(w.bytes().size(), a.PayloadBytes());
+  const auto read = [](std::string bytes) {
+    ByteReader r(bytes);
+    return GlobalAppearance::Deserialize(Method::kGlobal, r, 1);
+  };
+  const auto back = read(w.bytes());
+  ASSERT_TRUE(back.ok()) << back.message();
+  const SceneLight& b = static_cast<const GlobalAppearance&>(*back.value()).lights()[0];
+  EXPECT_EQ(b.type, LightType::kSpot);
+  EXPECT_EQ(b.spot_cos_half_angle, light.spot_cos_half_angle);
+  EXPECT_EQ(b.spot_blend, 0.15f);
+  const size_t cone = 4 + 1 + 8 * sizeof(float);  // the header, then the light's 33 bytes
+  for (float bad : {-0.1f, 1.0f}) {
+    std::string wide = w.bytes();
+    std::memcpy(&wide[cone], &bad, sizeof(float));
+    EXPECT_FALSE(read(wide).ok()) << bad;
+  }
+  std::string blended = w.bytes();
+  const float past_one = 1.5f;
+  std::memcpy(&blended[cone + sizeof(float)], &past_one, sizeof(float));
+  EXPECT_FALSE(read(blended).ok());
+  EXPECT_FALSE(read(w.bytes().substr(0, cone + 4)).ok());  // truncated in the cone
+  // Beneath the spot, 0.2 rad off its axis (inside the rim) and 0.5 rad (outside the cone).
+  EXPECT_DOUBLE_EQ(light.HighlightWeightAt(Eigen::Vector3f(0.0f, 0.0f, 0.0f), 0.0, 100.0), 1.0);
+  const Eigen::Vector3f inside(4.0f * std::tan(0.2f), 0.0f, 0.0f);
+  EXPECT_NEAR(light.HighlightWeightAt(inside, 0.0, 100.0), std::cos(0.2), 1e-6);
+  EXPECT_EQ(light.HighlightWeightAt(Eigen::Vector3f(4.0f * std::tan(0.5f), 0.0f, 0.0f), 0.0,
+                                    100.0),
+            0.0);
+  EXPECT_EQ(light.EmittedTowards(Eigen::Vector3f(0.0f, 0.0f, 5.0f)), 0.0f);  // behind it
 }
 
 // Phong's cos^n has the zonal coefficients 2 pi / (n + 1), 2 pi / (n + 2) and

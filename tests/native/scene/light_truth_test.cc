@@ -113,6 +113,42 @@ TEST(LightTruth, AnAreaLightHasItsSizeAndItsNormalIsJudged) {
   EXPECT_FALSE(ReadTruthLights(bad, "t.json").ok());
 }
 
+// A spot's cone is read and reported beside the estimate's; its axis is judged as a normal.
+TEST(LightTruth, ASpotLightHasItsConeAndItsAxisIsJudged) {
+  const nlohmann::json b = nlohmann::json::parse(R"({"truth": {"lights": [
+    {"name": "spot", "type": "SPOT", "position": [-1.8, -1.6, 3.6], "radius_m": 0.05,
+     "direction": [0.0, 0.0, -1.0], "spot_angle_rad": 0.8727, "spot_blend": 0.15}]}})");
+  const auto truth = ReadTruthLights(b, "t.json");
+  ASSERT_TRUE(truth.ok()) << truth.status().message();
+  EXPECT_DOUBLE_EQ(truth.value()[0].spot_angle_rad, 0.8727);
+  EXPECT_DOUBLE_EQ(truth.value()[0].spot_blend, 0.15);
+  SceneLight spot = Point(-1.8f, -1.6f, 3.5f);
+  spot.type = LightType::kSpot;
+  spot.direction = Eigen::Vector3f(0.0f, std::sin(0.02f), -std::cos(0.02f));
+  spot.spot_cos_half_angle = std::cos(0.45f);
+  spot.spot_blend = 0.2f;
+  const std::vector<SceneLight> estimated = {spot};
+  const nlohmann::json j = LightsAgainstTruth(truth.value(), estimated, Eigen::Vector3d::Zero());
+  const nlohmann::json& m = j["lights"][0]["match"];
+  EXPECT_EQ(m["estimated_type"], "spot");
+  EXPECT_NEAR(m["normal_error_deg"].get<double>(), 0.02 * 180.0 / M_PI, 1e-3);
+  EXPECT_NEAR(m["estimated_spot_angle_rad"].get<double>(), 0.9, 1e-6);
+  EXPECT_NEAR(m["estimated_spot_blend"].get<double>(), 0.2, 1e-6);
+  EXPECT_NEAR(j["lights"][0]["spot_angle_rad"].get<double>(), 0.8727, 1e-12);
+  for (const char* field : {"spot_angle_rad", "spot_blend"}) {
+    nlohmann::json bad = b;
+    bad["truth"]["lights"][0].erase(field);
+    auto r = ReadTruthLights(bad, "t.json");
+    ASSERT_FALSE(r.ok()) << field;
+    EXPECT_NE(r.status().message().find(std::string("lumitree.truth.lights[0].") + field),
+              std::string::npos)
+        << r.status().message();
+  }
+  nlohmann::json wide = b;
+  wide["truth"]["lights"][0]["spot_blend"] = 1.5;
+  EXPECT_FALSE(ReadTruthLights(wide, "t.json").ok());
+}
+
 TEST(LightTruth, AMissedLightHasNoMatch) {
   const auto truth = ReadTruthLights(Block(), "t.json").value();
   const nlohmann::json none = LightsAgainstTruth(truth, {}, Eigen::Vector3d::Zero());
