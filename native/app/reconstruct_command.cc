@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string>
 
 #include "app/commands.h"
 #include "appearance/model_file.h"
@@ -124,13 +125,16 @@ void PrintLightRefinements(const GlobalFitReport& global) {
                          [t](const SceneLight& l) { return l.type == t; });
   };
   const long areas = count(LightType::kArea), spots = count(LightType::kSpot);
-  // With area or spot lights: the cost as point lights, then with them.
+  // Where lights became area or spot lights: the cost as point lights, then with them.
+  const bool turned = (areas > 0 || spots > 0) && sh.cost_as_points != sh.cost_after;
   char as[128] = "";
-  if (areas > 0 || spots > 0) {
-    std::snprintf(as, sizeof(as), " as point lights, %.3g with %ld area and %ld spot light(s)",
-                  sh.cost_after, areas, spots);
+  if (turned) {
+    std::string which = areas > 0 ? std::to_string(areas) + " area" : "";
+    if (spots > 0) which += (which.empty() ? "" : " and ") + std::to_string(spots) + " spot";
+    std::snprintf(as, sizeof(as), " as point lights, %.3g with %s light(s)", sh.cost_after,
+                  which.c_str());
   }
-  const double cost_after = areas > 0 || spots > 0 ? sh.cost_as_points : sh.cost_after;
+  const double cost_after = turned ? sh.cost_as_points : sh.cost_after;
   if (sh.fitted && !sh.judged) {
     std::fprintf(stderr,
                  "reconstruct: lights placed by the diffuse shading of %zu leaves (cost "

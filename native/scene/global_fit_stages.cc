@@ -425,17 +425,19 @@ void FindLightsInShadingStage(const LightField& lf, const FitOptions& options,
   ShadingSearchResult r = FindLightsInShading(in, leaves, visibility, fit, g.shading_search);
   gr->shading_search = std::move(r.steps);
   s->lights = std::move(r.lights);
-  // Each point light found is tried as an area light ("Lights" in native/README.md); the search's
-  // own lights stay where none is one.
+  // Each point light found is tried as an area light, then each as a spot ("Lights" in
+  // native/README.md); the search's own lights stay where none is either.
   if (!s->lights.empty()) {
     const std::vector<uint8_t> seen = visibility(s->lights);
     ShadingFitInput with = in;
     with.lights = s->lights;
     with.visible_lights = seen;
-    ShadingFitResult placed =
-        TryAreaLights(with, leaves, fit, FitLightsToShading(with, leaves, fit), {.screen = false});
-    if (std::any_of(placed.lights.begin(), placed.lights.end(),
-                    [](const SceneLight& l) { return l.type == LightType::kArea; }))
+    ShadingFitResult placed = TrySpotLights(
+        with, leaves, fit,
+        TryAreaLights(with, leaves, fit, FitLightsToShading(with, leaves, fit), {.screen = false}));
+    if (std::any_of(placed.lights.begin(), placed.lights.end(), [](const SceneLight& l) {
+          return l.type == LightType::kArea || l.type == LightType::kSpot;
+        }))
       s->lights = std::move(placed.lights);
   }
   // No material is specular: no leaf needs to know which of them it sees.

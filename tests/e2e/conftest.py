@@ -12,7 +12,8 @@ def datasets(tmp_path_factory):
     root = tmp_path_factory.mktemp("datasets")
     out = {}
     for scene in ("glossy_spheres", "diffuse_only", "two_lights", "three_lights",
-                  "sharp_highlight", "textured_glossy", "outdoor_sun_sky", "area_light"):
+                  "sharp_highlight", "textured_glossy", "outdoor_sun_sky", "area_light",
+                  "spot_light"):
         path = root / scene
         subprocess.run([RENDER_DATASET, os.path.join(ROOT, "example_scenes", f"{scene}.py"),
                         "-o", str(path), *TINY], check=True, capture_output=True, timeout=900)

@@ -152,6 +152,37 @@ def test_a_tilted_softbox_is_found_as_an_area_light(datasets, tmp_path):
     np.testing.assert_allclose(light.normal, info["lights"][0]["normal"], atol=1e-6)
 
 
+def test_a_spot_is_found_as_a_spot_light_with_its_cone(datasets, tmp_path):
+    """spot_light: a 50-degree spot (blend 0.15) hung high to one side. Its highlights place it as
+    a point light; the floor it lights, a soft-rimmed ellipse dark beyond, makes it a spot with
+    the cone Blender gave it."""
+    ds = datasets["spot_light"]
+    _, info = run(tmp_path, ds, "global")
+    assert [light["type"] for light in info["lights"]] == ["spot"], info["lights"]
+    against = json.loads(lumitree("info", tmp_path / "global.lumitree", "--dataset", ds)
+                         .stdout)["lights_against_truth"]
+    truth = against["lights"][0]
+    match = truth["match"]
+    # Measured at 64 px, 8 spp: 4.2% of its distance off (along the way to it: the apex and the
+    # angle trade against each other over the lit ellipse), its axis 0.52 degrees off, the cone
+    # 52.0 degrees against 50 and the blend 0.17 against 0.15 (0.73%, 0.09 degrees, 50.7 and
+    # 0.18 at 128 px, 16 spp).
+    assert match["estimated_type"] == "spot" and truth["type"] == "SPOT"
+    assert match["relative_position_error"] < 0.07, match
+    assert match["normal_error_deg"] < 2.0, match
+    assert abs(match["estimated_spot_angle_rad"] - truth["spot_angle_rad"]) < 0.1, match
+    assert abs(match["estimated_spot_blend"] - truth["spot_blend"]) < 0.1, match
+    timings = json.loads((tmp_path / "global.timings.json").read_text())["global"]["shading"]
+    # Measured: the spot fit's cost is 0.42 of the point fit's (0.17 at 128 px).
+    assert timings["kept"] and timings["cost_after"] < 0.6 * timings["cost_as_points"], timings
+    ply = tmp_path / "global.ply"
+    lumitree("export", tmp_path / "global.lumitree", "-o", ply)
+    (light,) = read_lumitree_ply(ply).lights()
+    assert light.kind == "spot"
+    np.testing.assert_allclose(light.normal, info["lights"][0]["direction"], atol=1e-6)
+    assert light.spot_angle_rad == pytest.approx(info["lights"][0]["spot_angle_rad"], rel=1e-6)
+
+
 def test_global_storage_grows_by_at_most_12_bytes_over_diffuse(two_lights, datasets, tmp_path):
     _, diffuse = run(tmp_path, datasets["two_lights"], "diffuse")
     grown = two_lights[0]["global"][1]["bytes_per_leaf"] - diffuse["bytes_per_leaf"]
