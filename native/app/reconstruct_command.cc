@@ -1,6 +1,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -89,43 +90,41 @@ Status CheckOutputs(const ReconstructOptions& o, const Dataset& ds) {
   return Status::Ok();
 }
 
-// One line per light refinement: where it put the light, and whether the held-out views kept it.
-void PrintLightRefinements(const GlobalFitReport& global) {
-  for (const auto& r : global.refinements) {
-    const SceneLight& l = r.result;
-    char where[160];
-    if (l.type == LightType::kPoint) {
-      std::snprintf(where, sizeof(where), "at (%.3f, %.3f, %.3f) m, radius %.3f m",
-                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.radius_m);
-    } else if (l.type == LightType::kArea) {
-      std::snprintf(where, sizeof(where),
-                    "an area light at (%.3f, %.3f, %.3f) m facing (%.3f, %.3f, %.3f), radius "
-                    "%.3f m",
-                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
-                    l.direction.y(), l.direction.z(), l.radius_m);
-    } else if (l.type == LightType::kSpot) {
-      std::snprintf(where, sizeof(where),
-                    "a spot light at (%.3f, %.3f, %.3f) m along (%.3f, %.3f, %.3f), radius "
-                    "%.3f m",
-                    l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
-                    l.direction.y(), l.direction.z(), l.radius_m);
-    } else {
-      std::snprintf(where, sizeof(where), "towards (%.3f, %.3f, %.3f), angular radius %.4f rad",
-                    l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);
-    }
-    std::fprintf(stderr,
-                 "reconstruct: light %zu refined on %zu samples of %zu material(s): %s; %s "
-                 "(held-out cost %.3g -> %.3g)\n",
-                 r.light, r.samples, r.materials.size(), where, r.kept ? "kept" : "not kept",
-                 r.held_out_before, r.held_out_after);
+// Where a refined light is, in words: its place, the way it shines and its size.
+std::string WhereLightIs(const SceneLight& l) {
+  char where[200];
+  if (l.type == LightType::kPoint) {
+    std::snprintf(where, sizeof(where), "at (%.3f, %.3f, %.3f) m, radius %.3f m", l.position_m.x(),
+                  l.position_m.y(), l.position_m.z(), l.radius_m);
+  } else if (l.type == LightType::kArea) {
+    std::snprintf(where, sizeof(where),
+                  "an area light at (%.3f, %.3f, %.3f) m facing (%.3f, %.3f, %.3f), radius "
+                  "%.3f m",
+                  l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
+                  l.direction.y(), l.direction.z(), l.radius_m);
+  } else if (l.type == LightType::kSpot) {
+    std::snprintf(where, sizeof(where),
+                  "a spot light at (%.3f, %.3f, %.3f) m along (%.3f, %.3f, %.3f), radius %.3f m, "
+                  "cone %.1f deg, blend %.2f",
+                  l.position_m.x(), l.position_m.y(), l.position_m.z(), l.direction.x(),
+                  l.direction.y(), l.direction.z(), l.radius_m,
+                  2.0 * std::acos(static_cast<double>(l.spot_cos_half_angle)) * 180.0 / M_PI,
+                  l.spot_blend);
+  } else {
+    std::snprintf(where, sizeof(where), "towards (%.3f, %.3f, %.3f), angular radius %.4f rad",
+                  l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);
   }
-  const GlobalFitReport::Shading& sh = global.shading;
+  return where;
+}
+
+// The shading's placement of the lights: its cost before and after (as point lights, then with
+// the area and spot lights they became), and whether the held-out views kept it.
+void PrintShadingPlacement(const GlobalFitReport::Shading& sh) {
   const auto count = [&](LightType t) {
     return std::count_if(sh.result.begin(), sh.result.end(),
                          [t](const SceneLight& l) { return l.type == t; });
   };
   const long areas = count(LightType::kArea), spots = count(LightType::kSpot);
-  // Where lights became area or spot lights: the cost as point lights, then with them.
   const bool turned = (areas > 0 || spots > 0) && sh.cost_as_points != sh.cost_after;
   char as[128] = "";
   if (turned) {
@@ -147,6 +146,18 @@ void PrintLightRefinements(const GlobalFitReport& global) {
                  sh.leaves, sh.cost_before, cost_after, as, sh.kept ? "kept" : "not kept",
                  sh.held_out_before, sh.held_out_after);
   }
+}
+
+// One line per light refinement: where it put the light, and whether the held-out views kept it.
+void PrintLightRefinements(const GlobalFitReport& global) {
+  for (const auto& r : global.refinements) {
+    std::fprintf(stderr,
+                 "reconstruct: light %zu refined on %zu samples of %zu material(s): %s; %s "
+                 "(held-out cost %.3g -> %.3g)\n",
+                 r.light, r.samples, r.materials.size(), WhereLightIs(r.result).c_str(),
+                 r.kept ? "kept" : "not kept", r.held_out_before, r.held_out_after);
+  }
+  PrintShadingPlacement(global.shading);
   if (!global.refinements.empty()) {
     std::fprintf(stderr, "reconstruct: light refinement %.2f s with shadows and refits\n",
                  global.light_refine_s);

@@ -12,10 +12,10 @@
 //
 // Stored: a flags byte (1: fallback lobes, 2: leaf data, 8: the scene's environment), the light
 // and material tables (33 and 29 bytes each, and 8 more for a spot light's cone: type 3 came
-// within format 5, which reads every older model as before); with flag 8, the scene's environment (the 8
-// harmonics past the constant band, 24 floats) and per material a byte (1: it reflects it); then
-// per leaf, when there are lights, the normal (2 x int16, octahedral), the material (uint16) and
-// the visible-light mask (uint8): 7 bytes a leaf; then, when present, the fallback lobes as
+// within format 5, which reads every older model as before); with flag 8, the scene's environment
+// (the 8 harmonics past the constant band, 24 floats) and per material a byte (1: it reflects it);
+// then per leaf, when there are lights, the normal (2 x int16, octahedral), the material (uint16)
+// and the visible-light mask (uint8): 7 bytes a leaf; then, when present, the fallback lobes as
 // appearance/lobe_appearance.h stores them. Flag 8 came within format 5: a model without an
 // environment is byte for byte what the format had. Flag 4, each material's own fitted term,
 // came before the environment was the scene's; such a model is refused with a line that says to

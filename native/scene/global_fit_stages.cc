@@ -5,9 +5,9 @@
 
 #include "fit/leaf_fitter.h"
 #include "scene/area_light_try.h"
-#include "scene/spot_light_try.h"
 #include "scene/light_rays.h"
 #include "scene/light_worth.h"
+#include "scene/spot_light_try.h"
 #include "util/parallel.h"
 
 namespace lumitree {
@@ -318,8 +318,8 @@ void RefineLightsByShading(const LightField& lf, const FitOptions& options,
                            s->clusters.leaf_material, visible,           s->lights};
   ShadingFitOptions so = g.shading;
   so.solver.threads = options.threads;
-  const ShadingFitResult r =
-      TrySpotLights(in, leaves, so, TryAreaLights(in, leaves, so, FitLightsToShading(in, leaves, so)));
+  const ShadingFitResult r = TrySpotLights(
+      in, leaves, so, TryAreaLights(in, leaves, so, FitLightsToShading(in, leaves, so)));
   GlobalFitReport::Shading& report = gr->shading;
   report = {r.fitted,     false, false, r.leaves,         r.cost_before,
             r.cost_after, 0.0,   0.0,   r.cost_as_points, r.lights};

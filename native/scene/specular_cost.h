@@ -22,8 +22,8 @@
 #include <vector>
 
 #include "appearance/global_appearance.h"
-#include "appearance/spot_cone.h"
 #include "appearance/specular_lobe.h"
+#include "appearance/spot_cone.h"
 #include "fit/bounds.h"
 
 namespace lumitree {
@@ -204,9 +204,8 @@ struct LightSampleCost {
     // An area light: the cosine off its normal towards the point, which shrinks its disc; a spot
     // light: the cosine off its axis.
     const bool aimed = type == LightType::kArea || type == LightType::kSpot;
-    const T cos_e = aimed
-                        ? -(T(facing.x()) * l[0] + T(facing.y()) * l[1] + T(facing.z()) * l[2])
-                        : T(1.0);
+    const T cos_e =
+        aimed ? -(T(facing.x()) * l[0] + T(facing.y()) * l[1] + T(facing.z()) * l[2]) : T(1.0);
     T beta = size[0];
     if (located) {
       // Behind an area light the lobe is 0 (below); its disc is then taken whole.

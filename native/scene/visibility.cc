@@ -36,7 +36,7 @@ std::vector<uint8_t> LightVisibility(const Octree& octree, std::span<const Eigen
     const Eigen::Vector3d p0 = pos[i].cast<double>() + o.start_offset_cells * voxel * n;
     for (size_t k = 0; k < nl; ++k) {
       const Eigen::Vector3d l = lights[k].DirectionFrom(pos[i]).cast<double>();
-      if (n.dot(l) <= 0.0) continue;                                    // behind the surface
+      if (n.dot(l) <= 0.0) continue;  // behind the surface
       // Behind an area light, or outside a spot's cone.
       if (!(lights[k].EmittedTowards(pos[i]) > 0.0f)) continue;
       if (!o.trace_shadows) {

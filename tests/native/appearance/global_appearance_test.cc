@@ -284,8 +284,7 @@ TEST(GlobalAppearance, ASpotLightRoundTripsAndWeighsItsHighlightsByItsCone) {
   EXPECT_DOUBLE_EQ(light.HighlightWeightAt(Eigen::Vector3f(0.0f, 0.0f, 0.0f), 0.0, 100.0), 1.0);
   const Eigen::Vector3f inside(4.0f * std::tan(0.2f), 0.0f, 0.0f);
   EXPECT_NEAR(light.HighlightWeightAt(inside, 0.0, 100.0), std::cos(0.2), 1e-6);
-  EXPECT_EQ(light.HighlightWeightAt(Eigen::Vector3f(4.0f * std::tan(0.5f), 0.0f, 0.0f), 0.0,
-                                    100.0),
+  EXPECT_EQ(light.HighlightWeightAt(Eigen::Vector3f(4.0f * std::tan(0.5f), 0.0f, 0.0f), 0.0, 100.0),
             0.0);
   EXPECT_EQ(light.EmittedTowards(Eigen::Vector3f(0.0f, 0.0f, 5.0f)), 0.0f);  // behind it
 }

@@ -30,12 +30,12 @@ TEST(ShadingCost, GradientChecksWithASpotLight) {
     Eigen::Vector3d leaf_m, normal;
     double off_axis_deg;
   };
-  for (const Case& c : {Case{{0.2, 0.1, 0.0}, Eigen::Vector3d::UnitZ(), 23.0},
-                        Case{{0.2, 0.1, 0.0}, Eigen::Vector3d::UnitZ(), 10.0},
-                        Case{{0.2, 0.1, 0.0}, Eigen::AngleAxisd(80.0 * kDeg,
-                                                                Eigen::Vector3d::UnitY()) *
-                                                  Eigen::Vector3d::UnitZ(),
-                             12.0}}) {
+  for (const Case& c :
+       {Case{{0.2, 0.1, 0.0}, Eigen::Vector3d::UnitZ(), 23.0},
+        Case{{0.2, 0.1, 0.0}, Eigen::Vector3d::UnitZ(), 10.0},
+        Case{{0.2, 0.1, 0.0},
+             Eigen::AngleAxisd(80.0 * kDeg, Eigen::Vector3d::UnitY()) * Eigen::Vector3d::UnitZ(),
+             12.0}}) {
     ShadingCost cost;
     cost.position_m = c.leaf_m;
     cost.normal = c.normal;
