@@ -19,24 +19,6 @@ constexpr int kMaxTerms = 1 + GlobalAppearance::kMaxLights;
 using TermVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxTerms, 1>;
 using TermMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTerms, kMaxTerms>;
 
-// ShadingCost's falloff of one light at one leaf, before its visibility.
-double FalloffOf(const SceneLight& l, const Eigen::Vector3d& position_m,
-                 const Eigen::Vector3d& normal) {
-  if (l.type == LightType::kDirectional)
-    return std::max(0.0, normal.dot(l.direction.cast<double>()));
-  const Eigen::Vector3d d = l.position_m.cast<double>() - position_m;
-  const double facing = normal.dot(d), dist2 = d.squaredNorm();
-  if (!(facing > 0.0 && dist2 > 0.0)) return 0.0;
-  // The emitter's cosine off its normal or a spot's axis, towards the leaf.
-  const double cos_e = -l.direction.cast<double>().dot(d) / std::sqrt(dist2);
-  double emitted = 1.0;
-  if (l.type == LightType::kArea) emitted = std::max(0.0, cos_e);
-  if (l.type == LightType::kSpot)
-    emitted = SpotConeShare(cos_e, static_cast<double>(l.spot_cos_half_angle),
-                            static_cast<double>(l.spot_blend));
-  return emitted * facing / (dist2 * std::sqrt(dist2));
-}
-
 // The leaf's regressors: 1, then each light's falloff where the leaf sees it.
 TermVector RegressorsOf(const ShadingFitInput& in, size_t i) {
   TermVector f = TermVector::Zero(1 + static_cast<Eigen::Index>(in.lights.size()));
@@ -44,7 +26,7 @@ TermVector RegressorsOf(const ShadingFitInput& in, size_t i) {
   const Eigen::Vector3d p = in.position_m[i].cast<double>(), n = in.normal[i].cast<double>();
   for (size_t k = 0; k < in.lights.size(); ++k) {
     if ((in.visible_lights[i] >> k) & 1u)
-      f[1 + static_cast<Eigen::Index>(k)] = FalloffOf(in.lights[k], p, n);
+      f[1 + static_cast<Eigen::Index>(k)] = ShadingFalloff(in.lights[k], p, n);
   }
   return f;
 }
@@ -88,6 +70,23 @@ TermVector SolveNonNegative(const TermMatrix& gram, const TermVector& rhs) {
 }
 
 }  // namespace
+
+double ShadingFalloff(const SceneLight& l, const Eigen::Vector3d& position_m,
+                      const Eigen::Vector3d& normal) {
+  if (l.type == LightType::kDirectional)
+    return std::max(0.0, normal.dot(l.direction.cast<double>()));
+  const Eigen::Vector3d d = l.position_m.cast<double>() - position_m;
+  const double facing = normal.dot(d), dist2 = d.squaredNorm();
+  if (!(facing > 0.0 && dist2 > 0.0)) return 0.0;
+  // The emitter's cosine off its normal or a spot's axis, towards the leaf.
+  const double cos_e = -l.direction.cast<double>().dot(d) / std::sqrt(dist2);
+  double emitted = 1.0;
+  if (l.type == LightType::kArea) emitted = std::max(0.0, cos_e);
+  if (l.type == LightType::kSpot)
+    emitted = SpotConeShare(cos_e, static_cast<double>(l.spot_cos_half_angle),
+                            static_cast<double>(l.spot_blend));
+  return emitted * facing / (dist2 * std::sqrt(dist2));
+}
 
 ShadingCoefficients FitShadingCoefficients(const ShadingFitInput& in,
                                            std::span<const size_t> leaves,

@@ -63,6 +63,10 @@ struct ShadingCoefficients {
   std::vector<std::vector<Eigen::Vector3d>> a;
 };
 
+// ShadingCost's falloff of one light at one leaf, before its visibility: (n . d)+ / |d|^3 times
+// an area light's emitter cosine or a spot's cone share, or a directional light's (n . l)+.
+double ShadingFalloff(const SceneLight& l, const Eigen::Vector3d& position_m,
+                      const Eigen::Vector3d& normal);
 // The robust linear fit of the coefficients to `leaves`, for fixed lights.
 ShadingCoefficients FitShadingCoefficients(const ShadingFitInput& in,
                                            std::span<const size_t> leaves,

@@ -13,25 +13,26 @@
 namespace lumitree {
 
 struct SpotLightTryOptions {
-  // The screen: the spot's axis over a Fibonacci grid of this many directions (about 12.7
-  // degrees apart) within max_axis_off_aim_deg of the way from the light to the leaves'
-  // centre, and for each the cone's half-angle from 5 to 85 degrees in steps of
-  // half_angle_step_deg, at Blender's default blend; each costed by the linear fit of the
-  // coefficients on a stride of about screen_leaves leaves, against the light as it is, where
-  // the shading put it and where the highlights did.
-  size_t directions = 256;
-  double max_axis_off_aim_deg = 60.0;
-  double half_angle_step_deg = 5.0;
+  // The screen guesses the cone from the leaves the light lights (those where the point fit's
+  // other terms leave at least min_lit_share of what the light predicts), from where the
+  // shading put the light and from where the highlights did, and costs that spot at Blender's
+  // default blend, its half-angle scanned over +-half_angle_scan_deg about the guess in steps
+  // of a degree, by the linear fit of the coefficients on a stride of about screen_leaves
+  // leaves, against the light as it is. A guess wider than max_half_angle_deg is no spot: a
+  // point light lights everything that faces it.
+  double min_lit_share = 0.5;
+  double half_angle_scan_deg = 5.0;
+  double max_half_angle_deg = 80.0;
   double blend = 0.15;
   size_t screen_leaves = 600;
   // A light is fitted as a spot where the screen's best spot costs at most this share of it.
-  // The screen sees a cone only roughly: the linear cost falls steeply within a degree or two
-  // of the true cone's axis and edge, which the grid rarely lands on (spot_light's 25-degree
-  // cone: the grid's best is 35-40 degrees and costs 0.82-0.85 of the point light; the fit from
-  // there finds 25.3-26.1 degrees at 0.17-0.43 of the cost). Measured at 128 px on the other
-  // example scenes: their lights cost 0.997 (textured_glossy's checker floor) to 3.6 times as
-  // spots; a softer blend in the screen (0.5, 1) gave no sharper separation.
-  double max_screen_ratio = 0.95;
+  // Measured at 128 px (64 px, 8 spp, for the first): spot_light's spot 0.50 and 0.20 of its
+  // point light, a matte copy's 0.43; the point lights of the other example scenes 0.99
+  // (textured_glossy's checker floor) to 10, but for the light the shading search finds on
+  // diffuse_only, 0.64, whose fit then gains 3%. A grid over the axis and half-angle in its
+  // place (256 directions, 5-degree steps) saw the cone only as 0.82-0.91 of the point light,
+  // the true cone's cost being a cliff a degree or two wide, at ten times the cost.
+  double max_screen_ratio = 0.7;
 };
 
 // Each point or area light of `fit` (FitLightsToShading's or TryAreaLights' result) in turn:
@@ -39,8 +40,8 @@ struct SpotLightTryOptions {
 // the other lights as `fit` left them) where it costs at most options.max_screen_ratio of the
 // light, and kept where its cost is at most (1 - o.min_area_gain) of fit's. Measured at 128 px:
 // spot_light's fitted spot costs 0.17 of its point fit; where a true point light's spot was
-// fitted, it gained at most 14% (glossy_spheres, with a soft screen). The result's cost_before
-// and cost_as_points stay fit's.
+// fitted, it gained at most 14% (glossy_spheres, with a looser screen), and diffuse_only's 3%.
+// The result's cost_before and cost_as_points stay fit's.
 ShadingFitResult TrySpotLights(const ShadingFitInput& in, std::span<const size_t> leaves,
                                const ShadingFitOptions& o, ShadingFitResult fit,
                                const SpotLightTryOptions& options = {});
