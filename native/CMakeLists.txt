@@ -53,6 +53,7 @@ lumitree_library(scene
           scene/environment_fit.cc scene/shading_light_fit.cc scene/shading_light_search.cc
           scene/area_light_try.cc
           scene/spot_light_try.cc
+          scene/shadow_rays.cc
           scene/global_fit_stages.cc
           scene/global_fit.cc scene/light_truth.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)

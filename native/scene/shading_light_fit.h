@@ -56,6 +56,10 @@ struct ShadingFitInput {
   std::span<const uint16_t> leaf_material;  // index, or kNoMaterialIndex
   std::span<const uint8_t> visible_lights;  // per leaf, a bit per light, for the leaves used
   std::span<const SceneLight> lights;
+  // Optional, for the linear fit alone (FitShadingCoefficients, ShadingCostOf): per leaf and
+  // light (leaf-major) the share of the light's disc the leaf sees (scene/penumbra_size.h), in
+  // place of visible_lights' bits.
+  std::span<const float> visible_share = {};
 };
 
 struct ShadingFitResult {

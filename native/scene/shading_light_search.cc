@@ -19,14 +19,18 @@ constexpr int kMaxTerms = 1 + GlobalAppearance::kMaxLights;
 using TermVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxTerms, 1>;
 using TermMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTerms, kMaxTerms>;
 
-// The leaf's regressors: 1, then each light's falloff where the leaf sees it.
+// The leaf's regressors: 1, then each light's falloff where the leaf sees it, or times the share
+// of its disc the leaf sees.
 TermVector RegressorsOf(const ShadingFitInput& in, size_t i) {
-  TermVector f = TermVector::Zero(1 + static_cast<Eigen::Index>(in.lights.size()));
+  const size_t nl = in.lights.size();
+  TermVector f = TermVector::Zero(1 + static_cast<Eigen::Index>(nl));
   f[0] = 1.0;
   const Eigen::Vector3d p = in.position_m[i].cast<double>(), n = in.normal[i].cast<double>();
-  for (size_t k = 0; k < in.lights.size(); ++k) {
-    if ((in.visible_lights[i] >> k) & 1u)
-      f[1 + static_cast<Eigen::Index>(k)] = ShadingFalloff(in.lights[k], p, n);
+  for (size_t k = 0; k < nl; ++k) {
+    const double seen = in.visible_share.empty()
+                            ? static_cast<double>((in.visible_lights[i] >> k) & 1u)
+                            : static_cast<double>(in.visible_share[i * nl + k]);
+    if (seen > 0.0) f[1 + static_cast<Eigen::Index>(k)] = seen * ShadingFalloff(in.lights[k], p, n);
   }
   return f;
 }

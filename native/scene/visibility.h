@@ -1,8 +1,6 @@
 // Shadows for the global model (README.md, "Methods", step 4): a light is visible from a leaf when
-// the ray from the leaf towards it leaves the occupied octree without entering another leaf. The
-// ray starts `start_offset_cells` out along the normal (so the leaf's own surface does not shadow
-// it) and steps half a cell at a time, which can miss a leaf only at a corner; through empty
-// 8-leaf blocks it steps 4 leaves at a time, which can clip a block's corner.
+// the shadow ray from the leaf towards it (scene/shadow_rays.h) leaves the occupied octree
+// without entering another leaf.
 #pragma once
 
 #include <Eigen/Core>
