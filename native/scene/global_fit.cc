@@ -109,6 +109,20 @@ nlohmann::json ShadingSearchJson(const GlobalFitReport& gr) {
   return {{"steps", steps}, {"scene_terms_tried", gr.shading_lights_tried}};
 }
 
+nlohmann::json PenumbraeJson(const std::vector<PenumbraSize>& penumbrae) {
+  nlohmann::json out = nlohmann::json::array();
+  for (size_t k = 0; k < penumbrae.size(); ++k) {
+    const PenumbraSize& p = penumbrae[k];
+    out.push_back({{"light", k},
+                   {"measured", p.measured},
+                   {"radius_m", p.radius_m},
+                   {"cost_point", p.cost_point},
+                   {"cost_sized", p.cost_sized},
+                   {"penumbra_leaves", p.penumbra_leaves}});
+  }
+  return out;
+}
+
 nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
   nlohmann::json lights = nlohmann::json::array();
   for (const SceneLight& l : s.result) {
@@ -126,7 +140,11 @@ nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
           {"cost_as_points", s.cost_as_points},
           {"held_out_before", s.held_out_before},
           {"held_out_after", s.held_out_after},
-          {"located_lights", lights}};
+          {"located_lights", lights},
+          {"penumbrae", PenumbraeJson(s.penumbrae)},
+          {"sizes_kept", s.sizes_kept},
+          {"sized_held_out_before", s.sized_held_out_before},
+          {"sized_held_out_after", s.sized_held_out_after}};
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include "scene/lobe_choice.h"
 #include "scene/material_fit.h"
 #include "scene/materials.h"
+#include "scene/penumbra_size.h"
 #include "scene/shading_light_fit.h"
 #include "scene/shading_light_search.h"
 #include "scene/visibility.h"
@@ -85,6 +86,12 @@ struct GlobalFitReport {
     double cost_before = 0, cost_after = 0, held_out_before = 0, held_out_after = 0;
     double cost_as_points = 0;  // cost_after with no light made an area light
     std::vector<SceneLight> result;
+    // Per light, its radius from its penumbrae where the highlights gave none
+    // (scene/penumbra_size.h); empty where the shading explained too little to go on. The radii
+    // measured are kept where the held-out views' highlights cost at most 2% more with them.
+    std::vector<PenumbraSize> penumbrae;
+    bool sizes_kept = false;
+    double sized_held_out_before = 0, sized_held_out_after = 0;
   };
   Shading shading;
   // Lights searched for in the diffuse shading alone, where the highlights left none

@@ -7,6 +7,8 @@
 #include "scene/area_light_try.h"
 #include "scene/light_rays.h"
 #include "scene/light_worth.h"
+#include "scene/penumbra_size.h"
+#include "scene/shadow_rays.h"
 #include "scene/spot_light_try.h"
 #include "util/parallel.h"
 
@@ -301,6 +303,56 @@ double SpecularHeldOutCost(const LightField& lf, const GlobalFitOptions& g, cons
   return cost;
 }
 
+// The radii of the lights the highlights gave none (radius 0), from their penumbrae
+// (scene/penumbra_size.h), traced from where `lights` stand; one entry per light.
+std::vector<PenumbraSize> SizeByPenumbrae(const LightField& lf, const GlobalFitState& s,
+                                          const VisibilityOptions& vo,
+                                          const std::vector<bool>& traced,
+                                          std::span<const size_t> leaves,
+                                          const ShadingFitOptions& so,
+                                          std::vector<SceneLight>* lights) {
+  std::vector<PenumbraSize> out(lights->size());
+  if (!vo.trace_shadows) return out;  // no shadows declared: no penumbra to read
+  const std::vector<uint8_t> visible =
+      LightVisibility(lf.octree, s.model.position_m, s.normals.normal, *lights, vo, traced);
+  const ShadingFitInput in{s.model.position_m,       s.normals.normal, s.model.background_rgb,
+                           s.clusters.leaf_material, visible,          *lights};
+  const ShadowRays rays(lf.octree, s.model.position_m, vo.start_offset_cells, vo.step_cells);
+  for (size_t k = 0; k < lights->size(); ++k) {
+    if ((*lights)[k].has_position() && !((*lights)[k].radius_m > 0.0f))
+      out[k] = SizeFromPenumbrae(in, leaves, rays, k, so);
+  }
+  for (size_t k = 0; k < lights->size(); ++k) {
+    if (out[k].measured) (*lights)[k].radius_m = static_cast<float>(out[k].radius_m);
+  }
+  return out;
+}
+
+// The lights' radii from their penumbrae, where the highlights gave none, kept where the
+// held-out views' highlights, with the materials refitted, cost at most max_held_out_rise more
+// (a radius turns a sharp lobe's peak into a disc).
+void SizeLightsByPenumbrae(const LightField& lf, const FitOptions& options,
+                           const GlobalFitOptions& g, const VisibilityOptions& vo,
+                           const std::vector<bool>& traced, std::span<const size_t> leaves,
+                           const ShadingFitOptions& so, GlobalFitState* s,
+                           GlobalFitReport::Shading* report) {
+  std::vector<SceneLight> sized = s->lights;
+  report->penumbrae = SizeByPenumbrae(lf, *s, vo, traced, leaves, so, &sized);
+  if (std::none_of(report->penumbrae.begin(), report->penumbrae.end(),
+                   [](const PenumbraSize& p) { return p.measured; }))
+    return;
+  LightedScene before = LightedSceneOf(*s);
+  s->lights = sized;
+  FitMaterials(lf, options, g, s, [&](size_t m) { return s->candidate[m]; });
+  report->sized_held_out_after = SpecularHeldOutCost(lf, g, *s, before.materials);
+  LightedScene with_sizes = LightedSceneOf(*s);
+  Restore(std::move(before), s);
+  report->sized_held_out_before = SpecularHeldOutCost(lf, g, *s, with_sizes.materials);
+  report->sizes_kept = report->sized_held_out_after <=
+                       (1.0 + g.shading.max_held_out_rise) * report->sized_held_out_before;
+  if (report->sizes_kept) Restore(std::move(with_sizes), s);
+}
+
 }  // namespace
 
 void RefineLightsByShading(const LightField& lf, const FitOptions& options,
@@ -339,6 +391,7 @@ void RefineLightsByShading(const LightField& lf, const FitOptions& options,
   report.kept =
       report.held_out_after <= (1.0 + g.shading.max_held_out_rise) * report.held_out_before;
   if (report.kept) Restore(std::move(moved), s);
+  SizeLightsByPenumbrae(lf, options, g, vo, traced, leaves, so, s, &report);
 }
 
 void DropUnseenLights(GlobalFitState* s, GlobalFitReport* gr) {

@@ -3,6 +3,8 @@
 #include <random>
 
 #include "scene/materials.h"
+#include "scene/penumbra_size.h"
+#include "scene/shading_light_search.h"
 #include "scene/visibility.h"
 
 namespace lumitree {
@@ -106,6 +108,56 @@ TEST(Visibility, LeavesBehindAnAreaLightDoNotSeeIt) {
     EXPECT_EQ(mask[g.Index({30, 30, 5})], 1) << shadows;  // straight below: 45 degrees off
     EXPECT_EQ(mask[g.Index({5, 30, 5})], 0) << shadows;   // behind its plane
   }
+}
+
+// A floor 8 m across (voxel 0.1 m) under a roof 2 m square and 1 m above it, lit by a sphere
+// light of radius 0.4 m 4 m up: the roof's shadow has a penumbra about 0.13 m wide. With the
+// floor's backgrounds the Lambertian shading times the share of the disc each leaf sees (traced
+// as the estimate traces it), the penumbrae give the radius back; with the point light's own
+// hard shadow, no radius.
+TEST(PenumbraSize, ASphereLightsPenumbraGivesItsRadiusAndAHardShadowNone) {
+  auto cells = Plane(0, 80, 0, 80, 5);
+  for (auto c : Plane(30, 50, 30, 50, 15)) cells.push_back(c);
+  const Grid g(cells);
+  const std::vector<Eigen::Vector3f> normal(g.position.size(), Eigen::Vector3f::UnitZ());
+  SceneLight light;
+  light.position_m = Eigen::Vector3f(3.0f, 3.5f, 4.55f);
+  const std::vector<SceneLight> lights = {light};
+  const VisibilityOptions vo;
+  const std::vector<uint8_t> visible = LightVisibility(g.octree, g.position, normal, lights, vo);
+  const ShadowRays rays(g.octree, g.position, vo.start_offset_cells, vo.step_cells);
+  std::vector<uint16_t> material(g.position.size(), 0);
+  std::vector<size_t> floor;
+  for (size_t i = 0; i < g.position.size(); ++i) {
+    if (g.position[i].z() < 1.0f) floor.push_back(i);
+  }
+  std::vector<Eigen::Vector3f> soft(g.position.size(), Eigen::Vector3f::Zero()), hard = soft;
+  ShadingFitInput in{g.position, normal, soft, material, visible, lights};
+  for (size_t i : floor) {
+    const double falloff =
+        ShadingFalloff(light, g.position[i].cast<double>(), normal[i].cast<double>());
+    const double share = DiscShareSeen(rays, in, i, light, 0.4, 64);
+    soft[i] = Eigen::Vector3f::Constant(static_cast<float>(0.01 + 20.0 * falloff * share));
+    hard[i] =
+        Eigen::Vector3f::Constant(static_cast<float>(0.01 + 20.0 * falloff * (visible[i] & 1u)));
+  }
+  const ShadingFitOptions o;
+  const PenumbraSize sized = SizeFromPenumbrae(in, floor, rays, 0, o);
+  // Measured: 0.417 m, the cost 0.16 of the point light's (12 points on the disc against the
+  // truth's 64), 374 leaves that may lie in a penumbra.
+  EXPECT_TRUE(sized.measured);
+  EXPECT_NEAR(sized.radius_m, 0.4, 0.04);
+  EXPECT_LT(sized.cost_sized, 0.3 * sized.cost_point);
+  EXPECT_GT(sized.penumbra_leaves, 50u);
+  in.background_rgb = hard;
+  const PenumbraSize point = SizeFromPenumbrae(in, floor, rays, 0, o);
+  EXPECT_FALSE(point.measured);
+  EXPECT_EQ(point.radius_m, 0.0);
+  SceneLight sun;
+  sun.type = LightType::kDirectional;
+  const std::vector<SceneLight> suns = {sun};
+  in.lights = suns;
+  EXPECT_FALSE(SizeFromPenumbrae(in, floor, rays, 0, o).measured);  // not measured
 }
 
 TEST(Visibility, KeepLightsRenumbersTheMaskBits) {

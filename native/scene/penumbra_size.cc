@@ -1,0 +1,104 @@
+#include "scene/penumbra_size.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "geometry/tangent_basis.h"
+#include "scene/shading_light_search.h"
+
+namespace lumitree {
+namespace {
+
+// Point j of n on the unit disc: Vogel's spiral, radius sqrt((j + 0.5) / n), turned by the
+// golden angle from the one before, so the points cover the disc evenly.
+Eigen::Vector2d VogelPoint(int j, int n) {
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  const double r = std::sqrt((j + 0.5) / n), a = golden * j;
+  return {r * std::cos(a), r * std::sin(a)};
+}
+
+// The rim points that tell whether a leaf may lie in a penumbra at all.
+constexpr int kRimPoints = 4;
+
+}  // namespace
+
+double DiscShareSeen(const ShadowRays& rays, const ShadingFitInput& in, size_t i,
+                     const SceneLight& light, double radius_m, int disc_points, bool rim) {
+  const Eigen::Vector3d n = in.normal[i].cast<double>();
+  const Eigen::Vector3d start = rays.StartOf(i, n);
+  const Eigen::Vector3d centre = light.position_m.cast<double>();
+  // The disc's plane: an area light's own; a sphere's silhouette faces the leaf.
+  const Eigen::Vector3f facing = light.type == LightType::kArea
+                                     ? light.direction
+                                     : (light.position_m - in.position_m[i]).normalized();
+  const TangentBasis t = TangentBasisOf(facing);
+  int seen = 0;
+  for (int j = 0; j < disc_points; ++j) {
+    const double a = 2.0 * std::numbers::pi * j / disc_points;
+    const Eigen::Vector2d q =
+        radius_m * (rim ? Eigen::Vector2d(std::cos(a), std::sin(a)) : VogelPoint(j, disc_points));
+    const Eigen::Vector3d target = centre + q.x() * t.u.cast<double>() + q.y() * t.v.cast<double>();
+    const Eigen::Vector3d d = target - start;
+    const double dist = d.norm();
+    if (!(dist > 0.0) || !(n.dot(d) > 0.0)) continue;  // behind the leaf's surface
+    seen += !rays.Blocked(i, start, d / dist, dist);
+  }
+  return static_cast<double>(seen) / disc_points;
+}
+
+PenumbraSize SizeFromPenumbrae(const ShadingFitInput& in, std::span<const size_t> leaves,
+                               const ShadowRays& rays, size_t k, const ShadingFitOptions& o,
+                               const PenumbraOptions& p) {
+  PenumbraSize out;
+  const SceneLight& light = in.lights[k];
+  if (!light.has_position() || leaves.empty()) return out;
+  const size_t nl = in.lights.size();
+  const double distance = (light.position_m.cast<double>() - LeavesCentre(in, leaves)).norm();
+  // The shares as the bits have them; light k's replaced for each radius.
+  std::vector<float> share(in.position_m.size() * nl, 0.0f);
+  for (size_t i : leaves) {
+    for (size_t j = 0; j < nl; ++j) share[i * nl + j] = (in.visible_lights[i] >> j) & 1u;
+  }
+  ShadingFitInput with = in;
+  with.visible_share = share;
+  // Leaves that may lie in a penumbra: those where a point on the rim of the widest disc is seen
+  // otherwise than its centre. The others keep their bit at every radius.
+  const double widest = distance * std::tan(p.angular_radii_rad.back());
+  std::vector<size_t> edge;
+  for (size_t i : leaves) {
+    if (!(ShadingFalloff(light, in.position_m[i].cast<double>(), in.normal[i].cast<double>()) >
+          0.0))
+      continue;
+    const double s = DiscShareSeen(rays, in, i, light, widest, kRimPoints, /*rim=*/true);
+    if (s != static_cast<double>(share[i * nl + k])) edge.push_back(i);
+  }
+  out.penumbra_leaves = edge.size();
+  out.cost_point = LinearShadingCost(with, in.lights, leaves, o.huber_scale);
+  if (edge.empty()) return out;
+  const auto cost_at = [&](double r) {
+    for (size_t i : edge)
+      share[i * nl + k] = static_cast<float>(DiscShareSeen(rays, in, i, light, r, p.disc_points));
+    return LinearShadingCost(with, in.lights, leaves, o.huber_scale);
+  };
+  // The grid, then the best radius refined by halving the step about it.
+  double best_cost = out.cost_point, best_radius = 0.0;
+  for (double beta : p.angular_radii_rad) {
+    if (!(beta > 0.0)) continue;
+    const double r = distance * std::tan(beta), cost = cost_at(r);
+    if (cost < best_cost) best_cost = cost, best_radius = r;
+  }
+  double step = 0.25 * best_radius;
+  for (int round = 0; round < p.refine_rounds && best_radius > 0.0; ++round, step *= 0.5) {
+    for (double r : {best_radius - step, best_radius + step}) {
+      if (!(r > 0.0)) continue;
+      const double cost = cost_at(r);
+      if (cost < best_cost) best_cost = cost, best_radius = r;
+    }
+  }
+  out.cost_sized = best_cost;
+  out.measured = best_radius > 0.0 && best_cost <= (1.0 - p.min_gain) * out.cost_point;
+  out.radius_m = out.measured ? best_radius : 0.0;
+  return out;
+}
+
+}  // namespace lumitree
