@@ -148,6 +148,20 @@ void PrintShadingPlacement(const GlobalFitReport::Shading& sh) {
   }
 }
 
+// One line per light whose penumbrae gave it a radius, and whether the held-out views kept it.
+void PrintPenumbrae(const GlobalFitReport::Shading& sh) {
+  for (size_t k = 0; k < sh.penumbrae.size(); ++k) {
+    const PenumbraSize& p = sh.penumbrae[k];
+    if (!p.measured) continue;
+    std::fprintf(stderr,
+                 "reconstruct: light %zu's penumbrae (%zu leaves) give it a radius of %.3f m "
+                 "(shading cost %.3g -> %.3g); %s (held-out cost %.3g -> %.3g)\n",
+                 k, p.penumbra_leaves, p.radius_m, p.cost_point, p.cost_sized,
+                 sh.sizes_kept ? "kept" : "not kept", sh.sized_held_out_before,
+                 sh.sized_held_out_after);
+  }
+}
+
 // One line per light refinement: where it put the light, and whether the held-out views kept it.
 void PrintLightRefinements(const GlobalFitReport& global) {
   for (const auto& r : global.refinements) {
@@ -158,6 +172,7 @@ void PrintLightRefinements(const GlobalFitReport& global) {
                  r.kept ? "kept" : "not kept", r.held_out_before, r.held_out_after);
   }
   PrintShadingPlacement(global.shading);
+  PrintPenumbrae(global.shading);
   if (!global.refinements.empty()) {
     std::fprintf(stderr, "reconstruct: light refinement %.2f s with shadows and refits\n",
                  global.light_refine_s);

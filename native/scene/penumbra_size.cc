@@ -5,6 +5,7 @@
 
 #include "geometry/tangent_basis.h"
 #include "scene/shading_light_search.h"
+#include "util/parallel.h"
 
 namespace lumitree {
 namespace {
@@ -64,20 +65,27 @@ PenumbraSize SizeFromPenumbrae(const ShadingFitInput& in, std::span<const size_t
   // Leaves that may lie in a penumbra: those where a point on the rim of the widest disc is seen
   // otherwise than its centre. The others keep their bit at every radius.
   const double widest = distance * std::tan(p.angular_radii_rad.back());
-  std::vector<size_t> edge;
-  for (size_t i : leaves) {
+  std::vector<uint8_t> on_edge(leaves.size(), 0);
+  ParallelFor(leaves.size(), o.solver.threads, [&](size_t j) {
+    const size_t i = leaves[j];
     if (!(ShadingFalloff(light, in.position_m[i].cast<double>(), in.normal[i].cast<double>()) >
           0.0))
-      continue;
+      return;
     const double s = DiscShareSeen(rays, in, i, light, widest, kRimPoints, /*rim=*/true);
-    if (s != static_cast<double>(share[i * nl + k])) edge.push_back(i);
+    on_edge[j] = s != static_cast<double>(share[i * nl + k]);
+  });
+  std::vector<size_t> edge;
+  for (size_t j = 0; j < leaves.size(); ++j) {
+    if (on_edge[j]) edge.push_back(leaves[j]);
   }
   out.penumbra_leaves = edge.size();
   out.cost_point = LinearShadingCost(with, in.lights, leaves, o.huber_scale);
   if (edge.empty()) return out;
   const auto cost_at = [&](double r) {
-    for (size_t i : edge)
+    ParallelFor(edge.size(), o.solver.threads, [&](size_t j) {
+      const size_t i = edge[j];
       share[i * nl + k] = static_cast<float>(DiscShareSeen(rays, in, i, light, r, p.disc_points));
+    });
     return LinearShadingCost(with, in.lights, leaves, o.huber_scale);
   };
   // The grid, then the best radius refined by halving the step about it.
@@ -87,8 +95,10 @@ PenumbraSize SizeFromPenumbrae(const ShadingFitInput& in, std::span<const size_t
     const double r = distance * std::tan(beta), cost = cost_at(r);
     if (cost < best_cost) best_cost = cost, best_radius = r;
   }
+  // A grid that gains less than half of min_gain will not reach it by refining.
+  const bool promising = best_cost <= (1.0 - 0.5 * p.min_gain) * out.cost_point;
   double step = 0.25 * best_radius;
-  for (int round = 0; round < p.refine_rounds && best_radius > 0.0; ++round, step *= 0.5) {
+  for (int round = 0; round < p.refine_rounds && promising; ++round, step *= 0.5) {
     for (double r : {best_radius - step, best_radius + step}) {
       if (!(r > 0.0)) continue;
       const double cost = cost_at(r);

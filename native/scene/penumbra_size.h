@@ -18,12 +18,15 @@ namespace lumitree {
 struct PenumbraOptions {
   // Points on the light's disc each leaf's share is traced to (a Vogel spiral).
   int disc_points = 12;
-  // The radii tried, as angles from the leaves' centre (radians; 0 is the point light).
-  std::vector<double> angular_radii_rad = {0.01, 0.02, 0.035, 0.05, 0.075, 0.1, 0.14};
+  // The radii tried, as angles seen from the leaves' centre (radians).
+  std::vector<double> angular_radii_rad = {0.01, 0.02, 0.035, 0.055, 0.08, 0.12};
   // Then the best is refined this many times, trying a quarter of it either side, then an
   // eighth, and so on.
   int refine_rounds = 2;
-  // The best radius must lower the point light's cost by this share to count.
+  // The best radius must lower the point light's cost by this share to count. Measured at 128
+  // px: 40% for area_light's softbox (an equal-area disc of 0.48 m) and sharp_highlight's 0.3 m
+  // sphere; at most 9% for the 0.1 m lights of the other example scenes (two_lights' second,
+  // whose best radius was then 0.2 m), whose penumbrae are narrower than a voxel.
   double min_gain = 0.2;
 };
 
@@ -31,7 +34,7 @@ struct PenumbraSize {
   bool measured = false;  // some leaf lay in a penumbra, and the best radius gained min_gain
   double radius_m = 0.0;  // a point, spot or area light's (its disc's) radius
   double cost_point = 0.0, cost_sized = 0.0;  // the linear fit's, at radius 0 and radius_m
-  size_t penumbra_leaves = 0;  // leaves whose share moved with the radius
+  size_t penumbra_leaves = 0;                 // leaves whose share moved with the radius
 };
 
 // The share of light k's disc of radius `radius_m` that leaf i sees, over disc_points points
@@ -39,8 +42,7 @@ struct PenumbraSize {
 // silhouette) or lies in an area light's plane; a point the leaf's surface hides counts as
 // unseen.
 double DiscShareSeen(const ShadowRays& rays, const ShadingFitInput& in, size_t i,
-                     const SceneLight& light, double radius_m, int disc_points,
-                     bool rim = false);
+                     const SceneLight& light, double radius_m, int disc_points, bool rim = false);
 
 // Light k's radius by its penumbrae on `leaves`, the other lights as their visible_lights bits
 // have them. Directional lights are not measured.
