@@ -136,6 +136,7 @@ def test_a_tilted_softbox_is_found_as_an_area_light(datasets, tmp_path):
     against = json.loads(lumitree("info", tmp_path / "global.lumitree", "--dataset", ds)
                          .stdout)["lights_against_truth"]
     match = against["lights"][0]["match"]
+    truth_radius = against["lights"][0]["radius_m"]
     # Measured at 64 px: 2.0% of its distance off, its normal 1.9 degrees off (0.07 m and 1.7
     # degrees at 128 px).
     assert match["estimated_type"] == "area" and against["lights"][0]["type"] == "AREA"
@@ -145,6 +146,12 @@ def test_a_tilted_softbox_is_found_as_an_area_light(datasets, tmp_path):
     # Measured: the area fit's cost is 0.41 of the point fit's (0.33 at 128 px), against the
     # 0.7 it must reach; a true point light's is at least 0.86 of it.
     assert timings["kept"] and timings["cost_after"] < 0.6 * timings["cost_as_points"], timings
+    # The spheres' soft shadows give the softbox's size: measured 0.455 m at 64 px, 16 spp and
+    # 0.519 m at 128 px against the 0.479 m of a disc of its area. The highlights do not agree
+    # with it (measured: 3% more held-out cost at 128 px), and the model keeps radius 0.
+    (penumbra,) = timings["penumbrae"]
+    assert penumbra["measured"], penumbra
+    assert abs(penumbra["radius_m"] - truth_radius) < 0.25 * truth_radius, penumbra
     ply = tmp_path / "global.ply"
     lumitree("export", tmp_path / "global.lumitree", "-o", ply)
     (light,) = read_lumitree_ply(ply).lights()
