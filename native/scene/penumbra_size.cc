@@ -47,6 +47,33 @@ double DiscShareSeen(const ShadowRays& rays, const ShadingFitInput& in, size_t i
   return static_cast<double>(seen) / disc_points;
 }
 
+namespace {
+
+// The leaves of `leaves` that may lie in light k's penumbra at radius `widest_m`: those where a
+// point on the rim of that disc is seen otherwise than the light's centre (`bit`). The others
+// keep their bit at every radius no wider.
+std::vector<size_t> PenumbraLeaves(const ShadowRays& rays, const ShadingFitInput& in,
+                                   std::span<const size_t> leaves, size_t k, double widest_m,
+                                   int threads) {
+  const SceneLight& light = in.lights[k];
+  std::vector<uint8_t> on_edge(leaves.size(), 0);
+  ParallelFor(leaves.size(), threads, [&](size_t j) {
+    const size_t i = leaves[j];
+    if (!(ShadingFalloff(light, in.position_m[i].cast<double>(), in.normal[i].cast<double>()) >
+          0.0))
+      return;
+    const double bit = (in.visible_lights[i] >> k) & 1u;
+    on_edge[j] = DiscShareSeen(rays, in, i, light, widest_m, kRimPoints, /*rim=*/true) != bit;
+  });
+  std::vector<size_t> edge;
+  for (size_t j = 0; j < leaves.size(); ++j) {
+    if (on_edge[j]) edge.push_back(leaves[j]);
+  }
+  return edge;
+}
+
+}  // namespace
+
 PenumbraSize SizeFromPenumbrae(const ShadingFitInput& in, std::span<const size_t> leaves,
                                const ShadowRays& rays, size_t k, const ShadingFitOptions& o,
                                const PenumbraOptions& p) {
@@ -62,22 +89,8 @@ PenumbraSize SizeFromPenumbrae(const ShadingFitInput& in, std::span<const size_t
   }
   ShadingFitInput with = in;
   with.visible_share = share;
-  // Leaves that may lie in a penumbra: those where a point on the rim of the widest disc is seen
-  // otherwise than its centre. The others keep their bit at every radius.
-  const double widest = distance * std::tan(p.angular_radii_rad.back());
-  std::vector<uint8_t> on_edge(leaves.size(), 0);
-  ParallelFor(leaves.size(), o.solver.threads, [&](size_t j) {
-    const size_t i = leaves[j];
-    if (!(ShadingFalloff(light, in.position_m[i].cast<double>(), in.normal[i].cast<double>()) >
-          0.0))
-      return;
-    const double s = DiscShareSeen(rays, in, i, light, widest, kRimPoints, /*rim=*/true);
-    on_edge[j] = s != static_cast<double>(share[i * nl + k]);
-  });
-  std::vector<size_t> edge;
-  for (size_t j = 0; j < leaves.size(); ++j) {
-    if (on_edge[j]) edge.push_back(leaves[j]);
-  }
+  const std::vector<size_t> edge = PenumbraLeaves(
+      rays, in, leaves, k, distance * std::tan(p.angular_radii_rad.back()), o.solver.threads);
   out.penumbra_leaves = edge.size();
   out.cost_point = LinearShadingCost(with, in.lights, leaves, o.huber_scale);
   if (edge.empty()) return out;
@@ -91,7 +104,6 @@ PenumbraSize SizeFromPenumbrae(const ShadingFitInput& in, std::span<const size_t
   // The grid, then the best radius refined by halving the step about it.
   double best_cost = out.cost_point, best_radius = 0.0;
   for (double beta : p.angular_radii_rad) {
-    if (!(beta > 0.0)) continue;
     const double r = distance * std::tan(beta), cost = cost_at(r);
     if (cost < best_cost) best_cost = cost, best_radius = r;
   }
@@ -100,7 +112,6 @@ PenumbraSize SizeFromPenumbrae(const ShadingFitInput& in, std::span<const size_t
   double step = 0.25 * best_radius;
   for (int round = 0; round < p.refine_rounds && promising; ++round, step *= 0.5) {
     for (double r : {best_radius - step, best_radius + step}) {
-      if (!(r > 0.0)) continue;
       const double cost = cost_at(r);
       if (cost < best_cost) best_cost = cost, best_radius = r;
     }
