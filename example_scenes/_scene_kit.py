@@ -79,6 +79,12 @@ def spot_light(name, location, target, energy_w, spot_size_deg, spot_blend=0.15,
     data.spot_blend = spot_blend
     data.shadow_soft_size = radius_m
     data.color = color
+    return _aimed(name, data, location, target)
+
+
+def _aimed(name, data, location, target):
+    """A light object at `location` whose local -Z, the way Blender's spot and area lights shine,
+    points at `target`."""
     obj = bpy.data.objects.new(name, data)
     obj.location = location
     aim = mathutils.Vector(target) - mathutils.Vector(location)
@@ -170,10 +176,4 @@ def area_light(name, location, target, energy_w, size_m, shape="RECTANGLE",
     if shape in {"RECTANGLE", "ELLIPSE"}:
         data.size_y = sy
     data.color = color
-    obj = bpy.data.objects.new(name, data)
-    obj.location = location
-    # Turn local -Z towards the target.
-    aim = mathutils.Vector(target) - mathutils.Vector(location)
-    obj.rotation_euler = aim.to_track_quat("-Z", "Y").to_euler()
-    bpy.context.scene.collection.objects.link(obj)
-    return obj
+    return _aimed(name, data, location, target)

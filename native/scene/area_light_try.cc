@@ -62,13 +62,7 @@ ShadingFitResult TryAreaLights(const ShadingFitInput& in, std::span<const size_t
       lights[k].type = LightType::kArea;
       lights[k].direction = aim.normalized().cast<float>();
     }
-    ShadingFitInput tried = in;
-    tried.lights = lights;
-    ShadingFitResult r = FitLightsToShading(tried, leaves, o);
-    if (!r.fitted || !(r.cost_after <= (1.0 - o.min_area_gain) * fit.cost_after)) continue;
-    r.cost_before = fit.cost_before;
-    r.cost_as_points = fit.cost_as_points;
-    fit = std::move(r);
+    RefitIfCheaper(in, leaves, o, std::move(lights), &fit);
   }
   return fit;
 }

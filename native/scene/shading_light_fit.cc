@@ -179,6 +179,19 @@ void BoundParameters(const ShadingFitInput& in, std::span<const size_t> leaves,
 
 }  // namespace
 
+bool RefitIfCheaper(const ShadingFitInput& in, std::span<const size_t> leaves,
+                    const ShadingFitOptions& o, std::vector<SceneLight> lights,
+                    ShadingFitResult* fit) {
+  ShadingFitInput tried = in;
+  tried.lights = lights;
+  ShadingFitResult r = FitLightsToShading(tried, leaves, o);
+  if (!r.fitted || !(r.cost_after <= (1.0 - o.min_area_gain) * fit->cost_after)) return false;
+  r.cost_before = fit->cost_before;
+  r.cost_as_points = fit->cost_as_points;
+  *fit = std::move(r);
+  return true;
+}
+
 Eigen::Vector3d LeavesCentre(const ShadingFitInput& in, std::span<const size_t> leaves) {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (size_t i : leaves) centre += in.position_m[i].cast<double>();

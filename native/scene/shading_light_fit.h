@@ -84,6 +84,13 @@ Eigen::Vector3d LeavesCentre(const ShadingFitInput& in, std::span<const size_t> 
 ShadingFitResult FitLightsToShading(const ShadingFitInput& in, std::span<const size_t> leaves,
                                     const ShadingFitOptions& options);
 
+// The shading fit again from `lights` (one of fit.lights turned into another type), adopted in
+// place of *fit where its cost is at most (1 - o.min_area_gain) of fit's; *fit keeps its
+// cost_before and cost_as_points. Whether it was adopted.
+bool RefitIfCheaper(const ShadingFitInput& in, std::span<const size_t> leaves,
+                    const ShadingFitOptions& o, std::vector<SceneLight> lights,
+                    ShadingFitResult* fit);
+
 // One leaf's residual, linear RGB: the shading model minus the background. Parameter blocks: the
 // leaf's material's coefficients (3 x (1 + lights): ambient first, then per light), then one
 // position (3) per point, area or spot light, then one unit normal (3) per area light, whose

@@ -123,15 +123,9 @@ ShadingFitResult TrySpotLights(const ShadingFitInput& in, std::span<const size_t
     if (t != LightType::kPoint && t != LightType::kArea) continue;
     const Screened screened = Screen(in, leaves, fit.lights, k, o, s);
     if (!(screened.Ratio() <= s.max_screen_ratio)) continue;
-    ShadingFitInput tried = in;
     std::vector<SceneLight> lights = fit.lights;
     lights[k] = screened.spot;
-    tried.lights = lights;
-    ShadingFitResult r = FitLightsToShading(tried, leaves, o);
-    if (!r.fitted || !(r.cost_after <= (1.0 - o.min_area_gain) * fit.cost_after)) continue;
-    r.cost_before = fit.cost_before;
-    r.cost_as_points = fit.cost_as_points;
-    fit = std::move(r);
+    RefitIfCheaper(in, leaves, o, std::move(lights), &fit);
   }
   return fit;
 }
