@@ -63,9 +63,10 @@ ConeGuess GuessCone(const ShadingFitInput& in, std::span<const size_t> stride,
   if (lit.empty() || !(weighted.norm() > 0.0)) return g;
   g.found = true;
   g.axis = weighted.normalized();
+  double widest_rad = 0.0;
   for (const Eigen::Vector3d& u : lit)
-    g.half_angle_deg = std::max(g.half_angle_deg, std::acos(std::clamp(u.dot(g.axis), -1.0, 1.0)));
-  g.half_angle_deg /= kDegToRad;
+    widest_rad = std::max(widest_rad, std::acos(std::clamp(u.dot(g.axis), -1.0, 1.0)));
+  g.half_angle_deg = widest_rad / kDegToRad;
   return g;
 }
 
