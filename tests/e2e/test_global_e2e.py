@@ -172,7 +172,7 @@ def test_a_spot_is_found_as_a_spot_light_with_its_cone(datasets, tmp_path):
     match = truth["match"]
     # Measured at 64 px, 8 spp: 4.2% of its distance off (along the way to it: the apex and the
     # angle trade against each other over the lit ellipse), its axis 0.52 degrees off, the cone
-    # 52.0 degrees against 50 and the blend 0.17 against 0.15 (0.73%, 0.09 degrees, 50.7 and
+    # 52.0 degrees against 50 and the blend 0.17 against 0.15 (0.82%, 0.10 degrees, 50.7 and
     # 0.18 at 128 px, 16 spp).
     assert match["estimated_type"] == "spot" and truth["type"] == "SPOT"
     assert match["relative_position_error"] < 0.07, match
