@@ -10,6 +10,12 @@
 namespace lumitree {
 namespace {
 
+// A one-leaf global payload read back.
+Result<std::unique_ptr<Appearance>> ReadPayload(const std::string& bytes) {
+  ByteReader r(bytes);
+  return GlobalAppearance::Deserialize(Method::kGlobal, r, 1);
+}
+
 // One leaf at the origin with normal +Z, a point light up and to the side: the highlight peaks at
 // the light's mirror direction, is its material's colour there, and is gone in the shadow.
 class GlobalAppearanceTest : public ::testing::Test {
@@ -131,11 +137,7 @@ TEST_F(GlobalAppearanceTest, TheScenesEnvironmentRoundTripsAndOlderOrEmptyOnesAr
   ByteWriter w;
   a.Serialize(w);
   EXPECT_EQ(w.bytes().size(), a.PayloadBytes());
-  const auto read = [](std::string bytes) {
-    ByteReader r(bytes);
-    return GlobalAppearance::Deserialize(Method::kGlobal, r, 1);
-  };
-  const auto back = read(w.bytes());
+  const auto back = ReadPayload(w.bytes());
   ASSERT_TRUE(back.ok()) << back.message();
   const auto& b = static_cast<const GlobalAppearance&>(*back.value());
   ASSERT_NE(b.environment(0), nullptr);
@@ -145,7 +147,7 @@ TEST_F(GlobalAppearanceTest, TheScenesEnvironmentRoundTripsAndOlderOrEmptyOnesAr
   }
   std::string older = w.bytes();
   older[0] = static_cast<char>((older[0] & ~8) | 4);
-  const auto refused = read(older);
+  const auto refused = ReadPayload(older);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.message().find("reconstruct the model again"), std::string::npos)
       << refused.message();
@@ -155,7 +157,7 @@ TEST_F(GlobalAppearanceTest, TheScenesEnvironmentRoundTripsAndOlderOrEmptyOnesAr
                          GlobalAppearance::kBytesPerMaterial + 24 * sizeof(float);
   ASSERT_EQ(unreflected[flag_at], 1);
   unreflected[flag_at] = 0;
-  const auto empty = read(unreflected);
+  const auto empty = ReadPayload(unreflected);
   ASSERT_FALSE(empty.ok());
   EXPECT_NE(empty.message().find("no material reflects"), std::string::npos) << empty.message();
 }
@@ -221,11 +223,7 @@ TEST(GlobalAppearance, AnAreaLightRoundTripsAndABadOneIsRefused) {
   a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 1, {});
   ByteWriter w;
   a.Serialize(w);
-  const auto read = [](std::string bytes) {
-    ByteReader r(bytes);
-    return GlobalAppearance::Deserialize(Method::kGlobal, r, 1);
-  };
-  const auto back = read(w.bytes());
+  const auto back = ReadPayload(w.bytes());
   ASSERT_TRUE(back.ok()) << back.message();
   const SceneLight& b = static_cast<const GlobalAppearance&>(*back.value()).lights()[0];
   EXPECT_EQ(b.type, LightType::kArea);
@@ -233,11 +231,11 @@ TEST(GlobalAppearance, AnAreaLightRoundTripsAndABadOneIsRefused) {
   EXPECT_EQ(b.radius_m, 0.3f);
   std::string unknown = w.bytes();
   unknown[4] = 4;  // the first light's type byte, after the flags, count and material count
-  EXPECT_FALSE(read(unknown).ok());
+  EXPECT_FALSE(ReadPayload(unknown).ok());
   std::string unnormal = w.bytes();
   const float twice = 2.0f * light.direction.x();
   std::memcpy(&unnormal[5 + 3 * sizeof(float)], &twice, sizeof(float));
-  EXPECT_FALSE(read(unnormal).ok());
+  EXPECT_FALSE(ReadPayload(unnormal).ok());
 }
 
 // A spot light keeps its cone through the model file (8 bytes past the other lights' 33), and a
@@ -259,11 +257,7 @@ TEST(GlobalAppearance, ASpotLightRoundTripsAndWeighsItsHighlightsByItsCone) {
   ByteWriter w;
   a.Serialize(w);
   EXPECT_EQ(w.bytes().size(), a.PayloadBytes());
-  const auto read = [](std::string bytes) {
-    ByteReader r(bytes);
-    return GlobalAppearance::Deserialize(Method::kGlobal, r, 1);
-  };
-  const auto back = read(w.bytes());
+  const auto back = ReadPayload(w.bytes());
   ASSERT_TRUE(back.ok()) << back.message();
   const SceneLight& b = static_cast<const GlobalAppearance&>(*back.value()).lights()[0];
   EXPECT_EQ(b.type, LightType::kSpot);
@@ -273,13 +267,13 @@ TEST(GlobalAppearance, ASpotLightRoundTripsAndWeighsItsHighlightsByItsCone) {
   for (float bad : {-0.1f, 1.0f}) {
     std::string wide = w.bytes();
     std::memcpy(&wide[cone], &bad, sizeof(float));
-    EXPECT_FALSE(read(wide).ok()) << bad;
+    EXPECT_FALSE(ReadPayload(wide).ok()) << bad;
   }
   std::string blended = w.bytes();
   const float past_one = 1.5f;
   std::memcpy(&blended[cone + sizeof(float)], &past_one, sizeof(float));
-  EXPECT_FALSE(read(blended).ok());
-  EXPECT_FALSE(read(w.bytes().substr(0, cone + 4)).ok());  // truncated in the cone
+  EXPECT_FALSE(ReadPayload(blended).ok());
+  EXPECT_FALSE(ReadPayload(w.bytes().substr(0, cone + 4)).ok());  // truncated in the cone
   // Beneath the spot, 0.2 rad off its axis (inside the rim) and 0.5 rad (outside the cone).
   EXPECT_DOUBLE_EQ(light.HighlightWeightAt(Eigen::Vector3f(0.0f, 0.0f, 0.0f), 0.0, 100.0), 1.0);
   const Eigen::Vector3f inside(4.0f * std::tan(0.2f), 0.0f, 0.0f);
