@@ -101,11 +101,16 @@ PenumbraSize SizeFromPenumbrae(const ShadingFitInput& in, std::span<const size_t
     });
     return LinearShadingCost(with, in.lights, leaves, o.huber_scale);
   };
-  // The grid, then the best radius refined by halving the step about it.
+  // The grid, from the smallest radius up until the cost has risen twice in a row past the best
+  // (a light whose penumbrae are narrower than the grid's first radius costs more at every
+  // radius), then the best radius refined by halving the step about it.
   double best_cost = out.cost_point, best_radius = 0.0;
+  int rises = 0;
   for (double beta : p.angular_radii_rad) {
     const double r = distance * std::tan(beta), cost = cost_at(r);
+    rises = cost < best_cost ? 0 : rises + 1;
     if (cost < best_cost) best_cost = cost, best_radius = r;
+    if (rises == 2) break;
   }
   // A grid that gains less than half of min_gain will not reach it by refining.
   const bool promising = best_cost <= (1.0 - 0.5 * p.min_gain) * out.cost_point;
