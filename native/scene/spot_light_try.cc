@@ -21,20 +21,15 @@ struct ConeGuess {
   double half_angle_deg = 0.0;
 };
 
-// The leaves of `stride` that light k lights: where the point fit's other terms (light from
-// elsewhere, the other lights) leave at least options.min_lit_share of what light k predicts.
-// The axis is the mean of the directions from the light to them, each weighted by the solid
-// angle its leaf subtends (cos / d^2), so that a cone's lit ellipse on a tilted floor centres on
-// its axis; the half-angle, the widest of them off that axis.
+// The leaves of `stride` that light k lights: where the point fit's other terms (`c`, the
+// linear fit's coefficients with `lights`: light from elsewhere, the other lights) leave at
+// least options.min_lit_share of what light k predicts. The axis is the mean of the directions
+// from the light to them, each weighted by the solid angle its leaf subtends (cos / d^2), so
+// that a cone's lit ellipse on a tilted floor centres on its axis; the half-angle, the widest
+// of them off that axis.
 ConeGuess GuessCone(const ShadingFitInput& in, std::span<const size_t> stride,
-                    std::span<const SceneLight> lights, size_t k, const ShadingFitOptions& o,
+                    std::span<const SceneLight> lights, size_t k, const ShadingCoefficients& c,
                     const SpotLightTryOptions& s) {
-  ShadingFitInput with = in;
-  with.lights = lights;
-  ShadingSearchOptions so;
-  so.huber_scale = o.huber_scale;
-  so.reweightings = 1;
-  const ShadingCoefficients c = FitShadingCoefficients(with, stride, so);
   const Eigen::Vector3d light_m = lights[k].position_m.cast<double>();
   std::vector<Eigen::Vector3d> lit;
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
@@ -83,9 +78,16 @@ Screened ScreenAt(const ShadingFitInput& in, std::span<const size_t> stride,
                   std::vector<SceneLight> lights, size_t k, const ShadingFitOptions& o,
                   const SpotLightTryOptions& s) {
   Screened out;
-  const ConeGuess g = GuessCone(in, stride, lights, k, o, s);
+  // The light as it is: one linear fit for both the guess and its cost (LinearShadingCost's).
+  ShadingFitInput with = in;
+  with.lights = lights;
+  ShadingSearchOptions so;
+  so.huber_scale = o.huber_scale;
+  so.reweightings = 1;
+  const ShadingCoefficients c = FitShadingCoefficients(with, stride, so);
+  const ConeGuess g = GuessCone(in, stride, lights, k, c, s);
   if (!g.found || !(g.half_angle_deg <= s.max_half_angle_deg)) return out;
-  out.light_cost = LinearShadingCost(in, lights, stride, o.huber_scale);
+  out.light_cost = ShadingCostOf(with, c, stride, so);
   lights[k].type = LightType::kSpot;
   lights[k].direction = g.axis.cast<float>();
   lights[k].spot_blend = static_cast<float>(s.blend);
