@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -28,15 +29,27 @@ class ShadowRays {
                double limit_m) const;
 
  private:
-  bool CoarseOccupied(const Eigen::Vector3d& x) const;
+  // The occupancy of the 8 x 8 x 8 leaf cells of one coarse cell, a bit per cell.
+  using BlockMask = std::array<uint64_t, 8>;
+  static constexpr int32_t kEmpty = -1;
+
+  // The grid cell holding `x` (as OctreeGrid::KeyOf finds it), false outside the grid.
+  bool CellAt(const Eigen::Vector3d& x, Eigen::Vector3i* cell) const;
+  // The mask of the coarse cell holding `cell`, or kEmpty if no leaf lies in it.
+  int32_t BlockOf(const Eigen::Vector3i& cell) const;
 
   const Octree& octree_;
   std::span<const Eigen::Vector3f> position_m_;
   double voxel_m_, start_offset_cells_, step_cells_;
   Eigen::AlignedBox3d occupied_;
-  // Empty-space skipping: the Morton keys of the occupied cells 8 leaves on a side (3 levels
-  // up), sorted. Inside an empty one the ray may step 4 leaves at once.
+  // Empty-space skipping and the leaf lookup without a search of the keys: the occupied coarse
+  // cells (8 leaves on a side, 3 levels up) and a bit for every leaf cell in them. A coarse cell
+  // finds its mask through a dense table of the grid's coarse cells where that table is small
+  // (`coarse_slot_`), and otherwise by a binary search of their sorted Morton keys (`coarse_`).
+  int coarse_side_ = 1;
+  std::vector<int32_t> coarse_slot_;
   std::vector<uint64_t> coarse_;
+  std::vector<BlockMask> masks_;
 };
 
 }  // namespace lumitree

@@ -36,7 +36,7 @@ lumitree_test(scene_test
   SOURCES scene/light_estimate_test.cc scene/light_truth_test.cc scene/materials_visibility_test.cc scene/material_fit_test.cc
           scene/light_refine_test.cc scene/global_fit_stages_test.cc
           scene/shading_light_fit_test.cc scene/shading_light_search_test.cc
-          scene/environment_fit_test.cc scene/spot_light_try_test.cc
+          scene/environment_fit_test.cc scene/spot_light_try_test.cc scene/shadow_rays_test.cc
   DEPS lumitree_scene)
 # The method registry, and every method's model file read back through it.
 lumitree_test(methods_test
