@@ -186,6 +186,7 @@ nlohmann::json GlobalFitReport::ToJson() const {
             {"light_refine", light_refine_s},
             {"lobe_choice", lobe_choice_s},
             {"shading_lights", shading_s},
+            {"shading_penumbrae", shading.penumbrae_s},
             {"shading_search", shading_search_s},
             {"environment", environment_s}}},
           {"rays", rays},

@@ -92,6 +92,7 @@ struct GlobalFitReport {
     std::vector<PenumbraSize> penumbrae;
     bool sizes_kept = false;
     double sized_held_out_before = 0, sized_held_out_after = 0;
+    double penumbrae_s = 0;  // of the shading stage's time, the sizing and its judgement
   };
   Shading shading;
   // Lights searched for in the diffuse shading alone, where the highlights left none

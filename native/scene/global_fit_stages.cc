@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 
 #include "fit/leaf_fitter.h"
 #include "scene/area_light_try.h"
@@ -11,6 +12,7 @@
 #include "scene/shadow_rays.h"
 #include "scene/spot_light_try.h"
 #include "util/parallel.h"
+#include "util/seconds.h"
 
 namespace lumitree {
 namespace {
@@ -336,8 +338,10 @@ void SizeLightsByPenumbrae(const LightField& lf, const FitOptions& options,
                            const std::vector<bool>& traced, std::span<const size_t> leaves,
                            const ShadingFitOptions& so, GlobalFitState* s,
                            GlobalFitReport::Shading* report) {
+  const auto t0 = std::chrono::steady_clock::now();
   std::vector<SceneLight> sized = s->lights;
   report->penumbrae = SizeByPenumbrae(lf, *s, vo, traced, leaves, so, &sized);
+  report->penumbrae_s = SecondsSince(t0);
   if (std::none_of(report->penumbrae.begin(), report->penumbrae.end(),
                    [](const PenumbraSize& p) { return p.measured; }))
     return;
@@ -351,6 +355,7 @@ void SizeLightsByPenumbrae(const LightField& lf, const FitOptions& options,
   report->sizes_kept = report->sized_held_out_after <=
                        (1.0 + g.shading.max_held_out_rise) * report->sized_held_out_before;
   if (report->sizes_kept) Restore(std::move(with_sizes), s);
+  report->penumbrae_s = SecondsSince(t0);
 }
 
 }  // namespace
