@@ -91,12 +91,21 @@ Screened ScreenAt(const ShadingFitInput& in, std::span<const size_t> stride,
   lights[k].type = LightType::kSpot;
   lights[k].direction = g.axis.cast<float>();
   lights[k].spot_blend = static_cast<float>(s.blend);
-  for (double step = -s.half_angle_scan_deg; step <= s.half_angle_scan_deg; step += 1.0) {
-    const double half_deg = g.half_angle_deg + step;
-    if (!(half_deg > 1.0 && half_deg < 89.0)) continue;
+  double best_deg = g.half_angle_deg;
+  const auto try_half_angle = [&](double half_deg) {
+    if (!(half_deg > 1.0 && half_deg < 89.0)) return;
     lights[k].spot_cos_half_angle = static_cast<float>(std::cos(half_deg * kDegToRad));
     const double cost = LinearShadingCost(in, lights, stride, o.huber_scale);
-    if (cost < out.spot_cost) out.spot_cost = cost, out.spot = lights[k];
+    if (cost < out.spot_cost) out.spot_cost = cost, out.spot = lights[k], best_deg = half_deg;
+  };
+  // Every half-angle tried is the guess's plus a whole number of degrees.
+  for (double step = s.half_angle_scan_deg; g.half_angle_deg + step > 1.0;
+       step -= s.coarse_step_deg)
+    try_half_angle(g.half_angle_deg + step);
+  const double coarse_best_deg = best_deg;
+  for (double step = 1.0; step < s.coarse_step_deg; step += 1.0) {
+    try_half_angle(coarse_best_deg - step);
+    try_half_angle(coarse_best_deg + step);
   }
   return out;
 }

@@ -16,12 +16,17 @@ struct SpotLightTryOptions {
   // The screen guesses the cone from the leaves the light lights (those where the point fit's
   // other terms leave at least min_lit_share of what the light predicts), from where the
   // shading put the light and from where the highlights did, and costs that spot at Blender's
-  // default blend, its half-angle scanned over +-half_angle_scan_deg about the guess in steps
-  // of a degree, by the linear fit of the coefficients on a stride of about screen_leaves
-  // leaves, against the light as it is. A guess wider than max_half_angle_deg is no spot: a
-  // point light lights everything that faces it.
+  // default blend by the linear fit of the coefficients on a stride of about screen_leaves
+  // leaves, against the light as it is. The guess's widest lit leaf bounds the cone from above
+  // where nothing else lights the floor; where other light does, leaves beyond the rim pass as
+  // lit, and under a second light spot_light's 25-degree cone was guessed at 43 degrees. So the
+  // half-angle is scanned from the guess plus half_angle_scan_deg down to 1 degree in steps of
+  // coarse_step_deg, then by single degrees within a coarse step of the best: the cost falls
+  // smoothly towards the true cone over some 10 degrees either side. A guess wider than
+  // max_half_angle_deg is no spot: a point light lights everything that faces it.
   double min_lit_share = 0.5;
   double half_angle_scan_deg = 5.0;
+  double coarse_step_deg = 3.0;
   double max_half_angle_deg = 80.0;
   double blend = 0.15;
   size_t screen_leaves = 600;

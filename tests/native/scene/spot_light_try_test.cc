@@ -67,44 +67,70 @@ TEST(ShadingCost, GradientChecksWithASpotLight) {
   }
 }
 
-// A matte floor 8 m across, two materials, lit by a spot hung high to one side and aimed at the
-// floor's centre (a 50-degree cone, Blender's blend 0.15), nearly nothing else: beyond the cone
-// the floor is too dark to be in a material, as in spot_light's capture. Started as the point
-// light the highlights give (2% of its distance off), the point and area fits explain the lit
-// ellipse poorly; the spot fit puts the light back with its cone. A point light's floor keeps
-// its point light.
-TEST(SpotLightTry, ASpotsFloorMakesItASpotLightAndAPointsDoesNot) {
-  const Eigen::Vector3d truth_m(-1.8, -1.6, 3.6);
-  const Eigen::Vector3d axis = (Eigen::Vector3d(0.0, 0.0, 0.0) - truth_m).normalized();
-  const double cos_half = std::cos(25.0 * kDeg), blend = 0.15;
-  std::vector<Eigen::Vector3f> position, normal, bg_spot, bg_point;
-  std::vector<uint16_t> spot_material, point_material;
+// A matte floor 8 m across, two materials, lit by light from elsewhere (0.002 of the albedo)
+// and the lights of `lights` (a spot's as its cone's share gives it), each at 30 times the
+// Lambert falloff; a leaf darker than MaterialOptions::min_brightness is in no material.
+struct Floor {
+  std::vector<Eigen::Vector3f> position, normal, background;
+  std::vector<uint16_t> material;
+};
+
+Floor LitFloor(const std::vector<SceneLight>& lights) {
+  Floor f;
   for (int i = 0; i < 80; ++i) {
     for (int j = 0; j < 80; ++j) {
       const Eigen::Vector3d p(-4.0 + i / 10.0, -4.0 + j / 10.0, 0.0);
       const uint16_t m = (i / 10) % 3 == 1 ? 1 : 0;
       const Eigen::Vector3d albedo =
           m == 1 ? Eigen::Vector3d(0.6, 0.1, 0.1) : Eigen::Vector3d(0.5, 0.5, 0.5);
-      const Eigen::Vector3d d = truth_m - p;
-      const double lambert = d.z() / std::pow(d.norm(), 3);
-      const double share = SpotConeShare(-axis.dot(d) / d.norm(), cos_half, blend);
-      const Eigen::Vector3d spot = 0.002 * albedo + 30.0 * albedo * lambert * share;
-      position.push_back(p.cast<float>());
-      normal.push_back(Eigen::Vector3f::UnitZ());
-      bg_spot.push_back(spot.cast<float>());
-      bg_point.push_back((0.002 * albedo + 30.0 * albedo * lambert).cast<float>());
-      // MaterialOptions::min_brightness: darker leaves are in no material.
-      spot_material.push_back(spot.maxCoeff() < 2e-3 ? kNoMaterialIndex : m);
-      point_material.push_back(m);
+      Eigen::Vector3d rgb = 0.002 * albedo;
+      for (const SceneLight& l : lights) {
+        const Eigen::Vector3d d = l.position_m.cast<double>() - p;
+        rgb += 30.0 * albedo * d.z() / std::pow(d.norm(), 3) * l.SpotShareTowards(p.cast<float>());
+      }
+      f.position.push_back(p.cast<float>());
+      f.normal.push_back(Eigen::Vector3f::UnitZ());
+      f.background.push_back(rgb.cast<float>());
+      f.material.push_back(rgb.maxCoeff() < 2e-3 ? kNoMaterialIndex : m);
     }
   }
-  const std::vector<uint8_t> visible(position.size(), 1);
-  std::vector<SceneLight> lights(1);
-  lights[0].position_m =
-      (truth_m + 0.02 * truth_m.norm() * Eigen::Vector3d(0.6, -0.48, 0.64)).cast<float>();
+  return f;
+}
+
+// spot_light's spot: hung high to one side, aimed at the floor's centre, a 50-degree cone with
+// Blender's blend 0.15.
+SceneLight SpotLightsSpot() {
+  SceneLight s;
+  s.type = LightType::kSpot;
+  s.position_m = Eigen::Vector3f(-1.8f, -1.6f, 3.6f);
+  s.direction = (-s.position_m).normalized();
+  s.spot_cos_half_angle = static_cast<float>(std::cos(25.0 * kDeg));
+  s.spot_blend = 0.15f;
+  return s;
+}
+
+// Each light of `truth` as the highlights would give it: a point light 2% of its distance off.
+std::vector<SceneLight> AsHighlightsGiveThem(const std::vector<SceneLight>& truth) {
+  std::vector<SceneLight> lights(truth.size());
+  for (size_t k = 0; k < truth.size(); ++k) {
+    const Eigen::Vector3f t = truth[k].position_m;
+    lights[k].position_m = t + 0.02f * t.norm() * Eigen::Vector3f(0.6f, -0.48f, 0.64f);
+  }
+  return lights;
+}
+
+// Started as the point light the highlights give, the point and area fits explain a spot's lit
+// ellipse poorly; the spot fit puts the light back with its cone. A point light's floor keeps
+// its point light.
+TEST(SpotLightTry, ASpotsFloorMakesItASpotLightAndAPointsDoesNot) {
+  const SceneLight truth = SpotLightsSpot();
+  const Floor floor = LitFloor({truth});
+  const std::vector<uint8_t> visible(floor.position.size(), 1);
+  const std::vector<SceneLight> lights = AsHighlightsGiveThem({truth});
   ShadingFitOptions o;
-  const std::vector<size_t> leaves = ShadingLeaves(spot_material, 2, o);
-  const ShadingFitInput spot_in{position, normal, bg_spot, spot_material, visible, lights};
+  const std::vector<size_t> leaves = ShadingLeaves(floor.material, 2, o);
+  const ShadingFitInput spot_in{floor.position, floor.normal, floor.background,
+                                floor.material, visible,      lights};
   const ShadingFitResult as_point = FitLightsToShading(spot_in, leaves, o);
   ASSERT_TRUE(as_point.fitted);
   const ShadingFitResult r =
@@ -113,19 +139,60 @@ TEST(SpotLightTry, ASpotsFloorMakesItASpotLightAndAPointsDoesNot) {
   ASSERT_EQ(r.lights[0].type, LightType::kSpot);
   EXPECT_EQ(r.cost_before, as_point.cost_before);
   const SceneLight& s = r.lights[0];
+  const Eigen::Vector3d truth_m = truth.position_m.cast<double>();
   // Measured: 3e-12 of the point fit's cost (the backgrounds are exact), the light 3e-8 of its
   // distance off, its axis 0.014 degrees off, its half-angle and blend the truth's to 1e-4.
   EXPECT_LT(r.cost_after, 1e-3 * as_point.cost_after);
   EXPECT_LT((s.position_m.cast<double>() - truth_m).norm(), 0.005 * truth_m.norm());
-  EXPECT_GT(s.direction.cast<double>().dot(axis), std::cos(0.5 * kDeg));
+  EXPECT_GT(s.direction.dot(truth.direction), std::cos(0.5 * kDeg));
   EXPECT_NEAR(std::acos(static_cast<double>(s.spot_cos_half_angle)) / kDeg, 25.0, 0.1);
-  EXPECT_NEAR(s.spot_blend, blend, 0.01);
-  const std::vector<size_t> all = ShadingLeaves(point_material, 2, o);
-  const ShadingFitInput point_in{position, normal, bg_point, point_material, visible, lights};
+  EXPECT_NEAR(s.spot_blend, truth.spot_blend, 0.01);
+  SceneLight point = truth;
+  point.type = LightType::kPoint;
+  const Floor point_floor = LitFloor({point});
+  const std::vector<size_t> all = ShadingLeaves(point_floor.material, 2, o);
+  const ShadingFitInput point_in{point_floor.position,
+                                 point_floor.normal,
+                                 point_floor.background,
+                                 point_floor.material,
+                                 visible,
+                                 lights};
   const ShadingFitResult point_fit = FitLightsToShading(point_in, all, o);
   const ShadingFitResult p = TrySpotLights(point_in, all, o, point_fit);
   ASSERT_TRUE(p.fitted);
   EXPECT_EQ(p.lights[0].type, LightType::kPoint);
+}
+
+// The same spot in a lit room: a point light on the other side lights the floor beyond the
+// spot's rim, so the leaves the screen counts as the spot's reach far past its cone (the first
+// screen, which scanned only 5 degrees about that guess, kept two point lights). The spot is
+// found with its cone, and the fill light stays a point light.
+TEST(SpotLightTry, ASpotUnderASecondLightIsFoundByItsRim) {
+  SceneLight fill;
+  fill.position_m = Eigen::Vector3f(2.2f, 1.8f, 3.2f);
+  const std::vector<SceneLight> truth = {SpotLightsSpot(), fill};
+  const Floor floor = LitFloor(truth);
+  const std::vector<uint8_t> visible(floor.position.size(), 3);
+  const std::vector<SceneLight> lights = AsHighlightsGiveThem(truth);
+  ShadingFitOptions o;
+  const std::vector<size_t> leaves = ShadingLeaves(floor.material, 2, o);
+  const ShadingFitInput in{floor.position, floor.normal, floor.background,
+                           floor.material, visible,      lights};
+  const ShadingFitResult as_points = FitLightsToShading(in, leaves, o);
+  ASSERT_TRUE(as_points.fitted);
+  const ShadingFitResult r = TrySpotLights(in, leaves, o, TryAreaLights(in, leaves, o, as_points));
+  ASSERT_TRUE(r.fitted);
+  ASSERT_EQ(r.lights[0].type, LightType::kSpot);
+  EXPECT_EQ(r.lights[1].type, LightType::kPoint);
+  const SceneLight& s = r.lights[0];
+  const Eigen::Vector3d truth_m = truth[0].position_m.cast<double>();
+  // Measured: 3e-11 of the point fits' cost, the spot 2e-7 of its distance off, its axis, cone
+  // and blend and the fill light the truth's to float precision; the bounds are the first test's.
+  EXPECT_LT(r.cost_after, 1e-3 * as_points.cost_after);
+  EXPECT_LT((s.position_m.cast<double>() - truth_m).norm(), 0.005 * truth_m.norm());
+  EXPECT_GT(s.direction.dot(truth[0].direction), std::cos(0.5 * kDeg));
+  EXPECT_NEAR(std::acos(static_cast<double>(s.spot_cos_half_angle)) / kDeg, 25.0, 0.1);
+  EXPECT_LT((r.lights[1].position_m - fill.position_m).norm(), 0.005 * fill.position_m.norm());
 }
 
 }  // namespace
