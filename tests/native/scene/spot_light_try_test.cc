@@ -119,80 +119,70 @@ std::vector<SceneLight> AsHighlightsGiveThem(const std::vector<SceneLight>& trut
   return lights;
 }
 
-// Started as the point light the highlights give, the point and area fits explain a spot's lit
-// ellipse poorly; the spot fit puts the light back with its cone. A point light's floor keeps
-// its point light.
-TEST(SpotLightTry, ASpotsFloorMakesItASpotLightAndAPointsDoesNot) {
-  const SceneLight truth = SpotLightsSpot();
-  const Floor floor = LitFloor({truth});
-  const std::vector<uint8_t> visible(floor.position.size(), 1);
-  const std::vector<SceneLight> lights = AsHighlightsGiveThem({truth});
-  ShadingFitOptions o;
+// The floor `truth` lights, fitted from the point lights the highlights would give: the point
+// fit (`as_points`), then the area and spot tries.
+struct FloorFit {
+  ShadingFitResult as_points, tried;
+};
+
+FloorFit FitFloor(const std::vector<SceneLight>& truth) {
+  const Floor floor = LitFloor(truth);
+  const std::vector<uint8_t> visible(floor.position.size(), (1u << truth.size()) - 1);
+  const std::vector<SceneLight> lights = AsHighlightsGiveThem(truth);
+  const ShadingFitOptions o;
   const std::vector<size_t> leaves = ShadingLeaves(floor.material, 2, o);
-  const ShadingFitInput spot_in{floor.position, floor.normal, floor.background,
-                                floor.material, visible,      lights};
-  const ShadingFitResult as_point = FitLightsToShading(spot_in, leaves, o);
-  ASSERT_TRUE(as_point.fitted);
-  const ShadingFitResult r =
-      TrySpotLights(spot_in, leaves, o, TryAreaLights(spot_in, leaves, o, as_point));
-  ASSERT_TRUE(r.fitted);
-  ASSERT_EQ(r.lights[0].type, LightType::kSpot);
-  EXPECT_EQ(r.cost_before, as_point.cost_before);
-  const SceneLight& s = r.lights[0];
+  const ShadingFitInput in{floor.position, floor.normal, floor.background,
+                           floor.material, visible,      lights};
+  FloorFit f;
+  f.as_points = FitLightsToShading(in, leaves, o);
+  f.tried = TrySpotLights(in, leaves, o, TryAreaLights(in, leaves, o, f.as_points));
+  return f;
+}
+
+// Light k of the fit is the true spot: its cost a thousandth of the point fit's or less, the
+// light within 0.5% of its distance, its axis within 0.5 degrees, its half-angle within 0.1.
+void ExpectSpotFound(const FloorFit& f, size_t k, const SceneLight& truth) {
+  ASSERT_TRUE(f.as_points.fitted && f.tried.fitted);
+  ASSERT_EQ(f.tried.lights[k].type, LightType::kSpot);
+  EXPECT_EQ(f.tried.cost_before, f.as_points.cost_before);
+  const SceneLight& s = f.tried.lights[k];
   const Eigen::Vector3d truth_m = truth.position_m.cast<double>();
-  // Measured: 3e-12 of the point fit's cost (the backgrounds are exact), the light 3e-8 of its
-  // distance off, its axis 0.014 degrees off, its half-angle and blend the truth's to 1e-4.
-  EXPECT_LT(r.cost_after, 1e-3 * as_point.cost_after);
+  EXPECT_LT(f.tried.cost_after, 1e-3 * f.as_points.cost_after);
   EXPECT_LT((s.position_m.cast<double>() - truth_m).norm(), 0.005 * truth_m.norm());
   EXPECT_GT(s.direction.dot(truth.direction), std::cos(0.5 * kDeg));
   EXPECT_NEAR(std::acos(static_cast<double>(s.spot_cos_half_angle)) / kDeg, 25.0, 0.1);
   EXPECT_NEAR(s.spot_blend, truth.spot_blend, 0.01);
+}
+
+// Started as the point light the highlights give, the point and area fits explain a spot's lit
+// ellipse poorly; the spot fit puts the light back with its cone. Measured: 3e-12 of the point
+// fit's cost (the backgrounds are exact), the light 3e-8 of its distance off, its axis 0.014
+// degrees off, its half-angle and blend the truth's to 1e-4. A point light's floor keeps its
+// point light.
+TEST(SpotLightTry, ASpotsFloorMakesItASpotLightAndAPointsDoesNot) {
+  const SceneLight truth = SpotLightsSpot();
+  ExpectSpotFound(FitFloor({truth}), 0, truth);
   SceneLight point = truth;
   point.type = LightType::kPoint;
-  const Floor point_floor = LitFloor({point});
-  const std::vector<size_t> all = ShadingLeaves(point_floor.material, 2, o);
-  const ShadingFitInput point_in{point_floor.position,
-                                 point_floor.normal,
-                                 point_floor.background,
-                                 point_floor.material,
-                                 visible,
-                                 lights};
-  const ShadingFitResult point_fit = FitLightsToShading(point_in, all, o);
-  const ShadingFitResult p = TrySpotLights(point_in, all, o, point_fit);
-  ASSERT_TRUE(p.fitted);
-  EXPECT_EQ(p.lights[0].type, LightType::kPoint);
+  const FloorFit p = FitFloor({point});
+  ASSERT_TRUE(p.tried.fitted);
+  EXPECT_EQ(p.tried.lights[0].type, LightType::kPoint);
 }
 
 // The same spot in a lit room: a point light on the other side lights the floor beyond the
 // spot's rim, so the leaves the screen counts as the spot's reach far past its cone (the first
 // screen, which scanned only 5 degrees about that guess, kept two point lights). The spot is
-// found with its cone, and the fill light stays a point light.
+// found with its cone, and the fill light stays a point light within 0.5% of its distance.
+// Measured: 3e-11 of the point fits' cost, the spot 2e-7 of its distance off, its axis, cone and
+// blend and the fill light the truth's to float precision.
 TEST(SpotLightTry, ASpotUnderASecondLightIsFoundByItsRim) {
   SceneLight fill;
   fill.position_m = Eigen::Vector3f(2.2f, 1.8f, 3.2f);
-  const std::vector<SceneLight> truth = {SpotLightsSpot(), fill};
-  const Floor floor = LitFloor(truth);
-  const std::vector<uint8_t> visible(floor.position.size(), 3);
-  const std::vector<SceneLight> lights = AsHighlightsGiveThem(truth);
-  ShadingFitOptions o;
-  const std::vector<size_t> leaves = ShadingLeaves(floor.material, 2, o);
-  const ShadingFitInput in{floor.position, floor.normal, floor.background,
-                           floor.material, visible,      lights};
-  const ShadingFitResult as_points = FitLightsToShading(in, leaves, o);
-  ASSERT_TRUE(as_points.fitted);
-  const ShadingFitResult r = TrySpotLights(in, leaves, o, TryAreaLights(in, leaves, o, as_points));
-  ASSERT_TRUE(r.fitted);
-  ASSERT_EQ(r.lights[0].type, LightType::kSpot);
-  EXPECT_EQ(r.lights[1].type, LightType::kPoint);
-  const SceneLight& s = r.lights[0];
-  const Eigen::Vector3d truth_m = truth[0].position_m.cast<double>();
-  // Measured: 3e-11 of the point fits' cost, the spot 2e-7 of its distance off, its axis, cone
-  // and blend and the fill light the truth's to float precision; the bounds are the first test's.
-  EXPECT_LT(r.cost_after, 1e-3 * as_points.cost_after);
-  EXPECT_LT((s.position_m.cast<double>() - truth_m).norm(), 0.005 * truth_m.norm());
-  EXPECT_GT(s.direction.dot(truth[0].direction), std::cos(0.5 * kDeg));
-  EXPECT_NEAR(std::acos(static_cast<double>(s.spot_cos_half_angle)) / kDeg, 25.0, 0.1);
-  EXPECT_LT((r.lights[1].position_m - fill.position_m).norm(), 0.005 * fill.position_m.norm());
+  const FloorFit f = FitFloor({SpotLightsSpot(), fill});
+  ExpectSpotFound(f, 0, SpotLightsSpot());
+  EXPECT_EQ(f.tried.lights[1].type, LightType::kPoint);
+  EXPECT_LT((f.tried.lights[1].position_m - fill.position_m).norm(),
+            0.005 * fill.position_m.norm());
 }
 
 }  // namespace
