@@ -82,7 +82,7 @@ add_executable(lumitree app/main.cc)
 target_link_libraries(lumitree PRIVATE lumitree_app CLI11::CLI11)
 
 add_executable(lumitree_bench bench/kernels_bench.cc)
-target_link_libraries(lumitree_bench PRIVATE lumitree_fit lumitree_render benchmark::benchmark)
+target_link_libraries(lumitree_bench PRIVATE lumitree_scene lumitree_render benchmark::benchmark)
 
 add_executable(lumitree_bench_core bench/core_bench.cc)
 target_link_libraries(lumitree_bench_core PRIVATE lumitree_methods lumitree_render nlohmann_json::nlohmann_json)

@@ -2,13 +2,16 @@
 // render vs Cycles, memory per sample) are measured by tools/bench-core on a real dataset.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <random>
+#include <vector>
 
 #include "appearance/background.h"
 #include "fit/phong_fit.h"
 #include "geometry/direction_map.h"
 #include "lightfield/direction_quadtree.h"
 #include "lightfield/octree.h"
+#include "scene/shadow_rays.h"
 
 namespace lumitree {
 namespace {
@@ -121,6 +124,45 @@ void BM_AutoFlatLeaf(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(FitPhongLeaf(leaf, options, nullptr).background);
 }
 BENCHMARK(BM_AutoFlatLeaf)->Unit(benchmark::kMicrosecond);
+
+// Shadow rays from a floor of 256 x 256 leaves towards a point light above, past a sphere of
+// leaves that shadows part of it (scene/shadow_rays.h): what the shadow, shading and penumbra
+// stages trace. range(0): the grid's levels (9: the dense block table; 11: the searched one).
+void BM_ShadowRays(benchmark::State& state) {
+  const int levels = static_cast<int>(state.range(0));
+  const double voxel = 0.02;
+  const OctreeGrid grid(Eigen::Vector3d(-3.0, -3.0, -0.5), voxel, levels);
+  std::vector<uint64_t> keys;
+  const auto add = [&](const Eigen::Vector3d& p) { keys.push_back(*grid.KeyOf(p)); };
+  for (int i = 0; i < 256; ++i) {
+    for (int j = 0; j < 256; ++j) add({-2.56 + i * voxel, -2.56 + j * voxel, 0.0});
+  }
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g;
+  for (int k = 0; k < 40000; ++k) {
+    add(Eigen::Vector3d(0.0, 0.0, 0.6) +
+        0.5 * Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized());
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  const Octree octree(grid, keys);
+  std::vector<Eigen::Vector3f> position;
+  for (uint64_t k : keys) position.push_back(grid.CellCentre(k).cast<float>());
+  const ShadowRays rays(octree, position, 1.5, 0.5);
+  const Eigen::Vector3d light(1.5, -1.0, 3.5);
+  size_t blocked = 0, traced = 0;
+  for (auto _ : state) {
+    for (size_t i = 0; i < position.size(); i += 7) {
+      const Eigen::Vector3d start = rays.StartOf(i, Eigen::Vector3d::UnitZ());
+      const Eigen::Vector3d d = light - start;
+      blocked += rays.Blocked(i, start, d.normalized(), d.norm());
+      ++traced;
+    }
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(traced));
+  state.counters["blocked_share"] = static_cast<double>(blocked) / static_cast<double>(traced);
+}
+BENCHMARK(BM_ShadowRays)->Arg(9)->Arg(11)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace lumitree
