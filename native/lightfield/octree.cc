@@ -61,14 +61,21 @@ Result<OctreeGrid> OctreeGrid::Covering(const Eigen::AlignedBox3d& bounds, doubl
 }
 
 std::optional<uint64_t> OctreeGrid::KeyOf(const Eigen::Vector3d& point_m) const {
+  const std::optional<Eigen::Vector3i> c = CellContaining(point_m);
+  if (!c) return std::nullopt;
+  return MortonEncode(static_cast<uint32_t>(c->x()), static_cast<uint32_t>(c->y()),
+                      static_cast<uint32_t>(c->z()));
+}
+
+std::optional<Eigen::Vector3i> OctreeGrid::CellContaining(const Eigen::Vector3d& point_m) const {
   const double n = std::ldexp(1.0, levels_);
-  uint32_t c[3];
+  Eigen::Vector3i c;
   for (int a = 0; a < 3; ++a) {
     const double f = std::floor((point_m[a] - origin_m_[a]) / voxel_m_);
     if (!(f >= 0.0 && f < n)) return std::nullopt;  // also rejects NaN
-    c[a] = static_cast<uint32_t>(f);
+    c[a] = static_cast<int>(f);
   }
-  return MortonEncode(c[0], c[1], c[2]);
+  return c;
 }
 
 Eigen::Vector3i OctreeGrid::CellOf(uint64_t key) const { return MortonDecode(key); }

@@ -27,6 +27,8 @@ class OctreeGrid {
   // Key of the leaf containing the point. A point on a face between two cells belongs to the
   // cell above it (floor); points outside [origin, origin + edge) have no key.
   std::optional<uint64_t> KeyOf(const Eigen::Vector3d& point_m) const;
+  // The cell (integer coordinates along each axis) containing the point, as KeyOf finds it.
+  std::optional<Eigen::Vector3i> CellContaining(const Eigen::Vector3d& point_m) const;
   Eigen::Vector3i CellOf(uint64_t key) const;
   Eigen::Vector3d CellCentre(uint64_t key) const;
   Eigen::AlignedBox3d CellBox(uint64_t key) const;

@@ -1,7 +1,7 @@
 #include "scene/shadow_rays.h"
 
 #include <algorithm>
-#include <cmath>
+#include <optional>
 
 namespace lumitree {
 namespace {
@@ -54,17 +54,6 @@ Eigen::Vector3d ShadowRays::StartOf(size_t leaf, const Eigen::Vector3d& normal) 
   return position_m_[leaf].cast<double>() + start_offset_cells_ * voxel_m_ * normal;
 }
 
-bool ShadowRays::CellAt(const Eigen::Vector3d& x, Eigen::Vector3i* cell) const {
-  const OctreeGrid& grid = octree_.grid();
-  const double n = std::ldexp(1.0, grid.levels());
-  for (int a = 0; a < 3; ++a) {
-    const double f = std::floor((x[a] - grid.origin_m()[a]) / voxel_m_);
-    if (!(f >= 0.0 && f < n)) return false;  // also rejects NaN
-    (*cell)[a] = static_cast<int>(f);
-  }
-  return true;
-}
-
 int32_t ShadowRays::BlockOf(const Eigen::Vector3i& cell) const {
   const Eigen::Vector3i c = cell.array() / 8;  // cells are never negative
   if (!coarse_slot_.empty()) {
@@ -82,14 +71,14 @@ bool ShadowRays::Blocked(size_t leaf, const Eigen::Vector3d& start_m, const Eige
   for (double t = 0.0; t < limit_m;) {
     const Eigen::Vector3d x = start_m + t * dir;
     if (!occupied_.contains(x)) return false;
-    Eigen::Vector3i cell;
-    const int32_t block = CellAt(x, &cell) ? BlockOf(cell) : kEmpty;
+    const std::optional<Eigen::Vector3i> cell = octree_.grid().CellContaining(x);
+    const int32_t block = cell ? BlockOf(*cell) : kEmpty;
     if (block == kEmpty) {
       t += kCoarseStepCells * voxel_m_;
       continue;
     }
-    const int bit = BitOf(cell);
-    if (((masks_[block][bit >> 6] >> (bit & 63)) & 1u) && cell != own) return true;
+    const int bit = BitOf(*cell);
+    if (((masks_[block][bit >> 6] >> (bit & 63)) & 1u) && *cell != own) return true;
     t += step_cells_ * voxel_m_;
   }
   return false;

@@ -33,8 +33,6 @@ class ShadowRays {
   using BlockMask = std::array<uint64_t, 8>;
   static constexpr int32_t kEmpty = -1;
 
-  // The grid cell holding `x` (as OctreeGrid::KeyOf finds it), false outside the grid.
-  bool CellAt(const Eigen::Vector3d& x, Eigen::Vector3i* cell) const;
   // The mask of the coarse cell holding `cell`, or kEmpty if no leaf lies in it.
   int32_t BlockOf(const Eigen::Vector3i& cell) const;
 
