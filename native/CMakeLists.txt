@@ -33,10 +33,10 @@ lumitree_library(lightfield
           lightfield/light_field.cc lightfield/unproject.cc lightfield/leaf_build.cc
           lightfield/sample_buckets.cc lightfield/bucketed_build.cc
           lightfield/leaf_surface.cc
-          lightfield/leaf_normals.cc
+          lightfield/leaf_normals.cc lightfield/partition.cc
   DEPS lumitree_io)
 lumitree_library(appearance
-  SOURCES appearance/background.cc appearance/raw_appearance.cc
+  SOURCES appearance/background.cc appearance/raw_appearance.cc appearance/model_parts.cc
           appearance/diffuse_appearance.cc appearance/lobe_appearance.cc
           appearance/intuitive_appearance.cc appearance/sh_appearance.cc
           appearance/global_appearance.cc appearance/normal_gradients.cc
@@ -74,6 +74,7 @@ lumitree_library(metrics
   DEPS lumitree_io)
 lumitree_library(app
   SOURCES app/reconstruct_command.cc app/render_command.cc app/compare_command.cc
+          app/part_commands.cc
           app/export_command.cc app/info_command.cc app/normals_command.cc app/methods_command.cc
           app/dataset_command.cc
   DEPS lumitree_methods lumitree_render lumitree_metrics)

@@ -29,6 +29,11 @@ struct ReconstructOptions {
   // libraries not counted); 0 = half of the machine's memory. A dataset whose samples would not
   // fit is built in buckets (native/README.md, "Bounded memory").
   uint64_t max_memory_mib = 0;
+  // A part of a partitioned reconstruction (native/README.md, "Parts"): the plan `lumitree
+  // dataset partition` wrote, and the part, from 1; the output is then a part file, which
+  // `lumitree join` puts together with the others. Parts are built in memory.
+  std::filesystem::path partition;
+  size_t part = 0;
 };
 Status RunReconstruct(const ReconstructOptions& options);
 
@@ -78,6 +83,21 @@ struct MethodsOptions {
 Status RunMethods(const MethodsOptions& options);
 
 Status RunDatasetMerge(const MergeShardsOptions& options);
+
+struct PartitionOptions {
+  std::filesystem::path dataset;
+  std::filesystem::path output;  // the plan, JSON
+  int parts = 2;
+  LightFieldOptions light_field;  // the voxel options every part must be given too
+};
+Status RunDatasetPartition(const PartitionOptions& options);
+
+struct JoinOptions {
+  std::filesystem::path partition;
+  std::vector<std::filesystem::path> parts;
+  std::filesystem::path output;  // the model
+};
+Status RunJoin(const JoinOptions& options);
 
 // Frames of `split` ("all" for every frame), or exactly `indices` when given.
 Result<std::vector<const DatasetFrame*>> SelectFrames(const Dataset& ds, const std::string& split,

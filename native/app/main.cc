@@ -80,6 +80,12 @@ void AddReconstructFitOptions(CLI::App* c, ReconstructCli* r) {
                 "leaves through scratch files beside the model; 0 = half the machine's memory")
       ->capture_default_str()
       ->check(CLI::Range(uint64_t{0}, uint64_t{1} << 40));
+  c->add_option("--partition", r->options.partition,
+                "fit one part of a partitioned reconstruction: the plan `lumitree dataset "
+                "partition` wrote (with the same --voxel, --voxel-scale and --surfel-reach); the "
+                "output is then a part file for `lumitree join`; per-point methods only");
+  c->add_option("--part", r->options.part, "with --partition: the part to fit, from 1")
+      ->check(CLI::Range(size_t{1}, size_t{1} << 20));
   c->add_option("--quadtree-axis", r->quadtree_axis,
                 "axis of each leaf's direction quadtree: z (the thesis's world +Z) or normal "
                 "(the leaf's estimated normal; not for raw or intuitive)")
@@ -152,6 +158,8 @@ Status RunReconstructCli(ReconstructCli& r, bool quiet) {
   o.fit.threads = o.light_field.threads = o.colour_terms.threads = r.threads;
   o.colour_terms.enabled = !r.no_colour_terms;
   o.fit.progress = o.light_field.progress = !quiet;
+  if (o.partition.empty() != (o.part == 0))
+    return Status::Error("--partition and --part: give both or neither");
   return RunReconstruct(o);
 }
 
@@ -238,6 +246,40 @@ void AddDatasetMergeOptions(CLI::App* c, MergeShardsOptions* o) {
   c->add_flag("--overwrite", o->overwrite, "replace an existing, non-empty output folder");
 }
 
+struct PartitionCli {
+  PartitionOptions options;
+  int threads = 0;
+};
+
+void AddDatasetPartitionOptions(CLI::App* c, PartitionCli* r) {
+  c->add_option("dataset", r->options.dataset, "dataset folder (with transforms.json)")->required();
+  c->add_option("-o,--output", r->options.output, "the plan to write (JSON)")->required();
+  c->add_option("--parts", r->options.parts,
+                "parts of about equal samples, each a run of the octree's coarse cells")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4096));
+  c->add_option("--voxel", r->options.light_field.voxel_m,
+                "as reconstruct's: every part must be given the same")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e6));
+  c->add_option("--voxel-scale", r->options.light_field.voxel_scale,
+                "as reconstruct's: every part must be given the same")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e3, /*lo_open=*/true));
+  c->add_option("--surfel-reach", r->options.light_field.surface.max_reach_voxels,
+                "as reconstruct's: sets the halo of leaves each part holds beyond its own")
+      ->capture_default_str()
+      ->check(FiniteIn(0.5, 16.0));
+  AddThreads(c, &r->threads);
+}
+
+void AddJoinOptions(CLI::App* c, JoinOptions* o) {
+  c->add_option("partition", o->partition, "the plan the parts were fitted by")->required();
+  c->add_option("parts", o->parts, "the part files (reconstruct --partition ... --part I), all N")
+      ->required();
+  c->add_option("-o,--output", o->output, "model file to write")->required();
+}
+
 // Every subcommand's options, and which subcommand the command line chose.
 struct Commands {
   ReconstructCli rec;
@@ -248,8 +290,11 @@ struct Commands {
   MethodsOptions mth;
   NormalsCli nrm;
   MergeShardsOptions merge;
+  PartitionCli partition;
+  JoinOptions join;
   CLI::App *c_rec = nullptr, *c_ren = nullptr, *c_cmp = nullptr, *c_exp = nullptr,
-           *c_info = nullptr, *c_mth = nullptr, *c_nrm = nullptr, *c_merge = nullptr;
+           *c_info = nullptr, *c_mth = nullptr, *c_nrm = nullptr, *c_merge = nullptr,
+           *c_partition = nullptr, *c_join = nullptr;
 };
 
 void AddCommands(CLI::App* app, Commands* c) {
@@ -269,23 +314,33 @@ void AddCommands(CLI::App* app, Commands* c) {
   c->c_nrm = app->add_subcommand(
       "normals", "estimate leaf normals and check them against the dataset's Normal pass (JSON)");
   AddNormalsOptions(c->c_nrm, &c->nrm);
-  CLI::App* dataset = app->add_subcommand("dataset", "work on datasets: merge");
+  c->c_join = app->add_subcommand(
+      "join", "put a model together from the parts of a partitioned reconstruction");
+  AddJoinOptions(c->c_join, &c->join);
+  CLI::App* dataset = app->add_subcommand("dataset", "work on datasets: merge, partition");
   dataset->require_subcommand(1);
   c->c_merge = dataset->add_subcommand(
       "merge", "join the shards of one capture (render-dataset --shard I/N) into one dataset");
   AddDatasetMergeOptions(c->c_merge, &c->merge);
+  c->c_partition = dataset->add_subcommand(
+      "partition", "plan a reconstruction in parts that separate processes or machines fit");
+  AddDatasetPartitionOptions(c->c_partition, &c->partition);
 }
 
 Status RunChosen(Commands& c, bool quiet) {
   c.nrm.options.threads = c.nrm.threads;
-  return *c.c_rec    ? RunReconstructCli(c.rec, quiet)
-         : *c.c_ren  ? RunRenderCli(c.ren)
-         : *c.c_cmp  ? RunCompare(c.cmp)
-         : *c.c_exp  ? RunExport(c.exp)
-         : *c.c_info ? RunInfo(c.info)
-         : *c.c_mth  ? RunMethods(c.mth)
-         : *c.c_nrm  ? RunNormals(c.nrm.options)
-                     : RunDatasetMerge(c.merge);
+  c.partition.options.light_field.threads = c.partition.threads;
+  c.partition.options.light_field.progress = !quiet;
+  return *c.c_rec         ? RunReconstructCli(c.rec, quiet)
+         : *c.c_ren       ? RunRenderCli(c.ren)
+         : *c.c_cmp       ? RunCompare(c.cmp)
+         : *c.c_exp       ? RunExport(c.exp)
+         : *c.c_info      ? RunInfo(c.info)
+         : *c.c_mth       ? RunMethods(c.mth)
+         : *c.c_nrm       ? RunNormals(c.nrm.options)
+         : *c.c_join      ? RunJoin(c.join)
+         : *c.c_partition ? RunDatasetPartition(c.partition.options)
+                          : RunDatasetMerge(c.merge);
 }
 
 int Run(int argc, char** argv) {

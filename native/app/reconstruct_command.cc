@@ -3,16 +3,20 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <optional>
 #include <string>
 
 #include "app/commands.h"
 #include "appearance/model_file.h"
+#include "appearance/model_parts.h"
 #include "fit/terms.h"
 #include "io/dataset.h"
 #include "lightfield/bucketed_build.h"
 #include "lightfield/leaf_order.h"
+#include "lightfield/partition.h"
 #include "methods/registry.h"
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
@@ -35,6 +39,9 @@ struct ReconstructRun {
   uint64_t budget_mib = 0;
   size_t buckets = 0;  // 0: every sample in memory
   uint64_t largest_bucket = 0;
+  // A part of a partitioned reconstruction (--part; 0: the whole): its index from 1, the parts,
+  // and the leaves it holds beyond its own (the halo), fitted and then dropped.
+  size_t part = 0, parts = 0, halo_leaves = 0;
 };
 
 // Peak bytes a sample of the in-memory build costs, leaves included: measured 42-43 on
@@ -284,6 +291,12 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
   PrintBuckets(r);
   for (const std::string& note : r.terms.notes)
     std::fprintf(stderr, "reconstruct: %s\n", note.c_str());
+  if (r.part > 0) {
+    std::fprintf(stderr,
+                 "reconstruct: part %zu/%zu of %s: its own leaves below, and %zu leaves of the "
+                 "halo fitted for their neighbours and dropped\n",
+                 r.part, r.parts, o.partition.string().c_str(), r.halo_leaves);
+  }
   std::fprintf(stderr,
                "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
                "%zu leaves with a colour term; load %.2f s, octree %.2f s, fit %.2f s, colour "
@@ -311,6 +324,8 @@ nlohmann::json TimingsJson(const ReconstructOptions& o, const ReconstructRun& r)
                       {"buckets", r.buckets},
                       {"largest_bucket_samples", r.largest_bucket}};
   if (r.consistent) j["global"] = r.method.global.ToJson();
+  if (r.part > 0)
+    j["part"] = {{"index", r.part}, {"parts", r.parts}, {"halo_leaves", r.halo_leaves}};
   return j;
 }
 
@@ -325,11 +340,12 @@ ReconstructOptions WithTerms(ReconstructOptions o, const ReconstructionTerms& te
 }
 
 // The light field's model by the method's own fit (methods/registry.h), with the terms the
-// dataset's effects call for, then the colour terms across the surfels.
-Result<Model> FitAll(const ReconstructOptions& options, const Dataset& ds,
+// dataset's effects call for (`choose_terms`), then the colour terms across the surfels.
+Result<Model> FitAll(const ReconstructOptions& options,
+                     const std::function<Result<ReconstructionTerms>()>& choose_terms,
                      const MethodEntry& method, const LightField& lf, ReconstructRun* r) {
   const auto t_fit = Clock::now();
-  auto terms = ChooseTerms(ds.effects, lf);
+  auto terms = choose_terms();
   if (!terms.ok()) return terms.status();
   r->terms = terms.value();
   ReconstructOptions o = WithTerms(options, r->terms);
@@ -360,7 +376,61 @@ Result<Model> BuildAndFit(const ReconstructOptions& o, const Dataset& ds, const 
   run->samples = lf->sample_count();
   run->views = lf->views;
   run->voxel_m = lf->voxel_m;
-  return FitAll(o, ds, method, lf.value(), run);
+  return FitAll(
+      o, [&] { return ChooseTerms(ds.effects, lf.value()); }, method, lf.value(), run);
+}
+
+// The whole model's file: built, fitted and encoded once the light field is freed.
+Result<std::string> BuildFitEncode(const ReconstructOptions& o, const Dataset& ds,
+                                   const MethodEntry& method, ReconstructRun* run) {
+  auto model = BuildAndFit(o, ds, method, run);
+  if (!model.ok()) return model.status();
+  run->leaves = model->leaf_count();
+  const auto t_write = Clock::now();
+  auto bytes = EncodeModel(o.output, model.value());
+  run->write_s = SecondsSince(t_write);
+  return bytes;
+}
+
+// One part of a partitioned reconstruction (lightfield/partition.h): the light field of its
+// cells and their halo, fitted with the terms of all samples; the file holds its own leaves.
+Result<std::string> BuildFitEncodePart(const ReconstructOptions& o, const Dataset& ds,
+                                       const MethodEntry& method, ReconstructRun* run) {
+  auto p = ReadPartition(o.partition);
+  if (!p.ok()) return p.status();
+  if (Status s = CheckPartitionFits(p.value(), o.partition, ds, o.light_field); !s.ok()) return s;
+  if (o.part < 1 || o.part > p->parts.size()) {
+    return Status::Error("--part: expected 1 to " + std::to_string(p->parts.size()) + " (" +
+                         o.partition.string() + " has " + std::to_string(p->parts.size()) +
+                         " parts)");
+  }
+  auto part = BuildPartLightField(ds, o.light_field, p.value(), o.part - 1, &run->light_field);
+  if (!part.ok()) return part.status();
+  const LightField& lf = part->lf;
+  run->views = lf.views;
+  run->voxel_m = lf.voxel_m;
+  const auto above = [&]() -> Result<uint64_t> { return p->samples_above_one; };
+  auto model = FitAll(
+      o, [&] { return ChooseTerms(ds.effects, above); }, method, lf, run);
+  if (!model.ok()) return model.status();
+  const auto t_write = Clock::now();
+  const size_t begin = part->own_begin, end = part->own_end;
+  run->samples = lf.leaf_offset[end] - lf.leaf_offset[begin];
+  auto own = CutModel(model.value(), begin, end, run->samples);
+  if (!own.ok()) return own.status();
+  run->colour_terms = own->surfels.colour_terms();
+  const std::vector<uint32_t>& elements = run->method.fit.quadtree_elements;
+  LUMITREE_CHECK(elements.size() == lf.leaf_count());
+  ModelPart file{uint32_t(o.part - 1), uint32_t(p->parts.size()), p->file_hash,
+                 std::accumulate(elements.begin() + begin, elements.begin() + end, uint64_t{0}),
+                 std::move(own.value())};
+  run->part = o.part;
+  run->parts = p->parts.size();
+  run->leaves = end - begin;
+  run->halo_leaves = lf.leaf_count() - run->leaves;
+  auto bytes = EncodeModelPart(o.output, file);
+  run->write_s = SecondsSince(t_write);
+  return bytes;
 }
 
 }  // namespace
@@ -371,6 +441,17 @@ Status RunReconstruct(const ReconstructOptions& o) {
   if (Status s = o.fit.Check(); !s.ok()) return s;
   if (Status s = CheckMethodOptions(*method, o.fit); !s.ok()) return s;
   if (Status s = o.light_field.Check(); !s.ok()) return s;
+  if (!o.partition.empty() && method->capabilities.scene_fit) {
+    std::string per_point;
+    for (const MethodEntry& m : Methods()) {
+      if (!m.capabilities.scene_fit)
+        per_point += (per_point.empty() ? "" : ", ") + std::string(m.name);
+    }
+    return Status::Error("--partition: --method " + std::string(MethodName(o.fit.method)) +
+                         " fits lights and materials across the whole scene and cannot be "
+                         "reconstructed in parts; give a per-point method (" +
+                         per_point + ")");
+  }
   const auto t0 = Clock::now();
   auto ds = LoadDataset(o.dataset);
   if (!ds.ok()) return ds.status();
@@ -388,15 +469,13 @@ Status RunReconstruct(const ReconstructOptions& o) {
   std::optional<AtomicFile> timings_file;
   if (!o.timings_json.empty()) timings_file.emplace(o.timings_json);
   ReconstructRun run;
-  auto model = BuildAndFit(o, ds.value(), *method, &run);
-  if (!model.ok()) return model.status();
-  const auto t_write = Clock::now();
-  auto bytes = EncodeModel(o.output, model.value());
+  auto bytes = o.partition.empty() ? BuildFitEncode(o, ds.value(), *method, &run)
+                                   : BuildFitEncodePart(o, ds.value(), *method, &run);
   if (!bytes.ok()) return bytes.status();
+  const auto t_write = Clock::now();
   if (Status s = WriteBytes(model_file, bytes.value()); !s.ok()) return s;
-  run.write_s = SecondsSince(t_write);
+  run.write_s += SecondsSince(t_write);
   run.total_s = SecondsSince(t0);
-  run.leaves = model->leaf_count();
   if (timings_file) {
     if (Status s = WriteBytes(*timings_file, TimingsJson(o, run).dump(1) + "\n"); !s.ok()) return s;
     if (Status s = timings_file->Commit(); !s.ok()) return s;

@@ -53,6 +53,13 @@ class Appearance {
   // materials); nothing by default.
   virtual void DescribeInto(nlohmann::json* /*info*/) const {}
 
+  // For a reconstruction in parts (native/README.md, "Parts"): an empty model of the same kind
+  // and settings, which AppendLeaves fills from others of that kind; null for a model that
+  // cannot be put together from parts (a scene fit's, whose lights and materials span them).
+  virtual std::unique_ptr<Appearance> NewEmpty() const { return nullptr; }
+  // Appends leaves [begin, end) of `other`, made by NewEmpty's kind, after this model's leaves.
+  virtual void AppendLeaves(const Appearance& /*other*/, size_t /*begin*/, size_t /*end*/) {}
+
   // Bytes this model adds to the file beyond the per-leaf position and background.
   virtual size_t PayloadBytes() const = 0;
   virtual void Serialize(ByteWriter& out) const = 0;

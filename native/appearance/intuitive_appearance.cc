@@ -13,6 +13,14 @@ void IntuitiveAppearance::AddLeaf(const std::optional<IntuitiveHighlight>& h) {
   }
 }
 
+void IntuitiveAppearance::AppendLeaves(const Appearance& other, size_t begin, size_t end) {
+  const auto& from = dynamic_cast<const IntuitiveAppearance&>(other);
+  for (size_t leaf = begin; leaf < end; ++leaf) {
+    const int32_t i = from.index_[leaf];
+    AddLeaf(i >= 0 ? std::optional(from.highlights_[i]) : std::nullopt);
+  }
+}
+
 Eigen::Vector3f IntuitiveAppearance::Radiance(size_t leaf, const Eigen::Vector3f& bg,
                                               const Eigen::Vector3d& dir) const {
   if (index_[leaf] < 0) return bg;

@@ -31,6 +31,10 @@ class IntuitiveAppearance final : public Appearance {
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
   size_t LobeCount(size_t leaf) const override { return index_[leaf] >= 0 ? 1 : 0; }
+  std::unique_ptr<Appearance> NewEmpty() const override {
+    return std::make_unique<IntuitiveAppearance>();
+  }
+  void AppendLeaves(const Appearance& other, size_t begin, size_t end) override;
   size_t PayloadBytes() const override {
     return index_.size() * sizeof(uint8_t) + highlights_.size() * kBytesPerHighlight;
   }

@@ -14,6 +14,11 @@ void LobeAppearance::AddLeaf(const std::vector<PhongLobe>& lobes) {
   max_lobes_ = std::max(max_lobes_, lobes.size());
 }
 
+void LobeAppearance::AppendLeaves(const Appearance& other, size_t begin, size_t end) {
+  const auto& from = dynamic_cast<const LobeAppearance&>(other);
+  for (size_t leaf = begin; leaf < end; ++leaf) AddLeaf(from.PerPointLobes(leaf));
+}
+
 Eigen::Vector3f LobeAppearance::Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                                          const Eigen::Vector3d& dir) const {
   Eigen::Vector3f out = background_rgb;

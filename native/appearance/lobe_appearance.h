@@ -38,6 +38,10 @@ class LobeAppearance final : public Appearance {
   std::vector<PhongLobe> PerPointLobes(size_t leaf) const override {
     return {lobes_.begin() + offset_[leaf], lobes_.begin() + offset_[leaf + 1]};
   }
+  std::unique_ptr<Appearance> NewEmpty() const override {
+    return std::make_unique<LobeAppearance>(method_);
+  }
+  void AppendLeaves(const Appearance& other, size_t begin, size_t end) override;
   size_t PayloadBytes() const override;
   void Serialize(ByteWriter& out) const override;
   static Result<std::unique_ptr<Appearance>> Deserialize(Method method, ByteReader& in,

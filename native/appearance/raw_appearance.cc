@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "util/check.h"
+
 namespace lumitree {
 
 void RawAppearance::AddLeaf(const DirectionQuadtree& quadtree) {
@@ -10,6 +12,16 @@ void RawAppearance::AddLeaf(const DirectionQuadtree& quadtree) {
     centre_.push_back(DirectionQuadtree::ElementCentre(e.x, e.y, edge_).cast<float>());
   }
   offset_.push_back(elements_.size());
+}
+
+void RawAppearance::AppendLeaves(const Appearance& other, size_t begin, size_t end) {
+  const auto& from = dynamic_cast<const RawAppearance&>(other);
+  LUMITREE_CHECK(from.edge_ == edge_);
+  const uint64_t first = from.offset_[begin], last = from.offset_[end];
+  elements_.insert(elements_.end(), from.elements_.begin() + first, from.elements_.begin() + last);
+  centre_.insert(centre_.end(), from.centre_.begin() + first, from.centre_.begin() + last);
+  for (size_t leaf = begin; leaf < end; ++leaf)
+    offset_.push_back(offset_.back() + (from.offset_[leaf + 1] - from.offset_[leaf]));
 }
 
 Eigen::Vector3f RawAppearance::Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,

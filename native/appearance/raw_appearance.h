@@ -23,6 +23,10 @@ class RawAppearance final : public Appearance {
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
   bool AddsBackground() const override { return false; }  // its samples hold it
+  std::unique_ptr<Appearance> NewEmpty() const override {
+    return std::make_unique<RawAppearance>(edge_, frame_);
+  }
+  void AppendLeaves(const Appearance& other, size_t begin, size_t end) override;
   size_t PayloadBytes() const override;
   static size_t PayloadBytesFor(size_t leaves, size_t elements);
   void Serialize(ByteWriter& out) const override;

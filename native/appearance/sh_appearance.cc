@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "appearance/sh_basis.h"
+#include "util/check.h"
 
 namespace lumitree {
 
@@ -10,6 +11,13 @@ ShAppearance::ShAppearance(int degree) : degree_(degree), per_leaf_(3 * ShCoeffi
 
 void ShAppearance::AddLeaf(const float* c) {
   coefficients_.insert(coefficients_.end(), c, c + per_leaf_);
+}
+
+void ShAppearance::AppendLeaves(const Appearance& other, size_t begin, size_t end) {
+  const auto& from = dynamic_cast<const ShAppearance&>(other);
+  LUMITREE_CHECK(from.per_leaf_ == per_leaf_);
+  for (size_t leaf = begin; leaf < end; ++leaf)
+    AddLeaf(from.coefficients_.data() + leaf * per_leaf_);
 }
 
 Eigen::Vector3f ShAppearance::Radiance(size_t leaf, const Eigen::Vector3f&,

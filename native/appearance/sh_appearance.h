@@ -20,6 +20,10 @@ class ShAppearance final : public Appearance {
   Eigen::Vector3f Radiance(size_t leaf, const Eigen::Vector3f& background_rgb,
                            const Eigen::Vector3d& dir_to_camera_in_world) const override;
   bool AddsBackground() const override { return false; }  // its coefficients hold it
+  std::unique_ptr<Appearance> NewEmpty() const override {
+    return std::make_unique<ShAppearance>(degree_);
+  }
+  void AppendLeaves(const Appearance& other, size_t begin, size_t end) override;
   size_t PayloadBytes() const override { return coefficients_.size() * sizeof(float); }
   void Serialize(ByteWriter& out) const override;
   static Result<std::unique_ptr<Appearance>> Deserialize(int degree, ByteReader& in, size_t leaves);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "geometry/octahedral.h"
+#include "util/check.h"
 
 namespace lumitree {
 namespace {
@@ -27,6 +28,24 @@ void Surfels::Add(const LeafSurface& surface) {
   term_index_.push_back(kNoTerm);
   ResizeDecoded(normal_oct_.size());
   Decode(normal_oct_.size() - 1);
+}
+
+void Surfels::AppendLeaves(const Surfels& other, size_t begin, size_t end) {
+  LUMITREE_CHECK(other.voxel_m_ == voxel_m_ && begin <= end && end <= other.size());
+  const auto append = [&](auto& to, const auto& from) {
+    to.insert(to.end(), from.begin() + begin, from.begin() + end);
+  };
+  append(normal_oct_, other.normal_oct_);
+  append(angle_steps_, other.angle_steps_);
+  append(extent_steps_, other.extent_steps_);
+  append(normal_, other.normal_);
+  append(basis_, other.basis_);
+  append(extent_m_, other.extent_m_);
+  for (size_t leaf = begin; leaf < end; ++leaf) {
+    const uint32_t t = other.term_index_[leaf];
+    term_index_.push_back(t == kNoTerm ? kNoTerm : static_cast<uint32_t>(term_.size()));
+    if (t != kNoTerm) term_.push_back(other.term_[t]);
+  }
 }
 
 void Surfels::ResizeDecoded(size_t leaves) {

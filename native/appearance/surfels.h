@@ -30,6 +30,8 @@ class Surfels {
 
   // Appends a leaf; the extent is rounded outwards to the stored steps.
   void Add(const LeafSurface& surface);
+  // Appends leaves [begin, end) of `other` (of the same voxel) as they are, colour terms included.
+  void AppendLeaves(const Surfels& other, size_t begin, size_t end);
   // The colour term of `leaf`: linear radiance per metre along the tangent u and v axes. Zero
   // removes it. Stored as half floats per voxel, so it reads back rounded.
   void SetColourTerm(size_t leaf, const Eigen::Matrix<float, 3, 2>& rgb_per_m);

@@ -1,6 +1,6 @@
 #include "fit/fit_model.h"
 
-#include "appearance/raw_appearance.h"
+#include "appearance/model_parts.h"
 #include "fit/leaf_fitter.h"
 #include "lightfield/held_out_views.h"
 #include "lightfield/leaf_normals.h"
@@ -91,11 +91,11 @@ void FitLeafRange(const LightField& lf, const FitOptions& options,
 }
 
 // Builds each leaf's quadtree and observations and fits it, in parallel over leaves (a range of
-// leaves whose samples are in memory at a time); returns the number of quadtree elements, which
-// sizes the raw model of the same light field.
-Result<uint64_t> FitLeaves(const LightField& lf, const FitOptions& options,
-                           std::span<const Eigen::Vector3f> axis, LeafFitter& fitter,
-                           Model* model) {
+// leaves whose samples are in memory at a time); returns each leaf's number of quadtree
+// elements, which size the raw model of the same light field.
+Result<std::vector<uint32_t>> FitLeaves(const LightField& lf, const FitOptions& options,
+                                        std::span<const Eigen::Vector3f> axis, LeafFitter& fitter,
+                                        Model* model) {
   const size_t leaves = lf.leaf_count();
   std::vector<uint32_t> element_count(leaves);
   Progress progress("reconstruct: fitting leaves", leaves, options.progress);
@@ -107,9 +107,7 @@ Result<uint64_t> FitLeaves(const LightField& lf, const FitOptions& options,
                    });
   };
   if (Status s = lf.ForEachLeafRange(fit_range); !s.ok()) return s;
-  uint64_t elements = 0;
-  for (uint32_t c : element_count) elements += c;
-  return elements;
+  return element_count;
 }
 
 void Report(size_t leaves, const FitCounters& counters, FitReport* report) {
@@ -137,13 +135,14 @@ Result<Model> FitModel(const LightField& lf, const FitOptions& options,
   const auto elements = FitLeaves(lf, options, axis, *fitter, &model);
   if (!elements.ok()) return elements.status();
   // The raw model of the same light field, before any colour term (fit/colour_term.h).
-  model.raw_bytes = kModelFixedBytes + model.terms.PayloadBytes() + leaves * kCommonBytesPerLeaf +
-                    model.surfels.PayloadBytes() +
-                    RawAppearance::PayloadBytesFor(leaves, elements.value());
+  uint64_t total_elements = 0;
+  for (uint32_t c : elements.value()) total_elements += c;
+  model.raw_bytes = RawModelBytes(model.terms, leaves, total_elements);
   model.appearance = fitter->Assemble();
   LUMITREE_CHECK(model.appearance != nullptr);
   model.method = model.appearance->method();
   Report(leaves, counters, report);
+  if (report) report->quadtree_elements = std::move(elements.value());
   return model;
 }
 

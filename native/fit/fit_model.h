@@ -48,6 +48,9 @@ struct FitReport {
   uint64_t bounded_solves = 0;   // of those, finished by the bounded ceres::Solve
   uint64_t fallbacks = 0;        // solves that failed and were retried with fewer lobes
   uint64_t rejected_by_bic = 0;  // auto: lobes fitted and then dropped by the criterion
+  // Per leaf, its direction quadtree's elements (what a partitioned reconstruction's parts
+  // size the raw model by); not in ToJson.
+  std::vector<uint32_t> quadtree_elements;
   nlohmann::json ToJson() const;
 };
 

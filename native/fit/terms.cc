@@ -19,24 +19,25 @@ constexpr std::string_view kKnownEffects[] = {"direct_highlights",
 
 // Samples above the clip level (by more than float rounding) that a clipping sensor could not
 // have recorded.
-Result<size_t> SamplesAbove(const LightField& lf, double level) {
-  size_t above = 0;
+Result<uint64_t> SamplesAboveOne(const LightField& lf) {
+  uint64_t above = 0;
   const Status s = lf.ForEachLeafRange([&](size_t begin, size_t end) {
     for (size_t leaf = begin; leaf < end; ++leaf) {
       for (const LightFieldSample& x : lf.SamplesOf(leaf))
-        above += x.rgb().maxCoeff() > level + kClipTolerance;
+        above += x.rgb().maxCoeff() > kSensorCountAbove;
     }
   });
   if (!s.ok()) return s;
   return above;
 }
 
-Status ChooseClipLevel(const DatasetEffects& effects, const LightField& lf,
+Status ChooseClipLevel(const DatasetEffects& effects,
+                       const std::function<Result<uint64_t>()>& samples_above_one,
                        ReconstructionTerms* t) {
   if (!effects.Has("sensor_8bit")) return Status::Ok();
-  const auto counted = SamplesAbove(lf, 1.0);
+  const auto counted = samples_above_one();
   if (!counted.ok()) return counted.status();
-  const size_t above = counted.value();
+  const uint64_t above = counted.value();
   if (above > 0) {
     t->notes.push_back("sensor_8bit is declared, but " + std::to_string(above) +
                        " samples exceed 1: following the samples, clipping is recognised from "
@@ -71,6 +72,11 @@ void NoteUnknownEffects(const DatasetEffects& effects, ReconstructionTerms* t) {
 }  // namespace
 
 Result<ReconstructionTerms> ChooseTerms(const DatasetEffects& effects, const LightField& lf) {
+  return ChooseTerms(effects, [&] { return SamplesAboveOne(lf); });
+}
+
+Result<ReconstructionTerms> ChooseTerms(
+    const DatasetEffects& effects, const std::function<Result<uint64_t>()>& samples_above_one) {
   ReconstructionTerms t;
   t.declared = effects.declared;
   if (!effects.declared) {
@@ -81,7 +87,7 @@ Result<ReconstructionTerms> ChooseTerms(const DatasetEffects& effects, const Lig
   }
   t.shadow_rays = effects.Has("shadows");
   if (!t.shadow_rays) t.notes.push_back("shadows not declared: no shadow rays traced");
-  if (Status s = ChooseClipLevel(effects, lf, &t); !s.ok()) return s;
+  if (Status s = ChooseClipLevel(effects, samples_above_one, &t); !s.ok()) return s;
   t.environment = effects.Has("environment_light") || effects.Has("glossy_interreflection");
   if (!t.environment) {
     t.notes.push_back(

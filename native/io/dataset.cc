@@ -7,6 +7,7 @@
 
 #include "io/json_fields.h"
 #include "io/view_limits.h"
+#include "util/checksum.h"
 
 namespace lumitree {
 namespace {
@@ -205,6 +206,7 @@ Result<Dataset> ParseDataset(std::string_view text, const std::filesystem::path&
   if (!doc.is_object()) return Status::Error(name + ": <root>: expected an object");
   Dataset ds;
   ds.root = root;
+  ds.transforms_hash = Fnv1a64(text);
   if (Status s = ReadHeader(doc, r, &ds); !s.ok()) return s;
   PinholeCamera shared;
   if (Status s = ReadIntrinsics(doc, "", nullptr, r, &shared); !s.ok()) return s;

@@ -54,6 +54,7 @@ struct Dataset {
   nlohmann::json lumitree;                  // the whole `lumitree` block, for reports
   DatasetEffects effects;
   std::optional<DatasetShard> shard;  // set for a shard, which may hold no train view
+  uint64_t transforms_hash = 0;       // FNV-1a 64 of transforms.json's bytes
 
   std::vector<const DatasetFrame*> Split(const std::string& split) const;
   std::filesystem::path PathOf(const DatasetFrame& frame) const { return root / frame.file_path; }

@@ -48,4 +48,9 @@ void EstimateNeighbourhoodNormals(const std::vector<Eigen::Vector3f>& towards_ca
                                   const LightFieldOptions& options, LightField* lf);
 void GrowSurfels(const LightFieldOptions& options, LightField* lf);
 
+// Every step above over `lf->samples` (all of the light field's, in view order) on `grid`: the
+// leaves, their tables and surfels, and the samples in leaf order.
+void BuildLeaves(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
+                 const LightFieldOptions& options, LightField* lf);
+
 }  // namespace lumitree

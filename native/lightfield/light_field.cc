@@ -104,24 +104,6 @@ double VoxelSize(const LightField& lf, const std::vector<ViewCamera>& cameras,
          FloatOfRank(lf.samples.size(), lf.samples.size() / 2, footprint, options.threads);
 }
 
-// The leaves: boundaries, the samples moved into leaf order in place, then the mean points and
-// the surfels.
-void BuildLeaves(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
-                 const LightFieldOptions& options, LightField* lf) {
-  std::vector<uint64_t> keys;
-  SortIntoLeaves(cameras, grid, 0, options.threads, &keys, lf);
-  lf->leaf_offset.push_back(lf->samples.size());
-  lf->leaf_position_m.resize(keys.size());
-  lf->leaf_surface.resize(keys.size());
-  std::vector<Eigen::Vector3f> towards_cameras(keys.size());
-  GatherLeaves(cameras, 0, keys.size(), options.threads, lf, &towards_cameras);
-  lf->octree = Octree(grid, std::move(keys));
-  EstimateNeighbourhoodNormals(towards_cameras, options, lf);
-  FitSurfels(cameras, 0, lf->leaf_count(), towards_cameras, options, lf);
-  GrowSurfels(options, lf);
-  lf->leaf_towards_cameras = std::move(towards_cameras);
-}
-
 }  // namespace
 
 Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& options,

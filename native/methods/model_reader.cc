@@ -21,4 +21,8 @@ Result<Model> DecodeModel(std::string_view bytes, const std::string& name) {
   return DecodeModel(bytes, name, RegisteredReader);
 }
 
+Result<ModelPart> DecodeModelPart(std::string_view bytes, const std::string& name) {
+  return DecodeModelPart(bytes, name, RegisteredReader);
+}
+
 }  // namespace lumitree

@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "appearance/model.h"
+#include "appearance/model_parts.h"
 
 namespace lumitree {
 
@@ -15,5 +16,7 @@ namespace lumitree {
 Result<Model> ReadModel(const std::filesystem::path& path);
 // The same from the file's bytes; `name` is the file named in messages.
 Result<Model> DecodeModel(std::string_view bytes, const std::string& name);
+// A part of a partitioned reconstruction (appearance/model_parts.h), from its file's bytes.
+Result<ModelPart> DecodeModelPart(std::string_view bytes, const std::string& name);
 
 }  // namespace lumitree

@@ -16,6 +16,7 @@ lumitree_test(lightfield_test
   SOURCES lightfield/octree_test.cc lightfield/direction_quadtree_test.cc lightfield/sample_test.cc
           lightfield/leaf_order_test.cc
           lightfield/leaf_normals_test.cc lightfield/leaf_surface_test.cc
+          lightfield/partition_test.cc
   DEPS lumitree_lightfield)
 lumitree_test(appearance_test
   SOURCES appearance/background_test.cc appearance/global_appearance_test.cc

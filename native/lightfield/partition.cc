@@ -1,0 +1,328 @@
+#include "lightfield/partition.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "io/json_fields.h"
+#include "lightfield/leaf_build.h"
+#include "util/checksum.h"
+#include "util/float_rank.h"
+#include "util/seconds.h"
+
+namespace lumitree {
+namespace {
+
+using json = nlohmann::json;
+
+// Coarse cells as the bounded build's buckets use them: 64 a side at most.
+constexpr int kMaxCoarseLevels = 6;
+
+// Marks every cell within `reach` cells of a marked one along each axis (a box of side 2 reach
+// + 1), one axis at a time, on a dense cube of `side` cells indexed x + side (y + side z).
+void DilateBox(int side, int reach, std::vector<uint8_t>* cells) {
+  std::vector<uint8_t> next(cells->size());
+  const size_t stride[3] = {1, size_t(side), size_t(side) * side};
+  for (int axis = 0; axis < 3; ++axis) {
+    std::fill(next.begin(), next.end(), 0);
+    for (size_t i = 0; i < cells->size(); ++i) {
+      if (!(*cells)[i]) continue;
+      const int at = int(i / stride[axis] % side);
+      for (int d = std::max(0, at - reach); d <= std::min(side - 1, at + reach); ++d)
+        next[size_t(ptrdiff_t(i) + ptrdiff_t(d - at) * ptrdiff_t(stride[axis]))] = 1;
+    }
+    cells->swap(next);
+  }
+}
+
+// Closes a part before it would pass its share of the samples, so that N parts of about
+// total / N each remain; every part gets at least one occupied cell.
+Result<std::vector<PartitionPart>> SplitCells(const std::vector<uint64_t>& count, uint64_t total,
+                                              int parts) {
+  const uint64_t occupied =
+      std::count_if(count.begin(), count.end(), [](uint64_t c) { return c > 0; });
+  if (occupied < uint64_t(parts)) {
+    return Status::Error("--parts: " + std::to_string(parts) + " parts, but only " +
+                         std::to_string(occupied) + " coarse cells hold samples");
+  }
+  std::vector<PartitionPart> out(1);
+  uint64_t before = 0, occupied_left = occupied;
+  for (uint64_t cell = 0; cell < count.size(); ++cell) {
+    const int k = int(out.size());  // parts open so far
+    const uint64_t share = total * uint64_t(k) / uint64_t(parts);
+    const bool close = count[cell] > 0 && out.back().samples > 0 && k < parts &&
+                       (before + count[cell] > share || occupied_left == uint64_t(parts - k));
+    if (close) {
+      out.back().end_cell = cell;
+      out.push_back({cell, cell, 0});
+    }
+    out.back().samples += count[cell];
+    before += count[cell];
+    occupied_left -= count[cell] > 0;
+  }
+  out.back().end_cell = count.size();
+  return out;
+}
+
+// Pass 1: the bounds of every point, the voxel (the in-memory build's median footprint) and the
+// samples above `count_above`.
+Status MeasureSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
+                      const LightFieldOptions& options, double count_above, Partition* p) {
+  std::vector<float> footprint;
+  footprint.reserve(TrainPixels(ds));
+  const auto sink = [&](const ViewSamples& v) {
+    for (const LightFieldSample& x : v.sample) {
+      footprint.push_back(FootprintOf(x, cameras[x.view()]));
+      p->samples_above_one += x.rgb().maxCoeff() > count_above;
+    }
+    p->bounds_m.extend(v.bounds);
+    return Status::Ok();
+  };
+  if (Status s = LoadTrainViews(ds, cameras, options, sink); !s.ok()) return s;
+  if (Status s = CheckSampleCount(ds, footprint.size()); !s.ok()) return s;
+  p->samples = footprint.size();
+  p->voxel_m =
+      options.voxel_m > 0.0
+          ? options.voxel_m
+          : options.voxel_scale * FloatOfRank(
+                                      footprint.size(), footprint.size() / 2,
+                                      [&](size_t i) { return footprint[i]; }, options.threads);
+  return Status::Ok();
+}
+
+// Pass 2: the samples of each coarse cell.
+Result<std::vector<uint64_t>> CountCells(const Dataset& ds, const std::vector<ViewCamera>& cameras,
+                                         const LightFieldOptions& options, const Partition& p,
+                                         const OctreeGrid& grid) {
+  std::vector<uint64_t> count(size_t{1} << (3 * p.coarse_levels), 0);
+  const auto sink = [&](const ViewSamples& v) {
+    for (const LightFieldSample& x : v.sample) ++count[p.CellOf(LeafKeyOf(x, cameras, grid), grid)];
+    return Status::Ok();
+  };
+  if (Status s = LoadTrainViews(ds, cameras, options, sink); !s.ok()) return s;
+  return count;
+}
+
+std::string Hex64(uint64_t v) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016" PRIx64, v);
+  return text;
+}
+
+Result<json> ParseFile(const std::filesystem::path& path, uint64_t* hash) {
+  const std::string name = path.string();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return Status::Error(name + ": is a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::Error(name + ": cannot open partition (missing file?)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return Status::Error(name + ": cannot read");
+  *hash = Fnv1a64(text.str());
+  try {
+    return json::parse(text.str());
+  } catch (const json::exception& e) {
+    return Status::Error(name + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+void ReadVector3(JsonFields& r, const json& doc, const char* key, Eigen::Vector3d* out) {
+  const json* v = r.Array(doc, key, key, true);
+  if (!v) return;
+  if (v->size() != 3) return r.Fail(key, "expected 3 numbers");
+  for (int i = 0; i < 3; ++i)
+    (*out)(i) = r.NumberValue((*v)[i], std::string(key) + "[" + std::to_string(i) + "]", {});
+}
+
+void ReadParts(JsonFields& r, const json& doc, Partition* p) {
+  const json* parts = r.Array(doc, "parts", "parts", true);
+  if (!parts) return;
+  if (parts->empty()) return r.Fail("parts", "expected a non-empty list");
+  const int64_t cells = int64_t{1} << (3 * p->coarse_levels);
+  uint64_t expected_first = 0, samples = 0;
+  for (size_t i = 0; i < parts->size() && !r.failed(); ++i) {
+    const std::string field = "parts[" + std::to_string(i) + "]";
+    const json& part = (*parts)[i];
+    if (!part.is_object()) return r.Fail(field, "expected an object");
+    PartitionPart q;
+    q.first_cell = r.Integer(part, "first_cell", field + ".first_cell", 0, cells);
+    q.end_cell = r.Integer(part, "end_cell", field + ".end_cell", 0, cells);
+    q.samples = r.Integer(part, "samples", field + ".samples", 1, int64_t{1} << 32);
+    if (r.failed()) return;
+    if (q.first_cell != expected_first || q.end_cell <= q.first_cell) {
+      return r.Fail(field, "expected the cells after the previous part's, at least one");
+    }
+    expected_first = q.end_cell;
+    samples += q.samples;
+    p->parts.push_back(q);
+  }
+  if (r.failed()) return;
+  if (expected_first != uint64_t(cells)) r.Fail("parts", "the last part must end at the last cell");
+  if (samples != p->samples) r.Fail("parts", "their samples must add up to samples");
+}
+
+}  // namespace
+
+int HaloLeaves(const LightFieldOptions& options) {
+  return int(std::ceil(options.surface.max_reach_voxels + 0.5)) + NormalOptions().radius_cells;
+}
+
+std::vector<bool> Partition::CellsHeld(size_t part, const OctreeGrid& grid) const {
+  const int side = 1 << coarse_levels;
+  const int cell_leaves = 1 << (grid.levels() - coarse_levels);
+  const int reach = (halo_leaves + cell_leaves - 1) / cell_leaves;
+  std::vector<uint8_t> dense(size_t(side) * side * side, 0);
+  for (uint64_t c = parts[part].first_cell; c < parts[part].end_cell; ++c) {
+    const Eigen::Vector3i xyz = MortonDecode(c);
+    dense[xyz.x() + size_t(side) * (xyz.y() + size_t(side) * xyz.z())] = 1;
+  }
+  DilateBox(side, reach, &dense);
+  std::vector<bool> held(dense.size());
+  for (uint64_t c = 0; c < held.size(); ++c) {
+    const Eigen::Vector3i xyz = MortonDecode(c);
+    held[c] = dense[xyz.x() + size_t(side) * (xyz.y() + size_t(side) * xyz.z())];
+  }
+  return held;
+}
+
+Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& options, int parts,
+                                double count_above) {
+  if (Status s = options.Check(); !s.ok()) return s;
+  if (parts < 1) return Status::Error("--parts: expected at least 1");
+  const std::vector<ViewCamera> cameras = CamerasOf(ds);
+  Partition p;
+  p.transforms_hash = ds.transforms_hash;
+  p.voxel_option_m = options.voxel_m;
+  p.voxel_scale = options.voxel_scale;
+  p.halo_leaves = HaloLeaves(options);
+  if (Status s = MeasureSamples(ds, cameras, options, count_above, &p); !s.ok()) return s;
+  auto grid = p.Grid();
+  if (!grid.ok()) return grid.status();
+  p.coarse_levels = std::min(grid->levels(), kMaxCoarseLevels);
+  auto count = CountCells(ds, cameras, options, p, grid.value());
+  if (!count.ok()) return count.status();
+  auto split = SplitCells(count.value(), p.samples, parts);
+  if (!split.ok()) return split.status();
+  p.parts = std::move(split.value());
+  return p;
+}
+
+std::string PartitionJson(const Partition& p) {
+  json parts = json::array();
+  for (const PartitionPart& q : p.parts)
+    parts.push_back(
+        {{"first_cell", q.first_cell}, {"end_cell", q.end_cell}, {"samples", q.samples}});
+  const auto vec = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
+  const json doc = {{"lumitree_partition", Partition::kFormatVersion},
+                    {"transforms_fnv1a64", Hex64(p.transforms_hash)},
+                    {"voxel_option_m", p.voxel_option_m},
+                    {"voxel_scale", p.voxel_scale},
+                    {"bounds_min_m", vec(p.bounds_m.min())},
+                    {"bounds_max_m", vec(p.bounds_m.max())},
+                    {"voxel_m", p.voxel_m},
+                    {"samples", p.samples},
+                    {"samples_above_one", p.samples_above_one},
+                    {"coarse_levels", p.coarse_levels},
+                    {"halo_leaves", p.halo_leaves},
+                    {"parts", parts}};
+  return doc.dump(1) + "\n";
+}
+
+Result<Partition> ReadPartition(const std::filesystem::path& path) {
+  Partition p;
+  auto parsed = ParseFile(path, &p.file_hash);
+  if (!parsed.ok()) return parsed.status();
+  const json* doc = &parsed.value();
+  JsonFields r(path.string());
+  if (!doc->is_object()) return Status::Error(path.string() + ": <root>: expected an object");
+  r.Integer(*doc, "lumitree_partition", "lumitree_partition", Partition::kFormatVersion,
+            Partition::kFormatVersion);
+  const std::string hash = r.String(*doc, "transforms_fnv1a64", "transforms_fnv1a64", {});
+  if (!r.failed() && (hash.size() != 16 || hash.find_first_not_of("0123456789abcdef") != hash.npos))
+    r.Fail("transforms_fnv1a64", "expected 16 lowercase hex digits");
+  if (!r.failed()) p.transforms_hash = std::stoull(hash, nullptr, 16);
+  p.voxel_option_m = r.Number(*doc, "voxel_option_m", "voxel_option_m", {0.0, 1e6});
+  p.voxel_scale = r.Number(*doc, "voxel_scale", "voxel_scale", {0.0, 1e3, true});
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+  ReadVector3(r, *doc, "bounds_min_m", &lo);
+  ReadVector3(r, *doc, "bounds_max_m", &hi);
+  if (!r.failed() && !(lo.array() <= hi.array()).all())
+    r.Fail("bounds_max_m", "expected each at least bounds_min_m's");
+  p.bounds_m = Eigen::AlignedBox3d(lo, hi);
+  p.voxel_m = r.Number(*doc, "voxel_m", "voxel_m", {0.0, 1e6, true, true});
+  p.samples = r.Integer(*doc, "samples", "samples", 1, int64_t{1} << 32);
+  p.samples_above_one = r.Integer(*doc, "samples_above_one", "samples_above_one", 0, p.samples);
+  p.coarse_levels = r.Integer(*doc, "coarse_levels", "coarse_levels", 0, kMaxCoarseLevels);
+  p.halo_leaves = r.Integer(*doc, "halo_leaves", "halo_leaves", 0, 1 << 16);
+  if (!r.failed()) ReadParts(r, *doc, &p);
+  if (r.failed()) return r.status();
+  auto grid = p.Grid();
+  if (!grid.ok()) return Status::Error(path.string() + ": voxel_m: " + grid.status().message());
+  if (grid->levels() < p.coarse_levels)
+    return Status::Error(path.string() + ": coarse_levels: more than the grid's levels");
+  return p;
+}
+
+Status CheckPartitionFits(const Partition& p, const std::filesystem::path& path, const Dataset& ds,
+                          const LightFieldOptions& options) {
+  const std::string name = path.string();
+  if (p.transforms_hash != ds.transforms_hash) {
+    return Status::Error(name + ": transforms_fnv1a64: planned for another dataset (" +
+                         (ds.root / "transforms.json").string() + " hashes to " +
+                         Hex64(ds.transforms_hash) + ")");
+  }
+  if (p.voxel_option_m != options.voxel_m || p.voxel_scale != options.voxel_scale) {
+    return Status::Error(name + ": voxel_scale: planned with --voxel " +
+                         std::to_string(p.voxel_option_m) + " --voxel-scale " +
+                         std::to_string(p.voxel_scale) + "; give the part the same");
+  }
+  if (HaloLeaves(options) > p.halo_leaves) {
+    return Status::Error(name + ": halo_leaves: " + std::to_string(p.halo_leaves) +
+                         ", but these surfel options reach " + std::to_string(HaloLeaves(options)) +
+                         " leaves; plan the partition with the same --surfel-reach");
+  }
+  return Status::Ok();
+}
+
+Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOptions& options,
+                                           const Partition& p, size_t part,
+                                           LightFieldTimings* timings) {
+  LUMITREE_CHECK(part < p.parts.size());
+  const auto t_load = std::chrono::steady_clock::now();
+  const std::vector<ViewCamera> cameras = CamerasOf(ds);
+  auto grid = p.Grid();
+  if (!grid.ok()) return grid.status();
+  const std::vector<bool> held = p.CellsHeld(part, grid.value());
+  PartLightField out;
+  LightField& lf = out.lf;
+  // Reserved for every pixel, as in the in-memory build: only the pages written cost memory.
+  lf.samples.reserve(TrainPixels(ds));
+  const auto sink = [&](const ViewSamples& v) {
+    for (const LightFieldSample& x : v.sample) {
+      if (held[p.CellOf(LeafKeyOf(x, cameras, grid.value()), grid.value())])
+        lf.samples.push_back(x);
+    }
+    return Status::Ok();
+  };
+  if (Status s = LoadTrainViews(ds, cameras, options, sink); !s.ok()) return s;
+  lf.views = ds.Split("train").size();
+  if (timings) timings->load_s = SecondsSince(t_load);
+  const auto t_octree = std::chrono::steady_clock::now();
+  lf.voxel_m = p.voxel_m;
+  BuildLeaves(cameras, grid.value(), options, &lf);
+  const int shift = 3 * (grid->levels() - p.coarse_levels);
+  const std::vector<uint64_t>& keys = lf.octree.keys();
+  out.own_begin =
+      std::lower_bound(keys.begin(), keys.end(), p.parts[part].first_cell << shift) - keys.begin();
+  out.own_end =
+      std::lower_bound(keys.begin(), keys.end(), p.parts[part].end_cell << shift) - keys.begin();
+  if (timings) timings->octree_s = SecondsSince(t_octree);
+  return out;
+}
+
+}  // namespace lumitree
