@@ -87,7 +87,13 @@ Result<std::string_view> ReadHeader(std::string_view bytes, const std::string& n
   char magic[8];
   uint32_t version = 0, method = 0;
   uint64_t size = 0, checksum = 0;
-  if (!r.GetBytes(magic, 8) || std::memcmp(magic, kMagic, 8) != 0) {
+  const bool read = r.GetBytes(magic, 8);
+  if (!read || std::memcmp(magic, kMagic, 8) != 0) {
+    if (read && std::memcmp(magic, "LUMIPART", 8) == 0) {  // appearance/model_parts.h
+      return Status::Error(name +
+                           ": one part of a partitioned reconstruction, not a model "
+                           "(bad magic); put the parts together with lumitree join");
+    }
     return Status::Error(name + ": not a lumitree model (bad magic)");
   }
   if (!r.Get(&version) || version != kModelFormatVersion) {

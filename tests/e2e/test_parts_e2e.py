@@ -1,0 +1,107 @@
+"""A reconstruction in parts (native/README.md, "Parts"): `lumitree dataset partition` plans runs
+of coarse cells, `reconstruct --partition PLAN --part I` fits each in its own process, and
+`lumitree join` puts the model together, byte for byte the model of one run. What is not one
+whole set of parts of one plan is refused in one line, and nothing is written."""
+import json
+
+import pytest
+
+from e2e_cli import digest, lumitree, method_names
+
+
+def refused(args, root, expect):
+    before = digest(root)
+    proc = lumitree(*args, check=False)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert expect in lines[0], lines[0]
+    assert digest(root) == before
+    return lines[0]
+
+
+def fit_parts(ds, plan, method, out, count):
+    parts = []
+    for i in range(1, count + 1):
+        part = out / f"{method}.{i}.part"
+        timings = out / f"{method}.{i}.json"
+        lumitree("reconstruct", ds, "-o", part, "--method", method, "--partition", plan,
+                 "--part", i, "--timings", timings)
+        assert json.loads(timings.read_text())["part"]["index"] == i
+        parts.append(part)
+    return parts
+
+
+@pytest.fixture(scope="module")
+def planned(datasets, tmp_path_factory):
+    out = tmp_path_factory.mktemp("parts")
+    ds = datasets["glossy_spheres"]
+    plan = out / "plan.json"
+    lumitree("dataset", "partition", ds, "--parts", "3", "-o", plan)
+    return ds, plan, out
+
+
+def test_the_plan_splits_the_samples_into_runs_of_about_equal_size(planned):
+    _, plan, _ = planned
+    doc = json.loads(plan.read_text())
+    parts = doc["parts"]
+    assert len(parts) == 3 and parts[0]["first_cell"] == 0
+    assert parts[-1]["end_cell"] == 8 ** doc["coarse_levels"]
+    assert sum(p["samples"] for p in parts) == doc["samples"]
+    # Parts close at cell boundaries; at 64 px a coarse cell holds up to a few thousand of the
+    # capture's 0.2 M samples (measured), so each part is within 10% of a third.
+    for p in parts:
+        assert abs(p["samples"] - doc["samples"] / 3) < 0.1 * doc["samples"] / 3, parts
+
+
+def test_joined_parts_equal_one_run_byte_for_byte(planned):
+    ds, plan, out = planned
+    per_point = [m for m in method_names() if m not in method_names("scene_fit")]
+    assert "diffuse" in per_point and "phong" in per_point
+    for method in per_point:
+        whole = out / f"{method}.whole.lt"
+        lumitree("reconstruct", ds, "-o", whole, "--method", method)
+        parts = fit_parts(ds, plan, method, out, 3)
+        joined = out / f"{method}.joined.lt"
+        # In any order: the parts say which they are.
+        lumitree("join", plan, *reversed(parts), "-o", joined)
+        assert joined.read_bytes() == whole.read_bytes(), method
+        assert json.loads(lumitree("info", joined).stdout)["leaves"] > 0
+
+
+def test_a_scene_fit_is_refused(planned, tmp_path):
+    ds, plan, _ = planned
+    for method in method_names("scene_fit"):
+        refused(("reconstruct", ds, "-o", tmp_path / "a.part", "--method", method,
+                 "--partition", plan, "--part", 1), tmp_path,
+                "fits lights and materials across the whole scene")
+
+
+def test_what_is_not_one_whole_set_of_parts_is_refused(planned, datasets, tmp_path):
+    ds, plan, out = planned
+    parts = fit_parts(ds, plan, "diffuse", tmp_path, 3)
+    model = tmp_path / "m.lt"
+    refused(("join", plan, parts[0], parts[2], "-o", model), tmp_path, "part 2 of 3 not given")
+    refused(("join", plan, parts[0], parts[0], parts[1], parts[2], "-o", model), tmp_path,
+            "part 1 given twice")
+    other = tmp_path / "other.json"
+    lumitree("dataset", "partition", ds, "--parts", "2", "-o", other)
+    refused(("join", other, *parts, "-o", model), tmp_path, "a part of another partition")
+    # A part is no model, and a model no part.
+    for command in (("info", parts[0]),
+                    ("render", parts[0], "--dataset", ds, "-o", tmp_path / "r")):
+        refused(command, tmp_path, "one part of a partitioned reconstruction, not a model")
+    lumitree("reconstruct", ds, "-o", model, "--method", "diffuse")
+    refused(("join", plan, model, parts[1], parts[2], "-o", tmp_path / "j.lt"), tmp_path,
+            "not a part of a partitioned reconstruction")
+    # A plan for another dataset, another voxel or a part beyond the plan's.
+    refused(("reconstruct", datasets["two_lights"], "-o", tmp_path / "x.part", "--method",
+             "diffuse", "--partition", plan, "--part", 1), tmp_path, "planned for another dataset")
+    refused(("reconstruct", ds, "-o", tmp_path / "x.part", "--method", "diffuse", "--voxel-scale",
+             "2", "--partition", plan, "--part", 1), tmp_path, "voxel_scale: planned with")
+    refused(("reconstruct", ds, "-o", tmp_path / "x.part", "--method", "diffuse", "--partition",
+             plan, "--part", 4), tmp_path, "--part: expected 1 to 3")
+    proc = lumitree("reconstruct", ds, "-o", tmp_path / "x.part", "--part", "1", check=False)
+    assert proc.returncode != 0 and "give both or neither" in proc.stderr
+    # The join refuses to write over its own inputs.
+    refused(("join", plan, *parts, "-o", parts[0]), tmp_path, "-o")
