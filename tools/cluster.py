@@ -1,10 +1,12 @@
 """A capture and its reconstruction as Dask tasks (README.md, "Past one machine").
 
-    tools/cluster SCENE -o OUT [--scheduler ADDRESS] [--shards N] [--workers W]
+    tools/cluster SCENE -o OUT [--scheduler ADDRESS] [--shards N] [--parts P] [--workers W]
                   [--method M] [--overwrite] [-- render-dataset options]
 
 Each shard of the capture (`render-dataset --shard I/N`) is one task; `lumitree dataset merge`
-joins them, and `lumitree reconstruct` builds the model as one more task. With no scheduler
+joins them. A per-point method's reconstruction is P more tasks, one per part (`lumitree dataset
+partition`, then `reconstruct --partition PLAN --part I`), and `lumitree join` puts the model
+together; a scene fit (auto, global) spans every part and is one task. With no scheduler
 address, a local cluster of W single-threaded worker processes runs them; with one, any Dask
 cluster does. Every worker must see this checkout, its build and OUT at the same paths (shared
 storage).
@@ -13,10 +15,12 @@ A task's Blender or lumitree process is killed with the worker that runs it (PR_
 and Dask reruns a dead worker's task elsewhere. Every output is written under a hidden name and
 renamed into place once complete, so a killed attempt leaves nothing that a later step reads.
 
-Layout: OUT/shards/sI (the shards), OUT/dataset (merged), OUT/model.lumitree.
+Layout: OUT/shards/sI (the shards), OUT/dataset (merged), OUT/parts/plan.json and
+OUT/parts/pI.part (a per-point method's parts), OUT/model.lumitree.
 """
 import argparse
 import ctypes
+import json
 import os
 import shutil
 import signal
@@ -72,6 +76,29 @@ def reconstruct(dataset, model, method):
     return time.perf_counter() - t0
 
 
+def partition(dataset, plan, parts):
+    _run([LUMITREE, "-q", "dataset", "partition", dataset, "--parts", str(parts), "-o", plan])
+    with open(plan) as f:
+        return len(json.load(f)["parts"])
+
+
+def reconstruct_part(dataset, plan, index, part, method):
+    t0 = time.perf_counter()
+    _run([LUMITREE, "-q", "reconstruct", dataset, "-o", part, "--method", method,
+          "--partition", plan, "--part", str(index)])
+    return index, time.perf_counter() - t0, socket.gethostname()
+
+
+def join(plan, parts, model):
+    _run([LUMITREE, "-q", "join", plan, *parts, "-o", model])
+    return model
+
+
+def _scene_fit_methods():
+    doc = json.loads(_run([LUMITREE, "methods", "--json"]).stdout)
+    return {m["name"] for m in doc["methods"] if m["capabilities"]["scene_fit"]}
+
+
 def _parse(argv):
     p = argparse.ArgumentParser(
         prog="cluster", description="Capture a scene as Dask tasks, one per shard, then merge "
@@ -83,6 +110,8 @@ def _parse(argv):
                    help="a running Dask scheduler, for example tcp://10.0.0.5:8786 (default: "
                         "start a local cluster)")
     p.add_argument("--shards", type=int, default=8, help="capture tasks (default 8)")
+    p.add_argument("--parts", type=int, default=4,
+                   help="reconstruction tasks for a per-point method (default 4)")
     p.add_argument("--workers", type=int, default=2,
                    help="local cluster: worker processes, one thread each (default 2)")
     p.add_argument("--method", default="auto", help="reconstruction method (default auto)")
@@ -108,8 +137,8 @@ def _check(args):
         _fail(f"{args.scene}: scene file not found")
     if not os.access(LUMITREE, os.X_OK):
         _fail(f"{LUMITREE}: not built (run tools/setup)")
-    if args.shards < 1 or args.workers < 1:
-        _fail("--shards and --workers must be at least 1")
+    if args.shards < 1 or args.workers < 1 or args.parts < 1:
+        _fail("--shards, --parts and --workers must be at least 1")
     for name in ("dataset", "model.lumitree"):
         if os.path.exists(os.path.join(args.output, name)) and not args.overwrite:
             _fail(f"{os.path.join(args.output, name)}: exists (use --overwrite)")
@@ -146,6 +175,35 @@ def _capture(client, args, out):
     return shards
 
 
+def _reconstruct(client, args, dataset, out):
+    """The model: one task for a scene fit; otherwise the plan, a task per part, and the join.
+    Returns the seconds the reconstruction tasks took between them."""
+    from distributed import as_completed
+    model = os.path.join(out, "model.lumitree")
+    if args.method in _scene_fit_methods():
+        seconds = client.submit(reconstruct, dataset, model, args.method, key="reconstruct",
+                                pure=False).result()
+        print(f"cluster: {args.method} fits the whole scene at once: one task, {seconds:.1f} s",
+              flush=True)
+        return model
+    folder = os.path.join(out, "parts")
+    os.makedirs(folder, exist_ok=True)
+    plan = os.path.join(folder, "plan.json")
+    count = client.submit(partition, dataset, plan, args.parts, key="partition",
+                          pure=False).result()
+    print(f"cluster: planned {count} parts in {plan}", flush=True)
+    parts = [os.path.join(folder, f"p{i}.part") for i in range(1, count + 1)]
+    futures = [client.submit(reconstruct_part, dataset, plan, i, part, args.method,
+                             key=f"reconstruct-part-{i}-of-{count}", pure=False)
+               for i, part in enumerate(parts, start=1)]
+    for done, future in enumerate(as_completed(futures), start=1):
+        index, seconds, host = future.result()
+        print(f"cluster: [{done}/{count}] part {index}/{count} fitted in {seconds:.1f} s on "
+              f"{host}", flush=True)
+    client.submit(join, plan, parts, model, key="join", pure=False).result()
+    return model
+
+
 def _remove_partials(folder):
     """What killed attempts left: hidden .NAME.partial-* folders, never read by any step."""
     if not os.path.isdir(folder):
@@ -170,10 +228,9 @@ def main(argv):
         dataset = client.submit(merge_shards, shards, os.path.join(out, "dataset"),
                                 key="merge", pure=False).result()
         print(f"cluster: merged {len(shards)} shards into {dataset}", flush=True)
-        seconds = client.submit(reconstruct, dataset, os.path.join(out, "model.lumitree"),
-                                args.method, key="reconstruct", pure=False).result()
-        print(f"cluster: reconstructed {os.path.join(out, 'model.lumitree')} ({args.method}) in "
-              f"{seconds:.1f} s; {time.perf_counter() - t0:.1f} s in all", flush=True)
+        model = _reconstruct(client, args, dataset, out)
+        print(f"cluster: reconstructed {model} ({args.method}); {time.perf_counter() - t0:.1f} s "
+              "in all", flush=True)
     except TaskError as e:
         _fail(str(e))
     finally:

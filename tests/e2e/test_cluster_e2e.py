@@ -1,6 +1,6 @@
-"""tools/cluster: the capture shards and the reconstruction as Dask tasks, on a cluster whose
-worker is killed in the middle of a render, and on a local cluster (README.md, "Past one
-machine")."""
+"""tools/cluster: the capture shards and the reconstruction's parts as Dask tasks, on a cluster
+whose worker is killed in the middle of a render, and on a local cluster (README.md, "Past one
+machine"); the joined model is the one a plain local run makes."""
 import json
 import os
 import signal
@@ -81,7 +81,11 @@ def run_cluster(out, *extra):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def check_run(out):
+def check_run(out, stdout):
+    # diffuse is a per-point method: its reconstruction ran as the default 4 parts and a join.
+    assert stdout.count("fitted in") == 4, stdout
+    assert sorted(p.name for p in (out / "parts").iterdir()) == [
+        "p1.part", "p2.part", "p3.part", "p4.part", "plan.json"]
     doc = json.loads((out / "dataset" / "transforms.json").read_text())
     assert [f["index"] for f in doc["frames"]] == list(range(10))
     assert "shard" not in doc["lumitree"]
@@ -115,7 +119,7 @@ def test_a_worker_killed_mid_render_has_its_shard_rerun(scheduler, tmp_path):
             break
         time.sleep(0.05)
     assert not alive(orphan)
-    check_run(out)
+    check_run(out, stdout)
 
 
 def test_a_local_cluster_runs_the_same_steps(tmp_path):
@@ -124,7 +128,7 @@ def test_a_local_cluster_runs_the_same_steps(tmp_path):
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, stderr
     assert "2 workers" in stdout and "merged 4 shards" in stdout, stdout
-    check_run(out)
+    check_run(out, stdout)
     # A second run refuses to replace the results unless asked.
     again = run_cluster(out, "--workers", "1")
     _, stderr = again.communicate(timeout=300)
