@@ -101,6 +101,13 @@ def test_what_is_not_one_whole_set_of_parts_is_refused(planned, datasets, tmp_pa
              "2", "--partition", plan, "--part", 1), tmp_path, "voxel_scale: planned with")
     refused(("reconstruct", ds, "-o", tmp_path / "x.part", "--method", "diffuse", "--partition",
              plan, "--part", 4), tmp_path, "--part: expected 1 to 3")
+    # A halo narrower than the surfels' growth reaches would change the part's own leaves.
+    narrow = tmp_path / "narrow.json"
+    doc = json.loads(plan.read_text())
+    doc["halo_leaves"] = 3
+    narrow.write_text(json.dumps(doc))
+    refused(("reconstruct", ds, "-o", tmp_path / "x.part", "--method", "diffuse", "--partition",
+             narrow, "--part", 1), tmp_path, "halo_leaves: 3, but these surfel options reach 7")
     proc = lumitree("reconstruct", ds, "-o", tmp_path / "x.part", "--part", "1", check=False)
     assert proc.returncode != 0 and "give both or neither" in proc.stderr
     # The join refuses to write over its own inputs.
