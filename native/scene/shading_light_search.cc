@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "geometry/fibonacci_sphere.h"
 #include "geometry/tangent_basis.h"
@@ -321,6 +322,88 @@ SearchScene AddLight(const SearchScene& s, const VisibilityOf& visibility,
   return point.FitCost(o) < sun.FitCost(o) ? point : sun;
 }
 
+// Every point light moved together by FitLightsToShading, shadows traced from where they are,
+// until none moves more than a thousandth of its distance.
+void PlaceAllPoints(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
+                    const ShadingSearchOptions& o) {
+  ShadingFitOptions capped = fit;
+  capped.solver.max_iterations = o.placement_iterations;
+  for (size_t round = 0; round < o.position_rounds; ++round) {
+    s->visible = visibility(s->lights);
+    const ShadingFitResult r = FitLightsToShading(s->Input(), s->fit, capped);
+    if (!r.fitted) break;
+    float moved = 0.0f;
+    for (size_t k = 0; k < s->lights.size(); ++k) {
+      const Eigen::Vector3f& before = s->lights[k].position_m;
+      moved = std::max(moved, (r.lights[k].position_m - before).norm() / before.norm());
+    }
+    s->lights = r.lights;
+    if (moved < 1e-3f) break;
+  }
+  s->visible = visibility(s->lights);
+}
+
+// The judging leaves' cost of `s` with light k left out (its coefficients refitted without it).
+double JudgeCostWithout(const SearchScene& s, size_t k, const VisibilityOf& visibility,
+                        const ShadingSearchOptions& o) {
+  SearchScene without = s;
+  without.lights.erase(without.lights.begin() + static_cast<std::ptrdiff_t>(k));
+  without.visible = visibility(without.lights);
+  return without.JudgeCost(o);
+}
+
+// Each light of `s` against the set without it, placed together: the lights that do not earn
+// their place are dropped, the one that gains least first, and the rest placed again. Returns
+// the judging leaves' cost and each light's step.
+double PlaceAndPrune(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
+                     const ShadingSearchOptions& o, std::vector<ShadingSearchStep>* steps) {
+  for (;;) {
+    PlaceAllPoints(s, visibility, fit, o);
+    const double after = s->JudgeCost(o);
+    steps->clear();
+    for (size_t k = 0; k < s->lights.size(); ++k) {
+      ShadingSearchStep step{s->lights[k], JudgeCostWithout(*s, k, visibility, o), after, false};
+      step.kept = step.Gain() >= o.min_held_out_gain;
+      steps->push_back(step);
+    }
+    const auto weakest_step =
+        std::min_element(steps->begin(), steps->end(),
+                         [](const auto& a, const auto& b) { return a.Gain() < b.Gain(); });
+    if (weakest_step == steps->end() || weakest_step->kept) return after;
+    const auto weakest = weakest_step - steps->begin();
+    s->lights.erase(s->lights.begin() + weakest);
+  }
+}
+
+// Lights added one at a time are placed for the lights before them, and one that explained much
+// of the shading then (two lights' compromise) may explain little once the others are found.
+// So the lights found are placed together and pruned (PlaceAndPrune); and where adding one at a
+// time stopped at a light that did not earn its place (`tried`: two lights over one floor
+// first show as their compromise), the lights from there on are added without judgement, up to
+// max_lights, each set placed together and pruned, while no light is pruned. The set the judging
+// leaves prefer.
+ShadingSearchResult JointSearch(const SearchScene& kept, std::optional<SearchScene> tried,
+                                const VisibilityOf& visibility, const ShadingFitOptions& fit,
+                                const ShadingSearchOptions& o, size_t max_lights) {
+  ShadingSearchResult best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  // Whether every light of the set earned its place; a set that lost one to pruning is not
+  // extended, as the lights it could not use would not make a larger set earn more.
+  const auto consider = [&](SearchScene s) {
+    std::vector<ShadingSearchStep> steps;
+    const size_t lights = s.lights.size();
+    const double cost = PlaceAndPrune(&s, visibility, fit, o, &steps);
+    if (cost < best_cost) best_cost = cost, best = {s.lights, std::move(steps)};
+    return s.lights.size() == lights;
+  };
+  if (!kept.lights.empty()) consider(kept);
+  for (SearchScene s = tried ? *tried : kept; tried;) {
+    if (!consider(s) || s.lights.size() >= max_lights) break;
+    s = AddLight(s, visibility, fit, o);
+  }
+  return best;
+}
+
 }  // namespace
 
 ShadingSearchResult FindLightsInShading(const ShadingFitInput& in, std::span<const size_t> leaves,
@@ -334,18 +417,26 @@ ShadingSearchResult FindLightsInShading(const ShadingFitInput& in, std::span<con
   const size_t stride = std::max<size_t>(1, s.fit.size() / o.search_leaves);
   for (size_t k = 0; k < s.fit.size(); k += stride) s.search.push_back(s.fit[k]);
   const size_t max_lights = std::min<size_t>(o.max_lights, GlobalAppearance::kMaxLights);
+  std::optional<SearchScene> tried;
   while (s.lights.size() < max_lights) {
     ShadingSearchStep step;
     step.held_out_before = s.JudgeCost(o);
-    SearchScene tried = AddLight(s, visibility, fit, o);
-    step.light = tried.lights.back();
-    step.held_out_after = tried.JudgeCost(o);
+    SearchScene next = AddLight(s, visibility, fit, o);
+    step.light = next.lights.back();
+    step.held_out_after = next.JudgeCost(o);
     step.kept = step.Gain() >= o.min_held_out_gain;
     out.steps.push_back(step);
-    if (!step.kept) break;
-    s = std::move(tried);
+    if (!step.kept) {
+      tried = std::move(next);
+      break;
+    }
+    s = std::move(next);
   }
   out.lights = s.lights;
+  if (!o.joint_search || (s.lights.empty() && !tried)) return out;
+  ShadingSearchResult joint = JointSearch(s, std::move(tried), visibility, fit, o, max_lights);
+  out.lights = std::move(joint.lights);
+  out.steps.insert(out.steps.end(), joint.steps.begin(), joint.steps.end());
   return out;
 }
 

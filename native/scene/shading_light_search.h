@@ -55,6 +55,11 @@ struct ShadingSearchOptions {
   // diffuse_only and of sharp_highlight lowers it by 80-94%, the second light tried by 28-35%
   // (and, placed, then lowers the held-out leaves' cost by 5-15%).
   double min_unshadowed_gain = 0.5;
+  // The lights found one at a time are placed together, and those that then do not earn their
+  // place against the rest (min_held_out_gain) dropped; where a light did not earn its place,
+  // the search goes on adding lights up to max_lights, placing and pruning each set. The set
+  // the judging leaves prefer is kept.
+  bool joint_search = true;
 };
 
 // Per material, the coefficients of ShadingCost's model: (1 + lights) x 3, ambient first.
@@ -91,8 +96,10 @@ struct ShadingSearchStep {
 };
 
 struct ShadingSearchResult {
-  std::vector<SceneLight> lights;        // those kept
-  std::vector<ShadingSearchStep> steps;  // each light tried, the last one not kept
+  std::vector<SceneLight> lights;  // those kept
+  // Each light tried one at a time, the last one not kept; then each light of the set the joint
+  // search keeps, against the set without it.
+  std::vector<ShadingSearchStep> steps;
 };
 
 // Per leaf a bit per light, as LightVisibility gives (scene/visibility.h).

@@ -123,7 +123,9 @@ def test_no_highlight_anywhere_means_the_shading_finds_the_light(datasets, tmp_p
     assert against["matched"] == 1 and against["true"] == 1
     assert against["lights"][0]["match"]["relative_position_error"] < 0.02
     timings = json.loads((tmp_path / "global.timings.json").read_text())["global"]
-    assert [s["kept"] for s in timings["shading_search"]["steps"]] == [True, False]
+    # One at a time: the light, then a second that does not earn its place; then the joint
+    # search's set, the one light against none.
+    assert [s["kept"] for s in timings["shading_search"]["steps"]] == [True, False, True]
 
 
 def test_a_tilted_softbox_is_found_as_an_area_light(datasets, tmp_path):

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -111,8 +112,41 @@ TEST(ShadingLightSearch, FindsAPointLightFromAFloorAndASphere) {
   // Measured with the leaves' noise: 0.04% of its distance off; the light gains 99.7% of the
   // held-out cost, a second one -0.3%.
   EXPECT_LT(error_m, 0.005 * truth_m.norm());
-  ASSERT_EQ(r.steps.size(), 2u);
+  // One at a time, then the one light against none in the joint search.
+  ASSERT_EQ(r.steps.size(), 3u);
   EXPECT_FALSE(r.steps[1].kept);
+  EXPECT_TRUE(r.steps[2].kept);
+}
+
+// Two point lights on either side of the sphere, as `two_lights` has them, over a matte scene.
+// One light at a time, the first is their compromise, placed for no other light; the next two
+// each go near one of the lights, and the compromise is never dropped. Placed together and
+// pruned, the two are found.
+TEST(ShadingLightSearch, FindsTwoLightsTogetherWhereNeitherEarnsItsPlaceAlone) {
+  const Eigen::Vector3d a_m(1.8, 1.2, 2.1), b_m(-0.3, -2.2, 2.1);
+  const MatteScene scene({PointLight(a_m), PointLight(b_m)}, Eigen::Vector3d::Constant(4.0),
+                         FlatAlbedo);
+  ShadingSearchOptions greedy;
+  greedy.joint_search = false;
+  const ShadingSearchResult alone = scene.Search(greedy);
+  const ShadingSearchResult r = scene.Search();
+  std::printf("one at a time: %zu light(s), gains", alone.lights.size());
+  for (const auto& st : alone.steps) std::printf(" %.4f", st.Gain());
+  std::printf("; together: %zu light(s), gains", r.lights.size());
+  for (const auto& st : r.steps) std::printf(" %.4f", st.Gain());
+  std::printf("\n");
+  // Measured: one at a time keeps 3 lights (gains 37%, 34%, 50%); together 2, each gaining
+  // 99.7% against the other alone.
+  EXPECT_NE(alone.lights.size(), 2u);
+  ASSERT_EQ(r.lights.size(), 2u);
+  for (const Eigen::Vector3d& truth : {a_m, b_m}) {
+    double error_m = std::numeric_limits<double>::infinity();
+    for (const SceneLight& l : r.lights)
+      error_m = std::min(error_m, (l.position_m.cast<double>() - truth).norm());
+    std::printf("light %.4f m off (%.3f%%)\n", error_m, 100 * error_m / truth.norm());
+    // Measured: 0.02% and 0.06% of their distances.
+    EXPECT_LT(error_m, 0.005 * truth.norm());
+  }
 }
 
 // A sun low over the floor (10 degrees up): on the floor it is a constant, so only the sphere
