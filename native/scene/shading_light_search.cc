@@ -375,30 +375,54 @@ double PlaceAndPrune(SearchScene* s, const VisibilityOf& visibility, const Shadi
   }
 }
 
+// Each light in turn taken out and searched for again with the others in place, all then placed
+// together, kept where the fit's leaves cost less: a light added for the lights before it (the
+// compromise of several, overhead) moves to where the others leave shading unexplained.
+void SearchEachAgain(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
+                     const ShadingSearchOptions& o) {
+  PlaceAllPoints(s, visibility, fit, o);
+  double cost = s->FitCost(o);
+  for (size_t round = 0; round < o.research_rounds; ++round) {
+    for (size_t k = 0; k < s->lights.size(); ++k) {
+      SearchScene t = *s;
+      t.lights.erase(t.lights.begin() + static_cast<std::ptrdiff_t>(k));
+      t.visible = visibility(t.lights);
+      t = AddLight(t, visibility, fit, o);
+      PlaceAllPoints(&t, visibility, fit, o);
+      const double t_cost = t.FitCost(o);
+      if (t_cost < cost) *s = std::move(t), cost = t_cost;
+    }
+  }
+}
+
 // Lights added one at a time are placed for the lights before them, and one that explained much
 // of the shading then (two lights' compromise) may explain little once the others are found.
 // So the lights found are placed together and pruned (PlaceAndPrune); and where adding one at a
-// time stopped at a light that did not earn its place (`tried`: two lights over one floor
+// time stopped at a light that did not earn its place (`tried`: several lights over one floor
 // first show as their compromise), the lights from there on are added without judgement, up to
-// max_lights, each set placed together and pruned, while no light is pruned. The set the judging
-// leaves prefer.
+// max_lights, and each set of two or more searched again light by light (SearchEachAgain), then
+// placed together and pruned, while each set of two or more explains min_set_gain of what the
+// set one light smaller left. The set the judging leaves prefer.
 ShadingSearchResult JointSearch(const SearchScene& kept, std::optional<SearchScene> tried,
                                 const VisibilityOf& visibility, const ShadingFitOptions& fit,
                                 const ShadingSearchOptions& o, size_t max_lights) {
   ShadingSearchResult best;
   double best_cost = std::numeric_limits<double>::infinity();
-  // Whether every light of the set earned its place; a set that lost one to pruning is not
-  // extended, as the lights it could not use would not make a larger set earn more.
   const auto consider = [&](SearchScene s) {
     std::vector<ShadingSearchStep> steps;
-    const size_t lights = s.lights.size();
     const double cost = PlaceAndPrune(&s, visibility, fit, o, &steps);
     if (cost < best_cost) best_cost = cost, best = {s.lights, std::move(steps)};
-    return s.lights.size() == lights;
   };
   if (!kept.lights.empty()) consider(kept);
-  for (SearchScene s = tried ? *tried : kept; tried;) {
-    if (!consider(s) || s.lights.size() >= max_lights) break;
+  if (!tried) return best;
+  double before = kept.FitCost(o);
+  for (SearchScene s = std::move(*tried);;) {
+    if (s.lights.size() >= 2) SearchEachAgain(&s, visibility, fit, o);
+    consider(s);
+    const double cost = s.FitCost(o);
+    const bool gained = cost < (1.0 - o.min_set_gain) * before;
+    if (s.lights.size() >= max_lights || (s.lights.size() >= 2 && !gained)) break;
+    before = cost;
     s = AddLight(s, visibility, fit, o);
   }
   return best;

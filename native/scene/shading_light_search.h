@@ -57,9 +57,16 @@ struct ShadingSearchOptions {
   double min_unshadowed_gain = 0.5;
   // The lights found one at a time are placed together, and those that then do not earn their
   // place against the rest (min_held_out_gain) dropped; where a light did not earn its place,
-  // the search goes on adding lights up to max_lights, placing and pruning each set. The set
-  // the judging leaves prefer is kept.
+  // the search goes on adding lights up to max_lights, searching each light of a set again with
+  // the others in place (research_rounds times), placing and pruning each set. The set the
+  // judging leaves prefer is kept.
   bool joint_search = true;
+  size_t research_rounds = 1;
+  // A set of two or more lights goes on to one more only where, searched again, it lowers the
+  // fit's leaves' cost by this much against the set one light smaller. Measured at 128 px: a
+  // second or third light that is not there lowers it by 1-7.5% (diffuse_only, a matte spot, a
+  // matte area light); the lights of matte copies of two_lights and three_lights by 16-98%.
+  double min_set_gain = 0.1;
 };
 
 // Per material, the coefficients of ShadingCost's model: (1 + lights) x 3, ambient first.
