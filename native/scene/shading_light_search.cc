@@ -10,6 +10,7 @@
 #include "geometry/fibonacci_sphere.h"
 #include "geometry/tangent_basis.h"
 #include "scene/materials.h"
+#include "scene/spot_light_try.h"
 
 namespace lumitree {
 
@@ -395,6 +396,21 @@ void SearchEachAgain(SearchScene* s, const VisibilityOf& visibility, const Shadi
   }
 }
 
+// The point lights of a set that a spot explains better become spots (scene/spot_light_try.h):
+// a spot's lit ellipse otherwise takes a second point light to explain, and neither earns its
+// place.
+void TrySpots(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit) {
+  const ShadingFitInput in = s->Input();
+  ShadingFitResult start = FitLightsToShading(in, s->fit, fit);
+  if (!start.fitted) return;
+  const ShadingFitResult r = TrySpotLights(in, s->fit, fit, start);
+  if (std::none_of(r.lights.begin(), r.lights.end(),
+                   [](const SceneLight& l) { return l.type == LightType::kSpot; }))
+    return;
+  s->lights = r.lights;
+  s->visible = visibility(s->lights);
+}
+
 // Lights added one at a time are placed for the lights before them, and one that explained much
 // of the shading then (two lights' compromise) may explain little once the others are found.
 // So the lights found are placed together and pruned (PlaceAndPrune); and where adding one at a
@@ -417,7 +433,10 @@ ShadingSearchResult JointSearch(const SearchScene& kept, std::optional<SearchSce
   if (!tried) return best;
   double before = kept.FitCost(o);
   for (SearchScene s = std::move(*tried);;) {
-    if (s.lights.size() >= 2) SearchEachAgain(&s, visibility, fit, o);
+    if (s.lights.size() >= 2) {
+      SearchEachAgain(&s, visibility, fit, o);
+      TrySpots(&s, visibility, fit);
+    }
     consider(s);
     const double cost = s.FitCost(o);
     const bool gained = cost < (1.0 - o.min_set_gain) * before;
