@@ -44,7 +44,8 @@ struct MatteScene {
           rgb += power * std::max(0.0, n.dot(light.direction.cast<double>()));
         } else {
           const Eigen::Vector3d d = light.position_m.cast<double>() - p;
-          rgb += power * std::max(0.0, n.dot(d)) / std::pow(d.norm(), 3);
+          rgb += power * std::max(0.0, n.dot(d)) / std::pow(d.norm(), 3) *
+                 light.SpotShareTowards(position[k]);
         }
       }
       const Eigen::Vector3d colour = albedo(material[k], position[k].cast<double>());
@@ -147,6 +148,45 @@ TEST(ShadingLightSearch, FindsTwoLightsTogetherWhereNeitherEarnsItsPlaceAlone) {
     // Measured: 0.02% and 0.06% of their distances.
     EXPECT_LT(error_m, 0.005 * truth.norm());
   }
+}
+
+// A spot aimed between the sphere and the floor's centre, and a point light on the other side,
+// as a room lit by a spot and a fill. As a point light, the spot explains its lit ellipse only
+// with a second, low light under it, and neither earns its place; tried as a spot, it does.
+TEST(ShadingLightSearch, FindsASpotAndAPointLightTogether) {
+  SceneLight spot = PointLight({-1.2, -1.0, 2.4});
+  spot.type = LightType::kSpot;
+  spot.direction = (Eigen::Vector3f(0.2f, 0.1f, 0.0f) - spot.position_m).normalized();
+  spot.spot_cos_half_angle = std::cos(25.0f * std::numbers::pi_v<float> / 180.0f);
+  spot.spot_blend = 0.15f;
+  const SceneLight fill = PointLight({1.5, 1.2, 2.1});
+  const MatteScene scene({spot, fill}, Eigen::Vector3d::Constant(3.0), FlatAlbedo);
+  ShadingSearchOptions greedy;
+  greedy.joint_search = false;
+  const ShadingSearchResult alone = scene.Search(greedy);
+  const ShadingSearchResult r = scene.Search();
+  std::printf("one at a time: %zu light(s); together: %zu light(s), gains", alone.lights.size(),
+              r.lights.size());
+  for (const auto& st : r.steps) std::printf(" %.4f", st.Gain());
+  std::printf("\n");
+  ASSERT_EQ(r.lights.size(), 2u);
+  const int s = r.lights[0].type == LightType::kSpot ? 0 : 1;
+  ASSERT_EQ(r.lights[s].type, LightType::kSpot);
+  EXPECT_EQ(r.lights[1 - s].type, LightType::kPoint);
+  const double spot_error =
+                   (r.lights[s].position_m - spot.position_m).norm() / spot.position_m.norm(),
+               fill_error =
+                   (r.lights[1 - s].position_m - fill.position_m).norm() / fill.position_m.norm();
+  const double axis_deg = std::acos(std::min(1.0f, r.lights[s].direction.dot(spot.direction))) *
+                          180.0 / std::numbers::pi;
+  std::printf("spot %.3f%% off, axis %.2f deg, fill %.3f%% off\n", 100 * spot_error, axis_deg,
+              100 * fill_error);
+  // Measured: one at a time none (the first light gains 17%); together the spot 0.47% off, its
+  // axis 0.02 degrees, the fill 0.05%, each gaining 99% against the other alone. Without the
+  // spot try: two point lights.
+  EXPECT_LT(spot_error, 0.02);
+  EXPECT_LT(fill_error, 0.02);
+  EXPECT_LT(axis_deg, 2.0);
 }
 
 // A sun low over the floor (10 degrees up): on the floor it is a constant, so only the sphere
