@@ -7,7 +7,7 @@
 lumitree_library(util
   SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/output_guard.cc
           util/scratch_file.cc
-          util/progress.cc util/thread_pool.cc
+          util/progress.cc util/thread_pool.cc util/read_file.cc
   DEPS Eigen3::Eigen Threads::Threads)
 lumitree_library(geometry
   SOURCES geometry/camera.cc geometry/direction_map.cc

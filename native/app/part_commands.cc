@@ -2,8 +2,6 @@
 // its model put together from the parts (native/README.md, "Parts"); `reconstruct --partition
 // PLAN --part I` fits one part (app/reconstruct_command.cc).
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include "app/commands.h"
 #include "appearance/model_parts.h"
@@ -13,20 +11,15 @@
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
 #include "util/progress.h"
+#include "util/read_file.h"
 
 namespace lumitree {
 namespace {
 
 Result<ModelPart> ReadPart(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return Status::Error(name + ": is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(name + ": cannot open part (missing file?)");
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  if (in.bad()) return Status::Error(name + ": cannot read");
-  return DecodeModelPart(bytes.str(), name);
+  auto bytes = ReadFileBytes(path, "part");
+  if (!bytes.ok()) return bytes.status();
+  return DecodeModelPart(bytes.value(), path.string());
 }
 
 // Every part of the plan once, made from it; in part order.

@@ -2,13 +2,12 @@
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 
 #include "lightfield/direction_quadtree.h"
 #include "util/atomic_file.h"
 #include "util/check.h"
 #include "util/checksum.h"
+#include "util/read_file.h"
 
 namespace lumitree {
 namespace {
@@ -66,14 +65,9 @@ Status WriteModel(const std::filesystem::path& path, const Model& model) {
 }
 
 Result<Model> ReadModel(const std::filesystem::path& path, FindAppearanceReader find_reader) {
-  const std::string name = path.string();
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return Status::Error(name + ": is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(name + ": cannot open model (missing file?)");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return DecodeModel(buffer.str(), name, find_reader);
+  auto bytes = ReadFileBytes(path, "model");
+  if (!bytes.ok()) return bytes.status();
+  return DecodeModel(bytes.value(), path.string(), find_reader);
 }
 
 namespace {

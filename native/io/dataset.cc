@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include "io/json_fields.h"
 #include "io/view_limits.h"
 #include "util/checksum.h"
+#include "util/read_file.h"
 
 namespace lumitree {
 namespace {
@@ -226,16 +225,11 @@ Result<Dataset> ParseDataset(std::string_view text, const std::filesystem::path&
 
 Result<Dataset> LoadDataset(const std::filesystem::path& root) {
   const std::filesystem::path file = root / "transforms.json";
-  const std::string name = file.string();
   std::error_code ec;
   if (!std::filesystem::exists(root, ec)) return Status::Error(root.string() + ": no such dataset");
-  if (std::filesystem::is_directory(file, ec)) return Status::Error(name + ": is a directory");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) return Status::Error(name + ": cannot open (missing file?)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Status::Error(name + ": cannot read");
-  return ParseDataset(text.str(), root, name);
+  auto text = ReadFileBytes(file);
+  if (!text.ok()) return text.status();
+  return ParseDataset(text.value(), root, file.string());
 }
 
 }  // namespace lumitree

@@ -5,14 +5,13 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "io/json_fields.h"
 #include "lightfield/leaf_build.h"
 #include "util/checksum.h"
 #include "util/float_rank.h"
+#include "util/read_file.h"
 #include "util/seconds.h"
 
 namespace lumitree {
@@ -115,19 +114,13 @@ std::string Hex64(uint64_t v) {
 }
 
 Result<json> ParseFile(const std::filesystem::path& path, uint64_t* hash) {
-  const std::string name = path.string();
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return Status::Error(name + ": is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(name + ": cannot open partition (missing file?)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Status::Error(name + ": cannot read");
-  *hash = Fnv1a64(text.str());
+  auto text = ReadFileBytes(path, "partition");
+  if (!text.ok()) return text.status();
+  *hash = Fnv1a64(text.value());
   try {
-    return json::parse(text.str());
+    return json::parse(text.value());
   } catch (const json::exception& e) {
-    return Status::Error(name + ": not valid JSON (" + e.what() + ")");
+    return Status::Error(path.string() + ": not valid JSON (" + e.what() + ")");
   }
 }
 

@@ -268,22 +268,31 @@ SceneLight BestPointAlong(SearchScene* s, const Eigen::Vector3d& d, const Shadin
   return best;
 }
 
-// The point lights moved by FitLightsToShading, with shadows traced from where they are, until
-// the new light moves less than a thousandth of its distance.
-void PlacePoint(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
-                const ShadingSearchOptions& o) {
+// The point lights moved together by FitLightsToShading, with shadows traced from where they
+// are, until each light from `watched` on moves less than a thousandth of its distance.
+void PlacePoints(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
+                 const ShadingSearchOptions& o, size_t watched) {
   ShadingFitOptions capped = fit;
   capped.solver.max_iterations = o.placement_iterations;
   for (size_t round = 0; round < o.position_rounds; ++round) {
     s->visible = visibility(s->lights);
     const ShadingFitResult r = FitLightsToShading(s->Input(), s->fit, capped);
     if (!r.fitted) break;
-    const Eigen::Vector3f before = s->lights.back().position_m;
+    bool settled = true;
+    for (size_t k = watched; k < s->lights.size(); ++k) {
+      const Eigen::Vector3f& before = s->lights[k].position_m;
+      settled = settled && (r.lights[k].position_m - before).norm() < 1e-3f * before.norm();
+    }
     s->lights = r.lights;
-    const float moved = (s->lights.back().position_m - before).norm();
-    if (moved < 1e-3f * before.norm()) break;
+    if (settled) break;
   }
   s->visible = visibility(s->lights);
+}
+
+// The new light (the last) placed with the others.
+void PlacePoint(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
+                const ShadingSearchOptions& o) {
+  PlacePoints(s, visibility, fit, o, s->lights.size() - 1);
 }
 
 // The directional light's direction searched again with its shadows, from where it was.
@@ -323,25 +332,10 @@ SearchScene AddLight(const SearchScene& s, const VisibilityOf& visibility,
   return point.FitCost(o) < sun.FitCost(o) ? point : sun;
 }
 
-// Every point light moved together by FitLightsToShading, shadows traced from where they are,
-// until none moves more than a thousandth of its distance.
+// Every light placed again with the others.
 void PlaceAllPoints(SearchScene* s, const VisibilityOf& visibility, const ShadingFitOptions& fit,
                     const ShadingSearchOptions& o) {
-  ShadingFitOptions capped = fit;
-  capped.solver.max_iterations = o.placement_iterations;
-  for (size_t round = 0; round < o.position_rounds; ++round) {
-    s->visible = visibility(s->lights);
-    const ShadingFitResult r = FitLightsToShading(s->Input(), s->fit, capped);
-    if (!r.fitted) break;
-    float moved = 0.0f;
-    for (size_t k = 0; k < s->lights.size(); ++k) {
-      const Eigen::Vector3f& before = s->lights[k].position_m;
-      moved = std::max(moved, (r.lights[k].position_m - before).norm() / before.norm());
-    }
-    s->lights = r.lights;
-    if (moved < 1e-3f) break;
-  }
-  s->visible = visibility(s->lights);
+  PlacePoints(s, visibility, fit, o, 0);
 }
 
 // The judging leaves' cost of `s` with light k left out (its coefficients refitted without it).

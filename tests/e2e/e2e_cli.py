@@ -42,6 +42,20 @@ def digest(folder):
             for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
+def refused(args, root, expect):
+    """`lumitree ARGS` fails with one error line holding `expect`, and changes nothing under
+    root (no file written, none half-written). Returns the line."""
+    before = digest(root)
+    proc = lumitree(*args, check=False)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert expect in lines[0], lines[0]
+    assert digest(root) == before
+    assert not [p for p in root.iterdir() if ".partial-" in p.name]
+    return lines[0]
+
+
 def diffuse_case(dataset, root):
     """A copy of `dataset` under root/ds and its diffuse model root/m.lt, to break things on."""
     ds = root / "ds"

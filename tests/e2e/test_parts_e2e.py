@@ -6,18 +6,7 @@ import json
 
 import pytest
 
-from e2e_cli import digest, lumitree, method_names
-
-
-def refused(args, root, expect):
-    before = digest(root)
-    proc = lumitree(*args, check=False)
-    assert proc.returncode != 0
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert expect in lines[0], lines[0]
-    assert digest(root) == before
-    return lines[0]
+from e2e_cli import lumitree, method_names, refused
 
 
 def fit_parts(ds, plan, method, out, count):

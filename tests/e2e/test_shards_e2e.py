@@ -9,7 +9,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from e2e_cli import RENDER_DATASET, ROOT, digest, lumitree
+from e2e_cli import RENDER_DATASET, ROOT, lumitree, refused
 
 SCENE = os.path.join(ROOT, "example_scenes", "glossy_spheres.py")
 # 10 views of 16 px: five Blender runs in about ten seconds.
@@ -95,18 +95,6 @@ def edited(part, root, name, edit):
     edit(doc)
     (out / "transforms.json").write_text(json.dumps(doc))
     return out
-
-
-def refused(args, root, expect):
-    before = digest(root)
-    proc = lumitree(*args, check=False)
-    assert proc.returncode != 0
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert expect in lines[0], lines[0]
-    assert digest(root) == before
-    assert not [p for p in root.iterdir() if ".partial-" in p.name]
-    return lines[0]
 
 
 def test_merge_refuses_what_is_not_one_whole_capture(shards, tmp_path):
