@@ -48,19 +48,23 @@ struct ReconstructCli {
   int threads = 0;
 };
 
+// The octree's leaf size, for reconstruct and for the plan of its parts, which must agree.
+void AddVoxelOptions(CLI::App* c, LightFieldOptions* o) {
+  c->add_option("--voxel", o->voxel_m,
+                "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e6));
+  c->add_option("--voxel-scale", o->voxel_scale, "multiplies the automatic voxel size")
+      ->capture_default_str()
+      ->check(FiniteIn(0.0, 1e3, /*lo_open=*/true));
+}
+
 // The dataset, the model, the method and the octree and per-point fit settings.
 void AddReconstructFitOptions(CLI::App* c, ReconstructCli* r) {
   c->add_option("dataset", r->options.dataset, "dataset folder (with transforms.json)")->required();
   c->add_option("-o,--output", r->options.output, "model file to write")->required();
   c->add_option("--method", r->method, MethodsHelp())->capture_default_str();
-  c->add_option("--voxel", r->options.light_field.voxel_m,
-                "octree leaf edge in metres; 0 = the median pixel footprint of the train views")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 1e6));
-  c->add_option("--voxel-scale", r->options.light_field.voxel_scale,
-                "multiplies the automatic voxel size")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 1e3, /*lo_open=*/true));
+  AddVoxelOptions(c, &r->options.light_field);
   c->add_option("--quadtree-edge", r->options.fit.quadtree_edge,
                 "direction quadtree edge lq in elements (power of two)")
       ->capture_default_str()
@@ -258,14 +262,7 @@ void AddDatasetPartitionOptions(CLI::App* c, PartitionCli* r) {
                 "parts of about equal samples, each a run of the octree's coarse cells")
       ->capture_default_str()
       ->check(CLI::Range(1, 4096));
-  c->add_option("--voxel", r->options.light_field.voxel_m,
-                "as reconstruct's: every part must be given the same")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 1e6));
-  c->add_option("--voxel-scale", r->options.light_field.voxel_scale,
-                "as reconstruct's: every part must be given the same")
-      ->capture_default_str()
-      ->check(FiniteIn(0.0, 1e3, /*lo_open=*/true));
+  AddVoxelOptions(c, &r->options.light_field);  // every part must be given the same
   c->add_option("--surfel-reach", r->options.light_field.surface.max_reach_voxels,
                 "as reconstruct's: sets the halo of leaves each part holds beyond its own")
       ->capture_default_str()
