@@ -75,9 +75,9 @@ def scheduler(tmp_path):
         p.wait()
 
 
-def run_cluster(out, *extra):
+def run_cluster(out, *extra, method="diffuse"):
     return subprocess.Popen([sys.executable, CLUSTER, SCENE, "-o", str(out), "--shards", "4",
-                             "--method", "diffuse", *extra, *CAPTURE],
+                             "--method", method, *extra, *CAPTURE],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -133,3 +133,14 @@ def test_a_local_cluster_runs_the_same_steps(tmp_path):
     again = run_cluster(out, "--workers", "1")
     _, stderr = again.communicate(timeout=300)
     assert again.returncode == 2 and "use --overwrite" in stderr, stderr
+
+
+def test_a_scene_fit_is_one_reconstruction_task(tmp_path):
+    out = tmp_path / "out"
+    proc = run_cluster(out, "--workers", "2", method="auto")
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert "auto fits the whole scene at once: one task" in stdout, stdout
+    assert "fitted in" not in stdout and not (out / "parts").exists()
+    lumitree("reconstruct", out / "dataset", "-o", out / "local.lumitree", "--method", "auto")
+    assert (out / "model.lumitree").read_bytes() == (out / "local.lumitree").read_bytes()
