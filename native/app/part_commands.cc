@@ -53,6 +53,11 @@ Result<std::vector<ModelPart>> ReadParts(const JoinOptions& o, const Partition& 
 Status RunDatasetPartition(const PartitionOptions& o) {
   auto ds = LoadDataset(o.dataset);
   if (!ds.ok()) return ds.status();
+  if (ds->shard) {
+    return Status::Error((o.dataset / "transforms.json").string() +
+                         ": lumitree.shard: one share of a capture; join the shards first "
+                         "(lumitree dataset merge)");
+  }
   if (Status s = CheckNotAnInput(o.output, ds->Files(), "-o"); !s.ok()) return s;
   if (Status s = CheckOutputFolder(o.output, "-o"); !s.ok()) return s;
   auto plan = PlanPartition(ds.value(), o.light_field, o.parts, kSensorCountAbove);

@@ -152,6 +152,8 @@ def test_a_shard_is_not_reconstructed_alone(shards, tmp_path):
     line = refused(("reconstruct", parts[0], "-o", tmp_path / "m.lt"), tmp_path,
                    "lumitree.shard: share 1/4 of a capture; join the shards first")
     assert "s1/transforms.json" in line
+    refused(("dataset", "partition", parts[0], "-o", tmp_path / "plan.json"), tmp_path,
+            "lumitree.shard: one share of a capture; join the shards first")
 
 
 def test_render_dataset_refuses_a_bad_shard(tmp_path):
