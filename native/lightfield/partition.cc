@@ -113,17 +113,6 @@ std::string Hex64(uint64_t v) {
   return text;
 }
 
-Result<json> ParseFile(const std::filesystem::path& path, uint64_t* hash) {
-  auto text = ReadFileBytes(path, "partition");
-  if (!text.ok()) return text.status();
-  *hash = Fnv1a64(text.value());
-  try {
-    return json::parse(text.value());
-  } catch (const json::exception& e) {
-    return Status::Error(path.string() + ": not valid JSON (" + e.what() + ")");
-  }
-}
-
 void ReadVector3(JsonFields& r, const json& doc, const char* key, Eigen::Vector3d* out) {
   const json* v = r.Array(doc, key, key, true);
   if (!v) return;
@@ -226,13 +215,17 @@ std::string PartitionJson(const Partition& p) {
   return doc.dump(1) + "\n";
 }
 
-Result<Partition> ReadPartition(const std::filesystem::path& path) {
+Result<Partition> ParsePartition(std::string_view text, const std::string& name) {
+  json parsed;
+  try {
+    parsed = json::parse(text);
+  } catch (const json::exception& e) {
+    return Status::Error(name + ": not valid JSON (" + e.what() + ")");
+  }
+  const json* doc = &parsed;
+  JsonFields r(name);
+  if (!doc->is_object()) return Status::Error(name + ": <root>: expected an object");
   Partition p;
-  auto parsed = ParseFile(path, &p.file_hash);
-  if (!parsed.ok()) return parsed.status();
-  const json* doc = &parsed.value();
-  JsonFields r(path.string());
-  if (!doc->is_object()) return Status::Error(path.string() + ": <root>: expected an object");
   r.Integer(*doc, "lumitree_partition", "lumitree_partition", Partition::kFormatVersion,
             Partition::kFormatVersion);
   const std::string hash = r.String(*doc, "transforms_fnv1a64", "transforms_fnv1a64", {});
@@ -255,10 +248,17 @@ Result<Partition> ReadPartition(const std::filesystem::path& path) {
   if (!r.failed()) ReadParts(r, *doc, &p);
   if (r.failed()) return r.status();
   auto grid = p.Grid();
-  if (!grid.ok()) return Status::Error(path.string() + ": voxel_m: " + grid.status().message());
+  if (!grid.ok()) return Status::Error(name + ": voxel_m: " + grid.status().message());
   if (grid->levels() < p.coarse_levels)
-    return Status::Error(path.string() + ": coarse_levels: more than the grid's levels");
+    return Status::Error(name + ": coarse_levels: more than the grid's levels");
+  p.file_hash = Fnv1a64(text);
   return p;
+}
+
+Result<Partition> ReadPartition(const std::filesystem::path& path) {
+  auto text = ReadFileBytes(path, "partition");
+  if (!text.ok()) return text.status();
+  return ParsePartition(text.value(), path.string());
 }
 
 Status CheckPartitionFits(const Partition& p, const std::filesystem::path& path, const Dataset& ds,

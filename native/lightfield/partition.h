@@ -66,6 +66,8 @@ Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& opti
 std::string PartitionJson(const Partition& p);
 // Fails with one line naming the file and the field.
 Result<Partition> ReadPartition(const std::filesystem::path& path);
+// The same from the file's text; `name` is the file named in messages.
+Result<Partition> ParsePartition(std::string_view text, const std::string& name);
 // The plan's own fields against the dataset and options a part is run with.
 Status CheckPartitionFits(const Partition& p, const std::filesystem::path& path, const Dataset& ds,
                           const LightFieldOptions& options);

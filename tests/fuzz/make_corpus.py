@@ -104,7 +104,7 @@ def main():
     parser.add_argument("--lumitree", default=str(ROOT / "build" / "bin" / "lumitree"))
     args = parser.parse_args()
     corpus = HERE / "corpus"
-    for target in ("dataset", "model", "exr"):
+    for target in ("dataset", "model", "exr", "partition", "part"):
         shutil.rmtree(corpus / target, ignore_errors=True)
         (corpus / target).mkdir(parents=True)
     with tempfile.TemporaryDirectory() as tmp:
@@ -124,6 +124,13 @@ def main():
             subprocess.run([args.lumitree, "-q", "reconstruct", str(ds), "-o",
                             str(corpus / "model" / f"{method}.lt"), "--method", method],
                            check=True)
+        plan = corpus / "partition" / "two_parts.json"
+        subprocess.run([args.lumitree, "-q", "dataset", "partition", str(ds), "--parts", "2",
+                        "-o", str(plan)], check=True)
+        for method in ("diffuse", "phong"):
+            subprocess.run([args.lumitree, "-q", "reconstruct", str(ds), "-o",
+                            str(corpus / "part" / f"{method}.1.part"), "--method", method,
+                            "--partition", str(plan), "--part", "1"], check=True)
     for f in sorted(corpus.rglob("*")):
         if f.is_file():
             print(f"{f.relative_to(HERE)}: {f.stat().st_size} bytes")
