@@ -14,7 +14,10 @@
 //      stops moving.
 // A light earns its place only where it lowers the cost of leaves the search did not use (every
 // second leaf) by min_held_out_gain: on a plane a directional light is a constant, on a texture
-// no light explains the colours. Lights are added one at a time while each earns its place.
+// no light explains the colours. Lights are added one at a time while each earns its place; then
+// (joint_search) they are placed together and each judged against the others, and where one did
+// not earn its place the search goes on from it with sets of lights searched again light by
+// light, each light of a set a spot where a cone explains it better.
 #pragma once
 
 #include <functional>
