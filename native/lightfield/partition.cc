@@ -308,12 +308,13 @@ Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOp
   const auto t_octree = std::chrono::steady_clock::now();
   lf.voxel_m = p.voxel_m;
   BuildLeaves(cameras, grid.value(), options, &lf);
-  const int shift = 3 * (grid->levels() - p.coarse_levels);
   const std::vector<uint64_t>& keys = lf.octree.keys();
-  out.own_begin =
-      std::lower_bound(keys.begin(), keys.end(), p.parts[part].first_cell << shift) - keys.begin();
-  out.own_end =
-      std::lower_bound(keys.begin(), keys.end(), p.parts[part].end_cell << shift) - keys.begin();
+  const auto first_leaf = [&](uint64_t cell) -> size_t {
+    return std::lower_bound(keys.begin(), keys.end(), p.FirstKeyOf(cell, grid.value())) -
+           keys.begin();
+  };
+  out.own_begin = first_leaf(p.parts[part].first_cell);
+  out.own_end = first_leaf(p.parts[part].end_cell);
   if (timings) timings->octree_s = SecondsSince(t_octree);
   return out;
 }

@@ -46,10 +46,14 @@ struct Partition {
   // The leaves a part holds samples of but does not fit: the coarse cells within the halo of its
   // own (a bitmap over every coarse cell, its own included).
   std::vector<bool> CellsHeld(size_t part, const OctreeGrid& grid) const;
-  // The coarse cell of a leaf key.
-  uint64_t CellOf(uint64_t key, const OctreeGrid& grid) const {
-    return key >> (3 * (grid.levels() - coarse_levels));
+  // The coarse cell of a leaf key, and the first leaf key of a coarse cell.
+  uint64_t CellOf(uint64_t key, const OctreeGrid& grid) const { return key >> CellShift(grid); }
+  uint64_t FirstKeyOf(uint64_t cell, const OctreeGrid& grid) const {
+    return cell << CellShift(grid);
   }
+
+ private:
+  int CellShift(const OctreeGrid& grid) const { return 3 * (grid.levels() - coarse_levels); }
 };
 
 // The leaves the neighbourhood steps of one leaf read, in leaves along each axis: the surfels'
