@@ -9,7 +9,7 @@ partition`, then `reconstruct --partition PLAN --part I`), and `lumitree join` p
 together; a scene fit (auto, global) spans every part and is one task. With no scheduler
 address, a local cluster of W single-threaded worker processes runs them; with one, any Dask
 cluster does. Every worker must see this checkout, its build and OUT at the same paths (shared
-storage).
+storage). LUMITREE_BIN and LUMITREE_BLENDER name other lumitree and Blender executables.
 
 A task's Blender or lumitree process is killed with the worker that runs it (PR_SET_PDEATHSIG),
 and Dask reruns a dead worker's task elsewhere. Every output is written under a hidden name and
@@ -30,7 +30,9 @@ import sys
 import time
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
-LUMITREE = os.path.join(ROOT, "build", "bin", "lumitree")
+# The lumitree executable every task runs: this checkout's build unless LUMITREE_BIN names another
+# (read where tools/cluster starts; the workers must see the same path).
+LUMITREE = os.environ.get("LUMITREE_BIN", os.path.join(ROOT, "build", "bin", "lumitree"))
 HEADLESS = os.path.join(ROOT, "blender_addon", "lumitree", "headless.py")
 PR_SET_PDEATHSIG = 1
 

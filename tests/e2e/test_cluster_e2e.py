@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from e2e_cli import ROOT, lumitree
+from e2e_cli import LUMITREE, ROOT, lumitree
 
 pytest.importorskip("distributed")
 # Debian 12's tornado warns about an event-loop call that its own distributed makes.
@@ -75,10 +75,53 @@ def scheduler(tmp_path):
         p.wait()
 
 
-def run_cluster(out, *extra, method="diffuse"):
+def run_cluster(out, *extra, method="diffuse", env=None):
     return subprocess.Popen([sys.executable, CLUSTER, SCENE, "-o", str(out), "--shards", "4",
                              "--method", method, *extra, *CAPTURE],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def command_line(pid):
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            return f.read().split(b"\0")
+    except OSError:
+        return []
+
+
+def slow_parts(tmp_path):
+    """An environment whose LUMITREE_BIN waits 3 s before a part's reconstruct and then becomes
+    the real lumitree (exec keeps the pid and the parent-death signal), so that a part's process
+    is certain to be seen running: a 16 px part alone lasts a few milliseconds."""
+    wrapper = tmp_path / "slow-lumitree"
+    wrapper.write_text(f"#!{sys.executable}\nimport os, sys, time\n"
+                       "if '--part' in sys.argv:\n    time.sleep(3)\n"
+                       f"os.execv({LUMITREE!r}, [{LUMITREE!r}] + "
+                       "sys.argv[1:])\n")
+    wrapper.chmod(0o755)
+    return dict(os.environ, LUMITREE_BIN=str(wrapper))
+
+
+def kill_worker_running(proc, workers, wanted):
+    """Kills the first worker seen with a child process for which `wanted(name, argv)` holds.
+    Returns that worker and its child's pid."""
+    deadline = time.monotonic() + 300
+    while proc.poll() is None and time.monotonic() < deadline:
+        for w in workers:
+            for pid, name in children(w.pid).items():
+                if wanted(name, command_line(pid)):
+                    w.send_signal(signal.SIGKILL)
+                    return w, pid
+        time.sleep(0.05)
+    return None, None
+
+
+def wait_dead(pid):
+    for _ in range(100):
+        if not alive(pid):
+            return True
+        time.sleep(0.05)
+    return False
 
 
 def check_run(out, stdout):
@@ -99,26 +142,28 @@ def test_a_worker_killed_mid_render_has_its_shard_rerun(scheduler, tmp_path):
     address, workers = scheduler
     out = tmp_path / "out"
     proc = run_cluster(out, "--scheduler", address)
-    killed = orphan = None
-    deadline = time.monotonic() + 300
-    while killed is None and proc.poll() is None and time.monotonic() < deadline:
-        for w in workers:
-            renders = [pid for pid, name in children(w.pid).items() if "blender" in name]
-            if renders:
-                w.send_signal(signal.SIGKILL)
-                killed, orphan = w, renders[0]
-                break
-        time.sleep(0.05)
+    killed, orphan = kill_worker_running(proc, workers, lambda name, argv: "blender" in name)
     stdout, stderr = proc.communicate(timeout=300)
     assert killed is not None, "no worker was seen rendering"
     assert proc.returncode == 0, stderr
     assert stdout.count("rendered in") == 4, stdout
     # The killed worker's Blender died with it instead of finishing into the shard.
-    for _ in range(100):
-        if not alive(orphan):
-            break
-        time.sleep(0.05)
-    assert not alive(orphan)
+    assert wait_dead(orphan)
+    check_run(out, stdout)
+
+
+def test_a_worker_killed_mid_part_has_its_part_rerun(scheduler, tmp_path):
+    address, workers = scheduler
+    out = tmp_path / "out"
+    proc = run_cluster(out, "--scheduler", address, env=slow_parts(tmp_path))
+    killed, orphan = kill_worker_running(proc, workers,
+                                         lambda name, argv: b"--part" in argv)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert killed is not None, "no worker was seen fitting a part"
+    assert proc.returncode == 0, stderr
+    # The killed part's process died with its worker; its part ran again on the other worker,
+    # and the join read only complete parts (check_run: the four, and the local run's bytes).
+    assert wait_dead(orphan)
     check_run(out, stdout)
 
 
