@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "lightfield/leaf_normals.h"
+#include "util/allocator.h"
 #include "util/parallel.h"
 #include "util/progress.h"
 
@@ -74,7 +75,13 @@ Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
     if (!sunk.ok()) return sunk;
     decoded.swap(decoding);
   }
-  return sink_batch(decoded);
+  const Status last = sink_batch(decoded);
+  // Most of the batches' buffers were allocated on the workers' heaps, which nothing after the
+  // decode reuses: they go back to the kernel instead of staying resident.
+  ScopedFreedMemoryReturn returning;
+  decoding = {};
+  decoded = {};
+  return last;
 }
 
 namespace {

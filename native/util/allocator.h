@@ -16,4 +16,21 @@ void TuneAllocatorForLargeBuffers();
 // longer holds stops counting.
 void ReturnFreedMemory();
 
+// While one lives, memory freed at the top of any thread's heap goes back to the kernel; then the
+// tuning before it holds again. For buffers that worker threads allocated and this thread frees
+// for good: glibc gives each thread's heap to that thread's later allocations only, and
+// malloc_trim does not shrink those heaps, so without it a decode's last batch buffers stay
+// resident, unused, for the rest of the run.
+class ScopedFreedMemoryReturn {
+ public:
+  ScopedFreedMemoryReturn();
+  ~ScopedFreedMemoryReturn();
+  ScopedFreedMemoryReturn(const ScopedFreedMemoryReturn&) = delete;
+  ScopedFreedMemoryReturn& operator=(const ScopedFreedMemoryReturn&) = delete;
+
+ private:
+  int kept_threshold_bytes_;
+  int kept_top_pad_bytes_;
+};
+
 }  // namespace lumitree
