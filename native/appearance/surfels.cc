@@ -19,6 +19,17 @@ constexpr float kHalfMax = 65504.0f;
 
 }  // namespace
 
+void Surfels::Reserve(size_t leaves, size_t colour_terms) {
+  normal_oct_.reserve(leaves);
+  angle_steps_.reserve(leaves);
+  extent_steps_.reserve(leaves);
+  term_index_.reserve(leaves);
+  normal_.reserve(leaves);
+  basis_.reserve(leaves);
+  extent_m_.reserve(leaves);
+  term_.reserve(colour_terms);
+}
+
 void Surfels::Add(const LeafSurface& surface) {
   normal_oct_.push_back(EncodeOctahedral(surface.normal));
   angle_steps_.push_back(surface.angle_steps);

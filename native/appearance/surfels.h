@@ -28,6 +28,8 @@ class Surfels {
   Surfels() = default;
   explicit Surfels(double voxel_m) : voxel_m_(static_cast<float>(voxel_m)) {}
 
+  // Room for `leaves` leaves, and `colour_terms` colour terms, without regrowing.
+  void Reserve(size_t leaves, size_t colour_terms = 0);
   // Appends a leaf; the extent is rounded outwards to the stored steps.
   void Add(const LeafSurface& surface);
   // Appends leaves [begin, end) of `other` (of the same voxel) as they are, colour terms included.

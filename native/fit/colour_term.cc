@@ -188,31 +188,38 @@ bool HeldOutViewsAgree(const ColourTermFit& fit, const LeafResiduals& r, double 
 
 Result<size_t> FitColourTerms(const LightField& lf, const ColourTermOptions& o, Model* model) {
   if (!o.enabled) return size_t{0};
-  const size_t leaves = lf.leaf_count();
   const bool with_offset = model->appearance->AddsBackground();
-  std::vector<ColourTermFit> fits(leaves);
+  // Leaves are fitted in parallel a block at a time and their terms set in leaf order, so that
+  // the fits in flight take a block's memory rather than a whole scene's (40 bytes a leaf).
+  constexpr size_t kLeavesPerBlock = 64 * kLeavesPerChunk;
+  std::vector<ColourTermFit> fits;
+  size_t selected = 0;
+  const auto fit_block = [&](size_t block_begin, size_t block_end) {
+    fits.assign(block_end - block_begin, {});
+    ParallelChunks(fits.size(), kLeavesPerChunk, o.threads, [&](size_t begin, size_t end, int) {
+      LeafResiduals r;
+      for (size_t k = begin; k < end; ++k) {
+        const size_t leaf = block_begin + k;
+        r.Gather(lf, *model, leaf);
+        fits[k] = FitColourTerm(r.fit_rgb, r.fit_uv_m, lf.voxel_m, o, with_offset);
+        fits[k].selected = fits[k].selected && HeldOutViewsAgree(fits[k], r, lf.voxel_m);
+      }
+    });
+    for (size_t k = 0; k < fits.size(); ++k) {
+      if (!fits[k].selected) continue;
+      const size_t leaf = block_begin + k;
+      model->surfels.SetColourTerm(leaf, fits[k].rgb_per_m);
+      // Not below black: the background is also the point's colour in the PLY and in Blender.
+      model->background_rgb[leaf] =
+          (model->background_rgb[leaf] + fits[k].offset_rgb).cwiseMax(0.0f);
+      selected += model->surfels.has_colour_term(leaf);
+    }
+  };
   const auto fit_range = [&](size_t range_begin, size_t range_end) {
-    ParallelChunks(
-        range_end - range_begin, kLeavesPerChunk, o.threads, [&](size_t begin, size_t end, int) {
-          LeafResiduals r;
-          for (size_t leaf = range_begin + begin; leaf < range_begin + end; ++leaf) {
-            r.Gather(lf, *model, leaf);
-            fits[leaf] = FitColourTerm(r.fit_rgb, r.fit_uv_m, lf.voxel_m, o, with_offset);
-            fits[leaf].selected =
-                fits[leaf].selected && HeldOutViewsAgree(fits[leaf], r, lf.voxel_m);
-          }
-        });
+    for (size_t begin = range_begin; begin < range_end; begin += kLeavesPerBlock)
+      fit_block(begin, std::min(range_end, begin + kLeavesPerBlock));
   };
   if (Status s = lf.ForEachLeafRange(fit_range); !s.ok()) return s;
-  size_t selected = 0;
-  for (size_t leaf = 0; leaf < leaves; ++leaf) {
-    if (!fits[leaf].selected) continue;
-    model->surfels.SetColourTerm(leaf, fits[leaf].rgb_per_m);
-    // Not below black: the background is also the point's colour in the PLY and in Blender.
-    model->background_rgb[leaf] =
-        (model->background_rgb[leaf] + fits[leaf].offset_rgb).cwiseMax(0.0f);
-    selected += model->surfels.has_colour_term(leaf);
-  }
   return selected;
 }
 

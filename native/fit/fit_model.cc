@@ -56,6 +56,7 @@ Model ModelSkeleton(const LightField& lf, const FitOptions& options) {
   model.background_rgb.resize(lf.leaf_count());
   model.surfels = Surfels(lf.voxel_m);
   if (options.leave_out_held_out_views) return model;
+  model.surfels.Reserve(lf.leaf_surface.size());
   for (const LeafSurface& surface : lf.leaf_surface) model.surfels.Add(surface);
   return model;
 }
