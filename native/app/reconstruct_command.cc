@@ -1,5 +1,6 @@
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +21,7 @@
 #include "methods/registry.h"
 #include "util/atomic_file.h"
 #include "util/output_guard.h"
+#include "util/parallel.h"
 #include "util/seconds.h"
 
 namespace lumitree {
@@ -53,6 +55,20 @@ constexpr uint64_t kInMemoryBytesPerSample = 48;
 constexpr uint64_t kLeafBytes = 240;
 // A bucket's sample and its sort key.
 constexpr uint64_t kBucketBytesPerSample = sizeof(LightFieldSample) + sizeof(LeafKeyed);
+// What decoding holds per pixel of each view in flight (the EXR's channels and the view's
+// samples): measured 39 bytes on 256² views (41 MB for two batches of 8), with a margin.
+constexpr uint64_t kDecodeBytesPerPixel = 48;
+
+// Views per decode batch within a budget: two batches in flight take at most an eighth of it,
+// but never fewer views than threads (which would leave cores idle) or more than the default.
+int DecodeBatchViews(const ReconstructOptions& o, const Dataset& ds, uint64_t budget) {
+  uint64_t pixels = 1;
+  for (const DatasetFrame* f : ds.Split("train"))
+    pixels = std::max<uint64_t>(pixels, uint64_t(f->camera.width_px) * f->camera.height_px);
+  const uint64_t threads = ResolveThreads(o.light_field.threads);
+  const uint64_t fit = budget / 8 / (2 * pixels * kDecodeBytesPerPixel);
+  return static_cast<int>(std::clamp<uint64_t>(fit, threads, 4 * threads));
+}
 
 uint64_t BudgetBytes(const ReconstructOptions& o) {
   if (o.max_memory_mib > 0) return o.max_memory_mib << 20;
@@ -60,14 +76,16 @@ uint64_t BudgetBytes(const ReconstructOptions& o) {
   return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : uint64_t{8} << 30;
 }
 
-// Every sample in memory when a sample for every train pixel would fit the budget; otherwise
-// buckets, whose samples and keys take a quarter of it (a scene fit's held samples another
-// quarter, the leaves' tables, the fit's state and the model the rest).
-std::optional<BucketOptions> PlanBuckets(const ReconstructOptions& o, const Dataset& ds) {
+// Every sample in memory when `samples` (at most) would fit the budget; otherwise buckets, whose
+// samples and keys take a quarter of it (a scene fit's held samples another quarter, the leaves'
+// tables, the fit's state and the model the rest).
+std::optional<BucketOptions> PlanBuckets(const ReconstructOptions& o, const Dataset& ds,
+                                         uint64_t samples) {
   const uint64_t budget = BudgetBytes(o);
-  if (TrainPixels(ds) * kInMemoryBytesPerSample <= budget) return std::nullopt;
+  if (samples * kInMemoryBytesPerSample <= budget) return std::nullopt;
   BucketOptions b;
   b.max_bucket_samples = std::max<uint64_t>(budget / 4 / kBucketBytesPerSample, 4096);
+  b.decode_batch_views = DecodeBatchViews(o, ds, budget);
   b.scratch_folder = o.output.has_parent_path() ? o.output.parent_path() : ".";
   return b;
 }
@@ -76,7 +94,8 @@ std::optional<BucketOptions> PlanBuckets(const ReconstructOptions& o, const Data
 Result<LightField> BuildWithinBudget(const ReconstructOptions& o, const Dataset& ds,
                                      ReconstructRun* run) {
   run->budget_mib = BudgetBytes(o) >> 20;
-  const std::optional<BucketOptions> buckets = PlanBuckets(o, ds);
+  // A sample for every train pixel, at most.
+  const std::optional<BucketOptions> buckets = PlanBuckets(o, ds, TrainPixels(ds));
   if (!buckets) return BuildLightField(ds, o.light_field, &run->light_field);
   auto lf = BuildLightFieldInBuckets(ds, o.light_field, *buckets, &run->light_field);
   if (!lf.ok()) return lf.status();
@@ -404,9 +423,17 @@ Result<std::string> BuildFitEncodePart(const ReconstructOptions& o, const Datase
                          o.partition.string() + " has " + std::to_string(p->parts.size()) +
                          " parts)");
   }
-  auto part = BuildPartLightField(ds, o.light_field, p.value(), o.part - 1, &run->light_field);
+  run->budget_mib = BudgetBytes(o) >> 20;
+  const std::optional<BucketOptions> buckets =
+      PlanBuckets(o, ds, p->parts[o.part - 1].held_samples);
+  auto part = BuildPartLightField(ds, o.light_field, p.value(), o.part - 1, &run->light_field,
+                                  buckets ? &*buckets : nullptr);
   if (!part.ok()) return part.status();
   const LightField& lf = part->lf;
+  if (lf.buckets) {
+    run->buckets = lf.buckets->count();
+    run->largest_bucket = lf.buckets->largest();
+  }
   run->views = lf.views;
   run->voxel_m = lf.voxel_m;
   const auto above = [&]() -> Result<uint64_t> { return p->samples_above_one; };

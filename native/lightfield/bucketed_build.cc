@@ -48,18 +48,30 @@ struct Spill {
   }
 };
 
+// With a selection, only its samples: the bounds are then the selection's grid's business.
 Result<Spill> SpillSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
-                           const LightFieldOptions& options, const BucketOptions& buckets) {
+                           const LightFieldOptions& options, const BucketOptions& buckets,
+                           const SampleSelection* selection) {
   auto file = ScratchFile::Create(buckets.scratch_folder);
   if (!file.ok()) return file.status();
   Spill spill{std::move(file.value()), 0, Eigen::AlignedBox3d(), options.progress};
+  std::vector<LightFieldSample> kept;
   const auto append = [&](const ViewSamples& v) {
-    const Status s = WriteSamples(spill.file, spill.samples, v.sample);
-    spill.samples += v.sample.size();
+    std::span<const LightFieldSample> samples = v.sample;
+    if (selection) {
+      kept.clear();
+      for (const LightFieldSample& x : v.sample) {
+        if (selection->keep(LeafKeyOf(x, cameras, selection->grid))) kept.push_back(x);
+      }
+      samples = kept;
+    }
+    const Status s = WriteSamples(spill.file, spill.samples, samples);
+    spill.samples += samples.size();
     spill.bounds.extend(v.bounds);
     return s;
   };
   if (Status s = LoadTrainViews(ds, cameras, options, append); !s.ok()) return s;
+  if (selection) return spill;
   if (Status s = CheckSampleCount(ds, spill.samples); !s.ok()) return s;
   return spill;
 }
@@ -210,18 +222,22 @@ struct Bucketed {
 };
 
 // Decode into the spill, then plan and distribute; the spill's file is closed (and its disk
-// space given back) on return.
+// space given back) on return. A selection fixes the grid and voxel.
 Result<Bucketed> SpillAndDistribute(const Dataset& ds, const std::vector<ViewCamera>& cameras,
                                     const LightFieldOptions& options,
                                     const BucketOptions& bucket_options,
-                                    LightFieldTimings* timings) {
+                                    const SampleSelection* selection, LightFieldTimings* timings) {
   const auto t_load = std::chrono::steady_clock::now();
-  auto spill = SpillSamples(ds, cameras, options, bucket_options);
+  LightFieldOptions decoding = options;
+  decoding.decode_batch_views = bucket_options.decode_batch_views;
+  auto spill = SpillSamples(ds, cameras, decoding, bucket_options, selection);
   if (!spill.ok()) return spill.status();
   if (timings) timings->load_s = SecondsSince(t_load);
-  auto voxel = VoxelSize(spill.value(), cameras, options);
+  auto voxel =
+      selection ? Result<double>(selection->voxel_m) : VoxelSize(spill.value(), cameras, options);
   if (!voxel.ok()) return voxel.status();
-  auto grid = OctreeGrid::Covering(spill->bounds, voxel.value());
+  auto grid = selection ? Result<OctreeGrid>(selection->grid)
+                        : OctreeGrid::Covering(spill->bounds, voxel.value());
   if (!grid.ok()) return grid.status();
   auto plan = PlanBuckets(spill.value(), cameras, grid.value(), bucket_options.max_bucket_samples);
   if (!plan.ok()) return plan.status();
@@ -234,12 +250,13 @@ Result<Bucketed> SpillAndDistribute(const Dataset& ds, const std::vector<ViewCam
 
 Result<LightField> BuildLightFieldInBuckets(const Dataset& ds, const LightFieldOptions& options,
                                             const BucketOptions& bucket_options,
-                                            LightFieldTimings* timings) {
+                                            LightFieldTimings* timings,
+                                            const SampleSelection* selection) {
   if (Status s = options.Check(); !s.ok()) return s;
   LUMITREE_CHECK(bucket_options.max_bucket_samples > 0);
   const auto t_start = std::chrono::steady_clock::now();
   const std::vector<ViewCamera> cameras = CamerasOf(ds);
-  auto bucketed = SpillAndDistribute(ds, cameras, options, bucket_options, timings);
+  auto bucketed = SpillAndDistribute(ds, cameras, options, bucket_options, selection, timings);
   if (!bucketed.ok()) return bucketed.status();
   // Decoding is done, and its buffers, reused from view to view, are freed; from here on the
   // budget counts what stays allocated.

@@ -47,8 +47,11 @@ Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
   const auto train = ds.Split("train");
   if (train.empty()) return Status::Error(ds.root.string() + ": no train views");
   Progress progress("reconstruct: loading train views", train.size(), options.progress);
-  // A few views per worker, so that a batch's slowest view costs little waiting.
-  const size_t batch = 4 * static_cast<size_t>(ResolveThreads(options.threads));
+  // A few views per worker, so that a batch's slowest view costs little waiting, unless a
+  // memory budget asks for fewer.
+  const size_t batch = options.decode_batch_views > 0
+                           ? static_cast<size_t>(options.decode_batch_views)
+                           : 4 * static_cast<size_t>(ResolveThreads(options.threads));
   // Each batch is handed to the sink while the next one decodes: the sink's copy (or its write
   // to the spill) runs in order, one batch at a time, but no longer leaves the other cores idle.
   std::vector<ViewSamples> decoding, decoded;

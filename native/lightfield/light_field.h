@@ -29,6 +29,9 @@ struct LightFieldOptions {
   int threads = 0;  // 0 = every core
   bool progress = true;
   LeafSurfaceOptions surface;
+  // Views decoded at once, in each of the two batches in flight (one decoding while the one
+  // before is handed on); 0 = 4 per thread. Any value gives the same samples in the same order.
+  int decode_batch_views = 0;
 
   Status Check() const;
 };

@@ -58,7 +58,7 @@ Result<std::vector<PartitionPart>> SplitCells(const std::vector<uint64_t>& count
                        (before + count[cell] > share || occupied_left == uint64_t(parts - k));
     if (close) {
       out.back().end_cell = cell;
-      out.push_back({cell, cell, 0});
+      out.push_back({cell, cell, 0, 0});
     }
     out.back().samples += count[cell];
     before += count[cell];
@@ -136,6 +136,9 @@ void ReadParts(JsonFields& r, const json& doc, Partition* p) {
     q.end_cell = r.Integer(part, "end_cell", field + ".end_cell", 0, cells);
     q.samples = r.Integer(part, "samples", field + ".samples", 1, int64_t{1} << 32);
     if (r.failed()) return;
+    q.held_samples = r.Integer(part, "held_samples", field + ".held_samples", int64_t(q.samples),
+                               int64_t(p->samples));
+    if (r.failed()) return;
     if (q.first_cell != expected_first || q.end_cell <= q.first_cell) {
       return r.Fail(field, "expected the cells after the previous part's, at least one");
     }
@@ -191,14 +194,21 @@ Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& opti
   auto split = SplitCells(count.value(), p.samples, parts);
   if (!split.ok()) return split.status();
   p.parts = std::move(split.value());
+  for (size_t part = 0; part < p.parts.size(); ++part) {
+    const std::vector<bool> held = p.CellsHeld(part, grid.value());
+    for (uint64_t cell = 0; cell < held.size(); ++cell)
+      p.parts[part].held_samples += held[cell] ? count.value()[cell] : 0;
+  }
   return p;
 }
 
 std::string PartitionJson(const Partition& p) {
   json parts = json::array();
   for (const PartitionPart& q : p.parts)
-    parts.push_back(
-        {{"first_cell", q.first_cell}, {"end_cell", q.end_cell}, {"samples", q.samples}});
+    parts.push_back({{"first_cell", q.first_cell},
+                     {"end_cell", q.end_cell},
+                     {"samples", q.samples},
+                     {"held_samples", q.held_samples}});
   const auto vec = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
   const json doc = {{"lumitree_partition", Partition::kFormatVersion},
                     {"transforms_fnv1a64", Hex64(p.transforms_hash)},
@@ -282,23 +292,19 @@ Status CheckPartitionFits(const Partition& p, const std::filesystem::path& path,
   return Status::Ok();
 }
 
-Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOptions& options,
-                                           const Partition& p, size_t part,
-                                           LightFieldTimings* timings) {
-  LUMITREE_CHECK(part < p.parts.size());
+namespace {
+
+// The part's samples, held in memory as the in-memory build holds all of them.
+Result<LightField> BuildPartInMemory(const Dataset& ds, const LightFieldOptions& options,
+                                     const std::vector<ViewCamera>& cameras,
+                                     const SampleSelection& selection, LightFieldTimings* timings) {
   const auto t_load = std::chrono::steady_clock::now();
-  const std::vector<ViewCamera> cameras = CamerasOf(ds);
-  auto grid = p.Grid();
-  if (!grid.ok()) return grid.status();
-  const std::vector<bool> held = p.CellsHeld(part, grid.value());
-  PartLightField out;
-  LightField& lf = out.lf;
+  LightField lf;
   // Reserved for every pixel, as in the in-memory build: only the pages written cost memory.
   lf.samples.reserve(TrainPixels(ds));
   const auto sink = [&](const ViewSamples& v) {
     for (const LightFieldSample& x : v.sample) {
-      if (held[p.CellOf(LeafKeyOf(x, cameras, grid.value()), grid.value())])
-        lf.samples.push_back(x);
+      if (selection.keep(LeafKeyOf(x, cameras, selection.grid))) lf.samples.push_back(x);
     }
     return Status::Ok();
   };
@@ -306,16 +312,35 @@ Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOp
   lf.views = ds.Split("train").size();
   if (timings) timings->load_s = SecondsSince(t_load);
   const auto t_octree = std::chrono::steady_clock::now();
-  lf.voxel_m = p.voxel_m;
-  BuildLeaves(cameras, grid.value(), options, &lf);
-  const std::vector<uint64_t>& keys = lf.octree.keys();
+  lf.voxel_m = selection.voxel_m;
+  BuildLeaves(cameras, selection.grid, options, &lf);
+  if (timings) timings->octree_s = SecondsSince(t_octree);
+  return lf;
+}
+
+}  // namespace
+
+Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOptions& options,
+                                           const Partition& p, size_t part,
+                                           LightFieldTimings* timings,
+                                           const BucketOptions* buckets) {
+  LUMITREE_CHECK(part < p.parts.size());
+  auto grid = p.Grid();
+  if (!grid.ok()) return grid.status();
+  const std::vector<bool> held = p.CellsHeld(part, grid.value());
+  const SampleSelection selection{grid.value(), p.voxel_m,
+                                  [&](uint64_t key) { return held[p.CellOf(key, grid.value())]; }};
+  auto lf = buckets ? BuildLightFieldInBuckets(ds, options, *buckets, timings, &selection)
+                    : BuildPartInMemory(ds, options, CamerasOf(ds), selection, timings);
+  if (!lf.ok()) return lf.status();
+  PartLightField out{std::move(lf.value()), 0, 0};
+  const std::vector<uint64_t>& keys = out.lf.octree.keys();
   const auto first_leaf = [&](uint64_t cell) -> size_t {
     return std::lower_bound(keys.begin(), keys.end(), p.FirstKeyOf(cell, grid.value())) -
            keys.begin();
   };
   out.own_begin = first_leaf(p.parts[part].first_cell);
   out.own_end = first_leaf(p.parts[part].end_cell);
-  if (timings) timings->octree_s = SecondsSince(t_octree);
   return out;
 }
 

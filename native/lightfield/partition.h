@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "io/dataset.h"
+#include "lightfield/bucketed_build.h"
 #include "lightfield/light_field.h"
 
 namespace lumitree {
@@ -20,10 +21,11 @@ namespace lumitree {
 struct PartitionPart {
   uint64_t first_cell = 0, end_cell = 0;  // coarse cells [first, end) in Morton order
   uint64_t samples = 0;                   // in those cells
+  uint64_t held_samples = 0;              // in those and the halo's: what the part holds
 };
 
 struct Partition {
-  static constexpr int kFormatVersion = 1;
+  static constexpr int kFormatVersion = 2;  // 2: parts give their held_samples
 
   // What the plan was made from: the dataset's transforms.json (its FNV-1a 64 hash) and the
   // voxel options, which every part must be given again.
@@ -77,13 +79,15 @@ Status CheckPartitionFits(const Partition& p, const std::filesystem::path& path,
                           const LightFieldOptions& options);
 
 // The light field of one part: the samples of the cells it holds, on the plan's grid. Its leaves
-// [own_begin, own_end) are the part's own; LightField::leaf_count() counts the halo's too.
+// [own_begin, own_end) are the part's own; LightField::leaf_count() counts the halo's too. With
+// `buckets` it is built a bucket at a time, as BuildLightFieldInBuckets builds a whole one.
 struct PartLightField {
   LightField lf;
   size_t own_begin = 0, own_end = 0;
 };
 Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOptions& options,
                                            const Partition& p, size_t part,
-                                           LightFieldTimings* timings = nullptr);
+                                           LightFieldTimings* timings = nullptr,
+                                           const BucketOptions* buckets = nullptr);
 
 }  // namespace lumitree

@@ -58,6 +58,27 @@ def test_joined_parts_equal_one_run_byte_for_byte(planned):
         assert json.loads(lumitree("info", joined).stdout)["leaves"] > 0
 
 
+def test_a_part_within_a_tiny_budget_is_built_in_buckets_to_the_same_bytes(planned, tmp_path):
+    ds, plan, out = planned
+    doc = json.loads(plan.read_text())
+    for p in doc["parts"]:
+        assert p["samples"] <= p["held_samples"] <= doc["samples"], p
+    for method in ("diffuse", "phong"):
+        in_memory = fit_parts(ds, plan, method, tmp_path, 3)
+        for i, part in enumerate(in_memory, start=1):
+            bounded = tmp_path / f"{method}.{i}.b.part"
+            timings = tmp_path / f"{method}.{i}.b.json"
+            # 2 MiB: buckets of 13 107 samples (a quarter of the budget at 40 bytes a sample),
+            # so each part's 95 000-119 000 held samples at 64 px take 8-10 (measured).
+            lumitree("reconstruct", ds, "-o", bounded, "--method", method, "--partition", plan,
+                     "--part", i, "--max-memory", 2, "--timings", timings)
+            assert json.loads(timings.read_text())["buckets"] >= 3, (method, i)
+            assert json.loads((tmp_path / f"{method}.{i}.json").read_text())["buckets"] == 0
+            assert bounded.read_bytes() == part.read_bytes(), (method, i)
+    # Scratch files are unlinked as soon as they are made: only parts and timings remain.
+    assert {p.suffix for p in tmp_path.iterdir()} == {".part", ".json"}
+
+
 def test_a_scene_fit_is_refused(planned, tmp_path):
     ds, plan, _ = planned
     for method in method_names("scene_fit"):

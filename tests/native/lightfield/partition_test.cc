@@ -25,7 +25,7 @@ Partition TwoParts(int halo_leaves, uint64_t split) {
   p.samples_above_one = 3;
   p.coarse_levels = 3;
   p.halo_leaves = halo_leaves;
-  p.parts = {{0, split, 400}, {split, 512, 600}};
+  p.parts = {{0, split, 400, 550}, {split, 512, 600, 750}};
   return p;
 }
 
@@ -111,12 +111,13 @@ TEST_F(PartitionFile, ReadsBackWhatItWrote) {
   ASSERT_EQ(q->parts.size(), 2u);
   EXPECT_EQ(q->parts[1].first_cell, 100u);
   EXPECT_EQ(q->parts[1].samples, 600u);
+  EXPECT_EQ(q->parts[1].held_samples, 750u);
   EXPECT_EQ(q->file_hash, Fnv1a64(text));
 }
 
 TEST_F(PartitionFile, RefusesABadFieldInOneLineNamingIt) {
   const std::string file = path_.string() + ": ";
-  WriteWith("lumitree_partition", 2);
+  WriteWith("lumitree_partition", 1);  // a plan from before parts gave their held samples
   EXPECT_EQ(Error().rfind(file + "lumitree_partition", 0), 0u) << Error();
   WriteWith("transforms_fnv1a64", "xyz");
   EXPECT_EQ(Error().rfind(file + "transforms_fnv1a64", 0), 0u) << Error();
@@ -131,9 +132,11 @@ TEST_F(PartitionFile, RefusesABadFieldInOneLineNamingIt) {
   WriteWith("coarse_levels", 9);
   EXPECT_EQ(Error().rfind(file + "coarse_levels", 0), 0u) << Error();
   // Parts that leave a gap, overlap, stop short or do not add up to the samples.
-  const auto parts = [](uint64_t a, uint64_t b, uint64_t c, uint64_t samples_b) {
-    return nlohmann::json::array({{{"first_cell", 0}, {"end_cell", a}, {"samples", 400}},
-                                  {{"first_cell", b}, {"end_cell", c}, {"samples", samples_b}}});
+  const auto parts = [](uint64_t a, uint64_t b, uint64_t c, uint64_t samples_b,
+                        uint64_t held_a = 550) {
+    return nlohmann::json::array(
+        {{{"first_cell", 0}, {"end_cell", a}, {"samples", 400}, {"held_samples", held_a}},
+         {{"first_cell", b}, {"end_cell", c}, {"samples", samples_b}, {"held_samples", 1000}}});
   };
   WriteWith("parts", parts(100, 101, 512, 600));
   EXPECT_EQ(Error().rfind(file + "parts[1]", 0), 0u) << Error();
@@ -143,6 +146,11 @@ TEST_F(PartitionFile, RefusesABadFieldInOneLineNamingIt) {
   EXPECT_EQ(Error().rfind(file + "parts", 0), 0u) << Error();
   WriteWith("parts", parts(100, 100, 512, 601));
   EXPECT_EQ(Error().rfind(file + "parts", 0), 0u) << Error();
+  // A part holds at least its own samples, and at most all of them.
+  WriteWith("parts", parts(100, 100, 512, 600, 399));
+  EXPECT_EQ(Error().rfind(file + "parts[0].held_samples", 0), 0u) << Error();
+  WriteWith("parts", parts(100, 100, 512, 600, 1001));
+  EXPECT_EQ(Error().rfind(file + "parts[0].held_samples", 0), 0u) << Error();
   WriteWith("parts", nlohmann::json::array());
   EXPECT_EQ(Error().rfind(file + "parts", 0), 0u) << Error();
   Write("{\"lumitree_partition\": ");
