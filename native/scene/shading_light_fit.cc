@@ -65,8 +65,11 @@ ceres::CostFunction* ShadingCost::Create(ShadingCost cost) {
   cost.located_lights = located;
   cost.area_lights = area;
   cost.spot_lights = spot;
+  // Derivatives 8 at a time: a problem of two or three lights has 12-21 parameters, so each
+  // evaluation repeats the functor 2-3 times instead of 3-6 (4 at a time); the derivatives are
+  // the same numbers either way.
   auto* f =
-      new ceres::DynamicAutoDiffCostFunction<ShadingCost, 4>(new ShadingCost(std::move(cost)));
+      new ceres::DynamicAutoDiffCostFunction<ShadingCost, 8>(new ShadingCost(std::move(cost)));
   f->AddParameterBlock(coefficients);
   for (int k = 0; k < located + area + spot; ++k) f->AddParameterBlock(3);
   for (int k = 0; k < spot; ++k) f->AddParameterBlock(2);
