@@ -376,7 +376,8 @@ int Run(int argc, char** argv) {
 
 // Every failure is one line and a non-zero exit, even one that no check foresaw.
 int main(int argc, char** argv) {
-  lumitree::InstallSignalCleanup();  // first, so that a signal never finds outputs unguarded
+  lumitree::RestartWithHugePages(argv);  // before anything is allocated that the restart loses
+  lumitree::InstallSignalCleanup();      // first, so that a signal never finds outputs unguarded
   try {
     return Run(argc, argv);
   } catch (const std::bad_alloc&) {

@@ -1,6 +1,10 @@
 #include "util/allocator.h"
 
 #include <malloc.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <string>
 
 namespace lumitree {
 namespace {
@@ -28,6 +32,17 @@ void TuneAllocatorForLargeBuffers() {
   // Keep up to 1 GiB of freed memory at the heap top instead of returning it to the kernel, and
   // grow the heap in 256 MiB steps, so growth is rare.
   SetTrimming({.threshold_bytes = 1024 * 1024 * 1024, .top_pad_bytes = 256 * 1024 * 1024});
+}
+
+void RestartWithHugePages(char** argv) {
+  constexpr const char* kTunable = "glibc.malloc.hugetlb";
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  std::string value = tunables ? tunables : "";
+  if (value.find(kTunable) != std::string::npos) return;  // set already, by us or the user
+  value += (value.empty() ? "" : ":") + std::string(kTunable) + "=1";
+  if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);
+  // Not re-executed (no /proc, for one): go on with small pages.
 }
 
 void ReturnFreedMemory() {

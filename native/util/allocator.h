@@ -11,6 +11,14 @@ namespace lumitree {
 
 void TuneAllocatorForLargeBuffers();
 
+// Transparent huge pages for the heap (native/README.md, "Threads"). glibc backs its heap with
+// 2 MiB pages, where the kernel allows them on request, only when its glibc.malloc.hugetlb tunable
+// is set, and it reads GLIBC_TUNABLES once, at start-up. So this re-executes the program with
+// glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES, unless that variable already sets the tunable
+// (to either value; =0 keeps small pages, for example under valgrind). It returns only where it
+// did not re-execute. Call first thing in main().
+void RestartWithHugePages(char** argv);
+
 // For the rest of a run within a memory budget, once decoding is done (native/README.md,
 // "Bounded memory"): freed memory goes back to the kernel again, so that what the budget no
 // longer holds stops counting.
