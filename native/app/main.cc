@@ -377,7 +377,7 @@ int Run(int argc, char** argv) {
 // Every failure is one line and a non-zero exit, even one that no check foresaw.
 int main(int argc, char** argv) {
   lumitree::RestartWithHugePages(argv);  // before anything is allocated that the restart loses
-  lumitree::InstallSignalCleanup();      // first, so that a signal never finds outputs unguarded
+  lumitree::InstallSignalCleanup();      // before any output exists, so none is left unguarded
   try {
     return Run(argc, argv);
   } catch (const std::bad_alloc&) {

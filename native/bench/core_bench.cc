@@ -124,7 +124,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: lumitree_bench_core DATASET [REPEATS] [--decode-only]\n");
     return 2;
   }
-  TuneAllocatorForLargeBuffers();  // as lumitree itself does
+  RestartWithHugePages(argv);      // as lumitree itself does
+  TuneAllocatorForLargeBuffers();  // likewise
   const int repeats = argc > 2 ? std::stoi(argv[2]) : 5;
   Progress::SetEnabled(false);
   auto ds = LoadDataset(argv[1]);
