@@ -11,7 +11,7 @@ namespace lumitree {
 
 void TuneAllocatorForLargeBuffers();
 
-// Transparent huge pages for the heap (native/README.md, "Threads"). glibc backs its heap with
+// Transparent huge pages for the heap (native/README.md, "Heap"). glibc backs its heap with
 // 2 MiB pages, where the kernel allows them on request, only when its glibc.malloc.hugetlb tunable
 // is set, and it reads GLIBC_TUNABLES once, at start-up. So this re-executes the program with
 // glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES, unless that variable already sets the tunable
