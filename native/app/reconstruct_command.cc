@@ -76,9 +76,9 @@ uint64_t BudgetBytes(const ReconstructOptions& o) {
   return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : uint64_t{8} << 30;
 }
 
-// Every sample in memory when `samples` (at most) would fit the budget; otherwise buckets, whose
-// samples and keys take a quarter of it (a scene fit's held samples another quarter, the leaves'
-// tables, the fit's state and the model the rest).
+// Every sample in memory when `samples` (what the build may hold) fit the budget; otherwise
+// buckets, whose samples and keys take a quarter of it (a scene fit's held samples another quarter,
+// the leaves' tables, the fit's state and the model the rest).
 std::optional<BucketOptions> PlanBuckets(const ReconstructOptions& o, const Dataset& ds,
                                          uint64_t samples) {
   const uint64_t budget = BudgetBytes(o);

@@ -48,7 +48,8 @@ struct Spill {
   }
 };
 
-// With a selection, only its samples: the bounds are then the selection's grid's business.
+// With a selection, only the samples it keeps; their count is the plan's, checked when it was
+// made, and their bounds go unused (the selection gives the grid).
 Result<Spill> SpillSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
                            const LightFieldOptions& options, const BucketOptions& buckets,
                            const SampleSelection* selection) {

@@ -4,7 +4,7 @@
 // stay in memory; the samples are in memory a bucket at a time, there and in every later stage
 // (LightField::ForEachLeafRange). The light field equals BuildLightField's, byte for byte: every
 // leaf sees the same samples in the same order, and every neighbourhood step reads the same
-// leaf tables.
+// leaf tables. With a SampleSelection it builds one part of a partition the same way.
 #pragma once
 
 #include <filesystem>
