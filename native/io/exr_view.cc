@@ -97,7 +97,7 @@ Result<Decoded> Decode(const std::filesystem::path& path, const ViewReadOptions*
   if (!std::filesystem::exists(path)) return Status::Error(path.string() + ": missing file");
   std::optional<Imf::InputFile> file;
   try {
-    file.emplace(path.c_str());
+    file.emplace(path.c_str(), 0);  // on this thread: the callers decode views in parallel
   } catch (const std::exception& e) {
     return Status::Error(path.string() + ": cannot read image (" + e.what() + ")");
   }

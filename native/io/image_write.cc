@@ -5,11 +5,13 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfThreading.h>
 
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <optional>
+#include <thread>
 
 #include "io/oiio_loader.h"
 #include "io/view_limits.h"
@@ -36,6 +38,18 @@ Imf::FrameBuffer RgbaSlices(float* rgba, const Imath::Box2i& window, int width,
   return frame;
 }
 
+// The threads a written EXR compresses its line blocks on: every core, as a view is written
+// while nothing else runs (OpenEXR's global pool, sized once; the readers above pass 0 and do
+// not use it).
+int WriterThreads() {
+  static const int threads = [] {
+    const int n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    Imf::setGlobalThreadCount(n);
+    return n;
+  }();
+  return threads;
+}
+
 }  // namespace
 
 Status WriteExr(const std::filesystem::path& path, const RgbaImage& image) {
@@ -44,7 +58,7 @@ Status WriteExr(const std::filesystem::path& path, const RgbaImage& image) {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::ZIP_COMPRESSION;
     for (const char* c : kRgba) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
-    Imf::OutputFile out(file.temp_path().c_str(), header);
+    Imf::OutputFile out(file.temp_path().c_str(), header, WriterThreads());
     const Imath::Box2i window = header.dataWindow();
     out.setFrameBuffer(RgbaSlices(const_cast<float*>(image.rgba.data()), window, image.width,
                                   std::vector<bool>(4, true)));
@@ -73,7 +87,7 @@ Status WritePng(const std::filesystem::path& path, const RgbaImage& image) {
 Result<RgbaImage> ReadRgba(const std::filesystem::path& path) {
   std::optional<Imf::InputFile> in;
   try {
-    in.emplace(path.c_str());
+    in.emplace(path.c_str(), 0);  // on this thread: the callers read images in parallel
   } catch (const std::exception& e) {
     return Status::Error(path.string() + ": cannot read image (" + e.what() + ")");
   }
