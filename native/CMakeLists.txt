@@ -1,8 +1,8 @@
 # Libraries, each linked only to those above it in this list:
 #   util -> geometry -> io -> lightfield -> appearance -> fit -> scene -> methods (the method
 #   registry); render, metrics beside fit; then app -> lumitree
-# Only io touches image files: EXR through OpenEXR, PNG and Yee's metric (for metrics) through the
-# OpenImageIO module it loads on first use;
+# Only io touches image files: EXR through OpenEXR, PNG through libpng, and Yee's metric (for
+# metrics) through the OpenImageIO module it loads on first use;
 # fit and scene touch Ceres.
 lumitree_library(util
   SOURCES util/allocator.cc util/atomic_file.cc util/checksum.cc util/output_guard.cc
@@ -16,8 +16,8 @@ lumitree_library(io
   SOURCES io/dataset.cc io/dataset_merge.cc io/json_fields.cc io/exr_view.cc io/image_write.cc
           io/ply_writer.cc io/oiio_loader.cc
   DEPS lumitree_geometry nlohmann_json::nlohmann_json
-  PRIVATE_DEPS PkgConfig::OPENEXR ${CMAKE_DL_LIBS})
-# OpenImageIO (PNG previews, Yee's metric) as a module loaded on first use: Debian's brings a few
+  PRIVATE_DEPS PkgConfig::OPENEXR PkgConfig::PNG ${CMAKE_DL_LIBS})
+# OpenImageIO (Yee's metric) as a module loaded on first use: Debian's brings a few
 # hundred libraries, whose loading every command would otherwise pay (native/README.md,
 # "Libraries").
 add_library(lumitree_oiio MODULE io/oiio_module.cc)

@@ -6,6 +6,7 @@
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfThreading.h>
+#include <png.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +14,6 @@
 #include <optional>
 #include <thread>
 
-#include "io/oiio_loader.h"
 #include "io/view_limits.h"
 #include "util/atomic_file.h"
 #include "util/color.h"
@@ -77,9 +77,16 @@ Status WritePng(const std::filesystem::path& path, const RgbaImage& image) {
     bytes[i] = static_cast<unsigned char>(std::lround(v * 255.0f));
   }
   AtomicFile file(path);
-  if (Status s = OiioWriteRgba8(file.temp_path(), image.width, image.height, bytes.data());
-      !s.ok()) {
-    return Status::Error(path.string() + ": " + s.message());
+  // libpng's simplified writer: 8-bit RGBA, marked as sRGB.
+  png_image png{};
+  png.version = PNG_IMAGE_VERSION;
+  png.width = static_cast<png_uint_32>(image.width);
+  png.height = static_cast<png_uint_32>(image.height);
+  png.format = PNG_FORMAT_RGBA;
+  if (!png_image_write_to_file(&png, file.temp_path().c_str(), 0, bytes.data(), 0, nullptr)) {
+    const std::string why = png.message;
+    png_image_free(&png);
+    return Status::Error(path.string() + ": write failed (" + why + ")");
   }
   return file.Commit();
 }

@@ -8,12 +8,10 @@
 namespace lumitree {
 namespace {
 
-using WriteRgba8 = int (*)(const char*, int, int, const unsigned char*, char*, size_t);
 using YeeFailingPixels = long (*)(int, int, const float*, const float*, char*, size_t);
 
 struct Module {
   Status status = Status::Ok();
-  WriteRgba8 write_rgba8 = nullptr;
   YeeFailingPixels yee_failing_pixels = nullptr;
 };
 
@@ -40,10 +38,9 @@ Module Load() {
                              (why ? why : "unknown") + "); rebuild with tools/setup");
     return m;
   }
-  m.write_rgba8 = reinterpret_cast<WriteRgba8>(::dlsym(handle, "lumitree_oiio_write_rgba8"));
   m.yee_failing_pixels =
       reinterpret_cast<YeeFailingPixels>(::dlsym(handle, "lumitree_oiio_yee_failing_pixels"));
-  if (!m.write_rgba8 || !m.yee_failing_pixels) {
+  if (!m.yee_failing_pixels) {
     m.status = Status::Error(path.string() + ": not lumitree's OpenImageIO module");
   }
   return m;
@@ -55,17 +52,6 @@ const Module& TheModule() {
 }
 
 }  // namespace
-
-Status OiioWriteRgba8(const std::filesystem::path& path, int width, int height,
-                      const unsigned char* rgba) {
-  const Module& m = TheModule();
-  if (!m.status.ok()) return m.status;
-  char error[512] = "";
-  if (!m.write_rgba8(path.c_str(), width, height, rgba, error, sizeof error)) {
-    return Status::Error(path.string() + ": " + error);
-  }
-  return Status::Ok();
-}
 
 Result<size_t> OiioYeeFailingPixels(int width, int height, const float* a_rgb, const float* b_rgb) {
   const Module& m = TheModule();

@@ -1,4 +1,4 @@
-// The part of lumitree that uses OpenImageIO: PNG previews and Yee's perceptual metric. It is a
+// The part of lumitree that uses OpenImageIO: Yee's perceptual metric. It is a
 // module that io/oiio_loader.h loads on first use, not a library the program links, because
 // Debian's OpenImageIO brings a few hundred libraries with it, whose loading and start-up every
 // command would otherwise pay (native/README.md, "Libraries"). A plain C interface, so the
@@ -19,32 +19,6 @@ void SetError(const std::string& message, char* error, size_t error_size) {
 }  // namespace
 
 extern "C" {
-
-// Writes an 8-bit RGBA image to `path` (the format from its extension); 1 on success, else 0
-// with the reason in `error`.
-__attribute__((visibility("default"))) int lumitree_oiio_write_rgba8(const char* path, int width,
-                                                                     int height,
-                                                                     const unsigned char* rgba,
-                                                                     char* error,
-                                                                     size_t error_size) {
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) {
-    SetError("cannot create writer (" + OIIO::geterror() + ")", error, error_size);
-    return 0;
-  }
-  const OIIO::ImageSpec spec(width, height, 4, OIIO::TypeDesc::UINT8);
-  if (!out->open(path, spec)) {
-    SetError("cannot write (" + out->geterror() + ")", error, error_size);
-    return 0;
-  }
-  const bool ok = out->write_image(OIIO::TypeDesc::UINT8, rgba);
-  const bool closed = out->close();
-  if (!ok || !closed) {
-    SetError("write failed (" + out->geterror() + ")", error, error_size);
-    return 0;
-  }
-  return 1;
-}
 
 // The number of pixels of two linear RGB images (3 floats a pixel) that fail Yee's test, with
 // OpenImageIO's defaults; -1 with the reason in `error` if the comparison fails.

@@ -93,24 +93,27 @@ def loaded_objects(*args):
             if "file=" in line]
 
 
-def test_openimageio_is_loaded_only_for_pngs_and_yee(datasets, tmp_path):
+def test_openimageio_is_loaded_only_for_yee(datasets, tmp_path):
     # Debian's OpenImageIO brings some 260 libraries, whose loading cost every command 0.45 s
-    # (native/README.md, "Libraries"): the commands that need neither PNG nor Yee never load it.
+    # (native/README.md, "Libraries"): the commands that compute no Yee metric never load it.
+    # PNGs are written with libpng.
     ds = datasets["diffuse_only"]
     model = tmp_path / "m.lt"
     quiet = [("reconstruct", ds, "-o", model, "--method", "diffuse"), ("info", model),
              ("export", model, "-o", tmp_path / "p.ply"),
-             ("render", model, "--dataset", ds, "--frame", "64", "--no-png", "-o", tmp_path / "r")]
+             ("render", model, "--dataset", ds, "--frame", "64", "--no-png", "-o", tmp_path / "r"),
+             ("render", model, "--dataset", ds, "--split", "test", "-o", tmp_path / "r2")]
     for args in quiet:
         objects = loaded_objects(*args)
         assert objects, "LD_DEBUG listed nothing"
         assert not any("OpenImageIO" in o or "liblumitree_oiio" in o for o in objects), args
-    # A PNG loads the module, and OpenImageIO with it.
-    objects = loaded_objects("render", model, "--dataset", ds, "--frame", "64", "-o",
-                             tmp_path / "r2")
+    assert any("libpng" in o for o in objects)
+    png = tmp_path / "r2" / "test" / "000.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # Yee's metric loads the module, and OpenImageIO with it.
+    objects = loaded_objects("compare", tmp_path / "r2", "--dataset", ds)
     assert any("liblumitree_oiio" in o for o in objects)
     assert any("libOpenImageIO.so" in o for o in objects)
-    assert (tmp_path / "r2" / "test" / "000.png").is_file()
 
 
 def test_output_does_not_depend_on_thread_count(datasets, tmp_path):
