@@ -116,6 +116,25 @@ def test_openimageio_is_loaded_only_for_yee(datasets, tmp_path):
     assert any("libOpenImageIO.so" in o for o in objects)
 
 
+def test_lumitree_restarts_once_with_huge_pages_unless_told_otherwise():
+    # native/README.md, "Heap": the program re-executes itself once with glibc.malloc.hugetlb=1
+    # in GLIBC_TUNABLES; the dynamic loader then starts libc a second time in the same process.
+    def libc_starts(tunables):
+        env = {k: v for k, v in os.environ.items() if k != "GLIBC_TUNABLES"}
+        env["LD_DEBUG"] = "files"
+        if tunables is not None:
+            env["GLIBC_TUNABLES"] = tunables
+        proc = subprocess.run([LUMITREE, "--help"], capture_output=True, text=True, env=env,
+                              timeout=60)
+        assert proc.returncode == 0, proc.stderr
+        return sum(1 for line in proc.stderr.splitlines()
+                   if "calling init:" in line and "libc.so.6" in line)
+    assert libc_starts(None) == 2
+    assert libc_starts("glibc.malloc.check=0") == 2  # another tunable is kept beside it
+    assert libc_starts("glibc.malloc.hugetlb=0") == 1  # set either way: no restart
+    assert libc_starts("glibc.malloc.hugetlb=1") == 1
+
+
 def test_output_does_not_depend_on_thread_count(datasets, tmp_path):
     ds = datasets["glossy_spheres"]
     lumitree("reconstruct", ds, "-o", tmp_path / "t1.lt", "--method", "raw", "--threads", "1")
