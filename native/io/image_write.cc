@@ -39,8 +39,8 @@ Imf::FrameBuffer RgbaSlices(float* rgba, const Imath::Box2i& window, int width,
 }
 
 // The threads a written EXR compresses its line blocks on: every core, as a view is written
-// while nothing else runs (OpenEXR's global pool, sized once; the readers above pass 0 and do
-// not use it).
+// while nothing else runs (OpenEXR's global pool, sized once; ReadRgba below and
+// io/exr_view.cc pass 0 threads and do not use it).
 int WriterThreads() {
   static const int threads = [] {
     const int n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
