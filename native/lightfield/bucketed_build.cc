@@ -58,14 +58,7 @@ Result<Spill> SpillSamples(const Dataset& ds, const std::vector<ViewCamera>& cam
   Spill spill{std::move(file.value()), 0, Eigen::AlignedBox3d(), options.progress};
   std::vector<LightFieldSample> kept;
   const auto append = [&](const ViewSamples& v) {
-    std::span<const LightFieldSample> samples = v.sample;
-    if (selection) {
-      kept.clear();
-      for (const LightFieldSample& x : v.sample) {
-        if (selection->keep(LeafKeyOf(x, cameras, selection->grid))) kept.push_back(x);
-      }
-      samples = kept;
-    }
+    const std::span<const LightFieldSample> samples = SelectedSamples(v, cameras, selection, &kept);
     const Status s = WriteSamples(spill.file, spill.samples, samples);
     spill.samples += samples.size();
     spill.bounds.extend(v.bounds);

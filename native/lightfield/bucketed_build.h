@@ -8,7 +8,6 @@
 #pragma once
 
 #include <filesystem>
-#include <functional>
 
 #include "lightfield/light_field.h"
 
@@ -19,15 +18,6 @@ struct BucketOptions {
                                          // cell of 1/64 of the grid per axis holds more)
   std::filesystem::path scratch_folder;  // where the scratch files go (unlinked at once)
   int decode_batch_views = 0;            // LightFieldOptions::decode_batch_views while spilling
-};
-
-// The samples a build holds where it is not all of them on a grid they cover: a part of a
-// partition (lightfield/partition.h) holds those whose leaf `keep` accepts, on the plan's grid
-// and voxel.
-struct SampleSelection {
-  OctreeGrid grid;
-  double voxel_m = 0.0;
-  std::function<bool(uint64_t leaf_key)> keep;
 };
 
 Result<LightField> BuildLightFieldInBuckets(const Dataset& dataset,

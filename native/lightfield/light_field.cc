@@ -76,19 +76,23 @@ uint64_t TrainPixels(const Dataset& ds) {
 
 namespace {
 
-// Every train view's samples appended to one array reserved for every pixel: its pages cost
-// memory only once written.
+// Every train view's samples (a selection's) appended to one array reserved for every pixel:
+// its pages cost memory only once written. A selection's count is its plan's, checked when the
+// plan was made.
 Status LoadSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
-                   const LightFieldOptions& options, LightField* lf, Eigen::AlignedBox3d* bounds) {
+                   const LightFieldOptions& options, const SampleSelection* selection,
+                   LightField* lf, Eigen::AlignedBox3d* bounds) {
   lf->samples.reserve(TrainPixels(ds));
+  std::vector<LightFieldSample> kept;
   const auto append = [&](const ViewSamples& v) {
-    lf->samples.insert(lf->samples.end(), v.sample.begin(), v.sample.end());
+    const std::span<const LightFieldSample> samples = SelectedSamples(v, cameras, selection, &kept);
+    lf->samples.insert(lf->samples.end(), samples.begin(), samples.end());
     bounds->extend(v.bounds);
     return Status::Ok();
   };
   if (Status s = LoadTrainViews(ds, cameras, options, append); !s.ok()) return s;
   lf->views = ds.Split("train").size();
-  return CheckSampleCount(ds, lf->samples.size());
+  return selection ? Status::Ok() : CheckSampleCount(ds, lf->samples.size());
 }
 
 // The given voxel edge, or the median pixel footprint of the train views times the scale.
@@ -106,18 +110,31 @@ double VoxelSize(const LightField& lf, const std::vector<ViewCamera>& cameras,
 
 }  // namespace
 
+std::span<const LightFieldSample> SelectedSamples(const ViewSamples& v,
+                                                  const std::vector<ViewCamera>& cameras,
+                                                  const SampleSelection* selection,
+                                                  std::vector<LightFieldSample>* kept) {
+  if (!selection) return v.sample;
+  kept->clear();
+  for (const LightFieldSample& x : v.sample) {
+    if (selection->keep(LeafKeyOf(x, cameras, selection->grid))) kept->push_back(x);
+  }
+  return *kept;
+}
+
 Result<LightField> BuildLightField(const Dataset& ds, const LightFieldOptions& options,
-                                   LightFieldTimings* timings) {
+                                   LightFieldTimings* timings, const SampleSelection* selection) {
   if (Status s = options.Check(); !s.ok()) return s;
   const auto t_load = std::chrono::steady_clock::now();
   const std::vector<ViewCamera> cameras = CamerasOf(ds);
   LightField lf;
   Eigen::AlignedBox3d bounds;
-  if (Status s = LoadSamples(ds, cameras, options, &lf, &bounds); !s.ok()) return s;
+  if (Status s = LoadSamples(ds, cameras, options, selection, &lf, &bounds); !s.ok()) return s;
   if (timings) timings->load_s = SecondsSince(t_load);
   const auto t_octree = std::chrono::steady_clock::now();
-  lf.voxel_m = VoxelSize(lf, cameras, options);
-  auto grid = OctreeGrid::Covering(bounds, lf.voxel_m);
+  lf.voxel_m = selection ? selection->voxel_m : VoxelSize(lf, cameras, options);
+  auto grid =
+      selection ? Result<OctreeGrid>(selection->grid) : OctreeGrid::Covering(bounds, lf.voxel_m);
   if (!grid.ok()) return grid.status();
   BuildLeaves(cameras, grid.value(), options, &lf);
   if (timings) timings->octree_s = SecondsSince(t_octree);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <memory>
 #include <span>
 #include <vector>
@@ -107,9 +108,27 @@ struct LightField {
   Status HoldResident(const std::vector<bool>& wanted, uint64_t max_samples) const;
 };
 
+// The samples a build holds where it is not all of them on a grid they cover: a part of a
+// partition (lightfield/partition.h) holds those whose leaf `keep` accepts, on the plan's grid
+// and voxel.
+struct SampleSelection {
+  OctreeGrid grid;
+  double voxel_m = 0.0;
+  std::function<bool(uint64_t leaf_key)> keep;
+};
+
+// A view's samples that `selection` keeps (all of them without one), in pixel order; `kept` is
+// the storage for a selection's.
+std::span<const LightFieldSample> SelectedSamples(const ViewSamples& v,
+                                                  const std::vector<ViewCamera>& cameras,
+                                                  const SampleSelection* selection,
+                                                  std::vector<LightFieldSample>* kept);
+
 // Holds every sample in memory: about 40 bytes a sample at its peak (native/README.md, "Samples").
+// With a selection, the samples it keeps, on its grid and voxel.
 Result<LightField> BuildLightField(const Dataset& dataset, const LightFieldOptions& options,
-                                   LightFieldTimings* timings = nullptr);
+                                   LightFieldTimings* timings = nullptr,
+                                   const SampleSelection* selection = nullptr);
 
 // Both builds: the dataset's train pixels, an upper bound on its samples; and the one-line error
 // for no samples or more than the 32-bit sort keys can hold.

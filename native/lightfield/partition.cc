@@ -292,34 +292,6 @@ Status CheckPartitionFits(const Partition& p, const std::filesystem::path& path,
   return Status::Ok();
 }
 
-namespace {
-
-// The part's samples, held in memory as the in-memory build holds all of them.
-Result<LightField> BuildPartInMemory(const Dataset& ds, const LightFieldOptions& options,
-                                     const std::vector<ViewCamera>& cameras,
-                                     const SampleSelection& selection, LightFieldTimings* timings) {
-  const auto t_load = std::chrono::steady_clock::now();
-  LightField lf;
-  // Reserved for every pixel, as in the in-memory build: only the pages written cost memory.
-  lf.samples.reserve(TrainPixels(ds));
-  const auto sink = [&](const ViewSamples& v) {
-    for (const LightFieldSample& x : v.sample) {
-      if (selection.keep(LeafKeyOf(x, cameras, selection.grid))) lf.samples.push_back(x);
-    }
-    return Status::Ok();
-  };
-  if (Status s = LoadTrainViews(ds, cameras, options, sink); !s.ok()) return s;
-  lf.views = ds.Split("train").size();
-  if (timings) timings->load_s = SecondsSince(t_load);
-  const auto t_octree = std::chrono::steady_clock::now();
-  lf.voxel_m = selection.voxel_m;
-  BuildLeaves(cameras, selection.grid, options, &lf);
-  if (timings) timings->octree_s = SecondsSince(t_octree);
-  return lf;
-}
-
-}  // namespace
-
 Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOptions& options,
                                            const Partition& p, size_t part,
                                            LightFieldTimings* timings,
@@ -331,7 +303,7 @@ Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOp
   const SampleSelection selection{grid.value(), p.voxel_m,
                                   [&](uint64_t key) { return held[p.CellOf(key, grid.value())]; }};
   auto lf = buckets ? BuildLightFieldInBuckets(ds, options, *buckets, timings, &selection)
-                    : BuildPartInMemory(ds, options, CamerasOf(ds), selection, timings);
+                    : BuildLightField(ds, options, timings, &selection);
   if (!lf.ok()) return lf.status();
   PartLightField out{std::move(lf.value()), 0, 0};
   const std::vector<uint64_t>& keys = out.lf.octree.keys();
