@@ -90,17 +90,22 @@ std::optional<BucketOptions> PlanBuckets(const ReconstructOptions& o, const Data
   return b;
 }
 
+// What the run reports of the buckets a light field was built in (nothing for one in memory).
+void NoteBuckets(const LightField& lf, ReconstructRun* run) {
+  if (!lf.buckets) return;
+  run->buckets = lf.buckets->count();
+  run->largest_bucket = lf.buckets->largest();
+}
+
 // The light field, in memory or in buckets as the budget allows.
 Result<LightField> BuildWithinBudget(const ReconstructOptions& o, const Dataset& ds,
                                      ReconstructRun* run) {
   run->budget_mib = BudgetBytes(o) >> 20;
   // A sample for every train pixel, at most.
   const std::optional<BucketOptions> buckets = PlanBuckets(o, ds, TrainPixels(ds));
-  if (!buckets) return BuildLightField(ds, o.light_field, &run->light_field);
-  auto lf = BuildLightFieldInBuckets(ds, o.light_field, *buckets, &run->light_field);
-  if (!lf.ok()) return lf.status();
-  run->buckets = lf->buckets->count();
-  run->largest_bucket = lf->buckets->largest();
+  auto lf = buckets ? BuildLightFieldInBuckets(ds, o.light_field, *buckets, &run->light_field)
+                    : BuildLightField(ds, o.light_field, &run->light_field);
+  if (lf.ok()) NoteBuckets(lf.value(), run);
   return lf;
 }
 
@@ -430,10 +435,7 @@ Result<std::string> BuildFitEncodePart(const ReconstructOptions& o, const Datase
                                   buckets ? &*buckets : nullptr);
   if (!part.ok()) return part.status();
   const LightField& lf = part->lf;
-  if (lf.buckets) {
-    run->buckets = lf.buckets->count();
-    run->largest_bucket = lf.buckets->largest();
-  }
+  NoteBuckets(lf, run);
   run->views = lf.views;
   run->voxel_m = lf.voxel_m;
   const auto above = [&]() -> Result<uint64_t> { return p->samples_above_one; };
