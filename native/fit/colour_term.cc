@@ -97,7 +97,7 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
   // Fewer samples than parameters per channel pair cannot select a term.
   if (n < 3) return fit;
   // Every leaf is fitted, each from a few dozen samples: the buffers are kept per thread.
-  thread_local std::vector<double> w, e, median_scratch;
+  thread_local std::vector<double> w, e, median_scratch, previous_w;
   w.assign(n, 1.0);
   e.resize(n);
   LinearTerm t;
@@ -113,8 +113,14 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
   // From the unweighted fit: weighed against no term at all, the smaller side of an edge lies
   // beyond reject_k of the larger side's spread and would never be fitted.
   t = SolveLinear(r, uv, w, voxel_m, with_offset);
+  previous_w = w;
   update_weights();
   for (int it = 0; it < o.reweightings; ++it) {
+    // Weights that the last pass left as they were give the same solve and weights again: the
+    // passes have reached their fixed point (where every residual lies within huber_k sigma,
+    // at the first).
+    if (w == previous_w) break;
+    previous_w = w;
     t = SolveLinear(r, uv, w, voxel_m, with_offset);
     update_weights();
   }
