@@ -46,7 +46,11 @@ Eigen::Vector3f BackgroundSeedStdDev(std::span<const Eigen::Vector3f> colours) {
 Eigen::Vector3f BackgroundMedianMad(std::span<const Eigen::Vector3f> colours) {
   const size_t n = colours.size();
   if (n == 0) return Eigen::Vector3f::Zero();
-  std::vector<float> v(n), dev(n);
+  // Every leaf's background is estimated, several times by some methods: the scratch is kept
+  // per thread.
+  thread_local std::vector<float> v, dev;
+  v.resize(n);
+  dev.resize(n);
   auto median = [](std::vector<float>& x) {
     const size_t half = x.size() / 2;
     std::nth_element(x.begin(), x.begin() + half, x.end());

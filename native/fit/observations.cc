@@ -11,6 +11,7 @@ LeafObservations MakeObservations(const DirectionQuadtree& q, const DirectionFra
                                   BackgroundEstimator estimator, std::optional<double> clip_level) {
   LeafObservations leaf;
   leaf.element_size = 2.0 / q.edge_cells();
+  leaf.obs.reserve(q.elements().size());
   for (const auto& e : q.elements()) {
     Observation o;
     o.dir = e.dir.cast<double>();
@@ -25,7 +26,11 @@ LeafObservations MakeObservations(const DirectionQuadtree& q, const DirectionFra
 
 void PrepareObservations(LeafObservations& leaf, BackgroundEstimator estimator,
                          std::optional<double> clip_level) {
-  std::vector<Eigen::Vector3f> colours;
+  // Every leaf prepares its observations: the scratch is kept per thread.
+  thread_local std::vector<Eigen::Vector3f> colours;
+  thread_local std::vector<double> dev;
+  colours.clear();
+  dev.clear();
   double max_channel = 0.0;
   for (const auto& o : leaf.obs) {
     colours.push_back(o.rgb.cast<float>());
@@ -38,7 +43,6 @@ void PrepareObservations(LeafObservations& leaf, BackgroundEstimator estimator,
   int at_max = 0;
   for (const auto& o : leaf.obs) at_max += o.rgb.maxCoeff() == max_channel;
   const bool has_plateau = at_max >= 2 && max_channel > 0.0;
-  std::vector<double> dev;
   for (auto& o : leaf.obs) {
     o.brightness = o.rgb.mean();
     o.clipped = clip_level ? o.rgb.maxCoeff() >= *clip_level - kClipTolerance

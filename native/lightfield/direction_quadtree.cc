@@ -29,16 +29,27 @@ DirectionQuadtree DirectionQuadtree::Build(std::span<const LightFieldSample> sam
     uint32_t key;
     uint32_t index;
   };
-  std::vector<Keyed> keyed(samples.size());
-  std::vector<Eigen::Vector2i> cells(samples.size());
+  // Every leaf builds one from a few dozen samples: the scratch is kept per thread, and each
+  // sample's direction is decoded once.
+  thread_local std::vector<Keyed> keyed;
+  thread_local std::vector<Eigen::Vector2i> cells;
+  thread_local std::vector<Eigen::Vector3f> dirs;
+  keyed.resize(samples.size());
+  cells.resize(samples.size());
+  dirs.resize(samples.size());
   for (size_t i = 0; i < samples.size(); ++i) {
-    cells[i] = ElementOf(frame.ToDisk(samples[i].dir_to_camera().cast<double>()), edge_cells);
+    dirs[i] = samples[i].dir_to_camera();
+    cells[i] = ElementOf(frame.ToDisk(dirs[i].cast<double>()), edge_cells);
     keyed[i] = {static_cast<uint32_t>(MortonEncode(cells[i].x(), cells[i].y(), 0)),
                 static_cast<uint32_t>(i)};
   }
   std::sort(keyed.begin(), keyed.end(), [](const Keyed& a, const Keyed& b) {
     return a.key != b.key ? a.key < b.key : a.index < b.index;
   });
+  // The elements are sized once: a model that keeps them (raw) holds no growth's slack.
+  size_t distinct = 0;
+  for (size_t i = 0; i < keyed.size(); ++i) distinct += i == 0 || keyed[i].key != keyed[i - 1].key;
+  q.elements_.reserve(distinct);
   for (size_t i = 0; i < keyed.size(); ++i) {
     const auto& c = cells[keyed[i].index];
     if (i == 0 || keyed[i].key != keyed[i - 1].key) {
@@ -50,7 +61,7 @@ DirectionQuadtree DirectionQuadtree::Build(std::span<const LightFieldSample> sam
     }
     QuadtreeElement& e = q.elements_.back();
     e.rgb += samples[keyed[i].index].rgb();
-    e.dir += samples[keyed[i].index].dir_to_camera();
+    e.dir += dirs[keyed[i].index];
     ++e.count;
   }
   for (auto& e : q.elements_) {
