@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <numeric>
 
 #include "fit/leaf_fitter.h"
 #include "scene/area_light_try.h"
@@ -190,7 +191,14 @@ void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalF
   const MaterialFitInput in = s->MaterialInput();
   const bool choose = s->shape.size() != s->members.size();
   if (choose) s->shape.assign(s->members.size(), g.material_fit.shape);
-  ParallelFor(s->members.size(), options.threads, [&](size_t m) {
+  // Largest first: each material's fit is one task, and its time grows with its leaves, so the
+  // largest one started last would leave the other cores idle while it runs.
+  std::vector<size_t> order(s->members.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return s->members[a].size() > s->members[b].size(); });
+  ParallelFor(order.size(), options.threads, [&](size_t k) {
+    const size_t m = order[k];
     if (!refit(m)) return;
     if (!s->candidate[m]) {
       s->materials[m].diffuse_rgb = s->clusters.mean_rgb[m];
