@@ -88,6 +88,35 @@ LinearTerm SolveLinear(std::span<const Eigen::Vector3f> r, std::span<const Eigen
   return t;
 }
 
+// Whether the samples call for the slope of `t`, by the Bayesian information criterion on the
+// weighted squared residuals with and without it under the final weights `w`: 3n residual
+// components, 6 more parameters. Without the slope the offset is the residuals' weighted mean,
+// so an offset alone never buys a term.
+bool SlopeCalledFor(std::span<const Eigen::Vector3f> r, std::span<const Eigen::Vector2f> uv,
+                    const std::vector<double>& w, const LinearTerm& t, const ColourTermOptions& o,
+                    bool with_offset) {
+  const size_t n = r.size();
+  Eigen::Vector3d flat = Eigen::Vector3d::Zero();
+  if (with_offset) {
+    double weight = 0.0;
+    for (size_t s = 0; s < n; ++s) {
+      flat += w[s] * r[s].cast<double>();
+      weight += w[s];
+    }
+    if (weight > 0.0) flat /= weight;
+  }
+  double sse0 = 0.0, sse1 = 0.0;
+  for (size_t s = 0; s < n; ++s) {
+    sse0 += w[s] * (r[s].cast<double>() - flat).squaredNorm();
+    sse1 += w[s] * (r[s].cast<double>() - t.At(uv[s])).squaredNorm();
+  }
+  const double components = 3.0 * static_cast<double>(n);
+  const double floor = components * o.min_sigma * o.min_sigma;
+  sse0 = std::max(sse0, floor);
+  sse1 = std::max(sse1, floor);
+  return components * std::log(sse0 / sse1) > kSlopeParameters * std::log(components);
+}
+
 }  // namespace
 
 ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const Eigen::Vector2f> uv,
@@ -124,28 +153,7 @@ ColourTermFit FitColourTerm(std::span<const Eigen::Vector3f> r, std::span<const 
     t = SolveLinear(r, uv, w, voxel_m, with_offset);
     update_weights();
   }
-  // The criterion compares the weighted squared residuals with and without the slope, under the
-  // final weights: 3n residual components, 6 more parameters. Without the slope the offset is
-  // the residuals' weighted mean, so an offset alone never buys a term.
-  Eigen::Vector3d flat = Eigen::Vector3d::Zero();
-  if (with_offset) {
-    double weight = 0.0;
-    for (size_t s = 0; s < n; ++s) {
-      flat += w[s] * r[s].cast<double>();
-      weight += w[s];
-    }
-    if (weight > 0.0) flat /= weight;
-  }
-  double sse0 = 0.0, sse1 = 0.0;
-  for (size_t s = 0; s < n; ++s) {
-    sse0 += w[s] * (r[s].cast<double>() - flat).squaredNorm();
-    sse1 += w[s] * (r[s].cast<double>() - t.At(uv[s])).squaredNorm();
-  }
-  const double components = 3.0 * static_cast<double>(n);
-  const double floor = components * o.min_sigma * o.min_sigma;
-  sse0 = std::max(sse0, floor);
-  sse1 = std::max(sse1, floor);
-  fit.selected = components * std::log(sse0 / sse1) > kSlopeParameters * std::log(components);
+  fit.selected = SlopeCalledFor(r, uv, w, t, o, with_offset);
   if (fit.selected) {
     fit.rgb_per_m = t.slope.cast<float>();
     fit.offset_rgb = t.offset.cast<float>();
