@@ -190,6 +190,14 @@ void PrintPenumbrae(const GlobalFitReport::Shading& sh) {
                  k, p.penumbra_leaves, p.radius_m, p.cost_point, p.cost_sized,
                  sh.sizes_kept ? "kept" : "not kept", sh.sized_held_out_before,
                  sh.sized_held_out_after);
+    const PenumbraRectangle& r = p.rectangle;
+    if (!r.measured) continue;
+    std::fprintf(
+        stderr,
+        "reconstruct: light %zu's penumbrae show a rectangle of %.3f m x %.3f m, its long "
+        "side along (%.3f, %.3f, %.3f) (shading cost %.3g; %.3g as the square of its area)\n",
+        k, r.long_m, r.short_m, r.long_axis.x(), r.long_axis.y(), r.long_axis.z(), r.cost,
+        r.cost_square);
   }
 }
 

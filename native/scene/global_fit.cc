@@ -113,12 +113,21 @@ nlohmann::json PenumbraeJson(const std::vector<PenumbraSize>& penumbrae) {
   nlohmann::json out = nlohmann::json::array();
   for (size_t k = 0; k < penumbrae.size(); ++k) {
     const PenumbraSize& p = penumbrae[k];
-    out.push_back({{"light", k},
-                   {"measured", p.measured},
-                   {"radius_m", p.radius_m},
-                   {"cost_point", p.cost_point},
-                   {"cost_sized", p.cost_sized},
-                   {"penumbra_leaves", p.penumbra_leaves}});
+    nlohmann::json entry = {{"light", k},
+                            {"measured", p.measured},
+                            {"radius_m", p.radius_m},
+                            {"cost_point", p.cost_point},
+                            {"cost_sized", p.cost_sized},
+                            {"penumbra_leaves", p.penumbra_leaves}};
+    const PenumbraRectangle& r = p.rectangle;
+    if (r.cost > 0.0) {
+      entry["rectangle"] = {{"measured", r.measured},
+                            {"size_m", {r.long_m, r.short_m}},
+                            {"long_axis", {r.long_axis.x(), r.long_axis.y(), r.long_axis.z()}},
+                            {"cost", r.cost},
+                            {"cost_square", r.cost_square}};
+    }
+    out.push_back(std::move(entry));
   }
   return out;
 }

@@ -28,6 +28,29 @@ struct PenumbraOptions {
   // sphere; at most 9% for the 0.1 m lights of the other example scenes (two_lights' second,
   // whose best radius was then 0.2 m), whose penumbrae are narrower than a voxel.
   double min_gain = 0.2;
+  // An area light measured so is then tried as a rectangle of the disc's area: these aspects
+  // (long side over short) at each of `rectangle_turns` turns of its long side in the light's
+  // plane (over half a turn), then the best refined, its turn and each side on its own. A grid
+  // of turns at one aspect, then of aspects at its best turn, missed the turn of a 4:1
+  // rectangle by 13 degrees.
+  std::vector<double> rectangle_aspects = {1.0, 1.5, 2.0, 3.0, 4.0};
+  int rectangle_turns = 12;
+  int rectangle_points = 32;  // about as many points on the rectangle, in near-square cells
+  int rectangle_refine_rounds = 4;
+  // The best rectangle counts where its long side is at least this many times its short one and
+  // it lowers the cost of the square of its area by this share (see native/README.md, "Lights",
+  // for what they were on a rectangle, on a disc and on the example scenes).
+  double min_rectangle_aspect = 1.25;
+  double min_rectangle_gain = 0.03;
+};
+
+// An area light's rectangle, where its penumbrae show one: the sides and the long side's way.
+struct PenumbraRectangle {
+  bool measured = false;
+  double long_m = 0.0, short_m = 0.0;                   // the sides' lengths
+  Eigen::Vector3f long_axis = Eigen::Vector3f::Zero();  // unit, in the light's plane
+  double cost = 0.0;                                    // the linear fit's, as for the disc
+  double cost_square = 0.0;  // the same, for the square of its area, turned as it is
 };
 
 struct PenumbraSize {
@@ -35,6 +58,7 @@ struct PenumbraSize {
   double radius_m = 0.0;  // a point, spot or area light's (its disc's) radius
   double cost_point = 0.0, cost_sized = 0.0;  // the linear fit's, at radius 0 and radius_m
   size_t penumbra_leaves = 0;                 // leaves whose share moved with the radius
+  PenumbraRectangle rectangle;                // an area light's, tried once its disc is measured
 };
 
 // The share of light k's disc of radius `radius_m` that leaf i sees, over disc_points points
@@ -43,6 +67,14 @@ struct PenumbraSize {
 // unseen.
 double DiscShareSeen(const ShadowRays& rays, const ShadingFitInput& in, size_t i,
                      const SceneLight& light, double radius_m, int disc_points, bool rim = false);
+
+// The share of area light `light`'s rectangle, centred on it with half-sides half_long_m along
+// `long_axis` and half_short_m across it in its plane, that leaf i sees, over about `points`
+// points at the centres of a grid of near-square cells; a point the leaf's surface hides counts
+// as unseen.
+double RectangleShareSeen(const ShadowRays& rays, const ShadingFitInput& in, size_t i,
+                          const SceneLight& light, const Eigen::Vector3f& long_axis,
+                          double half_long_m, double half_short_m, int points);
 
 // Light k's radius by its penumbrae on `leaves`, the other lights as their visible_lights bits
 // have them. Directional lights are not measured.

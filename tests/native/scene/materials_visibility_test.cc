@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <numbers>
 #include <random>
 
 #include "scene/materials.h"
@@ -158,6 +159,64 @@ TEST(PenumbraSize, ASphereLightsPenumbraGivesItsRadiusAndAHardShadowNone) {
   const std::vector<SceneLight> suns = {sun};
   in.lights = suns;
   EXPECT_FALSE(SizeFromPenumbrae(in, floor, rays, 0, o).measured);  // not measured
+}
+
+// The same floor and roof under an area light facing straight down: a rectangle 1.6 m x 0.4 m
+// whose long side is turned 30 degrees from the x axis, and a disc of the same area. The
+// backgrounds are the area light's shading times the share of its emitter each leaf sees (256
+// points). The rectangle's penumbrae are wide across its long side and narrow across its short
+// one, which is what gives its shape and turn; the disc's are alike every way.
+TEST(PenumbraSize, AnAreaLightsRectangleComesFromItsPenumbrae) {
+  auto cells = Plane(0, 80, 0, 80, 5);
+  for (auto c : Plane(30, 50, 30, 50, 15)) cells.push_back(c);
+  const Grid g(cells);
+  const std::vector<Eigen::Vector3f> normal(g.position.size(), Eigen::Vector3f::UnitZ());
+  SceneLight light;
+  light.type = LightType::kArea;
+  light.position_m = Eigen::Vector3f(3.0f, 3.5f, 3.55f);
+  light.direction = -Eigen::Vector3f::UnitZ();
+  const std::vector<SceneLight> lights = {light};
+  const VisibilityOptions vo;
+  const std::vector<uint8_t> visible = LightVisibility(g.octree, g.position, normal, lights, vo);
+  const ShadowRays rays(g.octree, g.position, vo.start_offset_cells, vo.step_cells);
+  std::vector<uint16_t> material(g.position.size(), 0);
+  std::vector<size_t> floor;
+  for (size_t i = 0; i < g.position.size(); ++i) {
+    if (g.position[i].z() < 1.0f) floor.push_back(i);
+  }
+  constexpr float kDegToRad = std::numbers::pi_v<float> / 180.0f;
+  const float turn = 30.0f * kDegToRad;
+  const Eigen::Vector3f long_axis(std::cos(turn), std::sin(turn), 0.0f);
+  const double disc_radius_m = std::sqrt(1.6 * 0.4 / std::numbers::pi);
+  std::vector<Eigen::Vector3f> rect(g.position.size(), Eigen::Vector3f::Zero()), disc = rect;
+  ShadingFitInput in{g.position, normal, rect, material, visible, lights};
+  for (size_t i : floor) {
+    const double falloff =
+        ShadingFalloff(light, g.position[i].cast<double>(), normal[i].cast<double>());
+    const double in_rect = RectangleShareSeen(rays, in, i, light, long_axis, 0.8, 0.2, 256);
+    const double in_disc = DiscShareSeen(rays, in, i, light, disc_radius_m, 256);
+    rect[i] = Eigen::Vector3f::Constant(static_cast<float>(0.01 + 20.0 * falloff * in_rect));
+    disc[i] = Eigen::Vector3f::Constant(static_cast<float>(0.01 + 20.0 * falloff * in_disc));
+  }
+  const ShadingFitOptions o;
+  const PenumbraSize r = SizeFromPenumbrae(in, floor, rays, 0, o);
+  // Measured: the disc 0.531 m; the rectangle 1.630 m x 0.389 m, its long side 0.3 degrees off,
+  // at 0.10 of the cost of the square of its area.
+  ASSERT_TRUE(r.measured);
+  EXPECT_TRUE(r.rectangle.measured);
+  EXPECT_NEAR(r.rectangle.long_m, 1.6, 0.1);
+  EXPECT_NEAR(r.rectangle.short_m, 0.4, 0.05);
+  // The long side's way, as an axis (either sign), within 3 degrees.
+  EXPECT_GT(std::abs(r.rectangle.long_axis.dot(long_axis)), std::cos(3.0f * kDegToRad));
+  EXPECT_LT(r.rectangle.cost, 0.3 * r.rectangle.cost_square);
+  in.background_rgb = disc;
+  const PenumbraSize d = SizeFromPenumbrae(in, floor, rays, 0, o);
+  // Measured: the disc 0.483 m for 0.451 m; its best rectangle 0.809 m x 0.787 m, a square
+  // to within the 1.25 of a rectangle.
+  ASSERT_TRUE(d.measured);
+  EXPECT_NEAR(d.radius_m, disc_radius_m, 0.05);
+  EXPECT_FALSE(d.rectangle.measured);
+  EXPECT_LT(d.rectangle.long_m, 1.1 * d.rectangle.short_m);
 }
 
 TEST(Visibility, KeepLightsRenumbersTheMaskBits) {
