@@ -143,6 +143,9 @@ def _light_truth(obj) -> Dict[str, object]:
         entry["shape"] = light.shape
         entry["size_m"] = [float(light.size * scale.x),
                            float((light.size_y if rect else light.size) * scale.y)]
+        # The way of size_m's first side: the light's local X axis.
+        x_axis = obj.matrix_world.to_3x3() @ Vector((1.0, 0.0, 0.0))
+        entry["x_axis"] = list(x_axis.normalized())
     if light.type == "SUN":
         entry["angular_diameter_rad"] = float(light.angle)
     if light.type in {"SUN", "SPOT", "AREA"}:

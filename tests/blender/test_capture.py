@@ -195,15 +195,16 @@ def _light(scene, name, kind, location, **props):
 
 
 def test_truth_records_each_lights_type_and_size_and_textured_colours(empty_scene):
-    """The truth block holds what the estimate is measured against: spot cones, area shapes and
-    sizes (object scale included), the sun's angular diameter; and a textured base colour as
-    textured, not as its unlinked socket's 0.8 grey."""
+    """The truth block holds what the estimate is measured against: spot cones, area shapes,
+    sizes (object scale included) and the way of their first side, the sun's angular diameter;
+    and a textured base colour as textured, not as its unlinked socket's 0.8 grey."""
     from lumitree.capture import scene_truth
     _light(empty_scene, "spot", "SPOT", (0, 0, 3), spot_size=0.8, spot_blend=0.2,
            shadow_soft_size=0.05)
     area = _light(empty_scene, "area", "AREA", (2, 0, 3), shape="RECTANGLE", size=0.5,
                   size_y=0.25)
     area.scale = (2.0, 1.0, 1.0)
+    area.rotation_euler = (0.0, 0.0, math.radians(30.0))  # turned in its plane
     _light(empty_scene, "sun", "SUN", (0, 0, 10), angle=math.radians(0.53))
     bpy.ops.mesh.primitive_plane_add()
     plane = bpy.context.active_object
@@ -222,6 +223,9 @@ def test_truth_records_each_lights_type_and_size_and_textured_colours(empty_scen
     assert lights["spot"]["spot_blend"] == pytest.approx(0.2)
     assert lights["area"]["shape"] == "RECTANGLE"
     assert lights["area"]["size_m"] == pytest.approx([1.0, 0.25])
+    turn = math.radians(30.0)
+    assert lights["area"]["x_axis"] == pytest.approx([math.cos(turn), math.sin(turn), 0.0],
+                                                     abs=1e-6)
     assert lights["sun"]["angular_diameter_rad"] == pytest.approx(math.radians(0.53))
     for name in ("spot", "area", "sun"):
         assert lights[name]["direction"] == pytest.approx([0.0, 0.0, -1.0], abs=1e-6)

@@ -1,5 +1,6 @@
 """--method global end to end: lights, materials and consistent highlights (64 px, 8 spp)."""
 import json
+import math
 import os
 import subprocess
 
@@ -154,6 +155,17 @@ def test_a_tilted_softbox_is_found_as_an_area_light(datasets, tmp_path):
     (penumbra,) = timings["penumbrae"]
     assert penumbra["measured"], penumbra
     assert abs(penumbra["radius_m"] - truth_radius) < 0.25 * truth_radius, penumbra
+    # The rectangle they show: measured 1.26 m x 0.73 m at 64 px, 8 spp, its long side 8.2
+    # degrees off the softbox's (1.34 m x 0.69 m and 2.6 degrees at 128 px, 16 spp). At 64 px it
+    # lowers the square's cost by 2.2%, short of the 3% asked, so it is not reported as measured
+    # there (5.4% at 128 px).
+    rectangle = penumbra["rectangle"]
+    truth = json.loads((ds / "transforms.json").read_text())["lumitree"]["truth"]["lights"][0]
+    assert truth["size_m"][0] >= truth["size_m"][1]  # x_axis is the long side's way
+    for found, true in zip(rectangle["size_m"], truth["size_m"]):
+        assert abs(found - true) < 0.3 * true, (rectangle, truth)
+    along = abs(float(np.dot(rectangle["long_axis"], truth["x_axis"])))
+    assert along > math.cos(math.radians(15.0)), (rectangle, truth)
     ply = tmp_path / "global.ply"
     lumitree("export", tmp_path / "global.lumitree", "-o", ply)
     (light,) = read_lumitree_ply(ply).lights()
