@@ -60,7 +60,9 @@ Status RunDatasetPartition(const PartitionOptions& o) {
   }
   if (Status s = CheckNotAnInput(o.output, ds->Files(), "-o"); !s.ok()) return s;
   if (Status s = CheckOutputFolder(o.output, "-o"); !s.ok()) return s;
-  auto plan = PlanPartition(ds.value(), o.light_field, o.parts, kSensorCountAbove);
+  // The plan's scratch file goes beside the plan, as a reconstruction's beside its model.
+  const std::filesystem::path scratch = o.output.has_parent_path() ? o.output.parent_path() : ".";
+  auto plan = PlanPartition(ds.value(), o.light_field, o.parts, kSensorCountAbove, scratch);
   if (!plan.ok()) return plan.status();
   if (Status s = WriteFileAtomically(o.output, PartitionJson(plan.value())); !s.ok()) return s;
   std::fprintf(stderr,

@@ -12,6 +12,7 @@
 #include "util/checksum.h"
 #include "util/float_rank.h"
 #include "util/read_file.h"
+#include "util/scratch_file.h"
 #include "util/seconds.h"
 
 namespace lumitree {
@@ -68,29 +69,69 @@ Result<std::vector<PartitionPart>> SplitCells(const std::vector<uint64_t>& count
   return out;
 }
 
+// Footprints written in view order to a scratch file, a view's at a time, and walked back a
+// chunk at a time: the plan holds no 4 bytes a sample.
+class FootprintSpill {
+ public:
+  explicit FootprintSpill(ScratchFile file) : file_(std::move(file)) {}
+  Status Append(std::span<const float> footprints) {
+    const Status s =
+        file_.Write(count_ * sizeof(float), footprints.data(), footprints.size_bytes());
+    count_ += footprints.size();
+    return s;
+  }
+  uint64_t count() const { return count_; }
+  // The footprint of rank `rank`, by FloatOfRank's two walks over the file.
+  Result<float> OfRank(uint64_t rank) const {
+    constexpr uint64_t kChunk = uint64_t{1} << 20;
+    Status status = Status::Ok();
+    std::vector<float> chunk;
+    const auto for_each = [&](auto&& visit) {
+      for (uint64_t first = 0; first < count_ && status.ok(); first += kChunk) {
+        chunk.resize(std::min(kChunk, count_ - first));
+        status = file_.Read(first * sizeof(float), chunk.data(), chunk.size() * sizeof(float));
+        for (float f : chunk) visit(0, f);
+      }
+    };
+    const std::optional<float> found = FloatOfRank(rank, for_each, 1);
+    if (!status.ok()) return status;
+    LUMITREE_CHECK(found.has_value());
+    return *found;
+  }
+
+ private:
+  ScratchFile file_;
+  uint64_t count_ = 0;
+};
+
 // Pass 1: the bounds of every point, the voxel (the in-memory build's median footprint) and the
-// samples above `count_above`.
+// samples above `count_above`; the footprints go through a scratch file in `scratch_folder`.
 Status MeasureSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
-                      const LightFieldOptions& options, double count_above, Partition* p) {
-  std::vector<float> footprint;
-  footprint.reserve(TrainPixels(ds));
+                      const LightFieldOptions& options, double count_above,
+                      const std::filesystem::path& scratch_folder, Partition* p) {
+  auto file = ScratchFile::Create(scratch_folder);
+  if (!file.ok()) return file.status();
+  FootprintSpill spill(std::move(file.value()));
+  std::vector<float> view_footprints;
   const auto sink = [&](const ViewSamples& v) {
+    view_footprints.clear();
     for (const LightFieldSample& x : v.sample) {
-      footprint.push_back(FootprintOf(x, cameras[x.view()]));
+      view_footprints.push_back(FootprintOf(x, cameras[x.view()]));
       p->samples_above_one += x.rgb().maxCoeff() > count_above;
     }
     p->bounds_m.extend(v.bounds);
-    return Status::Ok();
+    return spill.Append(view_footprints);
   };
   if (Status s = LoadTrainViews(ds, cameras, options, sink); !s.ok()) return s;
-  if (Status s = CheckSampleCount(ds, footprint.size()); !s.ok()) return s;
-  p->samples = footprint.size();
-  p->voxel_m =
-      options.voxel_m > 0.0
-          ? options.voxel_m
-          : options.voxel_scale * FloatOfRank(
-                                      footprint.size(), footprint.size() / 2,
-                                      [&](size_t i) { return footprint[i]; }, options.threads);
+  if (Status s = CheckSampleCount(ds, spill.count()); !s.ok()) return s;
+  p->samples = spill.count();
+  if (options.voxel_m > 0.0) {
+    p->voxel_m = options.voxel_m;
+    return Status::Ok();
+  }
+  const Result<float> median = spill.OfRank(spill.count() / 2);
+  if (!median.ok()) return median.status();
+  p->voxel_m = options.voxel_scale * median.value();
   return Status::Ok();
 }
 
@@ -176,7 +217,7 @@ std::vector<bool> Partition::CellsHeld(size_t part, const OctreeGrid& grid) cons
 }
 
 Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& options, int parts,
-                                double count_above) {
+                                double count_above, const std::filesystem::path& scratch_folder) {
   if (Status s = options.Check(); !s.ok()) return s;
   if (parts < 1) return Status::Error("--parts: expected at least 1");
   const std::vector<ViewCamera> cameras = CamerasOf(ds);
@@ -185,7 +226,8 @@ Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& opti
   p.voxel_option_m = options.voxel_m;
   p.voxel_scale = options.voxel_scale;
   p.halo_leaves = HaloLeaves(options);
-  if (Status s = MeasureSamples(ds, cameras, options, count_above, &p); !s.ok()) return s;
+  if (Status s = MeasureSamples(ds, cameras, options, count_above, scratch_folder, &p); !s.ok())
+    return s;
   auto grid = p.Grid();
   if (!grid.ok()) return grid.status();
   p.coarse_levels = std::min(grid->levels(), kMaxCoarseLevels);

@@ -66,8 +66,9 @@ int HaloLeaves(const LightFieldOptions& options);
 // Decodes every train view twice (the bounds and voxel, then the samples per coarse cell) and
 // splits the coarse cells into `parts` runs of about equal samples. Samples with a channel above
 // `count_above` are counted for the 8-bit sensor check, which is the caller's (fit/terms.h).
+// The footprints that choose the voxel go through a scratch file in `scratch_folder`.
 Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& options, int parts,
-                                double count_above);
+                                double count_above, const std::filesystem::path& scratch_folder);
 
 std::string PartitionJson(const Partition& p);
 // Fails with one line naming the file and the field.
