@@ -120,7 +120,7 @@ nlohmann::json PenumbraeJson(const std::vector<PenumbraSize>& penumbrae) {
                             {"cost_sized", p.cost_sized},
                             {"penumbra_leaves", p.penumbra_leaves}};
     const PenumbraRectangle& r = p.rectangle;
-    if (r.cost > 0.0) {
+    if (r.tried) {
       entry["rectangle"] = {{"measured", r.measured},
                             {"size_m", {r.long_m, r.short_m}},
                             {"long_axis", {r.long_axis.x(), r.long_axis.y(), r.long_axis.z()}},

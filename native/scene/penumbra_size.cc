@@ -209,6 +209,7 @@ PenumbraRectangle FitRectangle(const ShadowRays& rays, const ShadingFitInput& in
   // its fewer points, is no measure of the shape.
   const double side_m = std::sqrt(best.long_m * best.short_m);
   PenumbraRectangle r;
+  r.tried = true;
   r.cost = best_cost;
   r.cost_square = cost(Shape{best.turn_rad, side_m, side_m});
   r.measured = best.long_m >= p.min_rectangle_aspect * best.short_m &&

@@ -46,6 +46,7 @@ struct PenumbraOptions {
 
 // An area light's rectangle, where its penumbrae show one: the sides and the long side's way.
 struct PenumbraRectangle {
+  bool tried = false;  // the light is an area light whose disc was measured
   bool measured = false;
   double long_m = 0.0, short_m = 0.0;                   // the sides' lengths
   Eigen::Vector3f long_axis = Eigen::Vector3f::Zero();  // unit, in the light's plane
