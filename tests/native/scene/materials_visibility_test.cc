@@ -39,6 +39,37 @@ std::vector<Eigen::Vector3i> Plane(int x0, int x1, int y0, int y1, int z) {
   return out;
 }
 
+// The penumbra tests' scene: a floor 8 m across (voxel 0.1 m) under a roof 2 m square and 1 m
+// above it, every normal up, lit by one light; the floor's leaves, the light's visibility bits
+// and the shadow rays as the estimate traces them.
+struct RoofedFloor {
+  explicit RoofedFloor(const SceneLight& light) : g(Cells()), lights{light} {
+    normal.assign(g.position.size(), Eigen::Vector3f::UnitZ());
+    visible = LightVisibility(g.octree, g.position, normal, lights, vo);
+    material.assign(g.position.size(), 0);
+    for (size_t i = 0; i < g.position.size(); ++i) {
+      if (g.position[i].z() < 1.0f) floor.push_back(i);
+    }
+  }
+  static std::vector<Eigen::Vector3i> Cells() {
+    auto cells = Plane(0, 80, 0, 80, 5);
+    for (auto c : Plane(30, 50, 30, 50, 15)) cells.push_back(c);
+    return cells;
+  }
+  // The input with these backgrounds (a span: `background` must outlive it).
+  ShadingFitInput Input(std::span<const Eigen::Vector3f> background) const {
+    return {g.position, normal, background, material, visible, lights};
+  }
+  Grid g;
+  std::vector<SceneLight> lights;
+  std::vector<Eigen::Vector3f> normal;
+  VisibilityOptions vo;
+  std::vector<uint8_t> visible;
+  ShadowRays rays{g.octree, g.position, vo.start_offset_cells, vo.step_cells};
+  std::vector<uint16_t> material;
+  std::vector<size_t> floor;
+};
+
 TEST(Materials, TwoTouchingColoursAreTwoAndShadingIsOne) {
   const Grid g(Plane(10, 50, 10, 30, 5));
   std::vector<Eigen::Vector3f> rgb(g.position.size());
@@ -117,30 +148,21 @@ TEST(Visibility, LeavesBehindAnAreaLightDoNotSeeIt) {
 // as the estimate traces it), the penumbrae give the radius back; with the point light's own
 // hard shadow, no radius.
 TEST(PenumbraSize, ASphereLightsPenumbraGivesItsRadiusAndAHardShadowNone) {
-  auto cells = Plane(0, 80, 0, 80, 5);
-  for (auto c : Plane(30, 50, 30, 50, 15)) cells.push_back(c);
-  const Grid g(cells);
-  const std::vector<Eigen::Vector3f> normal(g.position.size(), Eigen::Vector3f::UnitZ());
   SceneLight light;
   light.position_m = Eigen::Vector3f(3.0f, 3.5f, 4.55f);
-  const std::vector<SceneLight> lights = {light};
-  const VisibilityOptions vo;
-  const std::vector<uint8_t> visible = LightVisibility(g.octree, g.position, normal, lights, vo);
-  const ShadowRays rays(g.octree, g.position, vo.start_offset_cells, vo.step_cells);
-  std::vector<uint16_t> material(g.position.size(), 0);
-  std::vector<size_t> floor;
-  for (size_t i = 0; i < g.position.size(); ++i) {
-    if (g.position[i].z() < 1.0f) floor.push_back(i);
-  }
+  const RoofedFloor scene(light);
+  const Grid& g = scene.g;
+  const std::vector<size_t>& floor = scene.floor;
+  const ShadowRays& rays = scene.rays;
   std::vector<Eigen::Vector3f> soft(g.position.size(), Eigen::Vector3f::Zero()), hard = soft;
-  ShadingFitInput in{g.position, normal, soft, material, visible, lights};
+  ShadingFitInput in = scene.Input(soft);
   for (size_t i : floor) {
     const double falloff =
-        ShadingFalloff(light, g.position[i].cast<double>(), normal[i].cast<double>());
+        ShadingFalloff(light, g.position[i].cast<double>(), scene.normal[i].cast<double>());
     const double share = DiscShareSeen(rays, in, i, light, 0.4, 64);
     soft[i] = Eigen::Vector3f::Constant(static_cast<float>(0.01 + 20.0 * falloff * share));
-    hard[i] =
-        Eigen::Vector3f::Constant(static_cast<float>(0.01 + 20.0 * falloff * (visible[i] & 1u)));
+    hard[i] = Eigen::Vector3f::Constant(
+        static_cast<float>(0.01 + 20.0 * falloff * (scene.visible[i] & 1u)));
   }
   const ShadingFitOptions o;
   const PenumbraSize sized = SizeFromPenumbrae(in, floor, rays, 0, o);
@@ -167,32 +189,23 @@ TEST(PenumbraSize, ASphereLightsPenumbraGivesItsRadiusAndAHardShadowNone) {
 // points). The rectangle's penumbrae are wide across its long side and narrow across its short
 // one, which is what gives its shape and turn; the disc's are alike every way.
 TEST(PenumbraSize, AnAreaLightsRectangleComesFromItsPenumbrae) {
-  auto cells = Plane(0, 80, 0, 80, 5);
-  for (auto c : Plane(30, 50, 30, 50, 15)) cells.push_back(c);
-  const Grid g(cells);
-  const std::vector<Eigen::Vector3f> normal(g.position.size(), Eigen::Vector3f::UnitZ());
   SceneLight light;
   light.type = LightType::kArea;
   light.position_m = Eigen::Vector3f(3.0f, 3.5f, 3.55f);
   light.direction = -Eigen::Vector3f::UnitZ();
-  const std::vector<SceneLight> lights = {light};
-  const VisibilityOptions vo;
-  const std::vector<uint8_t> visible = LightVisibility(g.octree, g.position, normal, lights, vo);
-  const ShadowRays rays(g.octree, g.position, vo.start_offset_cells, vo.step_cells);
-  std::vector<uint16_t> material(g.position.size(), 0);
-  std::vector<size_t> floor;
-  for (size_t i = 0; i < g.position.size(); ++i) {
-    if (g.position[i].z() < 1.0f) floor.push_back(i);
-  }
+  const RoofedFloor scene(light);
+  const Grid& g = scene.g;
+  const std::vector<size_t>& floor = scene.floor;
+  const ShadowRays& rays = scene.rays;
   constexpr float kDegToRad = std::numbers::pi_v<float> / 180.0f;
   const float turn = 30.0f * kDegToRad;
   const Eigen::Vector3f long_axis(std::cos(turn), std::sin(turn), 0.0f);
   const double disc_radius_m = std::sqrt(1.6 * 0.4 / std::numbers::pi);
   std::vector<Eigen::Vector3f> rect(g.position.size(), Eigen::Vector3f::Zero()), disc = rect;
-  ShadingFitInput in{g.position, normal, rect, material, visible, lights};
+  ShadingFitInput in = scene.Input(rect);
   for (size_t i : floor) {
     const double falloff =
-        ShadingFalloff(light, g.position[i].cast<double>(), normal[i].cast<double>());
+        ShadingFalloff(light, g.position[i].cast<double>(), scene.normal[i].cast<double>());
     const double in_rect = RectangleShareSeen(rays, in, i, light, long_axis, 0.8, 0.2, 256);
     const double in_disc = DiscShareSeen(rays, in, i, light, disc_radius_m, 256);
     rect[i] = Eigen::Vector3f::Constant(static_cast<float>(0.01 + 20.0 * falloff * in_rect));
