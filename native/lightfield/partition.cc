@@ -80,7 +80,6 @@ class FootprintSpill {
     count_ += footprints.size();
     return s;
   }
-  uint64_t count() const { return count_; }
   // The footprint of rank `rank`, by FloatOfRank's two walks over the file.
   Result<float> OfRank(uint64_t rank) const {
     constexpr uint64_t kChunk = uint64_t{1} << 20;
@@ -105,31 +104,35 @@ class FootprintSpill {
 };
 
 // Pass 1: the bounds of every point, the voxel (the in-memory build's median footprint) and the
-// samples above `count_above`; the footprints go through a scratch file in `scratch_folder`.
+// samples above `count_above`; the footprints go through a scratch file in `scratch_folder`,
+// unless --voxel gives the voxel.
 Status MeasureSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
                       const LightFieldOptions& options, double count_above,
                       const std::filesystem::path& scratch_folder, Partition* p) {
-  auto file = ScratchFile::Create(scratch_folder);
-  if (!file.ok()) return file.status();
-  FootprintSpill spill(std::move(file.value()));
+  std::optional<FootprintSpill> spill;
+  if (!(options.voxel_m > 0.0)) {
+    auto file = ScratchFile::Create(scratch_folder);
+    if (!file.ok()) return file.status();
+    spill.emplace(std::move(file.value()));
+  }
   std::vector<float> view_footprints;
   const auto sink = [&](const ViewSamples& v) {
     view_footprints.clear();
     for (const LightFieldSample& x : v.sample) {
-      view_footprints.push_back(FootprintOf(x, cameras[x.view()]));
+      if (spill) view_footprints.push_back(FootprintOf(x, cameras[x.view()]));
       p->samples_above_one += x.rgb().maxCoeff() > count_above;
     }
+    p->samples += v.sample.size();
     p->bounds_m.extend(v.bounds);
-    return spill.Append(view_footprints);
+    return spill ? spill->Append(view_footprints) : Status::Ok();
   };
   if (Status s = LoadTrainViews(ds, cameras, options, sink); !s.ok()) return s;
-  if (Status s = CheckSampleCount(ds, spill.count()); !s.ok()) return s;
-  p->samples = spill.count();
-  if (options.voxel_m > 0.0) {
+  if (Status s = CheckSampleCount(ds, p->samples); !s.ok()) return s;
+  if (!spill) {
     p->voxel_m = options.voxel_m;
     return Status::Ok();
   }
-  const Result<float> median = spill.OfRank(spill.count() / 2);
+  const Result<float> median = spill->OfRank(p->samples / 2);
   if (!median.ok()) return median.status();
   p->voxel_m = options.voxel_scale * median.value();
   return Status::Ok();
