@@ -110,7 +110,7 @@ class ShareCost {
  public:
   ShareCost(const ShadingFitInput& in, std::span<const size_t> leaves, size_t k,
             const ShadingFitOptions& o)
-      : in_(in), with_(in), leaves_(leaves), k_(k), lights_(in.lights.size()), o_(o) {
+      : with_(in), leaves_(leaves), k_(k), lights_(in.lights.size()), o_(o) {
     share_.assign(in.position_m.size() * lights_, 0.0f);
     for (size_t i : leaves) {
       for (size_t j = 0; j < lights_; ++j)
@@ -118,6 +118,7 @@ class ShareCost {
     }
     with_.visible_share = share_;
   }
+  ShareCost(const ShareCost&) = delete;  // with_ points into share_
   // With light k's share on each of `edge` from share_of(i) (in parallel).
   template <typename ShareOf>
   double operator()(std::span<const size_t> edge, ShareOf&& share_of) {
@@ -126,10 +127,9 @@ class ShareCost {
     });
     return Bits();
   }
-  double Bits() const { return LinearShadingCost(with_, in_.lights, leaves_, o_.huber_scale); }
+  double Bits() const { return LinearShadingCost(with_, with_.lights, leaves_, o_.huber_scale); }
 
  private:
-  const ShadingFitInput& in_;
   ShadingFitInput with_;
   std::span<const size_t> leaves_;
   size_t k_, lights_;
