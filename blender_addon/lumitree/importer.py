@@ -15,7 +15,7 @@ from typing import List, Optional
 
 import bpy
 import numpy as np
-from mathutils import Vector
+from mathutils import Matrix, Vector
 
 from . import nodes
 from .core.intrinsics import Intrinsics, blender_from_intrinsics
@@ -112,6 +112,21 @@ def import_model(context, path: str, *, display: str = nodes.DISPLAY_DISCS,
     return obj
 
 
+def _aimed_rotation(light: PlyLight):
+    """An area or spot light's turn: its local -Z along the way it shines and, for a measured
+    rectangle, its local X (Blender's Size) along the long side, as the capture's truth has it."""
+    normal = Vector(light.normal).normalized()
+    if light.penumbra_rectangle is None:
+        return normal.to_track_quat("-Z", "Y")
+    x_axis = Vector(light.penumbra_rectangle[2])
+    x_axis = x_axis - x_axis.dot(normal) * normal  # in the light's plane, as the fit keeps it
+    if x_axis.length < 1e-6:
+        return normal.to_track_quat("-Z", "Y")
+    x_axis.normalize()
+    z_axis = -normal
+    return Matrix((x_axis, z_axis.cross(x_axis), z_axis)).transposed().to_quaternion()
+
+
 def _import_lights(coll, points: bpy.types.Object, positions: np.ndarray,
                    lights: List[PlyLight], created: List) -> None:
     """The lights the scene fit estimated, as Blender lights parented to the points, so that
@@ -126,15 +141,20 @@ def _import_lights(coll, points: bpy.types.Object, positions: np.ndarray,
         data.energy = 0.0
         towards = Vector(light.position)
         location = towards
+        # The emitter as its shadows measured it, where they did; else the highlights' size.
+        radius = light.penumbra_radius if light.penumbra_radius > 0.0 else light.size
         if light.kind in {"point", "spot"}:
-            data.shadow_soft_size = light.size
+            data.shadow_soft_size = radius
         if light.kind == "spot":
             # Blender's Size takes 1 to 180 degrees.
             data.spot_size = min(max(light.spot_angle_rad, math.radians(1.0)), math.pi)
             data.spot_blend = light.spot_blend
+        elif light.kind == "area" and light.penumbra_rectangle is not None:
+            data.shape = "RECTANGLE"
+            data.size, data.size_y = light.penumbra_rectangle[:2]  # local X the long side
         elif light.kind == "area":
             data.shape = "DISK"
-            data.size = 2.0 * light.size  # Blender's is the whole diameter
+            data.size = 2.0 * radius  # Blender's is the whole diameter
         elif light.kind == "directional":
             data.angle = 2.0 * light.size  # Blender's is the whole diameter
             location = Vector(centre) + 0.5 * extent * towards
@@ -146,11 +166,11 @@ def _import_lights(coll, points: bpy.types.Object, positions: np.ndarray,
             # the light, an area light's -Z along its normal, a spot's along its axis.
             obj.rotation_mode = "QUATERNION"
             obj.rotation_quaternion = (towards.to_track_quat("Z", "Y") if light.kind ==
-                                       "directional" else Vector(light.normal).to_track_quat(
-                                           "-Z", "Y"))
+                                       "directional" else _aimed_rotation(light))
         obj.hide_render = True
         obj["lumitree_estimated_light"] = light.kind
         obj["lumitree_size"] = light.size
+        obj["lumitree_penumbra_radius"] = light.penumbra_radius
         obj.parent = points
         coll.objects.link(obj)
 

@@ -16,7 +16,21 @@ namespace {
 // "lumitree light directional DX DY DZ ANGULAR_RADIUS_RAD" (towards the light, unit) or
 // "lumitree light area X Y Z NX NY NZ RADIUS_M" (the unit normal it shines along; a disc) or
 // "lumitree light spot X Y Z DX DY DZ RADIUS_M SPOT_ANGLE_RAD SPOT_BLEND" (the unit axis it
-// shines along, the whole cone's angle and its blend, as Blender's spot light has them).
+// shines along, the whole cone's angle and its blend, as Blender's spot light has them). After
+// a light's own line, where its shadows measured its emitter (appearance/penumbra_emitter.h):
+// "lumitree penumbra RADIUS_M", or for an area light's rectangle "lumitree penumbra RADIUS_M
+// LONG_M SHORT_M AX AY AZ" (its sides, long first, and the long side's unit direction).
+std::string PenumbraComment(const PenumbraEmitter& p) {
+  char line[200];
+  if (p.rectangle()) {
+    std::snprintf(line, sizeof(line), "lumitree penumbra %.9g %.9g %.9g %.9g %.9g %.9g", p.radius_m,
+                  p.long_m, p.short_m, p.long_axis.x(), p.long_axis.y(), p.long_axis.z());
+  } else {
+    std::snprintf(line, sizeof(line), "lumitree penumbra %.9g", p.radius_m);
+  }
+  return line;
+}
+
 std::vector<std::string> LightComments(const Appearance& appearance) {
   std::vector<std::string> out;
   const auto* global = dynamic_cast<const GlobalAppearance*>(&appearance);
@@ -41,6 +55,7 @@ std::vector<std::string> LightComments(const Appearance& appearance) {
                     l.direction.x(), l.direction.y(), l.direction.z(), l.angular_radius_rad);
     }
     out.push_back(line);
+    if (l.penumbra.measured()) out.push_back(PenumbraComment(l.penumbra));
   }
   return out;
 }

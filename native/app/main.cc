@@ -217,8 +217,9 @@ void AddInfoOptions(CLI::App* c, InfoOptions* o) {
   c->add_option("model", o->model, "model file")->required();
   c->add_option("--dataset", o->dataset,
                 "the capture the model came from: adds \"lights_against_truth\", each light of its "
-                "truth block matched with the estimated light nearest it in direction, and how far "
-                "off that one lies");
+                "truth block matched with the estimated light nearest it in direction, how far "
+                "off that one lies, and the size and shape its shadows measured beside the "
+                "true light's");
 }
 
 void AddMethodsOptions(CLI::App* c, MethodsOptions* o) {

@@ -149,13 +149,15 @@ size_t GlobalAppearance::PayloadBytes() const {
   b += normal_.size() * kBytesPerLeaf;
   if (scene_environment_.present)
     b += (kEnvironmentCoefficients - 1) * 3 * sizeof(float) + materials_.size() * sizeof(uint8_t);
+  if (has_penumbrae()) b += lights_.size() * kBytesPerPenumbra;
   if (fallback_) b += fallback_->PayloadBytes();
   return b;
 }
 
 void GlobalAppearance::Serialize(ByteWriter& out) const {
   out.Put<uint8_t>(static_cast<uint8_t>((fallback_ ? 1 : 0) | (has_leaf_data() ? 2 : 0) |
-                                        (scene_environment_.present ? 8 : 0)));
+                                        (scene_environment_.present ? 8 : 0) |
+                                        (has_penumbrae() ? 16 : 0)));
   out.Put<uint8_t>(static_cast<uint8_t>(lights_.size()));
   out.Put<uint16_t>(static_cast<uint16_t>(materials_.size()));
   for (const SceneLight& l : lights_) {
@@ -178,6 +180,13 @@ void GlobalAppearance::Serialize(ByteWriter& out) const {
     for (int k = 1; k < kEnvironmentCoefficients; ++k)
       out.PutBytes(scene_environment_.sh_rgb[k].data(), 3 * sizeof(float));
     for (bool r : reflects_environment_) out.Put<uint8_t>(r ? 1 : 0);
+  }
+  for (const SceneLight& l : lights_) {
+    if (!has_penumbrae()) break;
+    out.Put<float>(l.penumbra.radius_m);
+    out.Put<float>(l.penumbra.long_m);
+    out.Put<float>(l.penumbra.short_m);
+    out.PutBytes(l.penumbra.long_axis.data(), 3 * sizeof(float));
   }
   for (size_t i = 0; i < normal_.size(); ++i) {
     out.Put<int16_t>(normal_[i].x());
@@ -259,6 +268,21 @@ Status GlobalAppearance::ReadEnvironment(ByteReader& in) {
   return Status::Ok();
 }
 
+Status GlobalAppearance::ReadPenumbrae(ByteReader& in) {
+  for (SceneLight& l : lights_) {
+    PenumbraEmitter& p = l.penumbra;
+    if (!in.Get(&p.radius_m) || !in.Get(&p.long_m) || !in.Get(&p.short_m) ||
+        !in.GetBytes(p.long_axis.data(), 3 * sizeof(float)))
+      return Status::Error("global payload: truncated light penumbrae");
+    // Only an area light has a rectangle; a directional light is never measured.
+    if (!p.Valid() || (p.rectangle() && l.type != LightType::kArea) ||
+        (p.measured() && !l.has_position()))
+      return Status::Error("global payload: invalid light penumbra");
+  }
+  if (!has_penumbrae()) return Status::Error("global payload: penumbrae that measured nothing");
+  return Status::Ok();
+}
+
 Status GlobalAppearance::ReadLeafData(ByteReader& in, size_t leaves) {
   if (!in.Holds(leaves, kBytesPerLeaf)) return Status::Error("global payload: truncated leaves");
   normal_.resize(leaves);
@@ -290,7 +314,7 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
         "global payload: each material's own environment, as an earlier build wrote it: "
         "reconstruct the model again");
   }
-  if (flags > 15 || nl > kMaxLights)
+  if (flags > 31 || nl > kMaxLights)
     return Status::Error("global payload: bad flags or light count");
   if (((flags & 2) != 0) != (nl > 0 && nm > 0))
     return Status::Error("global payload: leaf data without lights and materials, or the reverse");
@@ -306,6 +330,9 @@ Result<std::unique_ptr<Appearance>> GlobalAppearance::Deserialize(Method method,
                                               (flags & 1) != 0);
   if (flags & 8) {
     if (Status s = a->ReadEnvironment(in); !s.ok()) return s;
+  }
+  if (flags & 16) {
+    if (Status s = a->ReadPenumbrae(in); !s.ok()) return s;
   }
   if (flags & 2) {
     if (Status s = a->ReadLeafData(in, leaves); !s.ok()) return s;
@@ -354,6 +381,22 @@ void GlobalAppearance::PlyFloats(size_t leaf, float* out) const {
                                                               : -1.0f;
 }
 
+namespace {
+
+// A light's emitter as its penumbrae measured it, where they did: the disc's radius, and an area
+// light's rectangle (its sides, long first, and the long side's direction).
+void AddPenumbra(const PenumbraEmitter& p, nlohmann::json* light) {
+  if (!p.measured()) return;
+  nlohmann::json j = {{"radius_m", p.radius_m}};
+  if (p.rectangle()) {
+    j["size_m"] = {p.long_m, p.short_m};
+    j["long_axis"] = {p.long_axis.x(), p.long_axis.y(), p.long_axis.z()};
+  }
+  (*light)["penumbra"] = std::move(j);
+}
+
+}  // namespace
+
 void GlobalAppearance::DescribeInto(nlohmann::json* info) const {
   nlohmann::json light_list = nlohmann::json::array();
   for (const SceneLight& l : lights_) {
@@ -380,6 +423,7 @@ void GlobalAppearance::DescribeInto(nlohmann::json* info) const {
                             {"direction", {l.direction.x(), l.direction.y(), l.direction.z()}},
                             {"angular_radius_rad", l.angular_radius_rad}});
     }
+    AddPenumbra(l.penumbra, &light_list.back());
   }
   std::vector<size_t> members(materials_.size(), 0);
   size_t global_leaves = 0;

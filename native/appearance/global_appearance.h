@@ -10,16 +10,18 @@
 // `global` every leaf when no light was found. A specular material may add a reflected
 // environment (appearance/environment_term.h).
 //
-// Stored: a flags byte (1: fallback lobes, 2: leaf data, 8: the scene's environment), the light
-// and material tables (33 and 29 bytes each, and 8 more for a spot light's cone: type 3 came
-// within format 5, which reads every older model as before); with flag 8, the scene's environment
-// (the 8 harmonics past the constant band, 24 floats) and per material a byte (1: it reflects it);
-// then per leaf, when there are lights, the normal (2 x int16, octahedral), the material (uint16)
-// and the visible-light mask (uint8): 7 bytes a leaf; then, when present, the fallback lobes as
-// appearance/lobe_appearance.h stores them. Flag 8 came within format 5: a model without an
-// environment is byte for byte what the format had. Flag 4, each material's own fitted term,
-// came before the environment was the scene's; such a model is refused with a line that says to
-// reconstruct it.
+// Stored: a flags byte (1: fallback lobes, 2: leaf data, 8: the scene's environment, 16: the
+// lights' penumbrae), the light and material tables (33 and 29 bytes each, and 8 more for a spot
+// light's cone: type 3 came within format 5, which reads every older model as before); with flag
+// 8, the scene's environment (the 8 harmonics past the constant band, 24 floats) and per material
+// a byte (1: it reflects it); with flag 16, per light its PenumbraEmitter (radius, the
+// rectangle's two sides and long axis: 6 floats); then per leaf, when there are lights, the normal
+// (2 x int16, octahedral), the material (uint16) and the visible-light mask (uint8): 7 bytes a
+// leaf; then, when present, the fallback lobes as appearance/lobe_appearance.h stores them. Flag 8
+// came within format 5: a model without an environment is byte for byte what the format had, and so
+// is one whose shadows measured no light (flag 16 came within format 5 too). Flag 4, each
+// material's own fitted term, came before the environment was the scene's; such a model is refused
+// with a line that says to reconstruct it.
 #pragma once
 
 #include <algorithm>
@@ -32,6 +34,7 @@
 #include "appearance/environment_term.h"
 #include "appearance/lobe_appearance.h"
 #include "appearance/normal_gradients.h"
+#include "appearance/penumbra_emitter.h"
 #include "appearance/specular_lobe.h"
 #include "appearance/spot_cone.h"
 #include "geometry/octahedral.h"
@@ -73,6 +76,8 @@ struct SceneLight {
   // its rim eases over (appearance/spot_cone.h).
   float spot_cos_half_angle = 0.0f;
   float spot_blend = 0.0f;
+  // The emitter its penumbrae measured, kept whether or not radius_m took its size.
+  PenumbraEmitter penumbra;
 
   bool has_position() const { return type != LightType::kDirectional; }
 
@@ -150,6 +155,8 @@ class GlobalAppearance final : public Appearance {
   // Specular colour, exponent, shape, diffuse.
   static constexpr size_t kBytesPerLight = sizeof(uint8_t) + 8 * sizeof(float);
   static constexpr size_t kBytesPerSpotCone = 2 * sizeof(float);
+  // Flag 16: per light, its PenumbraEmitter's radius, sides and long axis.
+  static constexpr size_t kBytesPerPenumbra = 6 * sizeof(float);
   static constexpr size_t kBytesPerMaterial = 7 * sizeof(float) + sizeof(uint8_t);
 
   GlobalAppearance(Method method, std::vector<SceneLight> lights,
@@ -193,6 +200,11 @@ class GlobalAppearance final : public Appearance {
   // Leaves keep a normal, a material and their lights only where some material can show a light:
   // lights the diffuse shading alone gave (scene/shading_light_search.h) are the scene's record.
   bool has_leaf_data() const { return !lights_.empty() && !materials_.empty(); }
+  // Some light's shadows measured its emitter (flag 16).
+  bool has_penumbrae() const {
+    return std::any_of(lights_.begin(), lights_.end(),
+                       [](const SceneLight& l) { return l.penumbra.measured(); });
+  }
   Eigen::Vector3f normal(size_t leaf) const { return DecodeOctahedral(normal_[leaf]); }
   uint16_t material(size_t leaf) const { return material_[leaf]; }
   uint8_t visible_lights(size_t leaf) const { return visible_[leaf]; }
@@ -211,6 +223,8 @@ class GlobalAppearance final : public Appearance {
  private:
   // The scene's environment of a model file (flag 8), which some material must reflect.
   Status ReadEnvironment(ByteReader& in);
+  // The lights' penumbrae of a model file (flag 16), each checked against its light's type.
+  Status ReadPenumbrae(ByteReader& in);
   // The per-leaf normals, materials and light masks of a model file, checked against the lights
   // and materials already read.
   Status ReadLeafData(ByteReader& in, size_t leaves);

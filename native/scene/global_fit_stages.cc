@@ -338,6 +338,19 @@ std::vector<PenumbraSize> SizeByPenumbrae(const LightField& lf, const GlobalFitS
   return out;
 }
 
+// What a light's penumbrae measured, as the model keeps it (appearance/penumbra_emitter.h).
+PenumbraEmitter EmitterOf(const PenumbraSize& p) {
+  PenumbraEmitter e;
+  if (!p.measured) return e;
+  e.radius_m = static_cast<float>(p.radius_m);
+  if (p.rectangle.measured) {
+    e.long_m = static_cast<float>(p.rectangle.long_m);
+    e.short_m = static_cast<float>(p.rectangle.short_m);
+    e.long_axis = p.rectangle.long_axis.normalized();
+  }
+  return e;
+}
+
 // The lights' radii from their penumbrae, where the highlights gave none, kept where the
 // held-out views' highlights, with the materials refitted, cost at most max_held_out_rise more
 // (a radius turns a sharp lobe's peak into a disc).
@@ -363,6 +376,9 @@ void SizeLightsByPenumbrae(const LightField& lf, const FitOptions& options,
   report->sizes_kept = report->sized_held_out_after <=
                        (1.0 + g.shading.max_held_out_rise) * report->sized_held_out_before;
   if (report->sizes_kept) Restore(std::move(with_sizes), s);
+  // The lights keep what their shadows measured whether or not the highlights took the size.
+  for (size_t k = 0; k < s->lights.size(); ++k)
+    s->lights[k].penumbra = EmitterOf(report->penumbrae[k]);
   report->penumbrae_s = SecondsSince(t0);
 }
 

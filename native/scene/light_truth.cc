@@ -54,6 +54,11 @@ TruthLight ReadOne(JsonFields& f, const nlohmann::json& l, const std::string& fi
     for (int i = 0; size && !f.failed() && i < 2; ++i)
       t.size_m(i) =
           f.NumberValue((*size)[i], field + ".size_m[" + std::to_string(i) + "]", {0.0, 1e9});
+    if (!f.failed() && l.contains("x_axis")) {
+      t.x_axis = Vector3(f, l, "x_axis", field, any);
+      if (!f.failed() && !(t.x_axis.norm() > 0.0)) f.Fail(at("x_axis"), "must not be 0");
+      t.x_axis.normalize();
+    }
   }
   return t;
 }
@@ -71,6 +76,20 @@ Eigen::Vector3d Towards(const SceneLight& l, const Eigen::Vector3d& centre) {
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
+}
+
+// What the estimate's penumbrae measured, beside a true area light's shape where both have one.
+void AddPenumbra(const TruthLight& t, const SceneLight& e, nlohmann::json* j) {
+  const PenumbraEmitter& p = e.penumbra;
+  if (!p.measured()) return;
+  (*j)["estimated_penumbra_radius_m"] = p.radius_m;
+  if (!p.rectangle()) return;
+  (*j)["estimated_penumbra_size_m"] = {p.long_m, p.short_m};
+  const Eigen::Vector3d truth_long = t.LongAxis();
+  if (t.type != "AREA" || truth_long.isZero()) return;
+  // Both are lines: the angle between them is at most 90 degrees.
+  const double angle = AngleDeg(p.long_axis.cast<double>().normalized(), truth_long);
+  (*j)["penumbra_long_axis_error_deg"] = std::min(angle, 180.0 - angle);
 }
 
 nlohmann::json MatchJson(const TruthLight& t, const SceneLight& e, double angle_deg,
@@ -93,10 +112,16 @@ nlohmann::json MatchJson(const TruthLight& t, const SceneLight& e, double angle_
     j["estimated_radius_m"] = e.radius_m;
   }
   if (!point) j["estimated_angular_diameter_rad"] = 2.0 * e.angular_radius_rad;
+  AddPenumbra(t, e, &j);
   return j;
 }
 
 }  // namespace
+
+Eigen::Vector3d TruthLight::LongAxis() const {
+  if (x_axis.isZero() || size_m.x() >= size_m.y()) return x_axis;
+  return direction.cross(x_axis).normalized();
+}
 
 double TruthLight::EquivalentDiscRadius() const {
   const double area = shape == "DISK" || shape == "ELLIPSE" ? 0.25 * M_PI * size_m.x() * size_m.y()
@@ -157,6 +182,8 @@ nlohmann::json LightsAgainstTruth(std::span<const TruthLight> truth,
     } else if (truth[t].type == "AREA") {
       j["shape"] = truth[t].shape;
       j["size_m"] = {truth[t].size_m.x(), truth[t].size_m.y()};
+      if (!truth[t].x_axis.isZero())
+        j["x_axis"] = {truth[t].x_axis.x(), truth[t].x_axis.y(), truth[t].x_axis.z()};
       j["radius_m"] = truth[t].EquivalentDiscRadius();
     } else {
       j["radius_m"] = truth[t].radius_m;

@@ -30,6 +30,12 @@ struct TruthLight {
   // AREA: Blender's shape (SQUARE, RECTANGLE, DISK, ELLIPSE) and its two edges or diameters.
   std::string shape;
   Eigen::Vector2d size_m = Eigen::Vector2d::Zero();
+  // AREA: the unit way of size_m's first side (Blender's local X), world; zero where the
+  // capture did not record it (datasets before it did).
+  Eigen::Vector3d x_axis = Eigen::Vector3d::Zero();
+
+  // An area light's long side's way (x_axis, or the side across it), zero without x_axis.
+  Eigen::Vector3d LongAxis() const;
 
   // An area light's size as the radius of the disc of the same area, as the model keeps it.
   double EquivalentDiscRadius() const;
@@ -43,7 +49,9 @@ Result<std::vector<TruthLight>> ReadTruthLights(const nlohmann::json& lumitree_b
 // `centre_m` (the scene's centre), nearest pairs first. A matched point light's position error is
 // also given over the true light's distance from `centre_m`; a sun's, as the angle between the
 // directions. A matched area or spot light's normal (or axis) error is the angle between the way
-// each shines; a matched spot gives its cone beside the true one's.
+// each shines; a matched spot gives its cone beside the true one's. Where the estimate's
+// penumbrae measured its emitter (appearance/penumbra_emitter.h), the match gives that radius,
+// and a measured rectangle's sides and the angle between its long side and the true one's.
 // JSON: {"true", "estimated", "matched", "lights": [per true light]}.
 nlohmann::json LightsAgainstTruth(std::span<const TruthLight> truth,
                                   std::span<const SceneLight> estimated,

@@ -63,6 +63,34 @@ def test_a_malformed_light_is_refused_naming_the_file_and_the_comment(tmp_path, 
     assert path in str(e.value) and comment in str(e.value)
 
 
+def test_a_lights_penumbra_follows_its_own_comment(tmp_path):
+    path, _ = _write(tmp_path, comments=["lumitree light area -2 -2.5 2.8 0 0.6 -0.8 0",
+                                         "lumitree penumbra 0.52 1.3 0.62 1 0 0",
+                                         "lumitree light point 2 -3 4 0",
+                                         "lumitree light spot -1.8 -1.6 3.6 0 0.6 -0.8 0 0.87 0.15",
+                                         "lumitree penumbra 0.1"])
+    area, point, spot = read_lumitree_ply(path).lights()
+    assert (area.penumbra_radius, area.penumbra_rectangle) == (0.52, (1.3, 0.62, (1.0, 0.0, 0.0)))
+    assert (point.penumbra_radius, point.penumbra_rectangle) == (0.0, None)
+    assert (spot.penumbra_radius, spot.penumbra_rectangle) == (0.1, None)
+
+
+@pytest.mark.parametrize("comments", [
+    ["lumitree penumbra 0.5"],                                                # no light before
+    ["lumitree light directional 0 0.6 0.8 0", "lumitree penumbra 0.5"],     # a sun's
+    ["lumitree light point 2 -3 4 0", "lumitree penumbra 0.5 1.3 0.6 1 0 0"],  # a point's sides
+    ["lumitree light area 0 0 1 0 0 -1 0", "lumitree penumbra 0"],
+    ["lumitree light area 0 0 1 0 0 -1 0", "lumitree penumbra 0.5 1.3"],
+    ["lumitree light area 0 0 1 0 0 -1 0", "lumitree penumbra 0.5 0.6 1.3 1 0 0"],
+    ["lumitree light area 0 0 1 0 0 -1 0", "lumitree penumbra 0.5 1.3 0.6 2 0 0"],
+    ["lumitree light area 0 0 1 0 0 -1 0", "lumitree penumbra nan"]])
+def test_a_malformed_penumbra_is_refused_naming_the_file_and_the_comment(tmp_path, comments):
+    path, _ = _write(tmp_path, comments=comments)
+    with pytest.raises(PlyError) as e:
+        read_lumitree_ply(path).lights()
+    assert path in str(e.value) and comments[-1] in str(e.value)
+
+
 def test_the_native_exporter_file_reads(tmp_path):
     fixtures = os.path.join(os.path.dirname(__file__), "..", "..", "build", "test-fixtures",
                             "blender", "model.ply")

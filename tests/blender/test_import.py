@@ -334,6 +334,27 @@ def test_an_estimated_area_light_is_a_disc_shining_along_its_normal(addon, tmp_p
     np.testing.assert_allclose(shines, normal, atol=1e-6)
 
 
+def test_a_measured_rectangle_is_a_rectangle_with_its_long_side_along_local_x(addon, tmp_path):
+    """The emitter the shadows measured is the marker's shape: Size the long side, Size Y the
+    short one, turned as the capture's truth records a rectangle (size_m[0] along local X)."""
+    path = str(tmp_path / "box.ply")
+    table = _synthetic(path)
+    normal = np.array([0.0, 0.6, -0.8])
+    long_axis = np.array([1.0, 0.0, 0.0])
+    plyfile.write(path, np.stack([table[a] for a in "xyz"], axis=1),
+                  np.stack([table[f"bg_{c}"] for c in "rgb"], axis=1),
+                  comments=["lumitree light area -2 -2.5 2.8 0 0.6 -0.8 0",
+                            "lumitree penumbra 0.52 1.3 0.62 1 0 0"])
+    assert bpy.ops.lumitree.import_model(filepath=path) == {"FINISHED"}
+    box = bpy.data.objects["box light 0"]
+    assert box.data.type == "AREA" and box.data.shape == "RECTANGLE"
+    assert (box.data.size, box.data.size_y) == (pytest.approx(1.3), pytest.approx(0.62))
+    assert box["lumitree_size"] == 0.0 and box["lumitree_penumbra_radius"] == pytest.approx(0.52)
+    turn = box.matrix_world.to_3x3()
+    np.testing.assert_allclose(np.array(turn @ Vector((0.0, 0.0, -1.0))), normal, atol=1e-6)
+    np.testing.assert_allclose(np.array(turn @ Vector((1.0, 0.0, 0.0))), long_axis, atol=1e-6)
+
+
 def test_an_estimated_spot_light_keeps_its_cone_and_shines_along_its_axis(addon, tmp_path):
     path = str(tmp_path / "spot.ply")
     table = _synthetic(path)

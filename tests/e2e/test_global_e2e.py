@@ -166,11 +166,19 @@ def test_a_tilted_softbox_is_found_as_an_area_light(datasets, tmp_path):
         assert abs(found - true) < 0.3 * true, (rectangle, truth)
     along = abs(float(np.dot(rectangle["long_axis"], truth["x_axis"])))
     assert along > math.cos(math.radians(15.0)), (rectangle, truth)
+    # The model keeps what was measured beside its own radius 0, and `info`, the truth report
+    # and the PLY carry it: the disc, and the rectangle only where it counts as measured.
+    kept = info["lights"][0]["penumbra"]
+    assert kept["radius_m"] == pytest.approx(penumbra["radius_m"]), kept
+    assert match["estimated_penumbra_radius_m"] == pytest.approx(penumbra["radius_m"])
+    assert ("size_m" in kept) == ("estimated_penumbra_size_m" in match) == rectangle["measured"]
     ply = tmp_path / "global.ply"
     lumitree("export", tmp_path / "global.lumitree", "-o", ply)
     (light,) = read_lumitree_ply(ply).lights()
     assert light.kind == "area"
     np.testing.assert_allclose(light.normal, info["lights"][0]["normal"], atol=1e-6)
+    assert light.penumbra_radius == pytest.approx(penumbra["radius_m"], rel=1e-6)
+    assert (light.penumbra_rectangle is not None) == rectangle["measured"]
 
 
 def test_a_spot_is_found_as_a_spot_light_with_its_cone(datasets, tmp_path):

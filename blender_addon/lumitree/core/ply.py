@@ -42,13 +42,18 @@ class PlyLight:
     its angular radius, radians), an area light (`position`; `normal`, the unit direction it
     shines along; `size` the radius of its disc, metres) or a spot light (`position`; `normal`,
     its unit axis; `size` its radius, metres; `spot_angle_rad` the whole cone's angle and
-    `spot_blend` its blend, as Blender's spot light has them)."""
+    `spot_blend` its blend, as Blender's spot light has them). Where the light's shadows
+    measured its emitter (the `lumitree penumbra` comment after its own), `penumbra_radius` is
+    that disc's radius, metres, and an area light's `penumbra_rectangle` its sides (long, short,
+    metres) and the long side's unit direction."""
     kind: str                       # "point", "directional", "area" or "spot"
     position: Tuple[float, float, float]
     size: float
     normal: Optional[Tuple[float, float, float]] = None  # area and spot lights
     spot_angle_rad: float = 0.0
     spot_blend: float = 0.0
+    penumbra_radius: float = 0.0    # 0: not measured
+    penumbra_rectangle: Optional[Tuple[float, float, Tuple[float, float, float]]] = None
 
 
 @dataclass
@@ -76,13 +81,36 @@ class LumitreePly:
         return default
 
     def lights(self) -> List[PlyLight]:
-        """The `lumitree light` comments, in order; a malformed one is a PlyError naming it."""
-        out = []
+        """The `lumitree light` comments, in order, each with the `lumitree penumbra` comment
+        that may follow it; a malformed one is a PlyError naming it."""
+        out: List[PlyLight] = []
         for c in self.comments:
-            if not c.startswith("lumitree light "):
-                continue
-            out.append(self._light(c))
+            if c.startswith("lumitree light "):
+                out.append(self._light(c))
+            elif c.startswith("lumitree penumbra "):
+                self._penumbra(c, out[-1] if out else None)
         return out
+
+    def _penumbra(self, comment: str, light: Optional[PlyLight]) -> None:
+        """Sets `light`'s measured emitter from 'lumitree penumbra RADIUS [LONG SHORT AX AY AZ]'."""
+        try:
+            values = [float(w) for w in comment.split()[2:]]
+        except ValueError:
+            values = []
+        rectangle = len(values) == 6
+        valid = (light is not None and light.kind != "directional" and len(values) in (1, 6)
+                 and all(np.isfinite(values)) and values[0] > 0.0)
+        if valid and rectangle:
+            valid = (light.kind == "area" and 0.0 < values[2] <= values[1]
+                     and abs(np.linalg.norm(values[3:6]) - 1.0) <= 1e-3)
+        if not valid:
+            raise PlyError(f"{self.path}: comment '{comment}': expected 'lumitree penumbra RADIUS' "
+                           "after a point, area or spot light's comment, or 'lumitree penumbra "
+                           "RADIUS LONG SHORT AX AY AZ' after an area light's, with RADIUS > 0, "
+                           "0 < SHORT <= LONG and a unit axis")
+        light.penumbra_radius = values[0]
+        if rectangle:
+            light.penumbra_rectangle = (values[1], values[2], tuple(values[3:6]))
 
     def _light(self, comment: str) -> PlyLight:
         words = comment.split()[2:]

@@ -283,6 +283,72 @@ TEST(GlobalAppearance, ASpotLightRoundTripsAndWeighsItsHighlightsByItsCone) {
   EXPECT_EQ(light.EmittedTowards(Eigen::Vector3f(0.0f, 0.0f, 5.0f)), 0.0f);  // behind it
 }
 
+// What a light's penumbrae measured travels with it through the model file (flag 16, 24 bytes a
+// light), leaves its shading alone, and a model whose shadows measured nothing is byte for byte
+// what it was before the record existed. A rectangle on a point light, a short side longer than
+// the long one, an axis that is not unit, or a measured directional light is refused.
+TEST(GlobalAppearance, ALightsPenumbraRoundTripsAndABadOneIsRefused) {
+  SceneLight area;
+  area.type = LightType::kArea;
+  area.position_m = Eigen::Vector3f(-2.0f, -2.5f, 2.8f);
+  area.direction = Eigen::Vector3f(0.5f, 0.6f, -0.6f).normalized();
+  SceneLight point;
+  point.position_m = Eigen::Vector3f(3.0f, 0.0f, 4.0f);
+  SceneMaterial m;
+  m.specular_rgb = Eigen::Vector3f(1.0f, 1.0f, 1.0f);
+  m.exponent = 100.0f;
+  const auto payload = [&](const SceneLight& first) {
+    GlobalAppearance a(Method::kGlobal, {first, point}, {m}, false);
+    a.AddLeaf(Eigen::Vector3f::UnitZ(), 0, 3, {});
+    ByteWriter w;
+    a.Serialize(w);
+    EXPECT_EQ(w.bytes().size(), a.PayloadBytes());
+    return w.bytes();
+  };
+  const std::string unmeasured = payload(area);
+  EXPECT_EQ(unmeasured[0], 2);  // leaf data only
+  SceneLight measured = area;
+  measured.penumbra.radius_m = 0.52f;
+  measured.penumbra.long_m = 1.3f;
+  measured.penumbra.short_m = 0.62f;
+  measured.penumbra.long_axis = area.direction.unitOrthogonal();
+  const std::string bytes = payload(measured);
+  EXPECT_EQ(bytes[0], 2 | 16);
+  ASSERT_EQ(bytes.size(), unmeasured.size() + 2 * GlobalAppearance::kBytesPerPenumbra);
+  const auto back = ReadPayload(bytes);
+  ASSERT_TRUE(back.ok()) << back.message();
+  const auto& g = static_cast<const GlobalAppearance&>(*back.value());
+  EXPECT_EQ(g.lights()[0].penumbra.radius_m, 0.52f);
+  EXPECT_EQ(g.lights()[0].penumbra.long_m, 1.3f);
+  EXPECT_EQ(g.lights()[0].penumbra.short_m, 0.62f);
+  EXPECT_EQ(g.lights()[0].penumbra.long_axis, measured.penumbra.long_axis);
+  EXPECT_FALSE(g.lights()[1].penumbra.measured());
+  EXPECT_EQ(g.lights()[0].radius_m, 0.0f);  // the highlights' size is the light's own
+  const Eigen::Vector3d to_camera = Eigen::Vector3d(-0.6, 0.0, 0.8);
+  const auto unsized = ReadPayload(unmeasured);
+  ASSERT_TRUE(unsized.ok());
+  EXPECT_EQ(g.Radiance(0, Eigen::Vector3f::Zero(), to_camera),
+            unsized.value()->Radiance(0, Eigen::Vector3f::Zero(), to_camera));
+  // The record follows the two lights' tables (33 bytes each) and the material's 29.
+  const size_t record = 4 + 2 * 33 + 29;
+  const auto refused = [&](size_t at, float value) {
+    std::string bad = bytes;
+    std::memcpy(&bad[record + at], &value, sizeof(float));
+    return !ReadPayload(bad).ok();
+  };
+  EXPECT_TRUE(refused(2 * sizeof(float), 1.5f));  // the short side past the long one
+  EXPECT_TRUE(refused(3 * sizeof(float), 0.9f));  // the axis no longer unit
+  EXPECT_TRUE(refused(0, std::nanf("")));
+  EXPECT_TRUE(refused(0, 0.0f));  // sides without a radius
+  EXPECT_TRUE(refused(GlobalAppearance::kBytesPerPenumbra + sizeof(float), 1.0f));  // point's
+  EXPECT_FALSE(refused(GlobalAppearance::kBytesPerPenumbra, 0.1f));  // a point's disc is fine
+  EXPECT_FALSE(ReadPayload(bytes.substr(0, record + 10)).ok());
+  SceneLight sun;
+  sun.type = LightType::kDirectional;
+  sun.penumbra.radius_m = 0.1f;
+  EXPECT_FALSE(ReadPayload(payload(sun)).ok());
+}
+
 // Phong's cos^n has the zonal coefficients 2 pi / (n + 1), 2 pi / (n + 2) and
 // pi (3 / (n + 3) - 1 / (n + 1)) (the Funk-Hecke integrals of t^n against P_0, P_1, P_2): the
 // numerical ones match to a part in 1e6 from a broad lobe to n = 1e6, a near-mirror's (measured:

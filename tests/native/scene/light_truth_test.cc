@@ -113,6 +113,46 @@ TEST(LightTruth, AnAreaLightHasItsSizeAndItsNormalIsJudged) {
   EXPECT_FALSE(ReadTruthLights(bad, "t.json").ok());
 }
 
+// What the estimate's penumbrae measured is reported beside the truth: the disc's radius, and a
+// rectangle's sides and the angle of its long side off the true long side's line (here the
+// capture's y side: size_m's second is the longer, so the long side runs across x_axis).
+TEST(LightTruth, AMeasuredRectangleIsHeldToTheTrueLongSide) {
+  const nlohmann::json b = nlohmann::json::parse(R"({"truth": {"lights": [
+    {"name": "softbox", "type": "AREA", "position": [0.0, 0.0, 3.0],
+     "direction": [0.0, 0.0, -1.0], "shape": "RECTANGLE", "size_m": [0.6, 1.2],
+     "x_axis": [2.0, 0.0, 0.0]}]}})");
+  const auto truth = ReadTruthLights(b, "t.json");
+  ASSERT_TRUE(truth.ok()) << truth.status().message();
+  EXPECT_NEAR(truth.value()[0].x_axis.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(std::abs(truth.value()[0].LongAxis().y()), 1.0, 1e-12);
+  SceneLight area = Point(0.0f, 0.0f, 3.0f);
+  area.type = LightType::kArea;
+  area.direction = -Eigen::Vector3f::UnitZ();
+  const std::vector<SceneLight> unmeasured = {area};
+  const nlohmann::json plain =
+      LightsAgainstTruth(truth.value(), unmeasured, Eigen::Vector3d::Zero());
+  EXPECT_FALSE(plain["lights"][0]["match"].contains("estimated_penumbra_radius_m"));
+  EXPECT_EQ(plain["lights"][0]["x_axis"][0], 1.0);
+  // Turned 10 degrees past the true long side, and pointing the other way along the line.
+  area.penumbra.radius_m = 0.5f;
+  area.penumbra.long_m = 1.3f;
+  area.penumbra.short_m = 0.6f;
+  const float turn = static_cast<float>(M_PI / 18.0);
+  area.penumbra.long_axis = Eigen::Vector3f(std::sin(turn), -std::cos(turn), 0.0f);
+  const std::vector<SceneLight> estimated = {area};
+  const nlohmann::json j = LightsAgainstTruth(truth.value(), estimated, Eigen::Vector3d::Zero());
+  const nlohmann::json& m = j["lights"][0]["match"];
+  EXPECT_NEAR(m["estimated_penumbra_radius_m"].get<double>(), 0.5, 1e-7);
+  EXPECT_NEAR(m["estimated_penumbra_size_m"][0].get<double>(), 1.3, 1e-6);
+  EXPECT_NEAR(m["penumbra_long_axis_error_deg"].get<double>(), 10.0, 1e-4);
+  nlohmann::json bad = b;
+  bad["truth"]["lights"][0]["x_axis"] = {0.0, 0.0, 0.0};
+  const auto r = ReadTruthLights(bad, "t.json");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("lumitree.truth.lights[0].x_axis"), std::string::npos)
+      << r.status().message();
+}
+
 // A spot's cone is read and reported beside the estimate's; its axis is judged as a normal.
 TEST(LightTruth, ASpotLightHasItsConeAndItsAxisIsJudged) {
   const nlohmann::json b = nlohmann::json::parse(R"({"truth": {"lights": [
