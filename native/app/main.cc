@@ -43,7 +43,7 @@ void AddThreads(CLI::App* c, int* threads) {
 struct ReconstructCli {
   ReconstructOptions options;
   std::string method{kDefaultMethod}, background = "median-mad", quadtree_axis = "z",
-                                      lobe = "ggx-or-phong";
+                                      lobe = "choose";
   bool no_colour_terms = false;
   int threads = 0;
 };
@@ -100,9 +100,11 @@ void AddReconstructFitOptions(CLI::App* c, ReconstructCli* r) {
 // The scene fit (global, auto) and the surfels.
 void AddReconstructSceneOptions(CLI::App* c, ReconstructCli* r) {
   c->add_option("--lobe", r->lobe,
-                "global/auto material lobe: ggx-or-phong (each material the one its held-out "
-                "views prefer), ggx (Principled BSDF's microfacet distribution, about the mirror "
-                "direction), phong (the thesis, §3.3) or blinn-phong (half vector)")
+                "global/auto material lobe: choose (each material the one of ggx, phong and "
+                "microfacet its held-out views prefer), ggx-or-phong (the same between those "
+                "two), ggx (Principled BSDF's microfacet distribution, about the mirror "
+                "direction), phong (the thesis, §3.3), blinn-phong (half vector) or microfacet "
+                "(Cook-Torrance: GGX with Smith's masking and Schlick's Fresnel)")
       ->capture_default_str();
   c->add_option("--max-lights", r->options.global.lights.max_lights,
                 "global/auto: at most this many lights (1 to 8)")
@@ -147,17 +149,19 @@ Status RunReconstructCli(ReconstructCli& r, bool quiet) {
     return Status::Error("--method: unknown method " + r.method + " (" + MethodNames() + ")");
   const auto background = ParseBackgroundEstimator(r.background);
   if (!background) return Status::Error("--background: unknown estimator " + r.background);
-  const bool either = r.lobe == "ggx-or-phong";
-  const auto shape = either ? std::optional<LobeShape>(LobeShape::kGgx) : ParseLobeShape(r.lobe);
+  const bool choose = r.lobe == "choose", either = r.lobe == "ggx-or-phong";
+  const auto shape =
+      choose || either ? std::optional<LobeShape>(LobeShape::kGgx) : ParseLobeShape(r.lobe);
   if (!shape) {
     return Status::Error("--lobe: unknown shape " + r.lobe +
-                         " (ggx-or-phong, ggx, phong, blinn-phong)");
+                         " (choose, ggx-or-phong, ggx, phong, blinn-phong, microfacet)");
   }
   o.fit.method = method->id;
   o.fit.quadtree_axis = r.quadtree_axis == "normal" ? QuadtreeAxis::kNormal : QuadtreeAxis::kWorldZ;
   o.global.material_fit.shape = *shape;
-  o.global.material_fit.alternative =
-      either ? std::optional<LobeShape>(LobeShape::kPhong) : std::nullopt;
+  o.global.material_fit.alternatives.clear();
+  if (choose || either) o.global.material_fit.alternatives.push_back(LobeShape::kPhong);
+  if (choose) o.global.material_fit.alternatives.push_back(LobeShape::kMicrofacet);
   o.fit.background = *background;
   o.fit.threads = o.light_field.threads = o.colour_terms.threads = r.threads;
   o.colour_terms.enabled = !r.no_colour_terms;

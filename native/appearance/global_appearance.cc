@@ -74,13 +74,21 @@ std::vector<PhongLobe> GlobalAppearance::DisplayLobes(size_t leaf,
     PhongLobe lobe;
     lobe.centre_dir = Reflect(l, n).normalized();
     lobe.rgb = m.specular_rgb;
-    // Blinn-Phong and GGX as Phong: a quarter of the exponent. The flat top then comes out the
-    // same as the half-vector lobe's (FlatTopRad(beta, n / 4) = 2 FlatTopRad(beta / 2, n)) and
-    // as GGX's; GGX's longer tails are not shown.
+    // Blinn-Phong, GGX and the microfacet lobe as Phong: a quarter of the exponent. The flat top
+    // then comes out the same as the half-vector lobe's (FlatTopRad(beta, n / 4) =
+    // 2 FlatTopRad(beta / 2, n)) and as GGX's; GGX's longer tails are not shown.
     lobe.exponent = m.shape == LobeShape::kPhong ? m.exponent : std::max(1.0f, 0.25f * m.exponent);
     const double beta = lights_[k].AngularRadiusFrom(p);
     lobe.rgb *= static_cast<float>(
         lights_[k].HighlightWeightAt(p, beta, static_cast<double>(lobe.exponent)));
+    if (m.shape == LobeShape::kMicrofacet) {
+      // The bell as high as the microfacet lobe at its mirror direction, where masking, Fresnel
+      // and 1 / n.v set its height; its off-specular peak is not shown.
+      const Eigen::Vector3d nd = n.cast<double>(), ld = l.cast<double>(),
+                            vd = lobe.centre_dir.cast<double>();
+      lobe.rgb *= static_cast<float>(SpecularFalloff(LobeShape::kMicrofacet, nd.data(), ld.data(),
+                                                     vd.data(), double{m.exponent}, 0.0));
+    }
     out.push_back(lobe);
     if (flat_top_rad) {
       flat_top_rad->push_back(
@@ -229,7 +237,7 @@ Status ReadMaterial(ByteReader& in, SceneMaterial* m) {
       !in.Get(&shape) || !in.GetBytes(m->diffuse_rgb.data(), 3 * sizeof(float))) {
     return Status::Error("global payload: truncated materials");
   }
-  if (shape > 2 || !m->specular_rgb.allFinite() || !m->diffuse_rgb.allFinite() ||
+  if (shape > 3 || !m->specular_rgb.allFinite() || !m->diffuse_rgb.allFinite() ||
       !std::isfinite(m->exponent) || m->exponent < 0) {
     return Status::Error("global payload: invalid material");
   }

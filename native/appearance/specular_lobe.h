@@ -31,7 +31,7 @@
 
 namespace lumitree {
 
-enum class LobeShape : uint8_t { kPhong = 0, kBlinnPhong = 1, kGgx = 2 };
+enum class LobeShape : uint8_t { kPhong = 0, kBlinnPhong = 1, kGgx = 2, kMicrofacet = 3 };
 
 inline std::string_view LobeShapeName(LobeShape s) {
   switch (s) {
@@ -39,6 +39,8 @@ inline std::string_view LobeShapeName(LobeShape s) {
       return "blinn-phong";
     case LobeShape::kGgx:
       return "ggx";
+    case LobeShape::kMicrofacet:
+      return "microfacet";
     default:
       return "phong";
   }
@@ -54,6 +56,7 @@ inline std::optional<LobeShape> ParseLobeShape(std::string_view s) {
   if (s == "phong") return LobeShape::kPhong;
   if (s == "blinn-phong") return LobeShape::kBlinnPhong;
   if (s == "ggx") return LobeShape::kGgx;
+  if (s == "microfacet") return LobeShape::kMicrofacet;
   return std::nullopt;
 }
 
@@ -147,6 +150,27 @@ T MirrorGgxFalloff(const T& c, const T& exponent, const T& beta_rad) {
   return GgxFalloff(sqrt((T(1.0) + shifted) * T(0.5)), exponent);
 }
 
+// Cook-Torrance's microfacet lobe with GGX (Walter et al. 2007), as the radiance it reflects
+// per unit of the light's irradiance on its axis: D(n.h) G2(l, v) F(v.h) / (4 n.v), the n.l of
+// the irradiance cancelling the BRDF's. D is GgxFalloff (1 at its peak), G2 Smith's separable
+// masking and shadowing for GGX, G1(x) = 2x / (x + sqrt(a^2 + (1 - a^2) x^2)), and F Schlick's
+// Fresnel over its value at normal incidence, F0 = 0.04 (Principled BSDF's default Specular of
+// 0.5): 1 + (1 / F0 - 1)(1 - v.h)^5. Scaled by 4 so that it is 1 at its peak seen along the
+// normal. Towards grazing, 1/n.v and F brighten it and G darkens it, so a rough lobe's peak
+// leaves the mirror direction (the off-specular peak), which the lobes about the mirror
+// direction above do not have. nh is the (flat-topped) cosine of the half vector's angle.
+template <typename T>
+T MicrofacetFalloff(const T& nh, const T& nl, const T& nv, const T& vh, const T& exponent) {
+  using std::sqrt;
+  const T a2 = T(2.0) / (exponent + T(2.0));
+  const T g1_l = T(2.0) * nl / (nl + sqrt(a2 + (T(1.0) - a2) * nl * nl));
+  const T g1_v = T(2.0) * nv / (nv + sqrt(a2 + (T(1.0) - a2) * nv * nv));
+  const T m = T(1.0) - vh;
+  const T m2 = m * m;
+  const T fresnel = T(1.0) + T(1.0 / 0.04 - 1.0) * m2 * m2 * m;
+  return GgxFalloff(nh, exponent) * g1_l * g1_v * fresnel / nv;
+}
+
 // n, l, v: unit normal, unit direction towards the light (its centre), unit direction towards
 // the viewer. angular_radius_rad: the light's beta as seen from the point (0: a point light).
 template <typename T>
@@ -156,7 +180,7 @@ T SpecularFalloff(LobeShape shape, const T* n, const T* l, const T* v, const T& 
   const T nl = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
   const T nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
   if (nl <= T(0.0) || nv <= T(0.0)) return T(0.0);
-  if (shape != LobeShape::kBlinnPhong) {
+  if (shape == LobeShape::kPhong || shape == LobeShape::kGgx) {
     // v . (2 (n.l) n - l)
     const T c = T(2.0) * nl * nv - (l[0] * v[0] + l[1] * v[1] + l[2] * v[2]);
     return shape == LobeShape::kPhong ? DiscFalloff(c, exponent, angular_radius_rad)
@@ -166,7 +190,11 @@ T SpecularFalloff(LobeShape shape, const T* n, const T* l, const T* v, const T& 
   const T len_sq = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
   if (len_sq <= T(1e-24)) return T(0.0);
   const T c = (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / sqrt(len_sq);
-  return DiscFalloff(c, exponent, T(0.5) * angular_radius_rad);
+  if (shape == LobeShape::kBlinnPhong) return DiscFalloff(c, exponent, T(0.5) * angular_radius_rad);
+  const T vh = (v[0] * h[0] + v[1] * h[1] + v[2] * h[2]) / sqrt(len_sq);
+  const T beta = T(0.5) * angular_radius_rad;
+  const T flat = beta > T(0.0) ? ShiftedCos(c, FlatTopRad(beta, exponent)) : c;
+  return MicrofacetFalloff(flat, nl, nv, vh, exponent);
 }
 
 }  // namespace lumitree

@@ -169,19 +169,23 @@ void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalF
 namespace {
 
 // The material fitted with each shape the options allow; the one whose held-out samples cost
-// less (ties: the options' own shape).
+// least (ties: the earlier shape, the options' own first).
 SceneMaterial FitChoosingShape(const LightField& lf, const MaterialFitInput& in,
                                const GlobalFitOptions& g, const GlobalFitState& s, size_t m) {
   const MaterialFitOptions& o = g.material_fit;
   SceneMaterial best = FitMaterial(lf, in, s.members[m], s.clusters.mean_rgb[m], o).material;
-  if (!o.alternative || *o.alternative == o.shape) return best;
-  MaterialFitOptions other = o;
-  other.shape = *o.alternative;
-  const SceneMaterial alt =
-      FitMaterial(lf, in, s.members[m], s.clusters.mean_rgb[m], other).material;
-  const double best_cost = MaterialHeldOutCost(lf, in, s.members[m], best, o.clip_level);
-  const double alt_cost = MaterialHeldOutCost(lf, in, s.members[m], alt, o.clip_level);
-  return alt_cost < best_cost ? alt : best;
+  if (o.alternatives.empty()) return best;
+  double best_cost = MaterialHeldOutCost(lf, in, s.members[m], best, o.clip_level);
+  for (const LobeShape shape : o.alternatives) {
+    if (shape == o.shape) continue;
+    MaterialFitOptions other = o;
+    other.shape = shape;
+    const SceneMaterial alt =
+        FitMaterial(lf, in, s.members[m], s.clusters.mean_rgb[m], other).material;
+    const double alt_cost = MaterialHeldOutCost(lf, in, s.members[m], alt, o.clip_level);
+    if (alt_cost < best_cost) best = alt, best_cost = alt_cost;
+  }
+  return best;
 }
 
 }  // namespace
@@ -352,8 +356,8 @@ PenumbraEmitter EmitterOf(const PenumbraSize& p) {
 }
 
 // The lights' radii from their penumbrae, where the highlights gave none, kept where the
-// held-out views' highlights, with the materials refitted, cost at most max_held_out_rise more
-// (a radius turns a sharp lobe's peak into a disc).
+// held-out views' highlights, with the materials refitted, cost at most max_sized_held_out_rise
+// more (a radius turns a sharp lobe's peak into a disc).
 void SizeLightsByPenumbrae(const LightField& lf, const FitOptions& options,
                            const GlobalFitOptions& g, const VisibilityOptions& vo,
                            const std::vector<bool>& traced, std::span<const size_t> leaves,
@@ -374,7 +378,7 @@ void SizeLightsByPenumbrae(const LightField& lf, const FitOptions& options,
   Restore(std::move(before), s);
   report->sized_held_out_before = SpecularHeldOutCost(lf, g, *s, with_sizes.materials);
   report->sizes_kept = report->sized_held_out_after <=
-                       (1.0 + g.shading.max_held_out_rise) * report->sized_held_out_before;
+                       (1.0 + g.shading.max_sized_held_out_rise) * report->sized_held_out_before;
   if (report->sizes_kept) Restore(std::move(with_sizes), s);
   // The lights keep what their shadows measured whether or not the highlights took the size.
   for (size_t k = 0; k < s->lights.size(); ++k)

@@ -61,7 +61,7 @@ void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalF
                   GlobalFitState* s);
 // Fits every candidate material for which `refit(m)` holds; a material that cannot be specular
 // keeps its mean diffuse colour. The first call fits each with the option's shape and its
-// alternative, and keeps the one whose held-out samples cost less; later calls keep that shape.
+// alternatives, and keeps the one whose held-out samples cost least; later calls keep that shape.
 void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                   GlobalFitState* s, const std::function<bool(size_t)>& refit);
 // Each light in turn, where the sharpest material that sees it could show its disc

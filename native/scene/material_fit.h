@@ -28,9 +28,9 @@ namespace lumitree {
 
 struct MaterialFitOptions {
   LobeShape shape = LobeShape::kGgx;  // Principled BSDF's; README.md, "Methods"
-  // Also fitted with this shape, kept per material where the held-out views prefer it
-  // (scene/global_fit_stages.h, FitMaterials); unset: `shape` alone.
-  std::optional<LobeShape> alternative = LobeShape::kPhong;
+  // Also fitted with these shapes, in turn, each kept per material where the held-out views
+  // prefer it (scene/global_fit_stages.h, FitMaterials); empty: `shape` alone.
+  std::vector<LobeShape> alternatives = {LobeShape::kPhong, LobeShape::kMicrofacet};
   size_t max_samples = 20000;  // per material: all highlight candidates, then a stride of the rest
   size_t min_lobe_leaves = 3;  // leaves with a per-point lobe needed to try a fit
   SolverOptions solver{.max_iterations = 100, .threads = 1};  // one material per thread

@@ -40,10 +40,18 @@ struct ShadingFitOptions {
   // The scene fit keeps the moved lights where the shading's cost falls by at least this share
   // (measured at 128²: 8-72% where the shading placed the lights within 2.3% of their distance,
   // 0.3% on a checker-textured floor, which it cannot explain) and the held-out views'
-  // highlights cost at most this share more (measured: -6% to +0.7% on those scenes, +9.4% on
-  // the textured one): a highlight hardly says how far its light is, only where it lies.
+  // highlights cost at most this share more: a highlight hardly says how far its light is, only
+  // where it lies. Measured with GGX and Phong lobes: -6% to +0.7% on those scenes, +9.4% on
+  // the textured one. The microfacet lobe fits the highlights closer, so the same move is a
+  // larger share of a smaller cost: +2.0% for three_lights (128², auto), +2.3% for area_light
+  // and +3.3% for spot_light (64², 8 spp), each a move to within 2.8% of the true lights and to
+  // their true types, which 2% turned down; still turned down: +6.9% on glossy_spheres (64²).
   double min_cost_drop = 0.05;
-  double max_held_out_rise = 0.02;
+  double max_held_out_rise = 0.04;
+  // The lights' radii from their penumbrae (scene/penumbra_size.h) stay where the held-out
+  // highlights cost at most this share more with them (measured: +3.7% for area_light's
+  // softbox at 128², whose highlights do not take its size).
+  double max_sized_held_out_rise = 0.02;
   // A point light becomes an area light (a flat emitter) where that lowers the point fit's cost
   // by at least this share. Measured at 128²: 67% on area_light's tilted softbox; at most 13.6%
   // for a true point light (sharp_highlight's, whose floor the area fit bends a little closer),

@@ -149,14 +149,14 @@ def test_a_tilted_softbox_is_found_as_an_area_light(datasets, tmp_path):
     # Measured: the area fit's cost is 0.41 of the point fit's (0.33 at 128 px), against the
     # 0.7 it must reach; a true point light's is at least 0.86 of it.
     assert timings["kept"] and timings["cost_after"] < 0.6 * timings["cost_as_points"], timings
-    # The spheres' soft shadows give the softbox's size: measured 0.455 m at 64 px, 16 spp and
+    # The spheres' soft shadows give the softbox's size: measured 0.520 m at 64 px, 8 spp, and
     # 0.519 m at 128 px against the 0.479 m of a disc of its area. The highlights do not agree
-    # with it (measured: 3% more held-out cost at 128 px), and the model keeps radius 0.
+    # with it (measured: 3.7% more held-out cost at 128 px), and the model keeps radius 0.
     (penumbra,) = timings["penumbrae"]
     assert penumbra["measured"], penumbra
     assert abs(penumbra["radius_m"] - truth_radius) < 0.25 * truth_radius, penumbra
     # The rectangle they show: measured 1.26 m x 0.73 m at 64 px, 8 spp, its long side 8.2
-    # degrees off the softbox's (1.34 m x 0.69 m and 2.6 degrees at 128 px, 16 spp). At 64 px it
+    # degrees off the softbox's (1.30 m x 0.63 m and 2.6 degrees at 128 px, 16 spp). At 64 px it
     # lowers the square's cost by 2.2%, short of the 3% asked, so it is not reported as measured
     # there (5.4% at 128 px).
     rectangle = penumbra["rectangle"]
@@ -192,17 +192,18 @@ def test_a_spot_is_found_as_a_spot_light_with_its_cone(datasets, tmp_path):
                          .stdout)["lights_against_truth"]
     truth = against["lights"][0]
     match = truth["match"]
-    # Measured at 64 px, 8 spp: 4.2% of its distance off (along the way to it: the apex and the
-    # angle trade against each other over the lit ellipse), its axis 0.52 degrees off, the cone
-    # 52.0 degrees against 50 and the blend 0.17 against 0.15 (0.82%, 0.10 degrees, 50.7 and
-    # 0.18 at 128 px, 16 spp).
+    # Measured at 64 px, 8 spp: 3.6% of its distance off (along the way to it: the apex and the
+    # angle trade against each other over the lit ellipse), its axis 0.46 degrees off, the cone
+    # 51.8 degrees against 50 and the blend 0.17 against 0.15 (0.79%, 0.10 degrees, 50.7 and
+    # 0.18 at 128 px, 16 spp). The held-out highlights cost 3.3% more with the spot, within the
+    # 4% allowed (scene/shading_light_fit.h).
     assert match["estimated_type"] == "spot" and truth["type"] == "SPOT"
     assert match["relative_position_error"] < 0.07, match
     assert match["normal_error_deg"] < 2.0, match
     assert abs(match["estimated_spot_angle_rad"] - truth["spot_angle_rad"]) < 0.1, match
     assert abs(match["estimated_spot_blend"] - truth["spot_blend"]) < 0.1, match
     timings = json.loads((tmp_path / "global.timings.json").read_text())["global"]["shading"]
-    # Measured: the spot fit's cost is 0.42 of the point fit's (0.17 at 128 px).
+    # Measured: the spot fit's cost is 0.39 of the point fit's (0.17 at 128 px).
     assert timings["kept"] and timings["cost_after"] < 0.6 * timings["cost_as_points"], timings
     ply = tmp_path / "global.ply"
     lumitree("export", tmp_path / "global.lumitree", "-o", ply)

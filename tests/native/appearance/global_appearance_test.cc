@@ -54,6 +54,22 @@ TEST_F(GlobalAppearanceTest, BlinnPhongPeaksThereToo) {
                   .isApprox(bg_ + Eigen::Vector3f(0.5f, 0.25f, 1.0f), 1e-5f));
 }
 
+// The microfacet lobe at its mirror direction is its colour times masking, Fresnel and 1 / n.v
+// there (37 degrees off the normal), and the display's bell (the PLY's lobe) is as high.
+TEST_F(GlobalAppearanceTest, AMicrofacetLobesDisplayIsAsHighAsItsMirrorDirection) {
+  const GlobalAppearance a = Make(LobeShape::kMicrofacet, 1);
+  const Eigen::Vector3d mirror(-0.6, 0.0, 0.8), light(0.6, 0.0, 0.8);
+  const Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+  const double height =
+      SpecularFalloff(LobeShape::kMicrofacet, n.data(), light.data(), mirror.data(), 200.0, 0.0);
+  EXPECT_GT(height, 1.0);  // Fresnel and 1 / n.v outweigh the masking at 37 degrees
+  const Eigen::Vector3f lobe = a.Radiance(0, bg_, mirror) - bg_;
+  EXPECT_TRUE(lobe.isApprox(height * Eigen::Vector3f(0.5f, 0.25f, 1.0f), 1e-5f)) << lobe;
+  ASSERT_EQ(a.EffectiveLobes(0).size(), 1u);
+  EXPECT_TRUE(a.EffectiveLobes(0)[0].rgb.isApprox(lobe, 1e-5f)) << a.EffectiveLobes(0)[0].rgb;
+  EXPECT_EQ(a.EffectiveLobes(0)[0].exponent, 50.0f);  // a quarter, as for the other half vectors
+}
+
 TEST_F(GlobalAppearanceTest, ShadowedOrBackFacingGivesTheBackground) {
   const GlobalAppearance shadowed = Make(LobeShape::kPhong, 0);
   EXPECT_EQ(shadowed.Radiance(0, bg_, Eigen::Vector3d(-0.6, 0.0, 0.8)), bg_);
@@ -362,7 +378,8 @@ TEST(LobeZonalCoefficients, PhongsMatchTheClosedFormAndEveryShapeBlursLessAsItSh
                             M_PI * (3.0 / (n + 3.0) - 1.0 / (n + 1.0))};
     for (int l = 0; l < 3; ++l) EXPECT_NEAR(got[l] / want[l], 1.0, 1e-6) << n << " band " << l;
   }
-  for (const LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
+  for (const LobeShape shape :
+       {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx, LobeShape::kMicrofacet}) {
     double previous_ratio = 0.0;
     for (const double n : {4.0, 40.0, 400.0, 4000.0}) {
       const std::array<double, 3> c = LobeZonalCoefficients(shape, n);
@@ -377,6 +394,56 @@ TEST(LobeZonalCoefficients, PhongsMatchTheClosedFormAndEveryShapeBlursLessAsItSh
     // whose long tail blurs most).
     EXPECT_GT(previous_ratio, 0.98) << LobeShapeName(shape);
   }
+}
+
+// The microfacet lobe (Cook-Torrance with GGX): 1 at its peak seen along the normal, reciprocal
+// as a BRDF (its falloff over n.l, the BRDF times 4, is the same with light and viewer swapped),
+// and, for a rough lobe lit at grazing, brightest past the mirror direction, towards grazing
+// (the off-specular peak), where a sharp one peaks at the mirror direction. Finite and >= 0 at
+// a viewer 1e-6 from the horizon, exponents up to 1e4 and with a sized light.
+TEST(MicrofacetLobe, UnitPeakReciprocalAndItsRoughPeakLeavesTheMirror) {
+  const auto falloff = [](const Eigen::Vector3d& l, const Eigen::Vector3d& v, double n,
+                          double beta = 0.0) {
+    const Eigen::Vector3d nz = Eigen::Vector3d::UnitZ();
+    return SpecularFalloff(LobeShape::kMicrofacet, nz.data(), l.data(), v.data(), n, beta);
+  };
+  const auto at = [](double polar_rad, double azimuth_rad) {
+    return Eigen::Vector3d(std::sin(polar_rad) * std::cos(azimuth_rad),
+                           std::sin(polar_rad) * std::sin(azimuth_rad), std::cos(polar_rad));
+  };
+  for (double n : {2.0, 40.0, 1e4})
+    EXPECT_NEAR(falloff(Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitZ(), n), 1.0, 1e-12) << n;
+  for (const auto& [l, v] :
+       {std::pair(at(0.3, 0.0), at(1.2, 2.5)), std::pair(at(1.5, 1.0), at(0.7, 3.0))}) {
+    EXPECT_NEAR(falloff(l, v, 60.0) / l.z(), falloff(v, l, 60.0) / v.z(),
+                1e-12 * falloff(l, v, 60.0) / l.z());
+  }
+  // Light 75 degrees off the normal; the viewer swept through the plane of incidence.
+  const Eigen::Vector3d light = at(75.0 * M_PI / 180.0, 0.0);
+  const auto peak_deg = [&](double n) {
+    double best = 0.0, best_deg = 0.0;
+    for (double deg = 0.0; deg < 90.0; deg += 0.05) {
+      const double f = falloff(light, at(deg * M_PI / 180.0, M_PI), n);
+      if (f > best) best = f, best_deg = deg;
+    }
+    return best_deg;
+  };
+  // A Principled roughness of about 0.55: measured, at the horizon; n = 1e4: 75.05 degrees.
+  EXPECT_GT(peak_deg(20.0), 80.0);
+  EXPECT_NEAR(peak_deg(1e4), 75.0, 0.5);
+  for (double n : {2.0, 100.0, 1e4}) {
+    for (double beta : {0.0, 0.05}) {
+      const double f = falloff(light, at(M_PI / 2.0 - 1e-6, M_PI), n, beta);
+      EXPECT_TRUE(std::isfinite(f) && f >= 0.0) << n << " " << beta << " " << f;
+    }
+  }
+  // A sized light (0.05 rad) flattens the top: 2 degrees off the mirror direction of a light 45
+  // degrees off the normal, a point light's n = 1e4 lobe has fallen to a sixth (measured), the
+  // sized one's only by what G, F and 1 / n.v change over 2 degrees (measured 4.6%).
+  const Eigen::Vector3d lit = at(M_PI / 4.0, 0.0), mirror = at(M_PI / 4.0, M_PI),
+                        off = at(47.0 * M_PI / 180.0, M_PI);
+  EXPECT_GT(falloff(lit, mirror, 1e4) / falloff(lit, off, 1e4), 5.0);
+  EXPECT_NEAR(falloff(lit, mirror, 1e4, 0.05) / falloff(lit, off, 1e4, 0.05), 1.0, 0.08);
 }
 
 // A sphere light of radius 0.5 m at 5 m subtends beta = asin(0.1) = 5.74 deg. A sharp lobe

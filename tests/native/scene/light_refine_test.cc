@@ -50,7 +50,8 @@ TEST(LightSampleCost, GradientChecks) {
   nd.ridders_relative_initial_step_size = 1e-4;
   const std::vector<LitDirection> other = {{Eigen::Vector3d(-0.5, 0.2, 0.84).normalized(), 0.02}};
   int checked = 0;
-  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
+  for (LobeShape shape :
+       {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx, LobeShape::kMicrofacet}) {
     for (LightType type : {LightType::kPoint, LightType::kDirectional, LightType::kArea}) {
       double light[3] = {2.0, -3.0, 4.0};
       // An area light facing 25 deg off the way to p: its emitter weight 0.91 there.
@@ -104,7 +105,8 @@ TEST(LightSampleCost, GradientChecks) {
     for (int c = 0; c < 3; ++c) light[c] = 5.0 * l[c];
     const Eigen::Vector3d v =
         Eigen::Vector3d(-std::cos(4.0 * M_PI / 180), 0.01, std::sin(4.0 * M_PI / 180)).normalized();
-    for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
+    for (LobeShape shape :
+         {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx, LobeShape::kMicrofacet}) {
       const std::unique_ptr<ceres::CostFunction> cost(
           LightSampleCost::Create(shape, SceneLight{}, Eigen::Vector3d::Zero(), nz, {}, v,
                                   Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(0.4, 0.3, 0.2)));
@@ -134,7 +136,8 @@ TEST(SpecularCost, GradientChecksWithASizedLight) {
   const Eigen::Vector3d mirror = 2.0 * n.dot(l) * n - l, side = mirror.cross(n).normalized();
   ceres::NumericDiffOptions nd;
   nd.ridders_relative_initial_step_size = 1e-4;
-  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
+  for (LobeShape shape :
+       {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx, LobeShape::kMicrofacet}) {
     for (double emission_cosine : {1.0, 0.5}) {
       for (double off_rad : {0.06, 0.1, 0.2}) {  // 0.4 rad: the lobe is 1e-8 (see above)
         const Eigen::Vector3d v =

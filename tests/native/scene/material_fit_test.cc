@@ -37,7 +37,8 @@ TEST(SpecularCost, GradientChecks) {
   ceres::NumericDiffOptions nd;
   nd.ridders_relative_initial_step_size = 1e-4;
   // Near the peak, 20 deg off it, grazing (viewer at 85 deg), and huge exponents.
-  for (LobeShape shape : {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx}) {
+  for (LobeShape shape :
+       {LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx, LobeShape::kMicrofacet}) {
     for (const Eigen::Vector3d& v :
          {Eigen::Vector3d(-0.55, -0.1, 0.83), Eigen::Vector3d(-0.2, 0.1, 0.97),
           Eigen::Vector3d(-0.99, 0.0, 0.087)}) {
@@ -148,11 +149,11 @@ TEST_P(MaterialFitTest, RecoversTheExponentAndColour) {
   EXPECT_LT(r.cost_after, rounding_cost + 1e-6 * r.cost_before);
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes, MaterialFitTest,
-                         ::testing::Combine(::testing::Values(LobeShape::kPhong,
-                                                              LobeShape::kBlinnPhong,
-                                                              LobeShape::kGgx),
-                                            ::testing::Values(3.0, 6.0, 100.0, 3000.0)));
+INSTANTIATE_TEST_SUITE_P(
+    Shapes, MaterialFitTest,
+    ::testing::Combine(::testing::Values(LobeShape::kPhong, LobeShape::kBlinnPhong, LobeShape::kGgx,
+                                         LobeShape::kMicrofacet),
+                       ::testing::Values(3.0, 6.0, 100.0, 3000.0)));
 
 // Leaves a voxel apart on a sphere 5 voxels in radius, each seen at points spread across its
 // surfel, rendered with the sphere's normal at each point: across one leaf the normal turns by
