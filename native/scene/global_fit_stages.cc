@@ -168,24 +168,41 @@ void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalF
 
 namespace {
 
-// The material fitted with each shape the options allow; the one whose held-out samples cost
-// least (ties: the earlier shape, the options' own first).
-SceneMaterial FitChoosingShape(const LightField& lf, const MaterialFitInput& in,
-                               const GlobalFitOptions& g, const GlobalFitState& s, size_t m) {
+// The candidates' first fit: each pair of a material and a shape the options allow is one task,
+// the largest materials' first, so that the shapes of one material fit on different cores;
+// then each material keeps the shape whose held-out samples cost least (ties: the earlier
+// shape, the options' own first).
+void FitChoosingShapes(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
+                       const MaterialFitInput& in, std::span<const size_t> order,
+                       const std::function<bool(size_t)>& refit, GlobalFitState* s) {
   const MaterialFitOptions& o = g.material_fit;
-  SceneMaterial best = FitMaterial(lf, in, s.members[m], s.clusters.mean_rgb[m], o).material;
-  if (o.alternatives.empty()) return best;
-  double best_cost = MaterialHeldOutCost(lf, in, s.members[m], best, o.clip_level);
+  std::vector<LobeShape> shapes = {o.shape};
   for (const LobeShape shape : o.alternatives) {
-    if (shape == o.shape) continue;
-    MaterialFitOptions other = o;
-    other.shape = shape;
-    const SceneMaterial alt =
-        FitMaterial(lf, in, s.members[m], s.clusters.mean_rgb[m], other).material;
-    const double alt_cost = MaterialHeldOutCost(lf, in, s.members[m], alt, o.clip_level);
-    if (alt_cost < best_cost) best = alt, best_cost = alt_cost;
+    if (std::find(shapes.begin(), shapes.end(), shape) == shapes.end()) shapes.push_back(shape);
   }
-  return best;
+  std::vector<size_t> materials;
+  for (const size_t m : order) {
+    if (refit(m) && s->candidate[m]) materials.push_back(m);
+  }
+  const size_t n = shapes.size();
+  std::vector<SceneMaterial> fitted(materials.size() * n);
+  std::vector<double> held_out_cost(fitted.size(), 0.0);
+  ParallelFor(fitted.size(), options.threads, [&](size_t t) {
+    const size_t m = materials[t / n];
+    MaterialFitOptions shaped = o;
+    shaped.shape = shapes[t % n];
+    fitted[t] = FitMaterial(lf, in, s->members[m], s->clusters.mean_rgb[m], shaped).material;
+    if (n > 1)
+      held_out_cost[t] = MaterialHeldOutCost(lf, in, s->members[m], fitted[t], o.clip_level);
+  });
+  for (size_t k = 0; k < materials.size(); ++k) {
+    size_t best = k * n;
+    for (size_t t = best + 1; t < (k + 1) * n; ++t) {
+      if (held_out_cost[t] < held_out_cost[best]) best = t;
+    }
+    s->materials[materials[k]] = fitted[best];
+    s->shape[materials[k]] = fitted[best].shape;
+  }
 }
 
 }  // namespace
@@ -209,15 +226,12 @@ void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalF
       s->materials[m].shape = s->shape[m];
       return;
     }
-    if (choose) {
-      s->materials[m] = FitChoosingShape(lf, in, g, *s, m);
-      s->shape[m] = s->materials[m].shape;
-      return;
-    }
+    if (choose) return;  // below, a task for each shape
     MaterialFitOptions o = g.material_fit;
     o.shape = s->shape[m];
     s->materials[m] = FitMaterial(lf, in, s->members[m], s->clusters.mean_rgb[m], o).material;
   });
+  if (choose) FitChoosingShapes(lf, options, g, in, order, refit, s);
 }
 
 namespace {
