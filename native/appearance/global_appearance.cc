@@ -189,12 +189,13 @@ void GlobalAppearance::Serialize(ByteWriter& out) const {
       out.PutBytes(scene_environment_.sh_rgb[k].data(), 3 * sizeof(float));
     for (bool r : reflects_environment_) out.Put<uint8_t>(r ? 1 : 0);
   }
-  for (const SceneLight& l : lights_) {
-    if (!has_penumbrae()) break;
-    out.Put<float>(l.penumbra.radius_m);
-    out.Put<float>(l.penumbra.long_m);
-    out.Put<float>(l.penumbra.short_m);
-    out.PutBytes(l.penumbra.long_axis.data(), 3 * sizeof(float));
+  if (has_penumbrae()) {
+    for (const SceneLight& l : lights_) {
+      out.Put<float>(l.penumbra.radius_m);
+      out.Put<float>(l.penumbra.long_m);
+      out.Put<float>(l.penumbra.short_m);
+      out.PutBytes(l.penumbra.long_axis.data(), 3 * sizeof(float));
+    }
   }
   for (size_t i = 0; i < normal_.size(); ++i) {
     out.Put<int16_t>(normal_[i].x());
