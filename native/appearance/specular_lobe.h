@@ -189,9 +189,10 @@ T SpecularFalloff(LobeShape shape, const T* n, const T* l, const T* v, const T& 
   const T h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
   const T len_sq = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
   if (len_sq <= T(1e-24)) return T(0.0);
-  const T c = (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / sqrt(len_sq);
+  const T len = sqrt(len_sq);
+  const T c = (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / len;
   if (shape == LobeShape::kBlinnPhong) return DiscFalloff(c, exponent, T(0.5) * angular_radius_rad);
-  const T vh = (v[0] * h[0] + v[1] * h[1] + v[2] * h[2]) / sqrt(len_sq);
+  const T vh = (v[0] * h[0] + v[1] * h[1] + v[2] * h[2]) / len;
   const T beta = T(0.5) * angular_radius_rad;
   const T flat = beta > T(0.0) ? ShiftedCos(c, FlatTopRad(beta, exponent)) : c;
   return MicrofacetFalloff(flat, nl, nv, vh, exponent);

@@ -27,6 +27,14 @@ Eigen::Vector3d Vector3(JsonFields& f, const nlohmann::json& obj, std::string_vi
   return v;
 }
 
+// The unit direction `key` of light object `obj`: a non-zero 3-vector, normalised.
+Eigen::Vector3d UnitVector3(JsonFields& f, const nlohmann::json& obj, const char* key,
+                            const std::string& field) {
+  Eigen::Vector3d v = Vector3(f, obj, key, field, {-1e9, 1e9});
+  if (!f.failed() && !(v.norm() > 0.0)) f.Fail(field + "." + key, "must not be 0");
+  return v.normalized();
+}
+
 TruthLight ReadOne(JsonFields& f, const nlohmann::json& l, const std::string& field) {
   const NumberRange any{-1e9, 1e9};
   // Each error names the light's field: "lumitree.truth.lights[k].key".
@@ -36,9 +44,7 @@ TruthLight ReadOne(JsonFields& f, const nlohmann::json& l, const std::string& fi
   t.type = f.String(l, "type", at("type"), {"POINT", "SPOT", "AREA", "SUN"});
   t.position_m = Vector3(f, l, "position", field, any);
   if (ShinesOneWay(t.type)) {
-    t.direction = Vector3(f, l, "direction", field, any);
-    if (!f.failed() && !(t.direction.norm() > 0.0)) f.Fail(at("direction"), "must not be 0");
-    t.direction.normalize();
+    t.direction = UnitVector3(f, l, "direction", field);
   }
   t.radius_m = f.Number(l, "radius_m", at("radius_m"), {0.0, 1e9}, 0.0);
   t.angular_diameter_rad =
@@ -54,11 +60,7 @@ TruthLight ReadOne(JsonFields& f, const nlohmann::json& l, const std::string& fi
     for (int i = 0; size && !f.failed() && i < 2; ++i)
       t.size_m(i) =
           f.NumberValue((*size)[i], field + ".size_m[" + std::to_string(i) + "]", {0.0, 1e9});
-    if (!f.failed() && l.contains("x_axis")) {
-      t.x_axis = Vector3(f, l, "x_axis", field, any);
-      if (!f.failed() && !(t.x_axis.norm() > 0.0)) f.Fail(at("x_axis"), "must not be 0");
-      t.x_axis.normalize();
-    }
+    if (!f.failed() && l.contains("x_axis")) t.x_axis = UnitVector3(f, l, "x_axis", field);
   }
   return t;
 }
