@@ -33,7 +33,7 @@ lumitree_library(lightfield
           lightfield/light_field.cc lightfield/unproject.cc lightfield/leaf_build.cc
           lightfield/sample_buckets.cc lightfield/bucketed_build.cc
           lightfield/leaf_surface.cc
-          lightfield/leaf_normals.cc lightfield/partition.cc
+          lightfield/leaf_normals.cc lightfield/partition.cc lightfield/part_samples.cc
   DEPS lumitree_io)
 lumitree_library(appearance
   SOURCES appearance/background.cc appearance/raw_appearance.cc appearance/model_parts.cc

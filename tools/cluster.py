@@ -15,8 +15,9 @@ A task's Blender or lumitree process is killed with the worker that runs it (PR_
 and Dask reruns a dead worker's task elsewhere. Every output is written under a hidden name and
 renamed into place once complete, so a killed attempt leaves nothing that a later step reads.
 
-Layout: OUT/shards/sI (the shards), OUT/dataset (merged), OUT/parts/plan.json and
-OUT/parts/pI.part (a per-point method's parts), OUT/model.lumitree.
+Layout: OUT/shards/sI (the shards), OUT/dataset (merged), OUT/parts/plan.json, its parts'
+samples OUT/parts/plan.json.I.samples and OUT/parts/pI.part (a per-point method's parts),
+OUT/model.lumitree.
 """
 import argparse
 import ctypes
@@ -79,7 +80,10 @@ def reconstruct(dataset, model, method):
 
 
 def partition(dataset, plan, parts):
-    _run([LUMITREE, "-q", "dataset", "partition", dataset, "--parts", str(parts), "-o", plan])
+    # The plan decodes the views once and writes each part's samples, so that no part decodes
+    # every view again (native/README.md, "Parts").
+    _run([LUMITREE, "-q", "dataset", "partition", dataset, "--parts", str(parts), "-o", plan,
+          "--part-samples"])
     with open(plan) as f:
         return len(json.load(f)["parts"])
 

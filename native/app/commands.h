@@ -89,6 +89,7 @@ struct PartitionOptions {
   std::filesystem::path output;  // the plan, JSON
   int parts = 2;
   LightFieldOptions light_field;  // the voxel options every part must be given too
+  bool part_samples = false;      // also write each part's samples beside the plan
 };
 Status RunDatasetPartition(const PartitionOptions& options);
 

@@ -267,6 +267,10 @@ void AddDatasetPartitionOptions(CLI::App* c, PartitionCli* r) {
                 "parts of about equal samples, each a run of the octree's coarse cells")
       ->capture_default_str()
       ->check(CLI::Range(1, 4096));
+  c->add_flag("--part-samples", r->options.part_samples,
+              "also write each part's samples, halo included, beside the plan (PLAN.I.samples, "
+              "28 bytes a sample): the views are decoded once, and each part reads its file "
+              "instead of decoding every view");
   AddVoxelOptions(c, &r->options.light_field);  // every part must be given the same
   c->add_option("--surfel-reach", r->options.light_field.surface.max_reach_voxels,
                 "as reconstruct's: sets the halo of leaves each part holds beyond its own")

@@ -62,7 +62,10 @@ Status RunDatasetPartition(const PartitionOptions& o) {
   if (Status s = CheckOutputFolder(o.output, "-o"); !s.ok()) return s;
   // The plan's scratch file goes beside the plan, as a reconstruction's beside its model.
   const std::filesystem::path scratch = o.output.has_parent_path() ? o.output.parent_path() : ".";
-  auto plan = PlanPartition(ds.value(), o.light_field, o.parts, kSensorCountAbove, scratch);
+  // The parts' samples are whole before the plan that names them appears.
+  const std::filesystem::path samples_prefix = o.part_samples ? o.output : std::filesystem::path();
+  auto plan =
+      PlanPartition(ds.value(), o.light_field, o.parts, kSensorCountAbove, scratch, samples_prefix);
   if (!plan.ok()) return plan.status();
   if (Status s = WriteFileAtomically(o.output, PartitionJson(plan.value())); !s.ok()) return s;
   std::fprintf(stderr,
@@ -70,6 +73,17 @@ Status RunDatasetPartition(const PartitionOptions& o) {
                "each holds a halo of %d leaves beyond its own)\n",
                o.output.string().c_str(), plan->parts.size(), (unsigned long long)plan->samples,
                plan->voxel_m, plan->halo_leaves);
+  if (o.part_samples) {
+    uint64_t held = 0;
+    for (const PartitionPart& q : plan->parts) held += q.held_samples;
+    std::fprintf(stderr,
+                 "dataset partition: wrote each part's samples beside it (%s ... %s): %llu in "
+                 "all with the halos, %.1f MiB\n",
+                 PartSamplesPath(o.output, 0).filename().string().c_str(),
+                 PartSamplesPath(o.output, plan->parts.size() - 1).filename().string().c_str(),
+                 (unsigned long long)held,
+                 double(held * sizeof(LightFieldSample)) / double(1 << 20));
+  }
   return Status::Ok();
 }
 

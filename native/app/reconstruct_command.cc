@@ -44,6 +44,7 @@ struct ReconstructRun {
   // A part of a partitioned reconstruction (--part; 0: the whole): its index from 1, the parts,
   // and the leaves it holds beyond its own (the halo), fitted and then dropped.
   size_t part = 0, parts = 0, halo_leaves = 0;
+  std::string part_samples_file;  // what the part's samples were read from; empty: decoded
 };
 
 // Peak bytes a sample of the in-memory build costs, leaves included: measured 42-43 on
@@ -326,8 +327,10 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
   if (r.part > 0) {
     std::fprintf(stderr,
                  "reconstruct: part %zu/%zu of %s: its own leaves below, and %zu leaves of the "
-                 "halo fitted for their neighbours and dropped\n",
-                 r.part, r.parts, o.partition.string().c_str(), r.halo_leaves);
+                 "halo fitted for their neighbours and dropped; samples %s\n",
+                 r.part, r.parts, o.partition.string().c_str(), r.halo_leaves,
+                 r.part_samples_file.empty() ? "decoded from every view"
+                                             : ("read from " + r.part_samples_file).c_str());
   }
   std::fprintf(stderr,
                "reconstruct: %zu leaves from %zu samples of %zu views, voxel %.4g m, method %s; "
@@ -357,7 +360,12 @@ nlohmann::json TimingsJson(const ReconstructOptions& o, const ReconstructRun& r)
                       {"largest_bucket_samples", r.largest_bucket}};
   if (r.consistent) j["global"] = r.method.global.ToJson();
   if (r.part > 0)
-    j["part"] = {{"index", r.part}, {"parts", r.parts}, {"halo_leaves", r.halo_leaves}};
+    j["part"] = {
+        {"index", r.part},
+        {"parts", r.parts},
+        {"halo_leaves", r.halo_leaves},
+        {"samples_file", r.part_samples_file.empty() ? nlohmann::json(nullptr)
+                                                     : nlohmann::json(r.part_samples_file)}};
   return j;
 }
 
@@ -465,6 +473,7 @@ Result<std::string> BuildFitEncodePart(const ReconstructOptions& o, const Datase
   run->parts = p->parts.size();
   run->leaves = end - begin;
   run->halo_leaves = lf.leaf_count() - run->leaves;
+  run->part_samples_file = p->parts[o.part - 1].samples_file;
   auto bytes = EncodeModelPart(o.output, file);
   run->write_s = SecondsSince(t_write);
   return bytes;

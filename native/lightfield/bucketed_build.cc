@@ -64,7 +64,7 @@ Result<Spill> SpillSamples(const Dataset& ds, const std::vector<ViewCamera>& cam
     spill.bounds.extend(v.bounds);
     return s;
   };
-  if (Status s = LoadTrainViews(ds, cameras, options, append); !s.ok()) return s;
+  if (Status s = LoadBuildSamples(ds, cameras, options, selection, append); !s.ok()) return s;
   if (selection) return spill;
   if (Status s = CheckSampleCount(ds, spill.samples); !s.ok()) return s;
   return spill;

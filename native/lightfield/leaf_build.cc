@@ -42,8 +42,7 @@ void FitSurfel(const std::vector<ViewCamera>& cameras, size_t leaf,
 }  // namespace
 
 Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
-                      const LightFieldOptions& options,
-                      const std::function<Status(const ViewSamples&)>& sink) {
+                      const LightFieldOptions& options, const ViewSink& sink) {
   const auto train = ds.Split("train");
   if (train.empty()) return Status::Error(ds.root.string() + ": no train views");
   Progress progress("reconstruct: loading train views", train.size(), options.progress);
@@ -85,6 +84,13 @@ Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
   decoding = {};
   decoded = {};
   return last;
+}
+
+Status LoadBuildSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
+                        const LightFieldOptions& options, const SampleSelection* selection,
+                        const ViewSink& sink) {
+  if (selection && selection->stored) return selection->stored(sink);
+  return LoadTrainViews(ds, cameras, options, sink);
 }
 
 namespace {

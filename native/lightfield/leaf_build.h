@@ -19,8 +19,12 @@ namespace lumitree {
 // that the samples (in view order, then pixel order) do not depend on scheduling. Fails on a
 // view that cannot be read, or on what `sink` returns.
 Status LoadTrainViews(const Dataset& ds, const std::vector<ViewCamera>& cameras,
-                      const LightFieldOptions& options,
-                      const std::function<Status(const ViewSamples&)>& sink);
+                      const LightFieldOptions& options, const ViewSink& sink);
+
+// A build's samples: the selection's stored ones if it has them, else the train views decoded.
+Status LoadBuildSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
+                        const LightFieldOptions& options, const SampleSelection* selection,
+                        const ViewSink& sink);
 
 // Puts `lf->samples` (one range of the samples, in view order, the first being sample
 // `first_sample` of all) into (leaf key, view, pixel) order in place, and appends their leaves'

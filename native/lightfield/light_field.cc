@@ -90,7 +90,7 @@ Status LoadSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
     bounds->extend(v.bounds);
     return Status::Ok();
   };
-  if (Status s = LoadTrainViews(ds, cameras, options, append); !s.ok()) return s;
+  if (Status s = LoadBuildSamples(ds, cameras, options, selection, append); !s.ok()) return s;
   lf->views = ds.Split("train").size();
   return selection ? Status::Ok() : CheckSampleCount(ds, lf->samples.size());
 }

@@ -108,6 +108,9 @@ struct LightField {
   Status HoldResident(const std::vector<bool>& wanted, uint64_t max_samples) const;
 };
 
+// What receives views' samples in view order (LoadTrainViews, lightfield/leaf_build.h).
+using ViewSink = std::function<Status(const ViewSamples&)>;
+
 // The samples a build holds where it is not all of them on a grid they cover: a part of a
 // partition (lightfield/partition.h) holds those whose leaf `keep` accepts, on the plan's grid
 // and voxel.
@@ -115,6 +118,9 @@ struct SampleSelection {
   OctreeGrid grid;
   double voxel_m = 0.0;
   std::function<bool(uint64_t leaf_key)> keep;
+  // Where they come from: empty, the train views decoded; or samples stored before in the
+  // order the decode keeps them (a part's, lightfield/part_samples.h), handed to the sink.
+  std::function<Status(const ViewSink&)> stored;
 };
 
 // A view's samples that `selection` keeps (all of them without one), in pixel order; `kept` is

@@ -9,6 +9,7 @@
 
 #include "io/json_fields.h"
 #include "lightfield/leaf_build.h"
+#include "lightfield/part_samples.h"
 #include "util/checksum.h"
 #include "util/float_rank.h"
 #include "util/read_file.h"
@@ -59,7 +60,7 @@ Result<std::vector<PartitionPart>> SplitCells(const std::vector<uint64_t>& count
                        (before + count[cell] > share || occupied_left == uint64_t(parts - k));
     if (close) {
       out.back().end_cell = cell;
-      out.push_back({cell, cell, 0, 0});
+      out.push_back({cell, cell, 0, 0, {}, 0});
     }
     out.back().samples += count[cell];
     before += count[cell];
@@ -103,14 +104,75 @@ class FootprintSpill {
   uint64_t count_ = 0;
 };
 
+// Every sample written in view order to a scratch file, and walked back a block at a time with
+// each block's coarse cells: a plan that writes the parts' samples decodes the views once.
+class SampleSpill {
+ public:
+  static constexpr size_t kBlock = size_t{1} << 18;  // 7 MiB of samples
+
+  explicit SampleSpill(ScratchFile file) : file_(std::move(file)) {}
+  Status Append(std::span<const LightFieldSample> samples) {
+    const Status s =
+        file_.Write(count_ * sizeof(LightFieldSample), samples.data(), samples.size_bytes());
+    count_ += samples.size();
+    return s;
+  }
+  // visit(block) for each block of samples, in order, until one fails.
+  template <typename Visit>
+  Status ForEachBlock(Visit&& visit) const {
+    std::vector<LightFieldSample> block;
+    for (uint64_t first = 0; first < count_; first += kBlock) {
+      block.resize(std::min<uint64_t>(kBlock, count_ - first));
+      const Status s = file_.Read(first * sizeof(LightFieldSample), block.data(),
+                                  block.size() * sizeof(LightFieldSample));
+      if (!s.ok()) return s;
+      if (Status v = visit(std::span<const LightFieldSample>(block)); !v.ok()) return v;
+    }
+    return Status::Ok();
+  }
+  // The footprint of rank `rank` (the in-memory build's VoxelSize), by two walks of the file.
+  Result<float> FootprintOfRank(uint64_t rank, const std::vector<ViewCamera>& cameras,
+                                int threads) const {
+    Status status = Status::Ok();
+    const auto for_each = [&](auto&& visit) {
+      if (!status.ok()) return;
+      status = ForEachBlock([&](std::span<const LightFieldSample> block) {
+        ParallelRanges(block.size(), threads, [&](size_t begin, size_t end, int worker) {
+          for (size_t i = begin; i < end; ++i)
+            visit(worker, static_cast<float>(FootprintOf(block[i], cameras[block[i].view()])));
+        });
+        return Status::Ok();
+      });
+    };
+    const std::optional<float> found = FloatOfRank(rank, for_each, WorkerCount(kBlock, threads));
+    if (!status.ok()) return status;
+    LUMITREE_CHECK(found.has_value());
+    return *found;
+  }
+
+ private:
+  ScratchFile file_;
+  uint64_t count_ = 0;
+};
+
+// The coarse cell of each of `block`'s samples.
+void CellsOf(std::span<const LightFieldSample> block, const std::vector<ViewCamera>& cameras,
+             const Partition& p, const OctreeGrid& grid, int threads,
+             std::vector<uint32_t>* cells) {
+  cells->resize(block.size());
+  ParallelFor(block.size(), threads, [&](size_t i) {
+    (*cells)[i] = static_cast<uint32_t>(p.CellOf(LeafKeyOf(block[i], cameras, grid), grid));
+  });
+}
+
 // Pass 1: the bounds of every point, the voxel (the in-memory build's median footprint) and the
-// samples above `count_above`; the footprints go through a scratch file in `scratch_folder`,
-// unless --voxel gives the voxel.
+// samples above `count_above`. The footprints go through a scratch file in `scratch_folder`,
+// unless --voxel gives the voxel; with `all`, every sample goes to it instead.
 Status MeasureSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
                       const LightFieldOptions& options, double count_above,
-                      const std::filesystem::path& scratch_folder, Partition* p) {
+                      const std::filesystem::path& scratch_folder, SampleSpill* all, Partition* p) {
   std::optional<FootprintSpill> spill;
-  if (!(options.voxel_m > 0.0)) {
+  if (!(options.voxel_m > 0.0) && !all) {
     auto file = ScratchFile::Create(scratch_folder);
     if (!file.ok()) return file.status();
     spill.emplace(std::move(file.value()));
@@ -124,37 +186,109 @@ Status MeasureSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
     }
     p->samples += v.sample.size();
     p->bounds_m.extend(v.bounds);
+    if (all) return all->Append(v.sample);
     return spill ? spill->Append(view_footprints) : Status::Ok();
   };
   if (Status s = LoadTrainViews(ds, cameras, options, sink); !s.ok()) return s;
   if (Status s = CheckSampleCount(ds, p->samples); !s.ok()) return s;
-  if (!spill) {
+  if (options.voxel_m > 0.0) {
     p->voxel_m = options.voxel_m;
     return Status::Ok();
   }
-  const Result<float> median = spill->OfRank(p->samples / 2);
+  const Result<float> median = all ? all->FootprintOfRank(p->samples / 2, cameras, options.threads)
+                                   : spill->OfRank(p->samples / 2);
   if (!median.ok()) return median.status();
   p->voxel_m = options.voxel_scale * median.value();
   return Status::Ok();
 }
 
-// Pass 2: the samples of each coarse cell.
+// Pass 2: the samples of each coarse cell, from the views decoded again or from `all`.
 Result<std::vector<uint64_t>> CountCells(const Dataset& ds, const std::vector<ViewCamera>& cameras,
                                          const LightFieldOptions& options, const Partition& p,
-                                         const OctreeGrid& grid) {
+                                         const OctreeGrid& grid, const SampleSpill* all) {
   std::vector<uint64_t> count(size_t{1} << (3 * p.coarse_levels), 0);
-  const auto sink = [&](const ViewSamples& v) {
-    for (const LightFieldSample& x : v.sample) ++count[p.CellOf(LeafKeyOf(x, cameras, grid), grid)];
+  std::vector<uint32_t> cells;
+  const auto count_block = [&](std::span<const LightFieldSample> block) {
+    CellsOf(block, cameras, p, grid, options.threads, &cells);
+    for (uint32_t cell : cells) ++count[cell];
     return Status::Ok();
   };
-  if (Status s = LoadTrainViews(ds, cameras, options, sink); !s.ok()) return s;
+  const Status s = all ? all->ForEachBlock(count_block)
+                       : LoadTrainViews(ds, cameras, options, [&](const ViewSamples& v) {
+                           return count_block(v.sample);
+                         });
+  if (!s.ok()) return s;
   return count;
+}
+
+// Pass 3, with `all`: each sample to the file of every part that holds its cell, in the order
+// of `all` (view, then pixel), as each part's own decode would keep them.
+Status WritePartSamples(const std::vector<ViewCamera>& cameras, const OctreeGrid& grid,
+                        const SampleSpill& all, const std::filesystem::path& prefix, int threads,
+                        Partition* p) {
+  std::vector<std::vector<uint32_t>> parts_of_cell(size_t{1} << (3 * p->coarse_levels));
+  std::vector<std::filesystem::path> targets;
+  for (size_t part = 0; part < p->parts.size(); ++part) {
+    const std::vector<bool> held = p->CellsHeld(part, grid);
+    for (size_t cell = 0; cell < held.size(); ++cell) {
+      if (held[cell]) parts_of_cell[cell].push_back(static_cast<uint32_t>(part));
+    }
+    targets.push_back(PartSamplesPath(prefix, part));
+  }
+  auto writer = PartSamplesWriter::Open(targets);
+  if (!writer.ok()) return writer.status();
+  std::vector<uint32_t> cells;
+  const Status s = all.ForEachBlock([&](std::span<const LightFieldSample> block) {
+    CellsOf(block, cameras, *p, grid, threads, &cells);
+    for (size_t i = 0; i < block.size(); ++i) {
+      for (uint32_t part : parts_of_cell[cells[i]]) {
+        if (Status a = writer->Append(part, block[i]); !a.ok()) return a;
+      }
+    }
+    return Status::Ok();
+  });
+  if (!s.ok()) return s;
+  if (Status c = writer->Commit(); !c.ok()) return c;
+  for (size_t part = 0; part < p->parts.size(); ++part) {
+    LUMITREE_CHECK(writer->count(part) == p->parts[part].held_samples);
+    p->parts[part].samples_file = targets[part].filename().string();
+    p->parts[part].samples_fnv1a64 = writer->fnv1a64(part);
+  }
+  return Status::Ok();
 }
 
 std::string Hex64(uint64_t v) {
   char text[17];
   std::snprintf(text, sizeof text, "%016" PRIx64, v);
   return text;
+}
+
+// obj[key] as 16 lowercase hex digits (the plan's hashes), or a failure; a fallback of 0 when
+// absent and not `required`.
+uint64_t ReadHex64(JsonFields& r, const json& obj, const char* key, const std::string& field,
+                   bool required) {
+  if (!required && !obj.contains(key)) return 0;
+  const std::string hash = r.String(obj, key, field, {});
+  if (r.failed()) return 0;
+  if (hash.size() != 16 || hash.find_first_not_of("0123456789abcdef") != hash.npos) {
+    r.Fail(field, "expected 16 lowercase hex digits");
+    return 0;
+  }
+  return std::stoull(hash, nullptr, 16);
+}
+
+// A part's samples file, if it names one: a plain file name, which the part finds in the plan's
+// folder (a path could point a part anywhere).
+void ReadSamplesFile(JsonFields& r, const json& part, const std::string& field, PartitionPart* q) {
+  if (!part.contains("samples_file")) return;
+  q->samples_file = r.String(part, "samples_file", field + ".samples_file", {});
+  if (r.failed()) return;
+  const std::filesystem::path name(q->samples_file);
+  if (q->samples_file.empty() || name.filename() != name || q->samples_file == "." ||
+      q->samples_file == "..") {
+    return r.Fail(field + ".samples_file", "expected a file name in the plan's folder");
+  }
+  q->samples_fnv1a64 = ReadHex64(r, part, "samples_fnv1a64", field + ".samples_fnv1a64", true);
 }
 
 void ReadVector3(JsonFields& r, const json& doc, const char* key, Eigen::Vector3d* out) {
@@ -182,6 +316,7 @@ void ReadParts(JsonFields& r, const json& doc, Partition* p) {
     if (r.failed()) return;
     q.held_samples = r.Integer(part, "held_samples", field + ".held_samples", int64_t(q.samples),
                                int64_t(p->samples));
+    ReadSamplesFile(r, part, field, &q);
     if (r.failed()) return;
     if (q.first_cell != expected_first || q.end_cell <= q.first_cell) {
       return r.Fail(field, "expected the cells after the previous part's, at least one");
@@ -219,8 +354,15 @@ std::vector<bool> Partition::CellsHeld(size_t part, const OctreeGrid& grid) cons
   return held;
 }
 
+std::filesystem::path PartSamplesPath(const std::filesystem::path& prefix, size_t part) {
+  std::filesystem::path out = prefix;
+  out += "." + std::to_string(part + 1) + ".samples";
+  return out;
+}
+
 Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& options, int parts,
-                                double count_above, const std::filesystem::path& scratch_folder) {
+                                double count_above, const std::filesystem::path& scratch_folder,
+                                const std::filesystem::path& samples_prefix) {
   if (Status s = options.Check(); !s.ok()) return s;
   if (parts < 1) return Status::Error("--parts: expected at least 1");
   const std::vector<ViewCamera> cameras = CamerasOf(ds);
@@ -229,12 +371,20 @@ Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& opti
   p.voxel_option_m = options.voxel_m;
   p.voxel_scale = options.voxel_scale;
   p.halo_leaves = HaloLeaves(options);
-  if (Status s = MeasureSamples(ds, cameras, options, count_above, scratch_folder, &p); !s.ok())
+  std::optional<SampleSpill> all;
+  if (!samples_prefix.empty()) {
+    auto file = ScratchFile::Create(scratch_folder);
+    if (!file.ok()) return file.status();
+    all.emplace(std::move(file.value()));
+  }
+  SampleSpill* spill = all ? &*all : nullptr;
+  if (Status s = MeasureSamples(ds, cameras, options, count_above, scratch_folder, spill, &p);
+      !s.ok())
     return s;
   auto grid = p.Grid();
   if (!grid.ok()) return grid.status();
   p.coarse_levels = std::min(grid->levels(), kMaxCoarseLevels);
-  auto count = CountCells(ds, cameras, options, p, grid.value());
+  auto count = CountCells(ds, cameras, options, p, grid.value(), spill);
   if (!count.ok()) return count.status();
   auto split = SplitCells(count.value(), p.samples, parts);
   if (!split.ok()) return split.status();
@@ -244,16 +394,27 @@ Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& opti
     for (uint64_t cell = 0; cell < held.size(); ++cell)
       p.parts[part].held_samples += held[cell] ? count.value()[cell] : 0;
   }
+  if (spill) {
+    const Status s =
+        WritePartSamples(cameras, grid.value(), *spill, samples_prefix, options.threads, &p);
+    if (!s.ok()) return s;
+  }
   return p;
 }
 
 std::string PartitionJson(const Partition& p) {
   json parts = json::array();
-  for (const PartitionPart& q : p.parts)
-    parts.push_back({{"first_cell", q.first_cell},
-                     {"end_cell", q.end_cell},
-                     {"samples", q.samples},
-                     {"held_samples", q.held_samples}});
+  for (const PartitionPart& q : p.parts) {
+    json part = {{"first_cell", q.first_cell},
+                 {"end_cell", q.end_cell},
+                 {"samples", q.samples},
+                 {"held_samples", q.held_samples}};
+    if (!q.samples_file.empty()) {
+      part["samples_file"] = q.samples_file;
+      part["samples_fnv1a64"] = Hex64(q.samples_fnv1a64);
+    }
+    parts.push_back(std::move(part));
+  }
   const auto vec = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
   const json doc = {{"lumitree_partition", Partition::kFormatVersion},
                     {"transforms_fnv1a64", Hex64(p.transforms_hash)},
@@ -281,12 +442,9 @@ Result<Partition> ParsePartition(std::string_view text, const std::string& name)
   JsonFields r(name);
   if (!doc->is_object()) return Status::Error(name + ": <root>: expected an object");
   Partition p;
-  r.Integer(*doc, "lumitree_partition", "lumitree_partition", Partition::kFormatVersion,
+  r.Integer(*doc, "lumitree_partition", "lumitree_partition", Partition::kOldestFormatRead,
             Partition::kFormatVersion);
-  const std::string hash = r.String(*doc, "transforms_fnv1a64", "transforms_fnv1a64", {});
-  if (!r.failed() && (hash.size() != 16 || hash.find_first_not_of("0123456789abcdef") != hash.npos))
-    r.Fail("transforms_fnv1a64", "expected 16 lowercase hex digits");
-  if (!r.failed()) p.transforms_hash = std::stoull(hash, nullptr, 16);
+  p.transforms_hash = ReadHex64(r, *doc, "transforms_fnv1a64", "transforms_fnv1a64", true);
   p.voxel_option_m = r.Number(*doc, "voxel_option_m", "voxel_option_m", {0.0, 1e6});
   p.voxel_scale = r.Number(*doc, "voxel_scale", "voxel_scale", {0.0, 1e3, true});
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
@@ -313,7 +471,9 @@ Result<Partition> ParsePartition(std::string_view text, const std::string& name)
 Result<Partition> ReadPartition(const std::filesystem::path& path) {
   auto text = ReadFileBytes(path, "partition");
   if (!text.ok()) return text.status();
-  return ParsePartition(text.value(), path.string());
+  auto p = ParsePartition(text.value(), path.string());
+  if (p.ok()) p->folder = path.has_parent_path() ? path.parent_path() : ".";
+  return p;
 }
 
 Status CheckPartitionFits(const Partition& p, const std::filesystem::path& path, const Dataset& ds,
@@ -345,8 +505,16 @@ Result<PartLightField> BuildPartLightField(const Dataset& ds, const LightFieldOp
   auto grid = p.Grid();
   if (!grid.ok()) return grid.status();
   const std::vector<bool> held = p.CellsHeld(part, grid.value());
-  const SampleSelection selection{grid.value(), p.voxel_m,
-                                  [&](uint64_t key) { return held[p.CellOf(key, grid.value())]; }};
+  SampleSelection selection{
+      grid.value(), p.voxel_m, [&](uint64_t key) { return held[p.CellOf(key, grid.value())]; }, {}};
+  const PartitionPart& q = p.parts[part];
+  if (!q.samples_file.empty()) {
+    const std::string field = "parts[" + std::to_string(part) + "].samples_file";
+    selection.stored = [&, field](const ViewSink& sink) {
+      return ReadPartSamples(p.folder / q.samples_file, field, q.held_samples, q.samples_fnv1a64,
+                             sink);
+    };
+  }
   auto lf = buckets ? BuildLightFieldInBuckets(ds, options, *buckets, timings, &selection)
                     : BuildLightField(ds, options, timings, &selection);
   if (!lf.ok()) return lf.status();

@@ -22,10 +22,16 @@ struct PartitionPart {
   uint64_t first_cell = 0, end_cell = 0;  // coarse cells [first, end) in Morton order
   uint64_t samples = 0;                   // in those cells
   uint64_t held_samples = 0;              // in those and the halo's: what the part holds
+  // Where the plan wrote them (lightfield/part_samples.h): a file name in the plan's folder, and
+  // the FNV-1a 64 of the samples' bytes. Empty: the part decodes every view.
+  std::string samples_file;
+  uint64_t samples_fnv1a64 = 0;
 };
 
 struct Partition {
-  static constexpr int kFormatVersion = 2;  // 2: parts give their held_samples
+  // 2: parts give their held_samples; 3: they may name their samples' files. Both are read.
+  static constexpr int kFormatVersion = 3;
+  static constexpr int kOldestFormatRead = 2;
 
   // What the plan was made from: the dataset's transforms.json (its FNV-1a 64 hash) and the
   // voxel options, which every part must be given again.
@@ -42,7 +48,8 @@ struct Partition {
   int coarse_levels = 0;  // coarse cells are the grid's cells `levels - coarse_levels` up
   int halo_leaves = 0;    // a part holds the samples of leaves this close to its own
   std::vector<PartitionPart> parts;
-  uint64_t file_hash = 0;  // FNV-1a 64 of the file it was read from (not written into it)
+  uint64_t file_hash = 0;        // FNV-1a 64 of the file it was read from (not written into it)
+  std::filesystem::path folder;  // the folder of that file, where the parts' samples lie
 
   Result<OctreeGrid> Grid() const { return OctreeGrid::Covering(bounds_m, voxel_m); }
   // The leaves a part holds samples of but does not fit: the coarse cells within the halo of its
@@ -67,8 +74,14 @@ int HaloLeaves(const LightFieldOptions& options);
 // splits the coarse cells into `parts` runs of about equal samples. Samples with a channel above
 // `count_above` are counted for the 8-bit sensor check, which is the caller's (fit/terms.h).
 // The footprints that choose the voxel go through a scratch file in `scratch_folder`.
+// With a `samples_prefix`, the views are decoded once: every sample goes through the scratch
+// file instead, and each part's samples, halo included, are written to PartSamplesPath's file
+// (each whole or not at all, before the caller writes the plan), which the plan names.
 Result<Partition> PlanPartition(const Dataset& ds, const LightFieldOptions& options, int parts,
-                                double count_above, const std::filesystem::path& scratch_folder);
+                                double count_above, const std::filesystem::path& scratch_folder,
+                                const std::filesystem::path& samples_prefix = {});
+// PREFIX.I.samples, part `part` counting from 0 and I from 1.
+std::filesystem::path PartSamplesPath(const std::filesystem::path& prefix, size_t part);
 
 std::string PartitionJson(const Partition& p);
 // Fails with one line naming the file and the field.
@@ -79,7 +92,8 @@ Result<Partition> ParsePartition(std::string_view text, const std::string& name)
 Status CheckPartitionFits(const Partition& p, const std::filesystem::path& path, const Dataset& ds,
                           const LightFieldOptions& options);
 
-// The light field of one part: the samples of the cells it holds, on the plan's grid. Its leaves
+// The light field of one part: the samples of the cells it holds, on the plan's grid, read from
+// the part's samples file where the plan wrote one and decoded from the views otherwise. Its leaves
 // [own_begin, own_end) are the part's own; LightField::leaf_count() counts the halo's too. With
 // `buckets` it is built a bucket at a time, as BuildLightFieldInBuckets builds a whole one.
 struct PartLightField {

@@ -127,8 +127,14 @@ def wait_dead(pid):
 def check_run(out, stdout):
     # diffuse is a per-point method: its reconstruction ran as the default 4 parts and a join.
     assert stdout.count("fitted in") == 4, stdout
+    # The plan wrote each part's samples and names them, so no part decoded the views again
+    # (test_parts_e2e.py checks that a part reads the file its plan names).
     assert sorted(p.name for p in (out / "parts").iterdir()) == [
-        "p1.part", "p2.part", "p3.part", "p4.part", "plan.json"]
+        "p1.part", "p2.part", "p3.part", "p4.part", "plan.json",
+        *(f"plan.json.{i}.samples" for i in (1, 2, 3, 4))]
+    plan = json.loads((out / "parts" / "plan.json").read_text())
+    assert [p["samples_file"] for p in plan["parts"]] == [
+        f"plan.json.{i}.samples" for i in (1, 2, 3, 4)]
     doc = json.loads((out / "dataset" / "transforms.json").read_text())
     assert [f["index"] for f in doc["frames"]] == list(range(10))
     assert "shard" not in doc["lumitree"]

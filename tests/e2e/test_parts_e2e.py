@@ -3,6 +3,7 @@ of coarse cells, `reconstruct --partition PLAN --part I` fits each in its own pr
 `lumitree join` puts the model together, byte for byte the model of one run. What is not one
 whole set of parts of one plan is refused in one line, and nothing is written."""
 import json
+import shutil
 
 import pytest
 
@@ -56,6 +57,66 @@ def test_joined_parts_equal_one_run_byte_for_byte(planned):
         lumitree("join", plan, *reversed(parts), "-o", joined)
         assert joined.read_bytes() == whole.read_bytes(), method
         assert json.loads(lumitree("info", joined).stdout)["leaves"] > 0
+
+
+def test_parts_read_the_samples_the_plan_wrote_and_join_to_the_same_bytes(planned, tmp_path):
+    ds, plan, _ = planned
+    with_samples = tmp_path / "plan.json"
+    lumitree("dataset", "partition", ds, "--parts", "3", "-o", with_samples, "--part-samples")
+    doc = json.loads(with_samples.read_text())
+    # The same cells and counts as the plan that decodes (the views are decoded once, not twice).
+    plain = json.loads(plan.read_text())
+    for p, q in zip(doc["parts"], plain["parts"]):
+        assert {k: p[k] for k in q} == q
+    files = [tmp_path / p["samples_file"] for p in doc["parts"]]
+    assert [f.name for f in files] == [f"plan.json.{i}.samples" for i in (1, 2, 3)]
+    # A 16-byte header, then 28 bytes for each sample the part holds, halo included.
+    for p, f in zip(doc["parts"], files):
+        assert f.stat().st_size == 16 + 28 * p["held_samples"]
+    for method in ("diffuse", "phong"):
+        parts = fit_parts(ds, with_samples, method, tmp_path, 3)
+        for i in (1, 2, 3):
+            timing = json.loads((tmp_path / f"{method}.{i}.json").read_text())["part"]
+            assert timing["samples_file"] == f"plan.json.{i}.samples"
+        joined, whole = tmp_path / f"{method}.joined.lt", tmp_path / f"{method}.whole.lt"
+        lumitree("join", with_samples, *parts, "-o", joined)
+        lumitree("reconstruct", ds, "-o", whole, "--method", method)
+        assert joined.read_bytes() == whole.read_bytes(), method
+    # A part under a tiny budget reads its file into buckets, to the same bytes.
+    bounded = tmp_path / "bounded.part"
+    lumitree("reconstruct", ds, "-o", bounded, "--method", "phong", "--partition", with_samples,
+             "--part", 2, "--max-memory", 2)
+    assert bounded.read_bytes() == (tmp_path / "phong.2.part").read_bytes()
+    # The plan that decodes leaves the parts decoding.
+    decoding = tmp_path / "decoding.json"
+    lumitree("reconstruct", ds, "-o", tmp_path / "decoding.part", "--method", "diffuse",
+             "--partition", plan, "--part", 1, "--timings", decoding)
+    assert json.loads(decoding.read_text())["part"]["samples_file"] is None
+
+
+def test_a_parts_samples_file_cut_short_damaged_or_missing_is_refused(planned, tmp_path):
+    ds, _, _ = planned
+    plan = tmp_path / "plan.json"
+    lumitree("dataset", "partition", ds, "--parts", "3", "-o", plan, "--part-samples")
+    first = tmp_path / "plan.json.1.samples"
+    whole = first.read_bytes()
+    part = ("reconstruct", ds, "-o", tmp_path / "x.part", "--method", "diffuse", "--partition",
+            plan, "--part", 1)
+    first.write_bytes(whole[:-28])
+    line = refused(part, tmp_path, f"{first}: ")
+    assert "parts[0].samples_file" in line and "plan the partition again" in line, line
+    damaged = bytearray(whole)
+    damaged[16 + 28 * 1000 + 2] ^= 0xff
+    first.write_bytes(bytes(damaged))
+    refused(part, tmp_path, "do not hash to the plan's samples_fnv1a64")
+    first.unlink()
+    refused(part, tmp_path, "cannot open the part's samples (parts[0].samples_file)")
+    # A plan moved away from its samples finds none beside it.
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    shutil.copy(plan, moved / "plan.json")
+    refused(("reconstruct", ds, "-o", moved / "x.part", "--method", "diffuse", "--partition",
+             moved / "plan.json", "--part", 2), moved, "cannot open the part's samples")
 
 
 def test_a_part_within_a_tiny_budget_is_built_in_buckets_to_the_same_bytes(planned, tmp_path):

@@ -127,6 +127,11 @@ def main():
         plan = corpus / "partition" / "two_parts.json"
         subprocess.run([args.lumitree, "-q", "dataset", "partition", str(ds), "--parts", "2",
                         "-o", str(plan)], check=True)
+        # A plan that names its parts' samples files (kept in tmp: the reader takes only text).
+        named = pathlib.Path(tmp) / "with_samples.json"
+        subprocess.run([args.lumitree, "-q", "dataset", "partition", str(ds), "--parts", "2",
+                        "-o", str(named), "--part-samples"], check=True)
+        shutil.copy(named, corpus / "partition" / "with_samples.json")
         for method in ("diffuse", "phong"):
             subprocess.run([args.lumitree, "-q", "reconstruct", str(ds), "-o",
                             str(corpus / "part" / f"{method}.1.part"), "--method", method,

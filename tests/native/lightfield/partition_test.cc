@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "lightfield/part_samples.h"
 #include "util/checksum.h"
 
 namespace lumitree {
@@ -25,7 +26,7 @@ Partition TwoParts(int halo_leaves, uint64_t split) {
   p.samples_above_one = 3;
   p.coarse_levels = 3;
   p.halo_leaves = halo_leaves;
-  p.parts = {{0, split, 400, 550}, {split, 512, 600, 750}};
+  p.parts = {{0, split, 400, 550, {}, 0}, {split, 512, 600, 750, {}, 0}};
   return p;
 }
 
@@ -155,6 +156,125 @@ TEST_F(PartitionFile, RefusesABadFieldInOneLineNamingIt) {
   EXPECT_EQ(Error().rfind(file + "parts", 0), 0u) << Error();
   Write("{\"lumitree_partition\": ");
   EXPECT_EQ(Error().rfind(file + "not valid JSON", 0), 0u) << Error();
+}
+
+TEST_F(PartitionFile, ReadsAPartsSamplesFileAndAFormatTwoPlan) {
+  Partition p = TwoParts(7, 100);
+  p.parts[1].samples_file = "plan.json.2.samples";
+  p.parts[1].samples_fnv1a64 = 0xfedcba9876543210ULL;
+  Write(PartitionJson(p));
+  auto q = ReadPartition(path_);
+  ASSERT_TRUE(q.ok()) << q.status().message();
+  EXPECT_EQ(q->parts[0].samples_file, "");
+  EXPECT_EQ(q->parts[1].samples_file, "plan.json.2.samples");
+  EXPECT_EQ(q->parts[1].samples_fnv1a64, 0xfedcba9876543210ULL);
+  EXPECT_EQ(q->folder, path_.parent_path());
+  // A plan written before parts could name their samples reads as one that names none.
+  WriteWith("lumitree_partition", 2);
+  ASSERT_TRUE(ReadPartition(path_).ok());
+}
+
+TEST_F(PartitionFile, RefusesASamplesFileOutsideThePlansFolderOrWithoutItsHash) {
+  const std::string file = path_.string() + ": ";
+  for (const char* name : {"../x.samples", "sub/x.samples", "/tmp/x.samples", "..", ""}) {
+    nlohmann::json parts = nlohmann::json::parse(PartitionJson(TwoParts(7, 100)))["parts"];
+    parts[0]["samples_file"] = name;
+    parts[0]["samples_fnv1a64"] = "0123456789abcdef";
+    WriteWith("parts", parts);
+    EXPECT_EQ(Error().rfind(file + "parts[0].samples_file", 0), 0u) << name << ": " << Error();
+  }
+  nlohmann::json parts = nlohmann::json::parse(PartitionJson(TwoParts(7, 100)))["parts"];
+  parts[1]["samples_file"] = "plan.json.2.samples";
+  WriteWith("parts", parts);
+  EXPECT_EQ(Error().rfind(file + "parts[1].samples_fnv1a64", 0), 0u) << Error();
+  parts[1]["samples_fnv1a64"] = "0123";
+  WriteWith("parts", parts);
+  EXPECT_EQ(Error().rfind(file + "parts[1].samples_fnv1a64", 0), 0u) << Error();
+}
+
+// A part's samples written for two parts (one sample in both, as a halo shares it) and read
+// back in order; a file cut short, damaged or of another kind is refused in one line naming it.
+class PartSamples : public ::testing::Test {
+ protected:
+  std::filesystem::path dir_ = std::filesystem::path(::testing::TempDir()) / "lumitree_samples";
+  void SetUp() override { std::filesystem::create_directories(dir_); }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  static LightFieldSample Sample(int i) {
+    return LightFieldSample(Eigen::Vector3f(0.1f * i, 0.2f, 0.3f),
+                            Eigen::Vector3f(0.0f, 0.6f, 0.8f), uint32_t(i), 1.0f + i);
+  }
+  // The samples of `path`, or its error.
+  static Result<std::vector<LightFieldSample>> Read(const std::filesystem::path& path,
+                                                    uint64_t count, uint64_t hash) {
+    std::vector<LightFieldSample> out;
+    const Status s =
+        ReadPartSamples(path, "parts[0].samples_file", count, hash, [&](const ViewSamples& v) {
+          out.insert(out.end(), v.sample.begin(), v.sample.end());
+          return Status::Ok();
+        });
+    if (!s.ok()) return s;
+    return out;
+  }
+};
+
+TEST_F(PartSamples, ReadsBackEachPartsSamplesInOrder) {
+  const std::vector<std::filesystem::path> files = {dir_ / "p.1.samples", dir_ / "p.2.samples"};
+  auto writer = PartSamplesWriter::Open(files);
+  ASSERT_TRUE(writer.ok()) << writer.status().message();
+  // More than a write block (2^16 samples), so that blocks join up on both sides.
+  constexpr int kSamples = 70000;
+  for (int i = 0; i < kSamples; ++i) {
+    ASSERT_TRUE(writer->Append(i % 2, Sample(i)).ok());
+    if (i == 5) ASSERT_TRUE(writer->Append(1 - i % 2, Sample(i)).ok());
+  }
+  EXPECT_FALSE(std::filesystem::exists(files[0]));  // nothing appears before the commit
+  ASSERT_TRUE(writer->Commit().ok());
+  ASSERT_EQ(writer->count(0), kSamples / 2 + 1u);
+  auto first = Read(files[0], writer->count(0), writer->fnv1a64(0));
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  ASSERT_EQ(first->size(), writer->count(0));
+  EXPECT_EQ(first.value()[2].view(), 4u);
+  EXPECT_EQ(first.value()[3].view(), 5u);  // the shared sample, in its place
+  EXPECT_EQ(first.value()[3].distance_m(), 6.0f);
+  EXPECT_EQ(first->back().rgb(), Sample(kSamples - 2).rgb());
+  EXPECT_EQ(first->back().dir_to_camera(), Sample(0).dir_to_camera());
+  auto second = Read(files[1], writer->count(1), writer->fnv1a64(1));
+  ASSERT_TRUE(second.ok()) << second.status().message();
+  EXPECT_EQ(second.value()[2].view(), 5u);
+  EXPECT_EQ(second->back().view(), uint32_t(kSamples - 1));
+}
+
+TEST_F(PartSamples, RefusesAFileCutShortDamagedOrOfAnotherKind) {
+  const std::filesystem::path file = dir_ / "p.1.samples";
+  auto writer = PartSamplesWriter::Open({file});
+  ASSERT_TRUE(writer.ok());
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(writer->Append(0, Sample(i)).ok());
+  ASSERT_TRUE(writer->Commit().ok());
+  const uint64_t hash = writer->fnv1a64(0);
+  ASSERT_TRUE(Read(file, 100, hash).ok());
+  const auto error = [&](uint64_t count, uint64_t h) {
+    auto r = Read(file, count, h);
+    EXPECT_FALSE(r.ok());
+    const std::string m = r.ok() ? "" : r.status().message();
+    EXPECT_EQ(m.rfind(file.string() + ": ", 0), 0u) << m;
+    EXPECT_NE(m.find("parts[0].samples_file"), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    return m;
+  };
+  EXPECT_NE(error(99, hash).find("bytes, but its plan's 99 samples take"), std::string::npos);
+  EXPECT_NE(error(100, hash ^ 1).find("do not hash"), std::string::npos);
+  // One byte changed in a sample's colour: the hash finds it before any sample is handed on.
+  {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(kPartSamplesHeaderBytes + 28 * 50 + 1);
+    f.put('\x7f');
+  }
+  EXPECT_NE(error(100, hash).find("do not hash"), std::string::npos);
+  std::ofstream(file, std::ios::binary) << "LUMIPART and something else entirely";
+  EXPECT_NE(error(100, hash).find("not a lumitree part's samples"), std::string::npos);
+  std::filesystem::remove(file);
+  EXPECT_NE(error(100, hash).find("cannot open"), std::string::npos);
 }
 
 }  // namespace
