@@ -36,7 +36,8 @@ struct ShadingFitOptions {
   // at 128²: at most 34 iterations on the scenes where the shading places the lights; on the
   // checker-textured floor, which it cannot explain, the second solve crawled on to 100 (3.3 s
   // of a 3.5 s stage) for a 1.4% lower cost, well short of min_cost_drop.
-  SolverOptions solver{.max_iterations = 50, .threads = 1};
+  SolverOptions solver{
+      .max_iterations = 50, .threads = 1, .linear_solver = ceres::SPARSE_NORMAL_CHOLESKY};
   // The scene fit keeps the moved lights where the shading's cost falls by at least this share
   // (measured at 128²: 8-72% where the shading placed the lights within 2.3% of their distance,
   // 0.3% on a checker-textured floor, which it cannot explain) and the held-out views'
