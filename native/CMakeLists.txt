@@ -54,7 +54,7 @@ lumitree_library(scene
           scene/area_light_try.cc
           scene/spot_light_try.cc
           scene/shadow_rays.cc
-          scene/penumbra_size.cc
+          scene/penumbra_size.cc scene/material_join.cc
           scene/global_fit_stages.cc
           scene/global_fit.cc scene/light_truth.cc
   DEPS lumitree_fit lumitree_lightfield Ceres::ceres)

@@ -219,6 +219,19 @@ void PrintLightRefinements(const GlobalFitReport& global) {
   }
 }
 
+// Specular materials whose lobes agreed, each group fitted as one (scene/material_join.h).
+void PrintMaterialJoins(const GlobalFitReport& global) {
+  for (const GlobalFitReport::Join& j : global.joins) {
+    std::string which;
+    for (size_t m : j.materials) which += (which.empty() ? "" : " + ") + std::to_string(m);
+    std::fprintf(stderr,
+                 "reconstruct: materials %s touch and their lobes agree: %s as one (held-out "
+                 "cost %.3g apart, %.3g as one)\n",
+                 which.c_str(), j.kept ? "joined" : "not joined", j.held_out_parts,
+                 j.held_out_joined);
+  }
+}
+
 // The lights the diffuse shading alone gave, where the highlights gave none: each one tried.
 void PrintShadingSearch(const GlobalFitReport& global) {
   if (!global.shading_searched) return;
@@ -315,6 +328,7 @@ void PrintSummary(const ReconstructOptions& o, const ReconstructRun& r) {
                  g.rays, g.lights.size(), g.lights_dropped, g.materials, g.specular_materials,
                  g.leaves_with_global_lobes, g.normals_s, g.lights_s, g.materials_s, g.visibility_s,
                  g.material_fit_s);
+    PrintMaterialJoins(g);
     // The shading's search came before any refinement of the lights it found.
     PrintShadingSearch(g);
     PrintLightRefinements(g);

@@ -158,6 +158,16 @@ nlohmann::json ShadingJson(const GlobalFitReport::Shading& s) {
 
 }  // namespace
 
+nlohmann::json JoinsJson(const std::vector<GlobalFitReport::Join>& joins) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const GlobalFitReport::Join& j : joins)
+    out.push_back({{"materials", j.materials},
+                   {"held_out_parts", j.held_out_parts},
+                   {"held_out_joined", j.held_out_joined},
+                   {"kept", j.kept}});
+  return out;
+}
+
 nlohmann::json GlobalFitReport::ToJson() const {
   nlohmann::json lj = nlohmann::json::array();
   for (const auto& l : lights) {
@@ -207,6 +217,7 @@ nlohmann::json GlobalFitReport::ToJson() const {
           {"refinements", rj},
           {"shading", ShadingJson(shading)},
           {"shading_search", ShadingSearchJson(*this)},
+          {"material_joins", JoinsJson(joins)},
           {"lights_dropped", lights_dropped},
           {"lights_unearned", lights_unearned},
           {"lights_retried", lights_retried},
@@ -236,6 +247,8 @@ Status FitSceneTerms(const LightField& lf, const FitOptions& options, const Glob
   s->materials.assign(s->members.size(), SceneMaterial{});
   s->shape.clear();
   FitMaterials(lf, options, g, s, [](size_t) { return true; });
+  JoinMaterialsByLobes(lf, options, g, s, gr);
+  gr->materials = s->clusters.mean_rgb.size();
   gr->material_fit_s += SecondsSince(t0);
   t0 = Clock::now();
   RefineLights(lf, options, g, s, gr);
@@ -253,6 +266,7 @@ void ForgetSceneTermsReport(GlobalFitReport* gr) {
   gr->refinements.clear();
   gr->held_out.clear();
   gr->shading = {};
+  gr->joins.clear();
   gr->lights_dropped = gr->lights_unearned = 0;
 }
 

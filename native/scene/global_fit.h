@@ -22,6 +22,7 @@
 #include "scene/light_refine.h"
 #include "scene/lobe_choice.h"
 #include "scene/material_fit.h"
+#include "scene/material_join.h"
 #include "scene/materials.h"
 #include "scene/penumbra_size.h"
 #include "scene/shading_light_fit.h"
@@ -35,6 +36,7 @@ struct GlobalFitOptions {
   LightEstimateOptions lights;
   MaterialOptions materials;
   MaterialFitOptions material_fit;
+  MaterialJoinOptions material_join;
   VisibilityOptions visibility;
   LightRefineOptions light_refine;
   ShadingFitOptions shading;
@@ -76,6 +78,14 @@ struct GlobalFitReport {
     SceneLight result;
   };
   std::vector<Refinement> refinements;  // every refinement that converged, kept or not
+  // Specular materials whose lobes agreed, fitted as one (scene/material_join.h): the materials
+  // by their indices before the join, and the held-out cost of their lobes and of the joined one.
+  struct Join {
+    std::vector<size_t> materials;
+    double held_out_parts = 0, held_out_joined = 0;
+    bool kept = false;
+  };
+  std::vector<Join> joins;
   // The lights placed by the diffuse shading (scene/shading_light_fit.h), and whether the
   // held-out views' highlights kept them.
   struct Shading {

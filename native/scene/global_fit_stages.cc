@@ -130,6 +130,17 @@ void AdoptHighlightLeaves(const LightField& lf, GlobalFitState* s) {
   for (auto& members : s->members) std::sort(members.begin(), members.end());
 }
 
+// The candidates' leaves, each from its own material's neighbours, as the global model will
+// turn them when it renders.
+void GroupNormalGradients(GlobalFitState* s) {
+  std::vector<uint16_t> group(s->leaves(), NormalGradients::kNoGroup);
+  for (size_t i = 0; i < s->leaves(); ++i) {
+    if (s->wanted[i]) group[i] = s->clusters.leaf_material[i];
+  }
+  s->normal_gradients =
+      NormalGradients(s->model.position_m, s->normals.normal, group, s->model.voxel_m);
+}
+
 }  // namespace
 
 void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitState* s) {
@@ -148,14 +159,7 @@ void GroupMaterials(const LightField& lf, const GlobalFitOptions& g, GlobalFitSt
     for (size_t i : s->members[m]) s->wanted[i] = s->candidate[m];
   }
   AdoptHighlightLeaves(lf, s);
-  // The candidates' leaves, each from its own material's neighbours, as the global model will
-  // turn them when it renders.
-  std::vector<uint16_t> group(s->leaves(), NormalGradients::kNoGroup);
-  for (size_t i = 0; i < s->leaves(); ++i) {
-    if (s->wanted[i]) group[i] = s->clusters.leaf_material[i];
-  }
-  s->normal_gradients =
-      NormalGradients(s->model.position_m, s->normals.normal, group, s->model.voxel_m);
+  GroupNormalGradients(s);
 }
 
 void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
@@ -232,6 +236,100 @@ void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalF
     s->materials[m] = FitMaterial(lf, in, s->members[m], s->clusters.mean_rgb[m], o).material;
   });
   if (choose) FitChoosingShapes(lf, options, g, in, order, refit, s);
+}
+
+namespace {
+
+// One group of MaterialsToJoin fitted as one material over all its leaves, against its parts on
+// the held-out views.
+struct JoinTry {
+  std::vector<size_t> leaves;  // the parts' leaves, in order
+  Eigen::Vector3f mean_rgb = Eigen::Vector3f::Zero();
+  SceneMaterial joined;
+  GlobalFitReport::Join report;
+};
+
+JoinTry TryJoin(const LightField& lf, const GlobalFitOptions& g, const GlobalFitState& s,
+                const MaterialFitInput& in, const std::vector<size_t>& group) {
+  JoinTry t;
+  t.report.materials = group;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (size_t m : group) {
+    t.leaves.insert(t.leaves.end(), s.members[m].begin(), s.members[m].end());
+    sum += s.clusters.mean_rgb[m].cast<double>() * double(s.members[m].size());
+    t.report.held_out_parts +=
+        MaterialHeldOutCost(lf, in, s.members[m], s.materials[m], g.material_fit.clip_level);
+  }
+  std::sort(t.leaves.begin(), t.leaves.end());
+  t.mean_rgb = (sum / double(t.leaves.size())).cast<float>();
+  MaterialFitOptions o = g.material_fit;
+  o.shape = s.shape[group.front()];
+  t.joined = FitMaterial(lf, in, t.leaves, t.mean_rgb, o).material;
+  t.report.held_out_joined =
+      MaterialHeldOutCost(lf, in, t.leaves, t.joined, g.material_fit.clip_level);
+  t.report.kept = t.joined.specular() &&
+                  t.report.held_out_joined <=
+                      (1.0 + g.material_join.max_held_out_rise) * t.report.held_out_parts;
+  return t;
+}
+
+// The kept joins applied: every material numbered again in order, a joined one in its first
+// part's place with the lobe it was judged by. Returns how many were joined.
+size_t ApplyJoins(const std::vector<JoinTry>& tries, GlobalFitState* s) {
+  const size_t n = s->members.size();
+  std::vector<size_t> into(n);  // the material each old one joins (itself if none)
+  std::iota(into.begin(), into.end(), size_t{0});
+  std::vector<const JoinTry*> joined_at(n, nullptr);
+  for (const JoinTry& t : tries) {
+    if (!t.report.kept) continue;
+    for (size_t m : t.report.materials) into[m] = t.report.materials.front();
+    joined_at[t.report.materials.front()] = &t;
+  }
+  std::vector<size_t> index(n, 0);
+  size_t joined = 0;
+  std::vector<std::vector<size_t>> members;
+  std::vector<Eigen::Vector3f> mean_rgb;
+  std::vector<size_t> leaves;
+  std::vector<bool> candidate;
+  std::vector<LobeShape> shape;
+  std::vector<SceneMaterial> materials;
+  for (size_t m = 0; m < n; ++m) {
+    if (into[m] != m) continue;
+    index[m] = members.size();
+    const JoinTry* t = joined_at[m];
+    joined += t != nullptr;
+    members.push_back(t ? t->leaves : s->members[m]);
+    mean_rgb.push_back(t ? t->mean_rgb : s->clusters.mean_rgb[m]);
+    leaves.push_back(members.back().size());
+    candidate.push_back(s->candidate[m]);
+    shape.push_back(s->shape[m]);
+    materials.push_back(t ? t->joined : s->materials[m]);
+  }
+  for (uint16_t& m : s->clusters.leaf_material) {
+    if (m != kNoMaterialIndex) m = static_cast<uint16_t>(index[into[m]]);
+  }
+  s->clusters.mean_rgb = std::move(mean_rgb);
+  s->clusters.leaves = std::move(leaves);
+  s->members = std::move(members);
+  s->candidate = std::move(candidate);
+  s->shape = std::move(shape);
+  s->materials = std::move(materials);
+  return joined;
+}
+
+}  // namespace
+
+void JoinMaterialsByLobes(const LightField& lf, const FitOptions& options,
+                          const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr) {
+  const std::vector<std::vector<size_t>> groups =
+      MaterialsToJoin(lf.octree, s->clusters.leaf_material, s->materials, g.material_join);
+  if (groups.empty()) return;
+  const MaterialFitInput in = s->MaterialInput();
+  std::vector<JoinTry> tries(groups.size());
+  ParallelFor(groups.size(), options.threads,
+              [&](size_t k) { tries[k] = TryJoin(lf, g, *s, in, groups[k]); });
+  for (const JoinTry& t : tries) gr->joins.push_back(t.report);
+  if (ApplyJoins(tries, s) > 0) GroupNormalGradients(s);
 }
 
 namespace {

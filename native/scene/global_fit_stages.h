@@ -64,6 +64,13 @@ void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalF
 // alternatives, and keeps the one whose held-out samples cost least; later calls keep that shape.
 void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                   GlobalFitState* s, const std::function<bool(size_t)>& refit);
+// Specular materials that touch and whose lobes agree (scene/material_join.h): each group is
+// fitted as one material over all its leaves, and joined where the held-out views' cost of its
+// lobe is at most max_held_out_rise above the cost of its parts' lobes. The materials are then
+// numbered again in order (a joined one takes its first part's place, with that lobe), and the
+// normals' gradients grouped by them again.
+void JoinMaterialsByLobes(const LightField& lf, const FitOptions& options,
+                          const GlobalFitOptions& g, GlobalFitState* s, GlobalFitReport* gr);
 // Each light in turn, where the sharpest material that sees it could show its disc
 // (scene/light_refine.h); then shadows again (the lights moved), and every other candidate
 // material again with the refined lights.

@@ -131,6 +131,61 @@ TEST_F(GlobalFitStages, TheMaterialFitRecoversTheExponentAndColour) {
   EXPECT_TRUE(m.specular_rgb.isApprox(floor_.specular_rgb.cast<float>(), 0.05f));
 }
 
+// The floor's left and right halves in two diffuse colours (a texture), under one lobe or,
+// with `right_exponent`, under a sharper one on the right: two materials by colour.
+class TexturedFloorStages : public GlobalFitStages {
+ protected:
+  void Texture(double right_exponent) {
+    floor_.leaves_per_side = 12;
+    floor_.noise_sd = 0.02;  // a renderer's few samples a pixel
+    const Eigen::Vector3d right_rgb(0.1, 0.2, 0.35);
+    floor_.added_rgb = [this, right_rgb, right_exponent](const Eigen::Vector3d& p,
+                                                         const Eigen::Vector3d& d) {
+      if (p.x() < 0.0) return Eigen::Vector3d::Zero().eval();
+      const Eigen::Vector3d l = (floor_.light_m - p).normalized();
+      const double c = std::max(0.0, Eigen::Vector3d(-l.x(), -l.y(), l.z()).dot(d));
+      return (right_rgb - floor_.diffuse_rgb +
+              floor_.specular_rgb * (std::pow(c, right_exponent) - std::pow(c, floor_.exponent)))
+          .eval();
+    };
+    GlobalFitStages::SetUp();
+  }
+  void SetUp() override {}  // each test textures the floor first
+};
+
+TEST_F(TexturedFloorStages, OneLobeOverTwoColoursIsOneMaterial) {
+  Texture(floor_.exponent);
+  ThroughMaterialFit();
+  ASSERT_EQ(s_.materials.size(), 2u);  // by diffuse colour
+  ASSERT_TRUE(s_.materials[0].specular() && s_.materials[1].specular());
+  JoinMaterialsByLobes(lf_, options_, g_, &s_, &report_);
+  ASSERT_EQ(report_.joins.size(), 1u);
+  std::printf("held-out cost: parts %.5f, joined %.5f; joined n = %.2f\n",
+              report_.joins[0].held_out_parts, report_.joins[0].held_out_joined,
+              s_.materials[0].exponent);
+  EXPECT_TRUE(report_.joins[0].kept);
+  // One lobe with half the parameters for the same samples: the held-out cost rises by no more
+  // than the join allows (measured: +0.27% with this noise; without noise, the cost is so
+  // small that the joined lobe's 0.2% off in exponent costs 15% more, and no join is kept).
+  EXPECT_LE(report_.joins[0].held_out_joined, 1.01 * report_.joins[0].held_out_parts);
+  ASSERT_EQ(s_.materials.size(), 1u);
+  ASSERT_EQ(s_.members[0].size(), lf_.leaf_count());
+  for (size_t i = 0; i < lf_.leaf_count(); ++i) EXPECT_EQ(s_.clusters.leaf_material[i], 0u);
+  EXPECT_EQ(s_.shape.size(), 1u);
+  EXPECT_NEAR(std::log(s_.materials[0].exponent), std::log(floor_.exponent), 0.05);
+  // Each leaf keeps its own diffuse colour: the joined material's is their mean.
+  EXPECT_NE(s_.model.background_rgb[0], s_.model.background_rgb[lf_.leaf_count() - 1]);
+}
+
+TEST_F(TexturedFloorStages, LobesThatDisagreeStayTwoMaterials) {
+  Texture(10.0 * floor_.exponent);
+  ThroughMaterialFit();
+  ASSERT_EQ(s_.materials.size(), 2u);
+  JoinMaterialsByLobes(lf_, options_, g_, &s_, &report_);
+  EXPECT_TRUE(report_.joins.empty());
+  EXPECT_EQ(s_.materials.size(), 2u);
+}
+
 // Refinement runs when the material is sharp enough. The rays' light sits 3.9 cm off (measured);
 // fitted to the samples themselves, which are exact, the light moves onto the truth.
 TEST_F(GlobalFitStages, RefinementKeepsAnExactLightAndDropKeepsASeenOne) {
