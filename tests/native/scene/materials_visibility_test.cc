@@ -3,6 +3,7 @@
 #include <numbers>
 #include <random>
 
+#include "scene/material_join.h"
 #include "scene/materials.h"
 #include "scene/penumbra_size.h"
 #include "scene/shading_light_search.h"
@@ -97,6 +98,54 @@ TEST(Materials, DarkLeavesAndSmallClustersHaveNoMaterial) {
   EXPECT_EQ(m.leaves[0], 99u);
   EXPECT_EQ(m.leaf_material[g.Index({15, 15, 5})], kNoMaterialIndex);
   EXPECT_EQ(m.leaf_material[g.Index({41, 41, 5})], kNoMaterialIndex);
+}
+
+SceneMaterial Glossy(float exponent, const Eigen::Vector3f& specular_rgb,
+                     LobeShape shape = LobeShape::kMicrofacet) {
+  SceneMaterial m;
+  m.exponent = exponent;
+  m.specular_rgb = specular_rgb;
+  m.shape = shape;
+  return m;
+}
+
+TEST(MaterialJoin, LobesAgreeWithinTheirRatiosAndShape) {
+  const MaterialJoinOptions o;
+  const SceneMaterial a = Glossy(240.0f, Eigen::Vector3f::Constant(0.7f));
+  EXPECT_TRUE(LobesAgree(a, Glossy(290.0f, Eigen::Vector3f::Constant(0.75f)), o));
+  EXPECT_FALSE(LobesAgree(a, Glossy(470.0f, Eigen::Vector3f::Constant(0.7f)), o));    // 1.96x
+  EXPECT_FALSE(LobesAgree(a, Glossy(240.0f, Eigen::Vector3f::Constant(1.6f)), o));    // 2.3x
+  EXPECT_FALSE(LobesAgree(a, Glossy(240.0f, Eigen::Vector3f(0.9f, 0.6f, 0.6f)), o));  // tinted
+  EXPECT_FALSE(
+      LobesAgree(a, Glossy(240.0f, Eigen::Vector3f::Constant(0.7f), LobeShape::kPhong), o));
+  EXPECT_FALSE(LobesAgree(a, SceneMaterial{}, o));  // a diffuse material
+}
+
+TEST(MaterialJoin, OnlyTouchingMaterialsWithAgreeingLobesAreOneGroup) {
+  // Materials 0 and 1 share an edge of 20 leaves; 2 has their lobe but stands apart; 3 has it
+  // too but touches 0 by one corner leaf; 4 touches 1 along an edge with a sharper lobe.
+  std::vector<std::vector<Eigen::Vector3i>> parts = {
+      Plane(10, 20, 10, 30, 5), Plane(20, 30, 10, 30, 5), Plane(40, 50, 10, 30, 5),
+      Plane(8, 10, 30, 31, 5), Plane(20, 30, 30, 40, 5)};
+  std::vector<Eigen::Vector3i> cells;
+  for (const auto& p : parts) cells.insert(cells.end(), p.begin(), p.end());
+  const Grid g(cells);
+  std::vector<uint16_t> material(g.position.size());
+  for (size_t m = 0; m < parts.size(); ++m) {
+    for (const auto& c : parts[m]) material[g.Index(c)] = static_cast<uint16_t>(m);
+  }
+  const SceneMaterial lobe = Glossy(240.0f, Eigen::Vector3f::Constant(0.7f));
+  const std::vector<SceneMaterial> materials = {lobe, lobe, lobe, lobe,
+                                                Glossy(1000.0f, Eigen::Vector3f::Constant(2.0f))};
+  const auto groups = MaterialsToJoin(g.octree, material, materials, {});
+  ASSERT_EQ(groups.size(), 1u);
+  EXPECT_EQ(groups[0], (std::vector<size_t>{0, 1}));
+  // With the corner enough to touch, 3 joins the group through 0.
+  MaterialJoinOptions corner;
+  corner.min_touching_leaves = 1;
+  const auto wider = MaterialsToJoin(g.octree, material, materials, corner);
+  ASSERT_EQ(wider.size(), 1u);
+  EXPECT_EQ(wider[0], (std::vector<size_t>{0, 1, 3}));
 }
 
 TEST(Visibility, ABlockerCastsAShadowAndBackFacesSeeNoLight) {
