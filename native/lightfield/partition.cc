@@ -70,76 +70,43 @@ Result<std::vector<PartitionPart>> SplitCells(const std::vector<uint64_t>& count
   return out;
 }
 
-// Footprints written in view order to a scratch file, a view's at a time, and walked back a
-// chunk at a time: the plan holds no 4 bytes a sample.
-class FootprintSpill {
+// Values written in order to a scratch file, and walked back a block at a time: the plan holds
+// no 4 bytes a sample (footprints), or, when it writes the parts' samples, it decodes the views
+// once (samples).
+template <typename T>
+class Spill {
  public:
-  explicit FootprintSpill(ScratchFile file) : file_(std::move(file)) {}
-  Status Append(std::span<const float> footprints) {
-    const Status s =
-        file_.Write(count_ * sizeof(float), footprints.data(), footprints.size_bytes());
-    count_ += footprints.size();
+  static constexpr size_t kBlockBytes = size_t{7} << 20;
+  static constexpr size_t kBlock = kBlockBytes / sizeof(T);
+
+  explicit Spill(ScratchFile file) : file_(std::move(file)) {}
+  Status Append(std::span<const T> values) {
+    const Status s = file_.Write(count_ * sizeof(T), values.data(), values.size_bytes());
+    count_ += values.size();
     return s;
   }
-  // The footprint of rank `rank`, by FloatOfRank's two walks over the file.
-  Result<float> OfRank(uint64_t rank) const {
-    constexpr uint64_t kChunk = uint64_t{1} << 20;
-    Status status = Status::Ok();
-    std::vector<float> chunk;
-    const auto for_each = [&](auto&& visit) {
-      for (uint64_t first = 0; first < count_ && status.ok(); first += kChunk) {
-        chunk.resize(std::min(kChunk, count_ - first));
-        status = file_.Read(first * sizeof(float), chunk.data(), chunk.size() * sizeof(float));
-        for (float f : chunk) visit(0, f);
-      }
-    };
-    const std::optional<float> found = FloatOfRank(rank, for_each, 1);
-    if (!status.ok()) return status;
-    LUMITREE_CHECK(found.has_value());
-    return *found;
-  }
-
- private:
-  ScratchFile file_;
-  uint64_t count_ = 0;
-};
-
-// Every sample written in view order to a scratch file, and walked back a block at a time with
-// each block's coarse cells: a plan that writes the parts' samples decodes the views once.
-class SampleSpill {
- public:
-  static constexpr size_t kBlock = size_t{1} << 18;  // 7 MiB of samples
-
-  explicit SampleSpill(ScratchFile file) : file_(std::move(file)) {}
-  Status Append(std::span<const LightFieldSample> samples) {
-    const Status s =
-        file_.Write(count_ * sizeof(LightFieldSample), samples.data(), samples.size_bytes());
-    count_ += samples.size();
-    return s;
-  }
-  // visit(block) for each block of samples, in order, until one fails.
+  // visit(block) for each block of values, in order, until one fails.
   template <typename Visit>
   Status ForEachBlock(Visit&& visit) const {
-    std::vector<LightFieldSample> block;
+    std::vector<T> block;
     for (uint64_t first = 0; first < count_; first += kBlock) {
       block.resize(std::min<uint64_t>(kBlock, count_ - first));
-      const Status s = file_.Read(first * sizeof(LightFieldSample), block.data(),
-                                  block.size() * sizeof(LightFieldSample));
+      const Status s = file_.Read(first * sizeof(T), block.data(), block.size() * sizeof(T));
       if (!s.ok()) return s;
-      if (Status v = visit(std::span<const LightFieldSample>(block)); !v.ok()) return v;
+      if (Status v = visit(std::span<const T>(block)); !v.ok()) return v;
     }
     return Status::Ok();
   }
-  // The footprint of rank `rank` (the in-memory build's VoxelSize), by two walks of the file.
-  Result<float> FootprintOfRank(uint64_t rank, const std::vector<ViewCamera>& cameras,
-                                int threads) const {
+  // The float of rank `rank` among value_of(x) over the values x, by FloatOfRank's two walks.
+  template <typename ValueOf>
+  Result<float> OfRank(uint64_t rank, ValueOf&& value_of, int threads) const {
     Status status = Status::Ok();
     const auto for_each = [&](auto&& visit) {
       if (!status.ok()) return;
-      status = ForEachBlock([&](std::span<const LightFieldSample> block) {
+      status = ForEachBlock([&](std::span<const T> block) {
         ParallelRanges(block.size(), threads, [&](size_t begin, size_t end, int worker) {
           for (size_t i = begin; i < end; ++i)
-            visit(worker, static_cast<float>(FootprintOf(block[i], cameras[block[i].view()])));
+            visit(worker, static_cast<float>(value_of(block[i])));
         });
         return Status::Ok();
       });
@@ -154,6 +121,8 @@ class SampleSpill {
   ScratchFile file_;
   uint64_t count_ = 0;
 };
+using FootprintSpill = Spill<float>;
+using SampleSpill = Spill<LightFieldSample>;
 
 // The coarse cell of each of `block`'s samples.
 void CellsOf(std::span<const LightFieldSample> block, const std::vector<ViewCamera>& cameras,
@@ -195,8 +164,13 @@ Status MeasureSamples(const Dataset& ds, const std::vector<ViewCamera>& cameras,
     p->voxel_m = options.voxel_m;
     return Status::Ok();
   }
-  const Result<float> median = all ? all->FootprintOfRank(p->samples / 2, cameras, options.threads)
-                                   : spill->OfRank(p->samples / 2);
+  const auto footprint = [&](const LightFieldSample& x) {
+    return FootprintOf(x, cameras[x.view()]);
+  };
+  const Result<float> median =
+      all ? all->OfRank(p->samples / 2, footprint, options.threads)
+          : spill->OfRank(
+                p->samples / 2, [](float f) { return f; }, options.threads);
   if (!median.ok()) return median.status();
   p->voxel_m = options.voxel_scale * median.value();
   return Status::Ok();
