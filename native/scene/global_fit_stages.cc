@@ -174,8 +174,8 @@ namespace {
 
 // The candidates' first fit: each pair of a material and a shape the options allow is one task,
 // the largest materials' first, so that the shapes of one material fit on different cores;
-// then each material keeps the shape whose held-out samples cost least (ties: the earlier
-// shape, the options' own first).
+// then each material keeps the shape whose held-out samples' squared residuals are least
+// (MaterialHeldOutSquares; ties: the earlier shape, the options' own first).
 void FitChoosingShapes(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                        const MaterialFitInput& in, std::span<const size_t> order,
                        const std::function<bool(size_t)>& refit, GlobalFitState* s) {
@@ -197,7 +197,7 @@ void FitChoosingShapes(const LightField& lf, const FitOptions& options, const Gl
     shaped.shape = shapes[t % n];
     fitted[t] = FitMaterial(lf, in, s->members[m], s->clusters.mean_rgb[m], shaped).material;
     if (n > 1)
-      held_out_cost[t] = MaterialHeldOutCost(lf, in, s->members[m], fitted[t], o.clip_level);
+      held_out_cost[t] = MaterialHeldOutSquares(lf, in, s->members[m], fitted[t], o.clip_level);
   });
   for (size_t k = 0; k < materials.size(); ++k) {
     size_t best = k * n;

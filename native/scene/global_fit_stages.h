@@ -61,7 +61,8 @@ void TraceShadows(const LightField& lf, const FitOptions& options, const GlobalF
                   GlobalFitState* s);
 // Fits every candidate material for which `refit(m)` holds; a material that cannot be specular
 // keeps its mean diffuse colour. The first call fits each with the option's shape and its
-// alternatives, and keeps the one whose held-out samples cost least; later calls keep that shape.
+// alternatives, and keeps the one whose held-out samples' squared residuals are least
+// (scene/light_worth.h, MaterialHeldOutSquares); later calls keep that shape.
 void FitMaterials(const LightField& lf, const FitOptions& options, const GlobalFitOptions& g,
                   GlobalFitState* s, const std::function<bool(size_t)>& refit);
 // Specular materials that touch and whose lobes agree (scene/material_join.h): each group is

@@ -63,10 +63,11 @@ double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> sa
   return cost;
 }
 
-double MaterialHeldOutCost(const LightField& lf, const MaterialFitInput& in,
+namespace {
+
+double HeldOutCostOfLeaves(const LightField& lf, const MaterialFitInput& in,
                            std::span<const size_t> leaves, const SceneMaterial& material,
-                           double clip_level) {
-  const ceres::HuberLoss loss(kSpecularHuberScale);
+                           double clip_level, const ceres::LossFunction& loss) {
   double cost = 0.0;
   for (size_t leaf : leaves) {
     const std::vector<LitDirection> lit = LitDirections(in, leaf);
@@ -75,6 +76,21 @@ double MaterialHeldOutCost(const LightField& lf, const MaterialFitInput& in,
     }
   }
   return cost;
+}
+
+}  // namespace
+
+double MaterialHeldOutCost(const LightField& lf, const MaterialFitInput& in,
+                           std::span<const size_t> leaves, const SceneMaterial& material,
+                           double clip_level) {
+  return HeldOutCostOfLeaves(lf, in, leaves, material, clip_level,
+                             ceres::HuberLoss(kSpecularHuberScale));
+}
+
+double MaterialHeldOutSquares(const LightField& lf, const MaterialFitInput& in,
+                              std::span<const size_t> leaves, const SceneMaterial& material,
+                              double clip_level) {
+  return HeldOutCostOfLeaves(lf, in, leaves, material, clip_level, ceres::TrivialLoss());
 }
 
 LightWorth MeasureLightWorth(const LightField& lf, const MaterialFitInput& in, size_t light,

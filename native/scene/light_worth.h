@@ -44,6 +44,14 @@ double HeldOutCost(const MaterialFitInput& in, std::span<const HeldOutSample> sa
 double MaterialHeldOutCost(const LightField& light_field, const MaterialFitInput& in,
                            std::span<const size_t> leaves, const SceneMaterial& material,
                            double clip_level);
+// The same residuals' plain sum of squares, without Huber's loss: what the choice among a
+// material's fitted shapes compares (scene/global_fit_stages.h, FitMaterials). Every shape meets
+// the same shadow edges and stray samples, so they need no down-weighting there, and the peaks
+// where the shapes differ most, which Huber's loss would count as outliers, count in full, as
+// they do in an image's squared error (native/README.md, "Stages").
+double MaterialHeldOutSquares(const LightField& light_field, const MaterialFitInput& in,
+                              std::span<const size_t> leaves, const SceneMaterial& material,
+                              double clip_level);
 
 // `materials` and `leaf_material` as the scene fit has them; at most `max_samples` samples, in an
 // even stride.

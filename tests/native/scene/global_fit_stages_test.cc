@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "lightfield/synthetic_light_field.h"
+#include "scene/light_worth.h"
 
 namespace lumitree {
 namespace {
@@ -129,6 +130,29 @@ TEST_F(GlobalFitStages, TheMaterialFitRecoversTheExponentAndColour) {
   ASSERT_TRUE(m.specular());
   EXPECT_NEAR(std::log(m.exponent), std::log(floor_.exponent), 0.05);
   EXPECT_TRUE(m.specular_rgb.isApprox(floor_.specular_rgb.cast<float>(), 0.05f));
+}
+
+// The shape choice's squares against the fit's Huber cost: equal where every residual is
+// within Huber's threshold (the floor's exact samples under its own fitted lobe), larger where
+// the lobe is off by more (half the specular colour; measured: Huber 1.05, squares 2.79, so
+// 1.2x leaves a wide margin).
+TEST_F(GlobalFitStages, TheShapeChoiceCountsLargeResidualsInFull) {
+  ThroughMaterialFit();
+  ASSERT_EQ(s_.materials.size(), 1u);
+  const MaterialFitInput in = s_.MaterialInput();
+  const double clip = g_.material_fit.clip_level;
+  SceneMaterial m = s_.materials[0];
+  const double huber = MaterialHeldOutCost(lf_, in, s_.members[0], m, clip);
+  const double squares = MaterialHeldOutSquares(lf_, in, s_.members[0], m, clip);
+  EXPECT_GT(huber, 0.0);
+  EXPECT_NEAR(squares, huber, 1e-9 * huber);
+  m.specular_rgb *= 0.5f;
+  const double huber_off = MaterialHeldOutCost(lf_, in, s_.members[0], m, clip);
+  const double squares_off = MaterialHeldOutSquares(lf_, in, s_.members[0], m, clip);
+  EXPECT_GT(huber_off, huber);
+  std::printf("held-out: huber %.4g, squares %.4g; lobe halved: huber %.4g, squares %.4g\n", huber,
+              squares, huber_off, squares_off);
+  EXPECT_GT(squares_off, 1.2 * huber_off);
 }
 
 // The floor's left and right halves in two diffuse colours (a texture), under one lobe or,
