@@ -1,6 +1,6 @@
 // The Ceres settings of one kind of solve, held in that fit's options struct rather than written
-// out at each ceres::Solve: the iteration cap and the threads; the rest is the same for every
-// lumitree problem (silent).
+// out at each ceres::Solve: the iteration cap, the threads and the linear solver; the rest is the
+// same for every lumitree problem (silent).
 #pragma once
 
 #include <ceres/ceres.h>
