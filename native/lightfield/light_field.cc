@@ -114,7 +114,8 @@ std::span<const LightFieldSample> SelectedSamples(const ViewSamples& v,
                                                   const std::vector<ViewCamera>& cameras,
                                                   const SampleSelection* selection,
                                                   std::vector<LightFieldSample>* kept) {
-  if (!selection) return v.sample;
+  // Stored samples are the selection's already (the plan kept them by the same cells).
+  if (!selection || selection->stored) return v.sample;
   kept->clear();
   for (const LightFieldSample& x : v.sample) {
     if (selection->keep(LeafKeyOf(x, cameras, selection->grid))) kept->push_back(x);

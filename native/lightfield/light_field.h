@@ -123,8 +123,8 @@ struct SampleSelection {
   std::function<Status(const ViewSink&)> stored;
 };
 
-// A view's samples that `selection` keeps (all of them without one), in pixel order; `kept` is
-// the storage for a selection's.
+// A view's samples that `selection` keeps (all of them without one, or with stored ones), in
+// pixel order; `kept` is the storage for a selection's.
 std::span<const LightFieldSample> SelectedSamples(const ViewSamples& v,
                                                   const std::vector<ViewCamera>& cameras,
                                                   const SampleSelection* selection,
